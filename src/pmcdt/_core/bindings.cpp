@@ -1,0 +1,118 @@
+// Python bindings of the compiled core (nanobind).  Arrays in, arrays out; the
+// validated Python API lives in pmcdt.geometry.  Results are handed to numpy
+// without a copy: the std::vector moves into a capsule that owns it.
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "canonicalize.hpp"
+#include "delaunay.hpp"
+
+namespace nb = nanobind;
+using namespace pmcdt;
+
+namespace {
+
+using PointsIn = nb::ndarray<const std::int32_t, nb::shape<-1, 2>, nb::c_contig, nb::device::cpu>;
+using TrianglesIn = nb::ndarray<const std::int32_t, nb::shape<-1, 3>, nb::c_contig, nb::device::cpu>;
+using Array2 = nb::ndarray<nb::numpy, std::int32_t, nb::ndim<2>>;
+
+std::vector<Pt> to_points(const PointsIn& a) {
+    std::vector<Pt> P(a.shape(0));
+    const std::int32_t* d = a.data();
+    for (std::size_t i = 0; i < P.size(); ++i) P[i] = {d[2 * i], d[2 * i + 1]};
+    return P;
+}
+
+// Moves a flat vector of int32 into a (rows, cols) numpy array.
+Array2 to_array(std::vector<std::int32_t>&& v, std::size_t cols) {
+    auto* owned = new std::vector<std::int32_t>(std::move(v));
+    nb::capsule owner(owned, [](void* p) noexcept { delete static_cast<std::vector<std::int32_t>*>(p); });
+    const std::size_t shape[2] = {owned->size() / cols, cols};
+    return Array2(owned->data(), 2, shape, owner);
+}
+
+void check_distinct(const std::vector<Pt>& P) {
+    std::vector<std::int32_t> idx(P.size());
+    for (std::size_t i = 0; i < idx.size(); ++i) idx[i] = std::int32_t(i);
+    std::sort(idx.begin(), idx.end(), [&](std::int32_t a, std::int32_t b) {
+        return lex_less(P[a], P[b]) || (P[a] == P[b] && a < b);
+    });
+    for (std::size_t i = 1; i < idx.size(); ++i)
+        if (P[idx[i]] == P[idx[i - 1]])
+            throw std::invalid_argument(
+                "duplicate points: " + std::to_string(idx[i - 1]) + " and " + std::to_string(idx[i]) +
+                " are both (" + std::to_string(P[idx[i]].x) + ", " + std::to_string(P[idx[i]].y) + ")");
+}
+
+}  // namespace
+
+NB_MODULE(_core, m) {
+    m.doc() = "pmcdt compiled core: exact predicates and canonical Delaunay triangulation";
+
+    m.def(
+        "delaunay",
+        [](PointsIn points) {
+            const std::vector<Pt> P = to_points(points);
+            std::vector<std::int32_t> tri;
+            {
+                nb::gil_scoped_release release;
+                tri = std::move(delaunay_mesh(P).tri);
+            }
+            return to_array(std::move(tri), 3);
+        },
+        nb::arg("points"), "Canonical Delaunay triangles (M, 3) of distinct int32 grid points.");
+
+    m.def(
+        "delaunay_edges",
+        [](PointsIn points) {
+            const std::vector<Pt> P = to_points(points);
+            std::vector<std::int32_t> edges;
+            {
+                nb::gil_scoped_release release;
+                const Mesh mesh = delaunay_mesh(P);
+                edges = sorted_edges(mesh.tri.data(), mesh.tri.size() / 3, std::int32_t(P.size()));
+            }
+            return to_array(std::move(edges), 2);
+        },
+        nb::arg("points"), "Canonical Delaunay edges (E, 2), from < to, sorted by (from, to).");
+
+    m.def(
+        "triangle_edges",
+        [](TrianglesIn triangles, std::int32_t n) {
+            const std::int32_t* t = triangles.data();
+            const std::size_t nt = triangles.shape(0);
+            for (std::size_t i = 0; i < 3 * nt; ++i)
+                if (t[i] < 0 || t[i] >= n)
+                    throw std::invalid_argument("triangle " + std::to_string(i / 3) +
+                                                " has vertex index " + std::to_string(t[i]) +
+                                                " outside [0, " + std::to_string(n) + ")");
+            std::vector<std::int32_t> edges;
+            {
+                nb::gil_scoped_release release;
+                edges = sorted_edges(t, nt, n);
+            }
+            return to_array(std::move(edges), 2);
+        },
+        nb::arg("triangles"), nb::arg("n_points"),
+        "Undirected edges (E, 2) of a triangle list, from < to, sorted by (from, to).");
+
+    m.def(
+        "canonicalize",
+        [](PointsIn points, TrianglesIn triangles) {
+            const std::vector<Pt> P = to_points(points);
+            std::vector<std::int32_t> tri(triangles.data(), triangles.data() + 3 * triangles.shape(0));
+            {
+                nb::gil_scoped_release release;
+                check_distinct(P);
+                tri = std::move(canonicalize(P, std::move(tri)).tri);
+            }
+            return to_array(std::move(tri), 3);
+        },
+        nb::arg("points"), nb::arg("triangles"),
+        "Validates a triangulation and flips it into the canonical Delaunay triangulation.");
+}

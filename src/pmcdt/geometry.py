@@ -1,0 +1,187 @@
+"""Validated geometry API over the compiled core: numpy in, numpy out.
+
+Every function takes points on the integer grid of DESIGN.md section 4: an
+``(N, 2)`` array of integers in ``[0, 2**30)``.  Coordinates of that size keep
+every predicate exact in 64- and 128-bit integer arithmetic, so no decision in
+pmcdt ever depends on floating-point rounding.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _core
+
+__all__ = ["GRID_LIMIT", "as_grid_points", "canonicalize", "delaunay", "delaunay_edges",
+           "triangle_edges"]
+
+#: Exclusive upper bound of a grid coordinate (30 bits per axis).
+GRID_LIMIT = 1 << 30
+
+_MAX_LISTED = 5
+
+
+def _name_indices(rows: NDArray[np.intp]) -> str:
+    listed = ", ".join(str(int(i)) for i in rows[:_MAX_LISTED])
+    more = f" and {len(rows) - _MAX_LISTED} more" if len(rows) > _MAX_LISTED else ""
+    return f"{listed}{more}"
+
+
+def as_grid_points(points: ArrayLike, name: str = "points") -> NDArray[np.int32]:
+    """Validate grid points and return them as a C-contiguous ``(N, 2)`` int32 array.
+
+    Parameters
+    ----------
+    points : array_like
+        ``(N, 2)`` integer coordinates in ``[0, 2**30)``.  Floating-point input
+        is accepted when every value is an exact integer.
+
+    Raises
+    ------
+    ValueError
+        On a wrong shape, a non-numeric dtype, NaN or infinite values,
+        non-integer values or coordinates outside ``[0, 2**30)``; the message
+        names the offending rows.
+
+    Examples
+    --------
+    >>> as_grid_points([[0, 0], [3, 4]]).dtype
+    dtype('int32')
+    >>> as_grid_points([[0.5, 1]])
+    Traceback (most recent call last):
+    ...
+    ValueError: points: non-integer coordinates at rows 0
+    """
+    a = np.asarray(points)
+    if a.ndim != 2 or a.shape[1] != 2:
+        if a.size == 0:
+            return np.empty((0, 2), dtype=np.int32)
+        raise ValueError(f"{name}: expected an (N, 2) array, got shape {a.shape}")
+    if a.dtype == np.bool_ or not (np.issubdtype(a.dtype, np.integer)
+                                   or np.issubdtype(a.dtype, np.floating)):
+        raise ValueError(f"{name}: expected integer coordinates, got dtype {a.dtype}")
+    if np.issubdtype(a.dtype, np.floating):
+        bad = np.flatnonzero(~np.isfinite(a).all(axis=1))
+        if len(bad):
+            raise ValueError(f"{name}: NaN or infinite coordinates at rows {_name_indices(bad)}")
+        bad = np.flatnonzero((a != np.floor(a)).any(axis=1))
+        if len(bad):
+            raise ValueError(f"{name}: non-integer coordinates at rows {_name_indices(bad)}")
+    bad = np.flatnonzero(((a < 0) | (a >= GRID_LIMIT)).any(axis=1))
+    if len(bad):
+        raise ValueError(
+            f"{name}: coordinates outside [0, 2**30) at rows {_name_indices(bad)} "
+            f"(first: {a[bad[0]].tolist()})")
+    return np.ascontiguousarray(a, dtype=np.int32)
+
+
+def delaunay(points: ArrayLike) -> NDArray[np.int32]:
+    """Canonical Delaunay triangulation of distinct grid points.
+
+    The triangulation is the unique one of DESIGN.md section 3: every edge is
+    locally Delaunay under the exact in-circle test, with cocircular ties
+    broken by the lexicographic symbolic perturbation (the rule of CGAL's
+    ``Delaunay_triangulation_2``).  It depends only on the point set, never on
+    the input order.  Collinear points on the hull are all vertices and no
+    triangle is degenerate.
+
+    Parameters
+    ----------
+    points : array_like
+        ``(N, 2)`` distinct integer coordinates in ``[0, 2**30)``.
+
+    Returns
+    -------
+    ndarray of int32, shape (M, 3)
+        Counter-clockwise triangles as indices into `points`;
+        ``M = 2N - h - 2`` with ``h`` the number of points on the hull.  Empty
+        ``(0, 3)`` when there are fewer than 3 points or all are collinear.
+
+    Raises
+    ------
+    ValueError
+        For invalid coordinates (see `as_grid_points`) or duplicate points
+        (the message names both indices).
+
+    Examples
+    --------
+    >>> delaunay([[0, 0], [4, 0], [0, 4], [4, 4]]).tolist()
+    [[0, 1, 3], [0, 3, 2]]
+    """
+    return _core.delaunay(as_grid_points(points))
+
+
+def delaunay_edges(points: ArrayLike) -> NDArray[np.int32]:
+    """Edges of the canonical Delaunay triangulation, in the order the edge bits use.
+
+    Returns
+    -------
+    ndarray of int32, shape (E, 2)
+        ``(from, to)`` with ``from < to``, sorted by ``(from, to)``.
+
+    Examples
+    --------
+    >>> delaunay_edges([[0, 0], [4, 0], [0, 4], [4, 4]]).tolist()
+    [[0, 1], [0, 2], [0, 3], [1, 3], [2, 3]]
+    """
+    return _core.delaunay_edges(as_grid_points(points))
+
+
+def triangle_edges(triangles: ArrayLike, n_points: int) -> NDArray[np.int32]:
+    """Undirected edges of a triangle list, ``from < to``, sorted by ``(from, to)``."""
+    t = np.ascontiguousarray(np.asarray(triangles, dtype=np.int64).reshape(-1, 3))
+    if len(t) and (t.min() < 0 or t.max() >= n_points):
+        bad = np.flatnonzero(((t < 0) | (t >= n_points)).any(axis=1))
+        raise ValueError(f"triangles: vertex index outside [0, {n_points}) at rows "
+                         f"{_name_indices(bad)}")
+    return _core.triangle_edges(t.astype(np.int32), int(n_points))
+
+
+def canonicalize(points: ArrayLike, triangles: ArrayLike) -> NDArray[np.int32]:
+    """Turn any valid triangulation of the points into the canonical Delaunay one.
+
+    A client that triangulates with another library (scipy, Triangle,
+    delaunator, ...) calls this to land on exactly the triangles of
+    `delaunay`: the input is checked exactly to be a triangulation of the
+    convex hull using every point, then Lawson-flipped with the canonical
+    in-circle test.
+
+    Parameters
+    ----------
+    points : array_like
+        ``(N, 2)`` distinct grid points.
+    triangles : array_like
+        ``(M, 3)`` vertex indices; clockwise triangles are accepted.
+
+    Returns
+    -------
+    ndarray of int32, shape (M, 3)
+        Counter-clockwise canonical triangles, the same set as
+        ``delaunay(points)``.
+
+    Raises
+    ------
+    ValueError
+        When `triangles` is not a triangulation of the points: the message
+        names the degenerate or overlapping triangle, the edge that is neither
+        shared nor on the convex hull, or the point left out.
+
+    Examples
+    --------
+    >>> pts = [[0, 0], [4, 0], [0, 4], [4, 4]]
+    >>> canonicalize(pts, [[0, 1, 2], [1, 3, 2]]).tolist()
+    [[2, 0, 3], [3, 0, 1]]
+    """
+    p = as_grid_points(points)
+    t = np.asarray(triangles)
+    if t.size == 0:
+        t = t.reshape(0, 3)
+    if t.ndim != 2 or t.shape[1] != 3 or not np.issubdtype(t.dtype, np.integer):
+        raise ValueError(f"triangles: expected an (M, 3) integer array, got shape {t.shape} "
+                         f"and dtype {t.dtype}")
+    bad = np.flatnonzero(((t < 0) | (t >= len(p))).any(axis=1))
+    if len(bad):
+        raise ValueError(f"triangles: vertex index outside [0, {len(p)}) at rows "
+                         f"{_name_indices(bad)}")
+    return _core.canonicalize(p, np.ascontiguousarray(t, dtype=np.int32))
