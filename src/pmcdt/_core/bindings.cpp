@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "canonicalize.hpp"
+#include "bind_util.hpp"
 #include "delaunay.hpp"
 
 namespace nb = nanobind;
@@ -19,7 +20,7 @@ namespace {
 
 using PointsIn = nb::ndarray<const std::int32_t, nb::shape<-1, 2>, nb::c_contig, nb::device::cpu>;
 using TrianglesIn = nb::ndarray<const std::int32_t, nb::shape<-1, 3>, nb::c_contig, nb::device::cpu>;
-using Array2 = nb::ndarray<nb::numpy, std::int32_t, nb::ndim<2>>;
+using Array2 = nb::ndarray<nb::numpy, std::int32_t>;
 
 std::vector<Pt> to_points(const PointsIn& a) {
     std::vector<Pt> P(a.shape(0));
@@ -28,13 +29,7 @@ std::vector<Pt> to_points(const PointsIn& a) {
     return P;
 }
 
-// Moves a flat vector of int32 into a (rows, cols) numpy array.
-Array2 to_array(std::vector<std::int32_t>&& v, std::size_t cols) {
-    auto* owned = new std::vector<std::int32_t>(std::move(v));
-    nb::capsule owner(owned, [](void* p) noexcept { delete static_cast<std::vector<std::int32_t>*>(p); });
-    const std::size_t shape[2] = {owned->size() / cols, cols};
-    return Array2(owned->data(), 2, shape, owner);
-}
+Array2 to_array(std::vector<std::int32_t>&& v, std::size_t cols) { return to_numpy(std::move(v), cols); }
 
 void check_distinct(const std::vector<Pt>& P) {
     std::vector<std::int32_t> idx(P.size());
@@ -50,6 +45,8 @@ void check_distinct(const std::vector<Pt>& P) {
 }
 
 }  // namespace
+
+void bind_entropy(nb::module_& m);
 
 NB_MODULE(_core, m) {
     m.doc() = "pmcdt compiled core: exact predicates and canonical Delaunay triangulation";
@@ -115,4 +112,6 @@ NB_MODULE(_core, m) {
         },
         nb::arg("points"), nb::arg("triangles"),
         "Validates a triangulation and flips it into the canonical Delaunay triangulation.");
+
+    bind_entropy(m);
 }

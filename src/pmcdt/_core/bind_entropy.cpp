@@ -1,0 +1,95 @@
+// Bindings of the compact profile's coders (entropy.hpp).  Bytes in and out
+// as Python bytes; arrays as numpy.  Corrupt payloads raise ValueError.
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+
+#include <string>
+
+#include "bind_util.hpp"
+#include "entropy.hpp"
+
+namespace nb = nanobind;
+using namespace pmcdt;
+
+namespace {
+
+template <class T>
+using In1 = nb::ndarray<const T, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+template <class T>
+using In2 = nb::ndarray<const T, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
+
+nb::bytes as_bytes(const std::vector<u8>& v) {
+    return nb::bytes(reinterpret_cast<const char*>(v.data()), v.size());
+}
+
+const u8* bytes_data(const nb::bytes& b) { return reinterpret_cast<const u8*>(b.c_str()); }
+
+void need(bool ok, const char* what) {
+    if (!ok) throw std::invalid_argument(what);
+}
+
+}  // namespace
+
+void bind_entropy(nb::module_& m) {
+    m.def("encode_nodes", [](In2<std::int64_t> xy, In1<u8> steiner) {
+        need(xy.shape(1) == 2 && steiner.shape(0) == xy.shape(0), "encode_nodes: shape mismatch");
+        std::vector<u8> out;
+        {
+            nb::gil_scoped_release r;
+            out = encode_nodes(xy.data(), steiner.data(), xy.shape(0));
+        }
+        return as_bytes(out);
+    });
+    m.def("decode_nodes", [](nb::bytes data, std::size_t n) {
+        std::vector<std::int64_t> xy(2 * n);
+        std::vector<u8> steiner(n);
+        {
+            nb::gil_scoped_release r;
+            decode_nodes(bytes_data(data), data.size(), n, xy.data(), steiner.data());
+        }
+        return nb::make_tuple(to_numpy(std::move(xy), 2), to_numpy(std::move(steiner)));
+    });
+    m.def("encode_edge_bits", [](In2<i32> edges, In1<u8> bits, In1<u8> steiner) {
+        need(edges.shape(1) == 2 && bits.shape(0) == edges.shape(0), "encode_edge_bits: shape mismatch");
+        const std::size_t n = steiner.shape(0);
+        for (std::size_t i = 0; i < 2 * edges.shape(0); ++i)
+            need(edges.data()[i] >= 0 && std::size_t(edges.data()[i]) < n, "encode_edge_bits: node index out of range");
+        std::vector<u8> out;
+        {
+            nb::gil_scoped_release r;
+            out = encode_edge_bits(edges.data(), bits.data(), edges.shape(0), steiner.data(), n);
+        }
+        return as_bytes(out);
+    });
+    m.def("decode_edge_bits", [](nb::bytes data, In2<i32> edges, In1<u8> steiner) {
+        need(edges.shape(1) == 2, "decode_edge_bits: edges must be (E, 2)");
+        const std::size_t n = steiner.shape(0);
+        for (std::size_t i = 0; i < 2 * edges.shape(0); ++i)
+            need(edges.data()[i] >= 0 && std::size_t(edges.data()[i]) < n, "decode_edge_bits: node index out of range");
+        std::vector<u8> bits;
+        {
+            nb::gil_scoped_release r;
+            bits = decode_edge_bits(bytes_data(data), data.size(), edges.data(), edges.shape(0),
+                                    steiner.data(), n);
+        }
+        return to_numpy(std::move(bits));
+    });
+    m.def("encode_regions", [](In1<std::int64_t> feature) {
+        return as_bytes(encode_regions(feature.data(), feature.shape(0)));
+    });
+    m.def("decode_regions", [](nb::bytes data, std::size_t n) {
+        return to_numpy(decode_regions(bytes_data(data), data.size(), n));
+    });
+    m.def("label_regions", [](In2<i32> tri, In2<i32> edges, In1<u8> marked, i32 n_nodes) {
+        need(tri.shape(1) == 3 && edges.shape(1) == 2 && marked.shape(0) == edges.shape(0),
+             "label_regions: shape mismatch");
+        i32 count = 0;
+        std::vector<i32> region;
+        {
+            nb::gil_scoped_release r;
+            region = label_regions(tri.data(), tri.shape(0), edges.data(), marked.data(),
+                                   edges.shape(0), n_nodes, &count);
+        }
+        return nb::make_tuple(to_numpy(std::move(region)), count);
+    });
+}

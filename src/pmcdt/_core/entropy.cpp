@@ -1,0 +1,263 @@
+// Context models of the compact profile.  docs/format.md, section "Compact
+// profile", is the normative description; keep the two in step.
+#include "entropy.hpp"
+
+#include <algorithm>
+#include <array>
+#include <memory>
+#include <numeric>
+#include <stdexcept>
+#include <string>
+
+#include "rangecoder.hpp"
+
+namespace pmcdt {
+
+namespace {
+
+// Magnitude class of a delta: its bit length, capped at 15.
+inline int mag_class(std::int64_t v) {
+    const std::uint64_t a = std::uint64_t(v < 0 ? -v : v);
+    return a == 0 ? 0 : std::min(64 - __builtin_clzll(a), 15);
+}
+inline int sign3(std::int64_t v) { return (v > 0) - (v < 0) + 1; }
+
+// Node model.  Consecutive nodes of a boundary run in nearly the same
+// direction with nearly the same step: dx is coded in the context of the
+// previous dx (size class and sign), dy in the context of this node's dx size
+// class and the previous dy's sign.
+struct NodeModels {
+    UIntModel first_x, first_y;
+    BitModel steiner[2];             // context: previous node is a Steiner point
+    SIntModel dx[16 * 3], dy[16 * 3];
+};
+
+void check_payload_end(const RangeDecoder& rc, const char* what) {
+    if (rc.overran()) throw std::invalid_argument(std::string(what) + ": payload ends early");
+}
+
+}  // namespace
+
+std::vector<u8> encode_nodes(const std::int64_t* xy, const u8* steiner, std::size_t n) {
+    RangeEncoder rc;
+    auto m = std::make_unique<NodeModels>();
+    std::int64_t px = 0, py = 0, pdx = 0, pdy = 0;
+    int pst = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+        const std::int64_t x = xy[2 * i], y = xy[2 * i + 1];
+        const int st = steiner[i] ? 1 : 0;
+        rc.encode(m->steiner[pst], st);
+        if (i == 0) {
+            encode_uint(rc, m->first_x, std::uint64_t(x));
+            encode_uint(rc, m->first_y, std::uint64_t(y));
+        } else {
+            const std::int64_t dx = x - px, dy = y - py;
+            encode_sint(rc, m->dx[mag_class(pdx) * 3 + sign3(pdx)], dx);
+            encode_sint(rc, m->dy[mag_class(dx) * 3 + sign3(pdy)], dy);
+            pdx = dx;
+            pdy = dy;
+        }
+        px = x;
+        py = y;
+        pst = st;
+    }
+    return rc.finish();
+}
+
+void decode_nodes(const u8* data, std::size_t size, std::size_t n, std::int64_t* xy, u8* steiner) {
+    RangeDecoder rc(data, size);
+    auto m = std::make_unique<NodeModels>();
+    std::int64_t px = 0, py = 0, pdx = 0, pdy = 0;
+    int pst = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+        const int st = rc.decode(m->steiner[pst]);
+        std::int64_t x, y;
+        if (i == 0) {
+            x = std::int64_t(decode_uint(rc, m->first_x));
+            y = std::int64_t(decode_uint(rc, m->first_y));
+        } else {
+            const std::int64_t dx = decode_sint(rc, m->dx[mag_class(pdx) * 3 + sign3(pdx)]);
+            const std::int64_t dy = decode_sint(rc, m->dy[mag_class(dx) * 3 + sign3(pdy)]);
+            x = px + dx;
+            y = py + dy;
+            pdx = dx;
+            pdy = dy;
+        }
+        xy[2 * i] = x;
+        xy[2 * i + 1] = y;
+        steiner[i] = u8(st);
+        px = x;
+        py = y;
+        pst = st;
+    }
+    check_payload_end(rc, "nodes");
+}
+
+namespace {
+
+// Edge-bit context: is `to` the node right after `from` in stream order (the
+// encoder orders nodes along the boundaries), how many map edges `from` and
+// `to` already have among the edges decoded so far, and whether each end is a
+// Steiner point (a Steiner point has exactly two map edges).
+inline int edge_context(i32 from, i32 to, const std::vector<u8>& deg, const u8* steiner) {
+    const int consecutive = to == from + 1;
+    const int df = std::min<int>(deg[from], 3), dt = std::min<int>(deg[to], 2);
+    return (((consecutive * 4 + df) * 3 + dt) * 2 + (steiner[from] ? 1 : 0)) * 2 +
+           (steiner[to] ? 1 : 0);
+}
+constexpr int kEdgeContexts = 2 * 4 * 3 * 2 * 2;
+
+}  // namespace
+
+std::vector<u8> encode_edge_bits(const i32* edges, const u8* bits, std::size_t n_edges,
+                                 const u8* steiner, std::size_t n_nodes) {
+    RangeEncoder rc;
+    std::array<BitModel, kEdgeContexts> m{};
+    std::vector<u8> deg(n_nodes, 0);
+    for (std::size_t e = 0; e < n_edges; ++e) {
+        const i32 a = edges[2 * e], b = edges[2 * e + 1];
+        const int bit = bits[e] ? 1 : 0;
+        rc.encode(m[edge_context(a, b, deg, steiner)], bit);
+        if (bit) {
+            deg[a] = u8(std::min(deg[a] + 1, 255));
+            deg[b] = u8(std::min(deg[b] + 1, 255));
+        }
+    }
+    return rc.finish();
+}
+
+std::vector<u8> decode_edge_bits(const u8* data, std::size_t size, const i32* edges,
+                                 std::size_t n_edges, const u8* steiner, std::size_t n_nodes) {
+    RangeDecoder rc(data, size);
+    std::array<BitModel, kEdgeContexts> m{};
+    std::vector<u8> deg(n_nodes, 0), bits(n_edges);
+    for (std::size_t e = 0; e < n_edges; ++e) {
+        const i32 a = edges[2 * e], b = edges[2 * e + 1];
+        const int bit = rc.decode(m[edge_context(a, b, deg, steiner)]);
+        bits[e] = u8(bit);
+        if (bit) {
+            deg[a] = u8(std::min(deg[a] + 1, 255));
+            deg[b] = u8(std::min(deg[b] + 1, 255));
+        }
+    }
+    check_payload_end(rc, "edge bits");
+    return bits;
+}
+
+namespace {
+
+// Region symbols: the encoder numbers features in order of first appearance,
+// so a region is usually the next new feature.  Kind 0 = next new feature,
+// 1 = no feature (outside or a gap), 2 = a feature seen before (index follows).
+struct RegionModels {
+    BitModel is_new[3], is_none[3];
+    UIntModel index;
+};
+
+}  // namespace
+
+std::vector<u8> encode_regions(const std::int64_t* feature, std::size_t n_regions) {
+    RangeEncoder rc;
+    auto m = std::make_unique<RegionModels>();
+    std::int64_t seen = 0;
+    int prev = 0;
+    for (std::size_t r = 0; r < n_regions; ++r) {
+        const std::int64_t f = feature[r];
+        if (f > seen || f < -1)
+            throw std::invalid_argument("region " + std::to_string(r) + ": feature index " +
+                                        std::to_string(f) + " is not in first-appearance order");
+        const int kind = f == seen ? 0 : (f == -1 ? 1 : 2);
+        rc.encode(m->is_new[prev], kind == 0);
+        if (kind != 0) {
+            rc.encode(m->is_none[prev], kind == 1);
+            if (kind == 2) encode_uint(rc, m->index, std::uint64_t(f));
+        }
+        if (kind == 0) ++seen;
+        prev = kind;
+    }
+    return rc.finish();
+}
+
+std::vector<std::int64_t> decode_regions(const u8* data, std::size_t size, std::size_t n_regions) {
+    RangeDecoder rc(data, size);
+    auto m = std::make_unique<RegionModels>();
+    std::vector<std::int64_t> out(n_regions);
+    std::int64_t seen = 0;
+    int prev = 0;
+    for (std::size_t r = 0; r < n_regions; ++r) {
+        int kind = 0;
+        if (!rc.decode(m->is_new[prev])) kind = rc.decode(m->is_none[prev]) ? 1 : 2;
+        std::int64_t f = kind == 0 ? seen++ : -1;
+        if (kind == 2) {
+            f = std::int64_t(decode_uint(rc, m->index));
+            if (f >= seen)
+                throw std::invalid_argument("regions: region " + std::to_string(r) +
+                                            " refers to feature " + std::to_string(f) +
+                                            " before it appeared");
+        }
+        out[r] = f;
+        prev = kind;
+    }
+    check_payload_end(rc, "regions");
+    return out;
+}
+
+std::vector<i32> label_regions(const i32* tri, std::size_t n_triangles, const i32* edges,
+                               const u8* marked, std::size_t n_edges, i32 n_nodes,
+                               i32* n_regions) {
+    // Edge index of (a, b): bucket of min(a, b) in the sorted edge list.
+    std::vector<i32> start(std::size_t(n_nodes) + 1, 0);
+    for (std::size_t e = 0; e < n_edges; ++e) ++start[edges[2 * e] + 1];
+    for (i32 v = 0; v < n_nodes; ++v) start[v + 1] += start[v];
+    auto edge_of = [&](i32 a, i32 b) -> i32 {
+        const i32 lo = std::min(a, b), hi = std::max(a, b);
+        for (i32 j = start[lo]; j < start[lo + 1]; ++j)
+            if (edges[2 * j + 1] == hi) return j;
+        throw std::invalid_argument("triangle edge (" + std::to_string(lo) + ", " +
+                                    std::to_string(hi) + ") is not in the edge list");
+    };
+    // The (at most two) triangles on each edge.
+    std::vector<i32> side(2 * n_edges, -1), tedge(3 * n_triangles);
+    for (std::size_t t = 0; t < n_triangles; ++t)
+        for (int k = 0; k < 3; ++k) {
+            const i32 e = edge_of(tri[3 * t + k], tri[3 * t + (k + 1) % 3]);
+            tedge[3 * t + k] = e;
+            side[2 * e + (side[2 * e] >= 0 ? 1 : 0)] = i32(t);
+        }
+    // Canonical triangle order.
+    std::vector<std::array<i32, 3>> key(n_triangles);
+    for (std::size_t t = 0; t < n_triangles; ++t) {
+        const i32* v = tri + 3 * t;
+        const int r = v[0] < v[1] ? (v[0] < v[2] ? 0 : 2) : (v[1] < v[2] ? 1 : 2);
+        key[t] = {v[r], v[(r + 1) % 3], v[(r + 2) % 3]};
+    }
+    std::vector<i32> order(n_triangles);
+    std::iota(order.begin(), order.end(), 0);
+    std::sort(order.begin(), order.end(), [&](i32 a, i32 b) { return key[a] < key[b]; });
+
+    std::vector<i32> region(n_triangles, -1), stack;
+    i32 count = 0;
+    for (const i32 seed : order) {
+        if (region[seed] >= 0) continue;
+        region[seed] = count;
+        stack.push_back(seed);
+        while (!stack.empty()) {
+            const i32 t = stack.back();
+            stack.pop_back();
+            for (int k = 0; k < 3; ++k) {
+                const i32 e = tedge[3 * t + k];
+                if (marked[e]) continue;
+                const i32 u = side[2 * e] == t ? side[2 * e + 1] : side[2 * e];
+                if (u >= 0 && region[u] < 0) {
+                    region[u] = count;
+                    stack.push_back(u);
+                }
+            }
+        }
+        ++count;
+    }
+    *n_regions = count;
+    return region;
+}
+
+}  // namespace pmcdt

@@ -1,0 +1,41 @@
+// Context-modelled coders of the compact stream profile (docs/format.md).
+// Each is a pure function of its inputs, and each decoder derives its contexts
+// only from what it has already decoded (or from the triangulation, which the
+// decoder rebuilds before it reads any edge bit).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "mesh.hpp"
+
+namespace pmcdt {
+
+using u8 = std::uint8_t;
+
+// Nodes in stream order: a flag per node (Steiner point or original vertex)
+// and the coordinates as deltas from the previous node.
+std::vector<u8> encode_nodes(const std::int64_t* xy, const u8* steiner, std::size_t n);
+void decode_nodes(const u8* data, std::size_t size, std::size_t n, std::int64_t* xy, u8* steiner);
+
+// One bit per canonical edge (sorted by (from, to), from < to): is it a map edge?
+std::vector<u8> encode_edge_bits(const i32* edges, const u8* bits, std::size_t n_edges,
+                                 const u8* steiner, std::size_t n_nodes);
+std::vector<u8> decode_edge_bits(const u8* data, std::size_t size, const i32* edges,
+                                 std::size_t n_edges, const u8* steiner, std::size_t n_nodes);
+
+// Feature index per region (-1: no feature), in canonical region order.
+std::vector<u8> encode_regions(const std::int64_t* feature, std::size_t n_regions);
+std::vector<std::int64_t> decode_regions(const u8* data, std::size_t size, std::size_t n_regions);
+
+// Connected regions of triangles, separated by the marked edges.  `edges` are
+// the sorted unique edges of the triangles (as from sorted_edges) and `marked`
+// one flag per edge.  Regions are numbered in the canonical order of their
+// first triangle (each triangle rotated to start at its smallest vertex, then
+// sorted lexicographically), so the numbering depends only on the triangle set
+// and the marks.  Returns the region of every input triangle.
+std::vector<i32> label_regions(const i32* tri, std::size_t n_triangles, const i32* edges,
+                               const u8* marked, std::size_t n_edges, i32 n_nodes,
+                               i32* n_regions);
+
+}  // namespace pmcdt

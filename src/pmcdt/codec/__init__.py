@@ -1,0 +1,11 @@
+"""The .pmcdt stream: container, profiles and decoder (docs/format.md).
+
+The codec knows triangulated maps and bytes; it knows nothing of GIS files or HTTP.
+"""
+
+from .container import MEDIA_TYPE, StreamError, section_sizes
+from .decoded import DecodedMap, Grid
+from .stream import PROFILES, TriangulatedMap, decode, encode
+
+__all__ = ["MEDIA_TYPE", "PROFILES", "DecodedMap", "Grid", "StreamError", "TriangulatedMap",
+           "decode", "encode", "section_sizes"]

@@ -1,0 +1,337 @@
+"""Encode a triangulated map into a .pmcdt stream and decode it back (docs/format.md).
+
+The encoder's input is a `TriangulatedMap`: grid nodes (original vertices
+first, then Steiner points), the map edges between them, the canonical
+triangulation and the feature of every triangle.  The stream carries only the
+nodes, one bit per canonical edge, the explicit constraints, what identifies
+each face and the attributes; the decoder rebuilds the triangulation itself.
+"""
+
+from __future__ import annotations
+
+import json
+import struct
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .. import _core
+from ..geometry import delaunay, triangle_edges
+from . import container
+from .container import StreamError, deflate, inflate, require
+from .decoded import DecodedMap, Grid
+from .order import boundary_walk
+
+PROFILES = ("compact", "paper")
+
+
+@dataclass
+class TriangulatedMap:
+    """What the encoder needs: a map embedded in a canonical (constrained) Delaunay triangulation.
+
+    Attributes
+    ----------
+    points : (N, 2) int64
+        Grid coordinates; the first `n_original` are the map's own vertices,
+        the rest Steiner points.
+    n_original : int
+    map_edges : (K, 2) int
+        Node pairs that are map edges (every chain edge, constraints included).
+    triangles : (M, 3) int
+        The canonical triangulation of `points` (constrained by `constraints`).
+    triangle_feature : (M,) int
+        Feature index of every triangle, -1 outside every feature.
+    features : list of dict
+        ``{"id": ..., "properties": {...}}`` per feature index.
+    grid : Grid
+    constraints : (C, 2) int
+        Map edges sent explicitly (usually none).
+    """
+
+    points: NDArray[np.int64]
+    n_original: int
+    map_edges: NDArray[np.int64]
+    triangles: NDArray[np.int32]
+    triangle_feature: NDArray[np.int64]
+    features: list[dict[str, Any]]
+    grid: Grid
+    constraints: NDArray[np.int64] = field(default_factory=lambda: np.empty((0, 2), np.int64))
+
+
+def _edge_keys(edges: NDArray[np.integer]) -> NDArray[np.int64]:
+    e = np.sort(np.asarray(edges, dtype=np.int64).reshape(-1, 2), axis=1)
+    return (e[:, 0] << 32) | e[:, 1]
+
+
+def _region_features(region: NDArray, n_regions: int, tri_feature: NDArray) -> NDArray[np.int64]:
+    """The single feature of each region; raises when a region mixes features."""
+    out = np.full(n_regions, -2, dtype=np.int64)
+    out[region] = tri_feature
+    bad = np.flatnonzero(out[region] != tri_feature)
+    if len(bad):
+        t = int(bad[0])
+        raise ValueError(f"triangle {t} (feature {int(tri_feature[t])}) shares a region with "
+                         f"feature {int(out[region[t]])}: the map edges do not separate them")
+    return out
+
+
+def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -> bytes:
+    """Encode a triangulated map as a .pmcdt stream.
+
+    Parameters
+    ----------
+    tm : TriangulatedMap
+    profile : {"compact", "paper"}
+        ``"paper"``: the paper's plain bitmap, raw coordinates and one seed
+        point per face, each deflate-compressed.  ``"compact"``: context-modelled
+        range coding, faces identified without coordinates.
+    verify : bool
+        Decode the stream again and check it gives back the same map.
+
+    Returns
+    -------
+    bytes
+    """
+    if profile not in PROFILES:
+        raise ValueError(f"profile must be one of {PROFILES}, got {profile!r}")
+    pts = np.asarray(tm.points, dtype=np.int64)
+    n = len(pts)
+    map_keys = np.unique(_edge_keys(tm.map_edges))
+    cons = np.unique(_edge_keys(tm.constraints))
+
+    if profile == "compact":
+        order = boundary_walk(n, np.stack([map_keys >> 32, map_keys & 0xFFFFFFFF], axis=1))
+    else:
+        order = np.arange(n, dtype=np.int64)
+    new = np.empty(n, dtype=np.int64)
+    new[order] = np.arange(n)
+    P = np.ascontiguousarray(pts[order])
+    steiner = np.ascontiguousarray((order >= tm.n_original).astype(np.uint8))
+    tri = new[np.asarray(tm.triangles, dtype=np.int64)].astype(np.int32)
+    edges = triangle_edges(tri, n)
+    ekeys = _edge_keys(edges)
+    mk = np.unique(_edge_keys(np.stack([new[map_keys >> 32], new[map_keys & 0xFFFFFFFF]], axis=1)))
+    bits = np.isin(ekeys, mk)
+    if bits.sum() != len(mk):
+        missing = mk[~np.isin(mk, ekeys)][0]
+        raise ValueError(f"map edge ({order[missing >> 32]}, {order[missing & 0xFFFFFFFF]}) is "
+                         "not an edge of the triangulation")
+    bits_u8 = np.ascontiguousarray(bits.astype(np.uint8))
+    region, n_regions = _core.label_regions(np.ascontiguousarray(tri), edges, bits_u8, n)
+    rfeat = _region_features(region, n_regions, np.asarray(tm.triangle_feature, np.int64))
+
+    # Number features in order of first appearance over the regions.
+    first = [int(f) for f in dict.fromkeys(rfeat.tolist()) if f >= 0]
+    absent = sorted(set(range(len(tm.features))) - set(first))
+    if absent:
+        raise ValueError(f"features {absent[:5]} cover no triangle (they would be lost)")
+    renum = np.full(len(tm.features) + 1, -1, dtype=np.int64)
+    renum[first] = np.arange(len(first))
+    rfeat_new = np.where(rfeat >= 0, renum[rfeat], -1)
+    features = [tm.features[f] for f in first]
+
+    cons_new = _edge_keys(np.stack([new[cons >> 32], new[cons & 0xFFFFFFFF]], axis=1))
+    cons_new.sort()
+    cons_pairs = np.stack([cons_new >> 32, cons_new & 0xFFFFFFFF], axis=1)
+
+    header = {
+        "profile": profile,
+        "grid": {"origin": list(map(float, tm.grid.origin)),
+                 "scale": list(map(float, tm.grid.scale)), "crs": tm.grid.crs},
+        "bbox": (P.min(axis=0).tolist() + P.max(axis=0).tolist()) if n else [0, 0, 0, 0],
+        "counts": {"nodes": n, "original": int(tm.n_original), "triangles": len(tri),
+                   "edges": len(edges), "map_edges": int(bits.sum()),
+                   "constraints": len(cons_pairs), "regions": int(n_regions),
+                   "features": len(features)},
+    }
+    sections = {
+        "HEAD": json.dumps(header, separators=(",", ":")).encode("utf-8"),
+        "CONS": deflate(cons_pairs.astype("<u4").tobytes()),
+        "ATTR": deflate(json.dumps({"features": features}, separators=(",", ":"),
+                                   ensure_ascii=False, default=_json_default).encode("utf-8")),
+    }
+    if profile == "compact":
+        sections["NODE"] = _core.encode_nodes(P, steiner)
+        sections["EDGE"] = _core.encode_edge_bits(edges, bits_u8, steiner)
+        sections["FACE"] = _core.encode_regions(np.ascontiguousarray(rfeat_new))
+    else:
+        sections["NODE"] = deflate(P.astype("<u4").tobytes())
+        sections["EDGE"] = deflate(np.packbits(bits).tobytes())
+        sections["FACE"] = deflate(_paper_seeds(P, tri, region, rfeat_new))
+    data = container.pack(sections)
+    if verify:
+        _verify(data, P, tri, rfeat_new[region], features)
+    return data
+
+
+def _json_default(v: Any) -> Any:
+    if isinstance(v, np.generic):
+        return v.item()
+    raise TypeError(f"attribute value {v!r} of type {type(v).__name__} is not JSON-serializable")
+
+
+_SEED = struct.Struct("<qqi")
+
+
+def _paper_seeds(P: NDArray, tri: NDArray, region: NDArray, rfeat: NDArray) -> bytes:
+    """One seed per face with a feature: 3 x the centroid of one of its triangles, exact."""
+    first_tri = np.full(len(rfeat), -1, dtype=np.int64)
+    first_tri[region[::-1]] = np.arange(len(region))[::-1]
+    out = bytearray()
+    for r in np.flatnonzero(rfeat >= 0):
+        s = P[tri[first_tri[r]]].sum(axis=0)
+        out += _SEED.pack(int(s[0]), int(s[1]), int(rfeat[r]))
+    return bytes(out)
+
+
+def _verify(data: bytes, P: NDArray, tri: NDArray, tri_face: NDArray, features: list) -> None:
+    d = decode(data, _stream_order=True)
+    same_points = np.array_equal(d.points, P)
+    key = {tuple(sorted(t)): f for t, f in zip(tri.tolist(), tri_face.tolist())}
+    got = {tuple(sorted(t)): f for t, f in zip(d.triangles.tolist(), d.triangle_face.tolist())}
+    if not same_points or key != got or len(d.features) != len(features):
+        raise AssertionError("pmcdt encoder self-check failed: the stream does not decode to "
+                             "the map it was made from (please report this as a bug)")
+
+
+def decode(data: bytes, _stream_order: bool = False) -> DecodedMap:
+    """Decode a .pmcdt stream.
+
+    Raises
+    ------
+    StreamError
+        (a ValueError) naming the section at fault when the stream is corrupt,
+        truncated, foreign or inconsistent; a stream is never decoded into a
+        wrong map.
+    """
+    s = container.unpack(data)
+    header = _read_header(s["HEAD"])
+    c = header["counts"]
+    profile = header["profile"]
+    n = c["nodes"]
+
+    if profile == "compact":
+        try:
+            P, steiner = _core.decode_nodes(s["NODE"], n)
+        except ValueError as e:
+            raise StreamError("NODE", str(e)) from None
+    else:
+        raw = inflate("NODE", s["NODE"])
+        require("NODE", len(raw) == 8 * n, f"{len(raw)} bytes for {n} nodes")
+        P = np.frombuffer(raw, dtype="<u4").reshape(n, 2).astype(np.int64)
+        steiner = (np.arange(n) >= c["original"]).astype(np.uint8)
+    require("NODE", int((steiner == 0).sum()) == c["original"],
+            f"{int((steiner == 0).sum())} original nodes, the header says {c['original']}")
+
+    raw = inflate("CONS", s["CONS"])
+    require("CONS", len(raw) == 8 * c["constraints"], "constraint count differs from the header")
+    cons = np.frombuffer(raw, dtype="<u4").reshape(-1, 2).astype(np.int64)
+    require("CONS", bool(np.all(cons < n)), "constraint refers to a node that does not exist")
+    try:
+        tri = _triangulate(P, cons)
+    except ValueError as e:
+        raise StreamError("NODE", f"the nodes do not triangulate: {e}") from None
+    require("NODE", len(tri) == c["triangles"],
+            f"the triangulation has {len(tri)} triangles, the header says {c['triangles']}")
+    edges = triangle_edges(tri, n)
+    require("EDGE", len(edges) == c["edges"],
+            f"the triangulation has {len(edges)} edges, the header says {c['edges']}")
+
+    if profile == "compact":
+        try:
+            bits = _core.decode_edge_bits(s["EDGE"], edges, np.ascontiguousarray(steiner))
+        except ValueError as e:
+            raise StreamError("EDGE", str(e)) from None
+    else:
+        raw = inflate("EDGE", s["EDGE"])
+        require("EDGE", len(raw) == (len(edges) + 7) // 8, "bitmap length differs from the edges")
+        bits = np.unpackbits(np.frombuffer(raw, np.uint8))
+        require("EDGE", not bits[len(edges):].any(), "nonzero padding bits")
+        bits = np.ascontiguousarray(bits[: len(edges)])
+    require("EDGE", int(bits.sum()) == c["map_edges"],
+            f"{int(bits.sum())} map edges, the header says {c['map_edges']}")
+    if len(cons):
+        ck = np.isin(_edge_keys(cons), _edge_keys(edges[bits.astype(bool)]))
+        require("CONS", bool(ck.all()), "an explicit constraint is not marked as a map edge")
+
+    region, n_regions = _core.label_regions(np.ascontiguousarray(tri), edges, bits, n)
+    require("FACE", n_regions == c["regions"],
+            f"{n_regions} regions, the header says {c['regions']}")
+    if profile == "compact":
+        try:
+            rfeat = _core.decode_regions(s["FACE"], n_regions)
+        except ValueError as e:
+            raise StreamError("FACE", str(e)) from None
+    else:
+        rfeat = _read_seeds(inflate("FACE", s["FACE"]), P, tri, region, n_regions)
+    require("FACE", int(rfeat.max(initial=-1)) < c["features"],
+            "a face refers to a feature that does not exist")
+
+    try:
+        attrs = json.loads(inflate("ATTR", s["ATTR"]).decode("utf-8"))
+        features = attrs["features"]
+    except (ValueError, KeyError, TypeError) as e:
+        raise StreamError("ATTR", f"not a valid attribute table ({e})") from None
+    require("ATTR", len(features) == c["features"],
+            f"{len(features)} features, the header says {c['features']}")
+
+    grid = Grid(tuple(header["grid"]["origin"]), tuple(header["grid"]["scale"]),
+                header["grid"]["crs"])
+    dm = DecodedMap.from_stream(P, steiner.astype(bool), tri, rfeat[region], edges,
+                                bits.astype(bool), cons, features, grid, profile)
+    return dm if _stream_order else dm.originals_first()
+
+
+def _triangulate(P: NDArray, cons: NDArray) -> NDArray[np.int32]:
+    if len(cons) == 0:
+        return delaunay(P)
+    from ..constrained import constrained_delaunay  # the hybrid profile's decoder side
+
+    return constrained_delaunay(P, cons)
+
+
+def _read_header(payload: bytes) -> dict:
+    try:
+        h = json.loads(payload.decode("utf-8"))
+        c = h["counts"]
+        ok = (h["profile"] in PROFILES and all(
+            isinstance(c[k], int) and c[k] >= 0 for k in
+            ("nodes", "original", "triangles", "edges", "map_edges", "constraints", "regions",
+             "features")) and len(h["grid"]["origin"]) == 2 and len(h["grid"]["scale"]) == 2)
+    except (ValueError, KeyError, TypeError) as e:
+        raise StreamError("HEAD", f"not a valid header ({e})") from None
+    require("HEAD", ok, "missing or invalid field")
+    return h
+
+
+def _read_seeds(raw: bytes, P: NDArray, tri: NDArray, region: NDArray, n_regions: int):
+    require("FACE", len(raw) % _SEED.size == 0, "truncated seed list")
+    seeds = np.frombuffer(raw, dtype=np.dtype([("x", "<i8"), ("y", "<i8"), ("f", "<i4")]))
+    sums = P[tri].sum(axis=1)
+    lookup = {(int(x), int(y)): t for t, (x, y) in enumerate(sums.tolist())}
+    rfeat = np.full(n_regions, -1, dtype=np.int64)
+    for x, y, f in seeds.tolist():
+        t = lookup.get((x, y))
+        if t is None:
+            t = _locate(P, tri, x, y)
+        r = region[t]
+        require("FACE", rfeat[r] in (-1, f), f"two seeds in one face ({rfeat[r]} and {f})")
+        require("FACE", f >= 0, "negative feature index in a seed")
+        rfeat[r] = f
+    return rfeat
+
+
+def _locate(P: NDArray, tri: NDArray, x3: int, y3: int) -> int:
+    """Triangle strictly containing the point (x3 / 3, y3 / 3), exactly (general seeds)."""
+    a, b, c = (P[tri[:, k]] * 3 for k in range(3))
+    q = np.array([x3, y3], dtype=object)
+
+    def side(u, v):
+        u, v = u.astype(object), v.astype(object)
+        return (v[:, 0] - u[:, 0]) * (q[1] - u[:, 1]) - (v[:, 1] - u[:, 1]) * (q[0] - u[:, 0])
+
+    inside = np.flatnonzero((side(a, b) > 0) & (side(b, c) > 0) & (side(c, a) > 0))
+    require("FACE", len(inside) == 1, f"seed ({x3}/3, {y3}/3) is not strictly inside a triangle")
+    return int(inside[0])

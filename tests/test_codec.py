@@ -1,0 +1,197 @@
+"""The .pmcdt container and both profiles, on synthetic triangulated maps.
+
+A triangulated map here is the canonical Delaunay triangulation of random grid
+points with a random subset of its edges marked as map edges; the regions they
+cut out get random features (or none).  The checks compare decoded maps by
+coordinates, so they hold whatever node order a profile chose.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import pmcdt
+from pmcdt import _core
+from pmcdt.codec import Grid, StreamError, TriangulatedMap, decode, encode, section_sizes
+
+
+def make_map(seed: int, n: int = 300, span: int = 200, density: float = 0.3,
+             n_steiner: int = 0) -> TriangulatedMap:
+    rng = np.random.default_rng(seed)
+    pts = np.unique(rng.integers(0, span, (n, 2)), axis=0)
+    rng.shuffle(pts)
+    tri = pmcdt.delaunay(pts)
+    edges = pmcdt.triangle_edges(tri, len(pts))
+    bits = (rng.random(len(edges)) < density).astype(np.uint8)
+    region, n_regions = _core.label_regions(tri, edges, bits, len(pts))
+    rfeat = rng.integers(-1, max(1, n_regions // 2), n_regions)
+    used = np.unique(rfeat[rfeat >= 0])
+    renum = np.full(n_regions + 1, -1)
+    renum[used] = np.arange(len(used))
+    tri_feature = np.where(rfeat[region] >= 0, renum[rfeat[region]], -1)
+    features = [{"id": f"F{i}", "properties": {"name": f"feature {i}", "rank": int(i),
+                                                "ratio": i / 7, "note": None}}
+                for i in range(len(used))]
+    return TriangulatedMap(pts.astype(np.int64), len(pts) - n_steiner, edges[bits.astype(bool)],
+                           tri, tri_feature, features, Grid((10.0, 20.0), (0.5, 0.25), None))
+
+
+def face_by_coords(points, triangles, faces, features) -> dict:
+    """{sorted triangle coordinates: feature id or None}."""
+    out = {}
+    for t, f in zip(np.asarray(triangles).tolist(), np.asarray(faces).tolist()):
+        key = tuple(sorted(tuple(points[v]) for v in t))
+        out[key] = None if f < 0 else features[f]["id"]
+    return out
+
+
+def expected(tm: TriangulatedMap) -> dict:
+    pts = [tuple(p) for p in tm.points.tolist()]
+    return face_by_coords(pts, tm.triangles, tm.triangle_feature, tm.features)
+
+
+def decoded(d) -> dict:
+    pts = [tuple(p) for p in d.points.tolist()]
+    return face_by_coords(pts, d.triangles, d.triangle_face, d.features)
+
+
+@pytest.mark.parametrize("profile", ["compact", "paper"])
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), density=st.sampled_from([0.05, 0.3, 0.8]))
+def test_round_trip_restores_every_triangle_face(profile, seed, density):
+    tm = make_map(seed, density=density)
+    d = decode(encode(tm, profile))
+    assert decoded(d) == expected(tm)
+    assert d.n_original == tm.n_original
+    assert sorted(f["id"] for f in d.features) == sorted(f["id"] for f in tm.features)
+    # Map edges come back as the same coordinate pairs.
+    want = {frozenset((tuple(tm.points[a]), tuple(tm.points[b]))) for a, b in tm.map_edges}
+    got = {frozenset((tuple(d.points[a]), tuple(d.points[b])))
+           for a, b in d.edges[d.edge_is_map]}
+    assert got == want
+
+
+def test_profiles_decode_to_the_same_map():
+    tm = make_map(7, n=800)
+    a, b = decode(encode(tm, "compact")), decode(encode(tm, "paper"))
+    assert decoded(a) == decoded(b)
+    assert {f["id"]: f["properties"] for f in a.features} == \
+        {f["id"]: f["properties"] for f in b.features}
+
+
+def test_original_vertices_come_first_after_decoding():
+    tm = make_map(11, n=400, n_steiner=0)
+    # Declare the last 30 nodes Steiner points (the codec does not care where they lie).
+    tm.n_original = len(tm.points) - 30
+    d = decode(encode(tm, "compact"))
+    steiner = {tuple(p) for p in tm.points[tm.n_original:].tolist()}
+    assert {tuple(p) for p in d.points[d.n_original:].tolist()} == steiner
+    assert not steiner & {tuple(p) for p in d.points[: d.n_original].tolist()}
+
+
+def test_compact_is_smaller_than_paper():
+    tm = make_map(5, n=2000, span=2000)
+    assert len(encode(tm, "compact")) < len(encode(tm, "paper"))
+
+
+def test_section_sizes_add_up():
+    data = encode(make_map(3), "compact")
+    sizes = section_sizes(data)
+    assert sum(sizes.values()) == len(data)
+    assert set(sizes) == {"container", "HEAD", "NODE", "EDGE", "CONS", "FACE", "ATTR", "END"}
+
+
+def test_region_mixing_two_features_is_rejected():
+    tm = make_map(2)
+    tf = tm.triangle_feature.copy()
+    inside = np.flatnonzero(tf >= 0)
+    # Give one triangle of a feature another feature without a map edge between them.
+    edges = pmcdt.triangle_edges(tm.triangles, len(tm.points))
+    marked = np.isin(_keys(edges), _keys(tm.map_edges)).astype(np.uint8)
+    region, _ = _core.label_regions(tm.triangles, edges, marked, len(tm.points))
+    t = next(t for t in inside if (region == region[t]).sum() > 1)
+    tf[t] = (tf[t] + 1) % len(tm.features) if len(tm.features) > 1 else -1
+    tm.triangle_feature = tf
+    with pytest.raises(ValueError, match="do not separate"):
+        encode(tm)
+
+
+def _keys(e):
+    e = np.sort(np.asarray(e, dtype=np.int64), axis=1)
+    return (e[:, 0] << 32) | e[:, 1]
+
+
+# --------------------------------------------------------------- corrupt streams
+@pytest.fixture(scope="module")
+def small_streams():
+    tm = make_map(9, n=40, span=40, density=0.4)
+    return {p: encode(tm, p) for p in ("compact", "paper")}
+
+
+@pytest.mark.parametrize("profile", ["compact", "paper"])
+def test_every_flipped_byte_is_rejected(small_streams, profile):
+    data = small_streams[profile]
+    for i in range(len(data)):
+        for mask in (0x01, 0x80, 0xFF):
+            bad = bytearray(data)
+            bad[i] ^= mask
+            with pytest.raises(StreamError):
+                decode(bytes(bad))
+
+
+@pytest.mark.parametrize("profile", ["compact", "paper"])
+def test_every_truncation_is_rejected(small_streams, profile):
+    data = small_streams[profile]
+    for n in range(len(data)):
+        with pytest.raises(StreamError):
+            decode(data[:n])
+    with pytest.raises(StreamError, match="after the end"):
+        decode(data + b"\0")
+
+
+@pytest.mark.parametrize("foreign", [b"", b'{"type": "Topology"}',
+                                     b"\x89PNG\r\n\x1a\n" + bytes(40), bytes(range(256))])
+def test_foreign_data_is_rejected(foreign):
+    with pytest.raises(StreamError, match="container"):
+        decode(foreign)
+
+
+def test_error_names_the_section(small_streams):
+    data = bytearray(small_streams["compact"])
+    # The NODE payload starts after magic+version (12), HEAD's tag, length, payload and CRC.
+    head_len = int.from_bytes(data[16:20], "little")
+    node_payload = 12 + 8 + head_len + 4 + 8
+    data[node_payload + 2] ^= 0x10
+    with pytest.raises(StreamError, match="section NODE: checksum"):
+        decode(bytes(data))
+
+
+# --------------------------------------------------------------- entropy coders
+@settings(max_examples=50, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 2**30 - 1), st.integers(0, 2**30 - 1), st.booleans()),
+                min_size=1, max_size=300))
+def test_node_coder_round_trips_any_coordinates(rows):
+    xy = np.array([[x, y] for x, y, _ in rows], dtype=np.int64)
+    flags = np.array([s for *_, s in rows], dtype=np.uint8)
+    got_xy, got_flags = _core.decode_nodes(_core.encode_nodes(xy, flags), len(rows))
+    assert np.array_equal(got_xy, xy) and np.array_equal(got_flags, flags)
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.lists(st.integers(-1, 40), max_size=300))
+def test_region_coder_round_trips_first_appearance_sequences(raw):
+    seen, seq = 0, []
+    for v in raw:  # turn arbitrary ints into a valid first-appearance sequence
+        f = -1 if v < 0 else min(v, seen)
+        seen += f == seen
+        seq.append(f)
+    arr = np.array(seq, dtype=np.int64)
+    assert np.array_equal(_core.decode_regions(_core.encode_regions(arr), len(arr)), arr)
+
+
+def test_region_coder_rejects_out_of_order_features():
+    with pytest.raises(ValueError, match="first-appearance"):
+        _core.encode_regions(np.array([1, 0], dtype=np.int64))
