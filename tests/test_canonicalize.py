@@ -1,4 +1,4 @@
-"""pmcdt.canonicalize: foreign triangulations land exactly on delaunay's; invalid ones are refused."""
+"""pmcdt.canonicalize: foreign triangulations become delaunay's; invalid ones are refused."""
 
 from __future__ import annotations
 
