@@ -1,4 +1,8 @@
-"""Command line: ``pmcdt demo`` (more commands follow the codec)."""
+"""Command line: ``pmcdt encode | decode | info | verify | render | demo``.
+
+User errors (a missing file, a bad option, a corrupt stream, an invalid map)
+print one line on stderr and exit with status 2; nothing else prints a traceback.
+"""
 
 from __future__ import annotations
 
@@ -7,41 +11,228 @@ import json
 import sys
 import time
 from importlib import resources
+from pathlib import Path
 
-import numpy as np
+from .codec import StreamError, decode, section_sizes
 
-from . import delaunay, delaunay_edges
-
-
-def _topojson_vertices(path) -> np.ndarray:
-    """Distinct grid vertices of a quantized TopoJSON's arcs (delta-decoded)."""
-    with open(path, encoding="utf-8") as f:
-        topo = json.load(f)
-    arcs = [np.cumsum(np.asarray(a, dtype=np.int64), axis=0) for a in topo["arcs"]]
-    return np.unique(np.concatenate(arcs), axis=0)
+EXIT_USER_ERROR = 2
 
 
-def demo(_args: argparse.Namespace) -> int:
-    path = resources.files("pmcdt") / "data" / "nl-gemeenten.topo.json"
-    pts = _topojson_vertices(path)
+def _read_options(args: argparse.Namespace) -> dict:
+    opts = {"layer": args.layer or args.object, "id_field": args.id_field,
+            "precision": args.precision, "bits": args.bits, "snap": args.snap}
+    return {k: v for k, v in opts.items() if v is not None}
+
+
+def _add_read_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--layer", help="layer of a multi-layer file")
+    p.add_argument("--object", help="object of a TopoJSON file")
+    p.add_argument("--id-field", help="attribute that identifies features")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--precision", type=float, help="grid cell size in CRS units")
+    g.add_argument("--bits", type=int, help="grid bits per axis (at most 30)")
+    p.add_argument("--snap", type=float, help="snapping tolerance in grid cells")
+
+
+def cmd_encode(args: argparse.Namespace) -> int:
+    from .codec import encode as encode_stream
+    from .embed import embed
+    from .pipeline import planar_map_of, triangulate
+
     t0 = time.perf_counter()
-    tri = delaunay(pts)
+    pm = planar_map_of(args.input, **_read_options(args))
     t1 = time.perf_counter()
-    edges = delaunay_edges(pts)
-    print("pmcdt demo: canonical Delaunay triangulation of the Dutch municipalities' vertices")
-    print(f"  vertices:  {len(pts):,}")
-    print(f"  triangles: {len(tri):,}")
-    print(f"  edges:     {len(edges):,}")
-    print(f"  time:      {1000 * (t1 - t0):.1f} ms")
+    cf = triangulate(pm, budget=args.budget)
+    t2 = time.perf_counter()
+    data = encode_stream(embed(pm, cf), profile=args.profile)
+    t3 = time.perf_counter()
+    Path(args.output).write_bytes(data)
+    print(f"{args.input}: {len(pm.features.ids)} features, {len(pm.points):,} vertices, "
+          f"{len(pm.segments):,} segments")
+    print(f"  {pm.grid}")
+    report = str(getattr(pm, "report", "") or "").strip()
+    if report:
+        print("  " + report.replace("\n", "\n  "))
+    k = len(cf.points) - len(pm.points)
+    print(f"  {k:,} Steiner points, {len(getattr(cf, 'constrained', [])):,} explicit constraints")
+    print(f"  read {t1 - t0:.2f} s, triangulate {t2 - t1:.2f} s, encode {t3 - t2:.2f} s")
+    print(f"wrote {args.output}: {len(data):,} bytes ({args.profile} profile)")
     return 0
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="pmcdt", description=__doc__)
+def cmd_decode(args: argparse.Namespace) -> int:
+    dm = decode(Path(args.input).read_bytes())
+    out = Path(args.output)
+    gdf = dm.to_geodataframe()
+    gdf.to_file(out, driver=_driver(out))
+    if args.tin:
+        import geopandas as gpd
+        import shapely
+
+        xy = dm.grid.to_crs(dm.points)
+        tris = shapely.polygons(xy[dm.triangles])
+        gpd.GeoDataFrame({"face": dm.triangle_face}, geometry=tris, crs=dm.grid.crs).to_file(
+            args.tin, driver=_driver(Path(args.tin)))
+    print(f"wrote {out}: {len(gdf)} features")
+    return 0
+
+
+def _driver(path: Path) -> str:
+    drivers = {".gpkg": "GPKG", ".geojson": "GeoJSON", ".json": "GeoJSON",
+               ".shp": "ESRI Shapefile", ".fgb": "FlatGeobuf"}
+    try:
+        return drivers[path.suffix.lower()]
+    except KeyError:
+        raise ValueError(f"unknown output format {path.suffix!r}; use one of "
+                         f"{', '.join(drivers)}") from None
+
+
+def stream_info(data: bytes) -> dict:
+    """Counts, grid and bytes per section of a stream (decoding it fully to check it)."""
+    sizes = section_sizes(data)
+    dm = decode(data)
+    from .codec.container import unpack
+
+    header = json.loads(unpack(data)["HEAD"])
+    return {"bytes": len(data), "profile": header["profile"], "grid": header["grid"],
+            "bbox": header["bbox"], "counts": header["counts"] | {
+                "steiner": int(dm.is_steiner.sum())}, "sections": sizes}
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    info = stream_info(Path(args.input).read_bytes())
+    if args.json:
+        print(json.dumps(info, indent=2))
+        return 0
+    g, c = info["grid"], info["counts"]
+    print(f"{args.input}: {info['bytes']:,} bytes, {info['profile']} profile")
+    print(f"  grid: origin {g['origin']}, scale {g['scale']}, crs {g['crs']}")
+    print(f"  nodes {c['nodes']:,} ({c['original']:,} original, {c['steiner']:,} Steiner), "
+          f"triangles {c['triangles']:,}, edges {c['edges']:,} ({c['map_edges']:,} map), "
+          f"constraints {c['constraints']:,}, faces {c['regions']:,}, features {c['features']:,}")
+    for name, size in info["sections"].items():
+        print(f"  {name:10s} {size:>10,} bytes")
+    return 0
+
+
+def cmd_verify(args: argparse.Namespace) -> int:
+    from .verify import verify
+
+    result = verify(args.input, Path(args.stream).read_bytes(), **_read_options(args))
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        state = "OK" if result["ok"] else "MISMATCH"
+        print(f"{state}: {result['features_equal']}/{result['features']} features equal")
+        for line in result["problems"][:20]:
+            print(f"  {line}")
+    return 0 if result["ok"] else 1
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    from .render import render
+
+    dm = decode(Path(args.input).read_bytes())
+    bbox = tuple(float(v) for v in args.bbox.split(",")) if args.bbox else None
+    if bbox is not None and len(bbox) != 4:
+        raise ValueError("--bbox takes xmin,ymin,xmax,ymax")
+    render(dm, args.output, bbox=bbox)
+    print(f"wrote {args.output}")
+    return 0
+
+
+def demo_map_path() -> Path:
+    return Path(str(resources.files("pmcdt") / "data" / "nl-gemeenten.topo.json"))
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from .codec import encode as encode_stream
+    from .embed import embed
+    from .pipeline import planar_map_of, triangulate
+    from .render import render
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    src = demo_map_path()
+    print(f"pmcdt demo: the Dutch municipalities ({src.name}), the paper's test country")
+    t0 = time.perf_counter()
+    pm = planar_map_of(src, layer="gm_features")
+    t1 = time.perf_counter()
+    cf = triangulate(pm)
+    t2 = time.perf_counter()
+    tm = embed(pm, cf)
+    sizes = {}
+    for profile in ("compact", "paper"):
+        data = encode_stream(tm, profile=profile)
+        (out / f"nl-{profile}.pmcdt").write_bytes(data)
+        sizes[profile] = len(data)
+    t3 = time.perf_counter()
+    dm = decode((out / "nl-compact.pmcdt").read_bytes())
+    t4 = time.perf_counter()
+    render(dm, out / "nl.png")
+    print(f"  {len(pm.features.ids)} municipalities, {len(pm.points):,} vertices, "
+          f"{len(pm.segments):,} segments")
+    print(f"  conforming Delaunay: {len(cf.points) - len(pm.points):,} Steiner points, "
+          f"{len(dm.triangles):,} triangles")
+    print(f"  TopoJSON input: {src.stat().st_size:,} bytes")
+    print(f"  compact stream: {sizes['compact']:,} bytes, paper profile: {sizes['paper']:,} bytes")
+    print(f"  read {t1 - t0:.2f} s, triangulate {t2 - t1:.2f} s, encode {t3 - t2:.2f} s, "
+          f"decode {t4 - t3:.2f} s")
+    print(f"  wrote {out / 'nl-compact.pmcdt'}, {out / 'nl-paper.pmcdt'} and {out / 'nl.png'}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="pmcdt", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
-    sub.add_parser("demo", help="triangulate the bundled Dutch map and print figures")
-    args = parser.parse_args(argv)
-    return {"demo": demo}[args.command](args)
+
+    p = sub.add_parser("encode", help="GIS file -> .pmcdt stream")
+    p.add_argument("input")
+    p.add_argument("-o", "--output", required=True)
+    _add_read_options(p)
+    p.add_argument("--profile", choices=["compact", "paper"], default="compact")
+    p.add_argument("--budget", type=float, default=None,
+                   help="Steiner points allowed per segment before it is sent explicitly")
+    p.set_defaults(func=cmd_encode)
+
+    p = sub.add_parser("decode", help=".pmcdt stream -> GIS file")
+    p.add_argument("input")
+    p.add_argument("-o", "--output", required=True, help=".gpkg, .geojson, .shp or .fgb")
+    p.add_argument("--tin", help="also write the triangles (with their face) to this file")
+    p.set_defaults(func=cmd_decode)
+
+    p = sub.add_parser("info", help="counts, grid and bytes per section of a stream")
+    p.add_argument("input")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_info)
+
+    p = sub.add_parser("verify", help="check that a stream decodes to the map of a GIS file")
+    p.add_argument("input")
+    p.add_argument("stream")
+    _add_read_options(p)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_verify)
+
+    p = sub.add_parser("render", help="draw a stream: faces, map edges, Steiner points")
+    p.add_argument("input")
+    p.add_argument("-o", "--output", required=True, help=".png or .svg")
+    p.add_argument("--bbox", help="xmin,ymin,xmax,ymax in CRS units")
+    p.set_defaults(func=cmd_render)
+
+    p = sub.add_parser("demo", help="encode, decode and draw the bundled Dutch map")
+    p.add_argument("--out", default="pmcdt-demo", help="folder for the demo's files")
+    p.set_defaults(func=cmd_demo)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (ValueError, OSError) as e:  # StreamError is a ValueError
+        kind = "stream" if isinstance(e, StreamError) else "error"
+        print(f"pmcdt {args.command}: {kind}: {e}", file=sys.stderr)
+        return EXIT_USER_ERROR
 
 
 if __name__ == "__main__":
