@@ -179,8 +179,9 @@ def shared_machine_note(peak_load: float) -> str:
     if peak_load > 1.5:
         return (f"**Shared-machine run:** the 1-minute load average reached {peak_load:.2f} on "
                 f"{n} CPUs while the benchmark itself keeps about one busy, so other processes "
-                "competed for the cores, the memory bandwidth and the caches: absolute times are "
-                "inflated and noisy, ratios less so.")
+                "competed for the cores, the memory bandwidth and the caches. Absolute times are "
+                "inflated and noisy, and since the libraries ran one after another under a "
+                "varying load, so are the ratios; *min s* is the least disturbed figure.")
     return ""
 
 
