@@ -32,6 +32,7 @@ build: $(BIN)/python
 	$(BIN)/pip install --quiet --no-build-isolation -e ".[test]"
 
 bench: $(VENV)/.installed-test
+	cd bench/js && npm ci --silent
 	$(BIN)/python bench/delaunay.py
 
 clean:

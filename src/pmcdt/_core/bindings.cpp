@@ -72,7 +72,7 @@ NB_MODULE(_core, m) {
             {
                 nb::gil_scoped_release release;
                 const Mesh mesh = delaunay_mesh(P);
-                edges = sorted_edges(mesh.tri.data(), mesh.tri.size() / 3, std::int32_t(P.size()));
+                edges = sorted_edges(mesh, std::int32_t(P.size()));
             }
             return to_array(std::move(edges), 2);
         },

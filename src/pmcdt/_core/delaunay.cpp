@@ -243,33 +243,57 @@ Mesh delaunay_mesh(const std::vector<Pt>& P) {
     return mesh;
 }
 
-std::vector<i32> sorted_edges(const i32* tri, std::size_t n_triangles, i32 n) {
-    // Bucket every edge under its smaller vertex (counting sort), then sort and
-    // deduplicate each bucket: O(M) for the bounded degrees of a triangulation.
+namespace {
+
+// Sorts edges (a, b), a < b, by (a, b): counting sort on a, then each bucket
+// (the few neighbours of one vertex) sorted on b.  Duplicates are dropped.
+std::vector<i32> bucket_sort_edges(const std::vector<i32>& lo, const std::vector<i32>& hi, i32 n) {
+    const std::size_t m = lo.size();
     std::vector<i32> start(std::size_t(n) + 1, 0);
-    const std::size_t m = 3 * n_triangles;
-    for (std::size_t e = 0; e < m; ++e) {
-        const i32 a = tri[e], b = tri[e % 3 == 2 ? e - 2 : e + 1];
-        ++start[std::size_t(std::min(a, b)) + 1];
-    }
+    for (std::size_t e = 0; e < m; ++e) ++start[std::size_t(lo[e]) + 1];
     for (i32 v = 0; v < n; ++v) start[v + 1] += start[v];
     std::vector<i32> to(m), fill(start.begin(), start.end() - 1);
-    for (std::size_t e = 0; e < m; ++e) {
-        const i32 a = tri[e], b = tri[e % 3 == 2 ? e - 2 : e + 1];
-        to[fill[std::min(a, b)]++] = std::max(a, b);
-    }
+    for (std::size_t e = 0; e < m; ++e) to[fill[lo[e]]++] = hi[e];
     std::vector<i32> out;
-    out.reserve(m);  // interior edges appear twice, so about 2/3 of this is used
+    out.reserve(2 * m);
     for (i32 v = 0; v < n; ++v) {
-        auto lo = to.begin() + start[v], hi = to.begin() + start[v + 1];
-        std::sort(lo, hi);
-        for (auto it = lo; it != hi; ++it) {
-            if (it != lo && *it == *(it - 1)) continue;
+        auto b = to.begin() + start[v], end = to.begin() + start[v + 1];
+        std::sort(b, end);
+        for (auto it = b; it != end; ++it) {
+            if (it != b && *it == *(it - 1)) continue;
             out.push_back(v);
             out.push_back(*it);
         }
     }
     return out;
+}
+
+}  // namespace
+
+std::vector<i32> sorted_edges(const i32* tri, std::size_t n_triangles, i32 n) {
+    // Interior edges appear twice among the half-edges; the sort drops the copy.
+    const std::size_t m = 3 * n_triangles;
+    std::vector<i32> lo(m), hi(m);
+    for (std::size_t e = 0; e < m; ++e) {
+        const i32 a = tri[e], b = tri[e % 3 == 2 ? e - 2 : e + 1];
+        lo[e] = std::min(a, b);
+        hi[e] = std::max(a, b);
+    }
+    return bucket_sort_edges(lo, hi, n);
+}
+
+std::vector<i32> sorted_edges(const Mesh& mesh, i32 n) {
+    // One half-edge per edge: the hull ones and, inside, the one with the larger index.
+    std::vector<i32> lo, hi;
+    lo.reserve(mesh.tri.size() / 2 + 64);
+    hi.reserve(mesh.tri.size() / 2 + 64);
+    for (i32 e = 0; e < i32(mesh.tri.size()); ++e) {
+        if (mesh.opp[e] > e) continue;
+        const i32 a = mesh.tri[e], b = mesh.tri[next_he(e)];
+        lo.push_back(std::min(a, b));
+        hi.push_back(std::max(a, b));
+    }
+    return bucket_sort_edges(lo, hi, n);
 }
 
 }  // namespace pmcdt

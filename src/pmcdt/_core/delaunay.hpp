@@ -17,4 +17,7 @@ Mesh delaunay_mesh(const std::vector<Pt>& P);
 // by (from, to).  n is the number of vertices.  Returns them flattened.
 std::vector<i32> sorted_edges(const i32* tri, std::size_t n_triangles, i32 n);
 
+// The same for a mesh with its opposite half-edges, reading each edge once.
+std::vector<i32> sorted_edges(const Mesh& mesh, i32 n);
+
 }  // namespace pmcdt
