@@ -22,6 +22,10 @@ inline int mag_class(std::int64_t v) {
 }
 inline int sign3(std::int64_t v) { return (v > 0) - (v < 0) + 1; }
 
+constexpr int kDxContexts = 16 * 3, kDyContexts = 16 * 3;
+inline int dx_context(std::int64_t pdx) { return mag_class(pdx) * 3 + sign3(pdx); }
+inline int dy_context(std::int64_t dx, std::int64_t pdy) { return mag_class(dx) * 3 + sign3(pdy); }
+
 // Node model.  Consecutive nodes of a boundary run in nearly the same
 // direction with nearly the same step: dx is coded in the context of the
 // previous dx (size class and sign), dy in the context of this node's dx size
@@ -29,7 +33,7 @@ inline int sign3(std::int64_t v) { return (v > 0) - (v < 0) + 1; }
 struct NodeModels {
     UIntModel first_x, first_y;
     BitModel steiner[2];             // context: previous node is a Steiner point
-    SIntModel dx[16 * 3], dy[16 * 3];
+    SIntModel dx[kDxContexts], dy[kDyContexts];
 };
 
 void check_payload_end(const RangeDecoder& rc, const char* what) {
@@ -52,8 +56,8 @@ std::vector<u8> encode_nodes(const std::int64_t* xy, const u8* steiner, std::siz
             encode_uint(rc, m->first_y, std::uint64_t(y));
         } else {
             const std::int64_t dx = x - px, dy = y - py;
-            encode_sint(rc, m->dx[mag_class(pdx) * 3 + sign3(pdx)], dx);
-            encode_sint(rc, m->dy[mag_class(dx) * 3 + sign3(pdy)], dy);
+            encode_sint(rc, m->dx[dx_context(pdx)], dx);
+            encode_sint(rc, m->dy[dy_context(dx, pdy)], dy);
             pdx = dx;
             pdy = dy;
         }
@@ -76,8 +80,8 @@ void decode_nodes(const u8* data, std::size_t size, std::size_t n, std::int64_t*
             x = std::int64_t(decode_uint(rc, m->first_x));
             y = std::int64_t(decode_uint(rc, m->first_y));
         } else {
-            const std::int64_t dx = decode_sint(rc, m->dx[mag_class(pdx) * 3 + sign3(pdx)]);
-            const std::int64_t dy = decode_sint(rc, m->dy[mag_class(dx) * 3 + sign3(pdy)]);
+            const std::int64_t dx = decode_sint(rc, m->dx[dx_context(pdx)]);
+            const std::int64_t dy = decode_sint(rc, m->dy[dy_context(dx, pdy)]);
             x = px + dx;
             y = py + dy;
             pdx = dx;
