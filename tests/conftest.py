@@ -13,7 +13,7 @@ from hypothesis import HealthCheck, settings
 # the exact reference checker is slow by design and timing is not asserted.
 settings.register_profile(
     "ci",
-    max_examples=150,
+    max_examples=200,
     deadline=None,
     derandomize=False,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],

@@ -104,25 +104,34 @@ def grids(draw: st.DrawFn, max_side: int = 16) -> list[Point]:
     return draw(st.permutations(pts))
 
 
+#: Scale factors for the lattice circles; 485,000 * 1105 still fits a radius below 2^29.
+_CIRCLE_SCALES = [1, 1, 2, 3, 1000, (1 << 16) + 1, 485_000]
+
+
 @st.composite
 def circles(draw: st.DrawFn) -> list[Point]:
     """Lattice points of one to three concentric circles with Pythagorean radii.
 
-    Possibly scaled, possibly with the centre, possibly a random subset.
+    Possibly scaled (up to radii near 2^29, where the in-circle determinant
+    needs about 120 bits), possibly with the centre, possibly a random subset,
+    possibly with some points nudged by one unit: nearly cocircular quads with
+    huge coordinates are where a floating-point filter would go wrong.
     """
     radii = draw(st.lists(st.sampled_from(PYTHAGOREAN_RADII), min_size=1, max_size=3,
                           unique=True))
-    scale = draw(st.sampled_from([1, 1, 2, 3]))
-    reach = max(radii) * scale
+    scale = draw(st.sampled_from(_CIRCLE_SCALES))
+    reach = max(radii) * scale + 1
     cx = draw(_origin(2 * reach)) + reach
     cy = draw(_origin(2 * reach)) + reach
     pts = [(cx + scale * dx, cy + scale * dy) for r in radii for dx, dy in lattice_circle(r)]
     if draw(st.booleans()):
         pts.append((cx, cy))
+    rng = draw(st.randoms(use_true_random=False))
     if draw(st.booleans()):
-        rng = draw(st.randoms(use_true_random=False))
         pts = rng.sample(pts, rng.randint(3, len(pts)))
-    return draw(st.permutations(pts))
+    if draw(st.booleans()):
+        pts = [(x + rng.choice((-1, 0, 0, 1)), y + rng.choice((-1, 0, 0, 1))) for x, y in pts]
+    return draw(st.permutations(dedupe(pts)))
 
 
 @st.composite

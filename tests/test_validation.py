@@ -93,6 +93,19 @@ def test_other_integer_dtypes_are_accepted(dtype):
     assert len(pmcdt.delaunay(pts)) == 2 * 5 - 4 - 2
 
 
+def test_array_layouts_give_the_same_triangles():
+    base = np.array(S.grid(9, 7, 3, 2, 100, 200), dtype=np.int64)
+    expected = pmcdt.delaunay(base).tolist()
+    fortran = np.asfortranarray(base)
+    big_endian = base.astype(">i4")
+    strided = np.repeat(base, 2, axis=0)[::2]
+    readonly = base.copy()
+    readonly.setflags(write=False)
+    for layout in (fortran, big_endian, strided, readonly, base.astype(np.int32)):
+        assert pmcdt.delaunay(layout).tolist() == expected
+    assert pmcdt.delaunay(base.T.copy().T).tolist() == expected
+
+
 def test_integral_floats_are_accepted():
     pts = [[0.0, 0.0], [4.0, 0.0], [0.0, 4.0], [4.0, 4.0]]
     assert pmcdt.delaunay(pts).tolist() == pmcdt.delaunay(np.array(pts, dtype=int)).tolist()
