@@ -53,6 +53,15 @@ def test_duplicate_points_name_both_indices(n, data):
         assert names(str(info.value), i, j), str(info.value)
 
 
+@pytest.mark.parametrize("points, pair", [
+    ([[1, 1], [1, 1]], (0, 1)),
+    ([[0, 0], [1, 1], [2, 2], [1, 1]], (1, 3)),
+], ids=["two-points", "collinear"])
+def test_duplicates_are_refused_even_when_the_result_would_be_empty(entry, points, pair):
+    with pytest.raises(ValueError, match=rf"duplicate points: {pair[0]} and {pair[1]}"):
+        entry(points)
+
+
 def test_duplicate_points_at_the_top_of_the_range():
     pts = np.array([[L - 1, L - 1], [0, 0], [5, 9], [L - 1, L - 1]])
     with pytest.raises(ValueError, match=r"duplicate points: 0 and 3"):
