@@ -284,12 +284,6 @@ def test_triangles_on_collinear_points_are_degenerate():
         pmcdt.canonicalize([[0, 0], [1, 1], [5, 5]], [[0, 1, 2]])
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "core bug: canonicalize returns an empty (0, 3) result for an empty triangle list without "
-    "validating it, even when the points span a 2D hull; repro: pmcdt.canonicalize("
-    "[[0, 0], [10, 0], [0, 10]], np.zeros((0, 3), int)) returns [] instead of raising "
-    "'point 0 is not a vertex of any triangle' (canonicalize.cpp: `if (mesh.tri.empty()) "
-    "return mesh;` runs before validate)"))
 def test_empty_triangle_list_for_a_2d_point_set_is_refused():
     with pytest.raises(ValueError, match=r"point 0 is not a vertex"):
         pmcdt.canonicalize([[0, 0], [10, 0], [0, 10]], np.zeros((0, 3), dtype=np.int32))

@@ -106,8 +106,11 @@ def delaunay(points: ArrayLike) -> NDArray[np.int32]:
 
     Examples
     --------
+    Four cocircular points: the diagonal avoids the lexicographically largest
+    point, (4, 4).
+
     >>> delaunay([[0, 0], [4, 0], [0, 4], [4, 4]]).tolist()
-    [[0, 1, 3], [0, 3, 2]]
+    [[2, 0, 1], [1, 3, 2]]
     """
     return _core.delaunay(as_grid_points(points))
 
@@ -123,7 +126,7 @@ def delaunay_edges(points: ArrayLike) -> NDArray[np.int32]:
     Examples
     --------
     >>> delaunay_edges([[0, 0], [4, 0], [0, 4], [4, 4]]).tolist()
-    [[0, 1], [0, 2], [0, 3], [1, 3], [2, 3]]
+    [[0, 1], [0, 2], [1, 2], [1, 3], [2, 3]]
     """
     return _core.delaunay_edges(as_grid_points(points))
 
@@ -169,14 +172,16 @@ def canonicalize(points: ArrayLike, triangles: ArrayLike) -> NDArray[np.int32]:
 
     Examples
     --------
+    The other diagonal of the square flips to the canonical one:
+
     >>> pts = [[0, 0], [4, 0], [0, 4], [4, 4]]
-    >>> canonicalize(pts, [[0, 1, 2], [1, 3, 2]]).tolist()
-    [[2, 0, 3], [3, 0, 1]]
+    >>> canonicalize(pts, [[0, 1, 3], [0, 3, 2]]).tolist()
+    [[0, 1, 2], [1, 3, 2]]
     """
     p = as_grid_points(points)
     t = np.asarray(triangles)
     if t.size == 0:
-        t = t.reshape(0, 3)
+        t = np.empty((0, 3), dtype=np.int32)
     if t.ndim != 2 or t.shape[1] != 3 or not np.issubdtype(t.dtype, np.integer):
         raise ValueError(f"triangles: expected an (M, 3) integer array, got shape {t.shape} "
                          f"and dtype {t.dtype}")

@@ -135,7 +135,13 @@ void validate(const std::vector<Pt>& P, Mesh& mesh) {
 Mesh canonicalize(const std::vector<Pt>& P, std::vector<i32> triangles) {
     Mesh mesh;
     mesh.tri = std::move(triangles);
-    if (mesh.tri.empty()) return mesh;
+    // No triangles is the triangulation only of fewer than three or collinear points.
+    if (mesh.tri.empty()) {
+        for (std::size_t i = 2; i < P.size(); ++i)
+            if (orient(P[0], P[1], P[i]) != 0)
+                invalid("point 0 is not a vertex of any triangle (no triangles given)");
+        return mesh;
+    }
     validate(P, mesh);
 
     std::vector<i32> stack;
