@@ -5,6 +5,8 @@ maps; ``pmcdt.geometry`` is the validated numpy API over it.
 """
 
 from .geometry import GRID_LIMIT, canonicalize, delaunay, delaunay_edges, triangle_edges
+from .planarmap import PlanarMap, read
 
-__all__ = ["GRID_LIMIT", "canonicalize", "delaunay", "delaunay_edges", "triangle_edges"]
+__all__ = ["GRID_LIMIT", "PlanarMap", "canonicalize", "delaunay", "delaunay_edges", "read",
+           "triangle_edges"]
 __version__ = "0.1.0"

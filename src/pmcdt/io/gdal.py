@@ -1,0 +1,96 @@
+"""GDAL sources (GeoPackage, Shapefile, GeoJSON, FlatGeobuf, ...) through pyogrio."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import shapely
+
+from .layer import Layer
+
+
+def crs_string(crs) -> str | None:
+    """``"EPSG:<code>"`` when pyproj identifies an EPSG code, else WKT, else None.
+
+    Examples
+    --------
+    >>> crs_string("EPSG:4326")
+    'EPSG:4326'
+    >>> crs_string(None) is None
+    True
+    """
+    if crs is None or crs == "":
+        return None
+    import pyproj
+
+    c = pyproj.CRS.from_user_input(crs)
+    epsg = c.to_epsg()
+    return f"EPSG:{epsg}" if epsg is not None else c.to_wkt()
+
+
+def _lonlat_plausible(geoms: np.ndarray) -> bool:
+    valid = [g for g in geoms if g is not None and not g.is_empty]
+    if not valid:
+        return True
+    xmin, ymin, xmax, ymax = shapely.total_bounds(np.asarray(valid, dtype=object))
+    return -360.0 <= xmin and xmax <= 360.0 and -90.0 <= ymin and ymax <= 90.0
+
+
+def read_gdal(path: Path, layer: str | None = None) -> Layer:
+    """Read one vector layer through pyogrio.
+
+    Raises
+    ------
+    ValueError
+        If the file cannot be opened, the layer does not exist (the message
+        lists the layers), or the file has several layers and none was chosen.
+    """
+    import pyogrio
+    import pyogrio.raw
+    from pyogrio.errors import DataLayerError, DataSourceError
+
+    try:
+        layers = pyogrio.list_layers(path)
+    except DataSourceError as e:
+        raise ValueError(f"{path}: cannot be read as a vector dataset ({e})") from None
+    names = [str(n) for n in layers[:, 0]]
+    if layer is None and len(names) > 1:
+        raise ValueError(f"{path} has {len(names)} layers {names}: choose one with layer=...")
+    if layer is not None and layer not in names:
+        raise ValueError(f"{path} has no layer {layer!r} (layers: {names})")
+    try:
+        meta, fids, wkb, field_data = pyogrio.raw.read(path, layer=layer, return_fids=True)
+        info = pyogrio.read_info(path, layer=layer)
+    except (DataLayerError, DataSourceError) as e:
+        raise ValueError(f"{path}: {e}") from None
+    geoms = np.empty(len(wkb), dtype=object)
+    geoms[:] = list(shapely.from_wkb(wkb)) if len(wkb) else []
+    columns: dict[str, np.ndarray] = {}
+    fid_column = info.get("fid_column") or ""
+    if fid_column and fid_column not in meta["fields"]:
+        # GeoPackage and similar keep their primary key outside the fields.
+        columns[fid_column] = np.asarray(fids, dtype=np.int64)
+    for name, values in zip(meta["fields"], field_data, strict=False):
+        columns[str(name)] = np.asarray(values)
+    crs = crs_string(meta.get("crs"))
+    notes = []
+    if crs == "EPSG:4326" and path.suffix.lower() in (".geojson", ".json") \
+            and not _lonlat_plausible(geoms):
+        # GDAL reports every GeoJSON as WGS 84 (RFC 7946); coordinates beyond
+        # lon/lat range show that this file is on some other, unnamed plane.
+        notes.append("GeoJSON coordinates are outside lon/lat range: CRS EPSG:4326 dropped")
+        crs = None
+    return Layer(geometries=geoms, columns=columns, crs=crs, source=str(path),
+                 layer=layer if layer is not None else (names[0] if names else None),
+                 notes=notes)
+
+
+def from_geodataframe(frame) -> Layer:
+    """A layer from a GeoDataFrame (its active geometry column, every other column)."""
+    gcol = frame.geometry.name
+    geoms = np.empty(len(frame), dtype=object)
+    geoms[:] = list(np.asarray(frame.geometry.array, dtype=object))
+    columns = {str(c): frame[c].to_numpy() for c in frame.columns if c != gcol}
+    return Layer(geometries=geoms, columns=columns, crs=crs_string(frame.crs),
+                 source="GeoDataFrame", layer=None)

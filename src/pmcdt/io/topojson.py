@@ -1,0 +1,202 @@
+"""TopoJSON objects as polygon layers, keeping the topology's integer grid.
+
+A quantized topology (one with a ``transform``) stores delta-encoded integer
+arc coordinates: those integers *are* grid coordinates, so the geometries are
+built in them and the grid (``translate``, ``scale``) is handed on with the
+layer.  A topology without ``transform`` (e.g. NYC's nybb) has absolute float
+coordinates and is read like any other source.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import shapely
+
+from .layer import Layer, TopoGrid
+
+_TOPOLOGY_RE = re.compile(rb'"type"\s*:\s*"Topology"')
+_PEEK = 1 << 16
+
+
+def is_topojson(path: Path) -> bool:
+    """Whether a file is a TopoJSON topology, judged by its content.
+
+    The ``"type": "Topology"`` member is looked for in the first 64 KiB (every
+    writer we know puts it first); ``.topojson`` files are parsed regardless.
+    """
+    try:
+        with open(path, "rb") as f:
+            head = f.read(_PEEK)
+    except (IsADirectoryError, PermissionError):
+        return False
+    if not head.lstrip().startswith(b"{"):
+        return False
+    return bool(_TOPOLOGY_RE.search(head)) or path.suffix.lower() == ".topojson"
+
+
+def _crs_member(topo: dict) -> str | None:
+    """A ``crs`` member some writers add (not in the TopoJSON spec)."""
+    crs = topo.get("crs")
+    if isinstance(crs, str):
+        return crs
+    if isinstance(crs, dict):
+        name = crs.get("properties", {}).get("name")
+        if isinstance(name, str):
+            return name
+    return None
+
+
+def _column(values: list) -> np.ndarray:
+    """A typed column when the values allow it, else an object array."""
+    present = [v for v in values if v is not None]
+    if len(present) == len(values) and present:
+        if all(isinstance(v, bool) for v in present):
+            return np.array(values, dtype=bool)
+        if all(isinstance(v, int) and not isinstance(v, bool) for v in present):
+            if all(-(1 << 63) <= v < (1 << 63) for v in present):
+                return np.array(values, dtype=np.int64)
+        if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in present):
+            return np.array(values, dtype=np.float64)
+    out = np.empty(len(values), dtype=object)
+    out[:] = values
+    return out
+
+
+class _Arcs:
+    def __init__(self, topo: dict, quantized: bool):
+        self.quantized = quantized
+        self.arcs = []
+        for k, a in enumerate(topo.get("arcs", [])):
+            arr = np.asarray(a, dtype=np.int64 if quantized else np.float64)
+            if arr.ndim != 2 or arr.shape[0] < 1 or arr.shape[1] < 2:
+                raise ValueError(f"TopoJSON arc {k} is malformed")
+            arr = arr[:, :2]
+            self.arcs.append(np.cumsum(arr, axis=0) if quantized else arr)
+
+    def ring(self, indices: list[int]) -> np.ndarray:
+        parts = []
+        for i in indices:
+            if i >= len(self.arcs) or ~i >= len(self.arcs):
+                raise ValueError(f"TopoJSON arc index {i} out of range")
+            a = self.arcs[i] if i >= 0 else self.arcs[~i][::-1]
+            parts.append(a if not parts else a[1:])
+        coords = np.concatenate(parts) if parts else np.empty((0, 2))
+        if len(coords) and not np.array_equal(coords[0], coords[-1]):
+            coords = np.vstack([coords, coords[:1]])
+        # A ring of fewer than four positions cannot be a LinearRing; pad it
+        # with its first point so it survives as a zero-area ring that the
+        # quantization stage reports as collapsed instead of losing it here.
+        while 0 < len(coords) < 4:
+            coords = np.vstack([coords, coords[:1]])
+        return coords.astype(np.float64)
+
+    def polygon(self, rings: list[list[int]]) -> shapely.Polygon:
+        built = [self.ring(r) for r in rings]
+        built = [r for r in built if len(r)]
+        if not built:
+            return shapely.Polygon()
+        return shapely.Polygon(built[0], built[1:])
+
+
+def _geometry(g: dict, arcs: _Arcs):
+    kind = g.get("type")
+    if kind is None:
+        return None
+    if kind == "Polygon":
+        return arcs.polygon(g.get("arcs", []))
+    if kind == "MultiPolygon":
+        return shapely.MultiPolygon([arcs.polygon(p) for p in g.get("arcs", []) if p])
+    if kind in ("Point", "MultiPoint"):
+        # Only built so that the pipeline can name the non-polygon feature.
+        c = np.atleast_2d(np.asarray(g.get("coordinates", []), dtype=np.float64))
+        return shapely.multipoints(c[:, :2]) if c.size else shapely.MultiPoint()
+    if kind in ("LineString", "MultiLineString"):
+        lines = g.get("arcs", [])
+        lines = [lines] if kind == "LineString" else lines
+        return shapely.MultiLineString([_line(arcs, a) for a in lines if a])
+    if kind == "GeometryCollection":
+        return shapely.GeometryCollection(
+            [x for x in (_geometry(c, arcs) for c in g.get("geometries", []))
+             if x is not None]
+        )
+    raise ValueError(f"TopoJSON geometry type {kind!r} is not supported")
+
+
+def _line(arcs: _Arcs, indices: list[int]) -> np.ndarray:
+    parts = []
+    for i in indices:
+        a = arcs.arcs[i] if i >= 0 else arcs.arcs[~i][::-1]
+        parts.append(a if not parts else a[1:])
+    return np.concatenate(parts).astype(np.float64)
+
+
+def read_topojson(path: Path, layer: str | None = None) -> Layer:
+    """Read one object of a TopoJSON topology as a layer.
+
+    Parameters
+    ----------
+    path : Path
+        The file.
+    layer : str or None
+        The object name; required when the topology has more than one object.
+
+    Raises
+    ------
+    ValueError
+        On an unknown object (the message lists the objects), several objects
+        and no choice, or malformed TopoJSON.
+    """
+    with open(path, encoding="utf-8") as f:
+        try:
+            topo = json.load(f)
+        except json.JSONDecodeError as e:
+            raise ValueError(f"{path}: not valid JSON ({e})") from None
+    if topo.get("type") != "Topology":
+        raise ValueError(f"{path}: not a TopoJSON topology")
+    objects = topo.get("objects") or {}
+    names = list(objects)
+    if layer is None:
+        if len(names) != 1:
+            raise ValueError(
+                f"{path} has {len(names)} TopoJSON objects {names}: choose one with layer=..."
+            )
+        layer = names[0]
+    if layer not in objects:
+        raise ValueError(f"{path} has no TopoJSON object {layer!r} (objects: {names})")
+    obj = objects[layer]
+    members = obj.get("geometries", []) if obj.get("type") == "GeometryCollection" else [obj]
+
+    transform = topo.get("transform")
+    arcs = _Arcs(topo, quantized=transform is not None)
+    geoms = np.empty(len(members), dtype=object)
+    for i, g in enumerate(members):
+        geoms[i] = _geometry(g, arcs)
+
+    keys: dict[str, None] = {}
+    for g in members:
+        for k in (g.get("properties") or {}):
+            keys[k] = None
+    columns: dict[str, np.ndarray] = {}
+    has_ids = any("id" in g for g in members)
+    id_values = [g.get("id") for g in members]
+    if has_ids:
+        columns["id" if "id" not in keys else "topojson_id"] = _column(id_values)
+    for k in keys:
+        columns[k] = _column([(g.get("properties") or {}).get(k) for g in members])
+    topo_ids = None
+    if has_ids:
+        topo_ids = np.empty(len(members), dtype=object)
+        topo_ids[:] = id_values
+
+    grid = None
+    if transform is not None:
+        s, t = transform.get("scale"), transform.get("translate")
+        if not (isinstance(s, list) and isinstance(t, list) and len(s) == 2 and len(t) == 2):
+            raise ValueError(f"{path}: malformed TopoJSON transform {transform!r}")
+        grid = TopoGrid(translate=(float(t[0]), float(t[1])), scale=(float(s[0]), float(s[1])))
+    return Layer(geometries=geoms, columns=columns, crs=_crs_member(topo), source=str(path),
+                 layer=layer, topo_grid=grid, topo_ids=topo_ids)

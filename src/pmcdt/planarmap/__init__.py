@@ -1,0 +1,415 @@
+"""Planar maps from polygon layers: the pipeline of :func:`read`.
+
+1. ``io.read_layer``   — read a path (GDAL / TopoJSON) or a GeoDataFrame;
+2. ``select_ids``      — the feature ids (unique, or an error naming duplicates);
+3. ``_polygonal``      — only polygons go on (else an error or a warning naming the feature);
+4. ``quantize``        — choose the grid (TopoJSON's own, lossless step, precision, bits),
+   round each polygon onto it, made valid; features that collapse are errors;
+5. ``snap``            — optionally merge near-coincident borders (tolerance in cells);
+6. ``noding``          — node every ring on the grid (GEOS snap rounding);
+7. ``polygonize``      — faces of the arrangement, and the face on each side of a segment;
+8. ``assign``          — features covering each face; overlaps settled by the rule;
+9. dissolve            — keep the segments with different features on their sides,
+   polygonize again into the final faces; gaps stay faces of feature -1;
+10. ``report``         — gaps, overlaps, slivers (and a snap suggestion), collapses, drops.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+import warnings
+from dataclasses import replace
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+
+from ..io import Layer, read_layer, select_ids
+from .assign import RULES, coverage, resolve
+from .model import GRID_LIMIT, Features, Grid, PlanarMap
+from .noding import node_polygons
+from .polygonize import polygonize_segments
+from .quantize import choose_grid, collapsed_rings, count_rings, round_polygons, to_grid
+from .report import Collapsed, Dropped, Gap, Overlap, Report
+from .snap import snap_polygons
+
+__all__ = ["GRID_LIMIT", "RULES", "Features", "Grid", "PlanarMap", "Report", "build",
+           "build_from_polygons", "read"]
+
+#: Isoperimetric ratio ``4 pi A / P^2`` under which a gap or overlap counts as a sliver.
+SLIVER_RATIO = 0.25
+#: Slivers from which the report suggests a snapping tolerance.
+MANY_SLIVERS = 10
+
+
+class _Stages:
+    """A progress bar over the pipeline's stages (tqdm), or nothing."""
+
+    def __init__(self, enabled: bool, total: int, report: Report):
+        self.report = report
+        self.bar = None
+        self.t = time.perf_counter()
+        if enabled:
+            from tqdm.auto import tqdm
+
+            self.bar = tqdm(total=total, desc="pmcdt.read", unit="stage", leave=False)
+
+    def done(self, name: str) -> None:
+        now = time.perf_counter()
+        self.report.timings[name] = self.report.timings.get(name, 0.0) + now - self.t
+        self.t = now
+        if self.bar is not None:
+            self.bar.set_postfix_str(name)
+            self.bar.update()
+
+    def wrap(self, it, desc: str):
+        if self.bar is None:
+            return it
+        from tqdm.auto import tqdm
+
+        return tqdm(it, desc=desc, leave=False)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _polygonal(g) -> tuple[object | None, str | None]:
+    """The polygonal geometry to use, or the reason it cannot be used."""
+    if g is None:
+        return None, "has no geometry"
+    if g.is_empty:
+        return None, "has an empty geometry"
+    kind = g.geom_type
+    if kind in ("Polygon", "MultiPolygon"):
+        return g, None
+    if kind == "GeometryCollection":
+        parts = shapely.get_parts(g)
+        kinds = {p.geom_type for p in parts if not p.is_empty}
+        if kinds and kinds <= {"Polygon", "MultiPolygon"}:
+            return shapely.union_all(parts), None
+        return None, f"is a GeometryCollection with non-polygon parts ({sorted(kinds)})"
+    return None, f"is a {kind}, not a polygon"
+
+
+class _Problems:
+    def __init__(self, on_error: str, report: Report, source: str):
+        self.on_error, self.report, self.source = on_error, report, source
+
+    def __call__(self, fid, reason: str) -> None:
+        msg = f"{self.source}: feature {fid!r} {reason}"
+        if self.on_error == "raise":
+            raise ValueError(msg)
+        warnings.warn(msg + " (dropped)", stacklevel=4)
+        self.report.dropped.append(Dropped(feature=fid, reason=reason))
+
+
+def _shape_stats(faces: NDArray[np.object_]) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
+    a, p = shapely.area(faces), shapely.length(faces)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(p > 0, 4 * math.pi * a / (p * p), 1.0)
+        width = np.where(p > 0, 3 * a / p, 0.0)
+    return ratio < SLIVER_RATIO, width
+
+
+def _arrange(q: NDArray[np.object_], rule: str, feature_area: NDArray[np.float64]):
+    """Node, polygonize, cover, resolve: the fine arrangement of the polygons."""
+    points, segments = node_polygons(q)
+    faces, side = polygonize_segments(points, segments)
+    fi, gi = coverage(faces, q)
+    face_feat = resolve(len(faces), fi, gi, rule, feature_area)
+    return points, segments, faces, side, fi, gi, face_feat
+
+
+def _gap_overlap_stats(q, rule, feature_area) -> tuple[int, float, float]:
+    """Slivers, gap area and overlap area (grid cells) of an arrangement."""
+    _p, _s, faces, _side, fi, _gi, face_feat = _arrange(q, rule, feature_area)
+    n_cov = np.bincount(fi, minlength=len(faces))
+    sliver, _w = _shape_stats(faces)
+    area = shapely.area(faces)
+    odd = (n_cov != 1)
+    return int(np.count_nonzero(sliver & odd)), float(area[n_cov == 0].sum()), \
+        float(area[n_cov > 1].sum())
+
+
+def build(lay: Layer, id_field: str | None = None, precision: float | None = None,
+          bits: int | None = None, snap: float | None = None, overlap_rule: str = "first",
+          on_error: str = "raise", progress: bool | None = None,
+          crs: str | None = None) -> PlanarMap:
+    """Build a planar map from a layer (see :func:`read` for the parameters)."""
+    if on_error not in ("raise", "warn"):
+        raise ValueError(f"on_error must be 'raise' or 'warn', got {on_error!r}")
+    if overlap_rule not in RULES:
+        raise ValueError(f"unknown overlap_rule {overlap_rule!r}; choose one of {sorted(RULES)}")
+    snap = 0.0 if snap is None else float(snap)
+    if not (snap >= 0 and math.isfinite(snap)):
+        raise ValueError(f"snap must be a non-negative number of grid cells, got {snap!r}")
+    report = Report(source=lay.source, layer=lay.layer, n_input=len(lay),
+                    overlap_rule=overlap_rule)
+    if progress is None:
+        progress = sys.stderr.isatty()
+    stages = _Stages(bool(progress), 7, report)
+    problem = _Problems(on_error, report, lay.source)
+    try:
+        return _build(lay, id_field, precision, bits, snap, overlap_rule, problem, stages, crs)
+    finally:
+        stages.close()
+
+
+def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs) -> PlanarMap:
+    report = problem.report
+    if len(lay) == 0:
+        raise ValueError(f"{lay.source}: empty layer" + (f" {lay.layer!r}" if lay.layer else ""))
+    ids, id_source = select_ids(lay, id_field)
+    report.id_source = id_source
+    report.notes += lay.notes
+
+    rows, polys = [], []
+    for row, g in enumerate(lay.geometries):
+        poly, reason = _polygonal(g)
+        if reason:
+            problem(ids[row], reason)
+            continue
+        rows.append(row)
+        polys.append(poly)
+    if not rows:
+        raise ValueError(f"{lay.source}: no polygon features to build a map from")
+    rows = np.asarray(rows, dtype=np.int64)
+    geoms = np.empty(len(polys), dtype=object)
+    geoms[:] = polys
+
+    # --- grid and quantization
+    topo = lay.topo_grid
+    if topo is not None and (precision is not None or bits is not None):
+        # Re-quantizing a topology: back to CRS coordinates first.
+        t, s = np.asarray(topo.translate), np.asarray(topo.scale)
+        geoms = shapely.transform(geoms, lambda c: c * s + t)
+        topo = None
+    xy = shapely.get_coordinates(geoms)
+    report.input_vertices = len(xy)
+    grid = choose_grid(xy, topo, precision, bits)
+    grid = replace(grid, crs=crs if crs is not None else lay.crs)
+    report.grid = str(grid)
+    g_grid = to_grid(geoms, grid, topo is not None)
+    if topo is not None:
+        shift = np.rint((np.asarray(grid.origin) - np.asarray(topo.translate))
+                        / np.asarray(topo.scale))
+        if shift.any():
+            g_grid = shapely.transform(g_grid, lambda c: c - shift)
+            report.notes.append(f"TopoJSON indices shifted by {shift.tolist()} cells into range")
+    q = round_polygons(g_grid)
+    stages.done("quantize")
+
+    def collapse_check(q, before, what):
+        keep = np.ones(len(q), dtype=bool)
+        gone = shapely.is_empty(q) | (shapely.area(q) <= 0)
+        for k in np.flatnonzero(gone):
+            problem(ids[rows[k]], f"collapses on the grid {what}(cell {grid.scale[0]:.6g})")
+            keep[k] = False
+        lost = (count_rings(q) < count_rings(before)) & keep
+        for k in np.flatnonzero(lost):
+            n, area = collapsed_rings(before[k])
+            if n:
+                report.collapsed.append(Collapsed(feature=ids[rows[k]], rings=n,
+                                                  area=area * grid.cell_area))
+        return keep
+
+    keep = collapse_check(q, g_grid, "")
+    rows, q, g_grid = rows[keep], q[keep], g_grid[keep]
+    if not len(rows):
+        raise ValueError(f"{lay.source}: every feature collapsed on the grid")
+    feature_area = shapely.area(q)
+
+    # --- snapping
+    if snap > 0:
+        n_sl, gap_a, ov_a = _gap_overlap_stats(q, rule, feature_area)
+        snapped, stats = snap_polygons(q, snap, progress=lambda it: stages.wrap(it, "snapping"))
+        q2 = round_polygons(snapped)
+        keep = collapse_check(q2, q, "once snapped ")
+        rows, q = rows[keep], q2[keep]
+        feature_area = shapely.area(q)
+        stats.slivers_before = n_sl
+        stats.gap_area_before = gap_a * grid.cell_area
+        stats.overlap_area_before = ov_a * grid.cell_area
+        report.snapping = stats
+    stages.done("snap")
+
+    # --- noding, faces, coverage
+    points, segments, faces, side, fi, gi, fine_feat = _arrange(q, rule, feature_area)
+    report.noded_vertices, report.noded_segments = len(points), len(segments)
+    stages.done("node, polygonize, assign")
+    fid = ids[rows]
+
+    n_cov = np.bincount(fi, minlength=len(faces))
+    fine_area = shapely.area(faces)
+    sliver, width = _shape_stats(faces)
+    multi = np.flatnonzero(n_cov > 1)
+    if len(multi):
+        starts = np.searchsorted(fi, multi)
+        for f, st in zip(multi, starts, strict=False):
+            cov = tuple(fid[gi[st:st + n_cov[f]]])
+            report.overlaps.append(Overlap(area=float(fine_area[f]) * grid.cell_area,
+                                           features=cov, winner=fid[fine_feat[f]],
+                                           sliver=bool(sliver[f]), width=float(width[f])))
+        if rule == "error":
+            pairs = sorted(report.overlap_pairs().items(), key=lambda kv: -kv[1])
+            listed = "; ".join(f"{list(k)}: {a:.6g}" for k, a in pairs[:5])
+            raise ValueError(f"{lay.source}: {len(report.overlaps)} overlaps"
+                             f" (area {report.overlap_area:.6g}) and overlap_rule='error':"
+                             f" {listed}")
+
+    # --- dissolve edges inside one feature; final faces
+    sf = np.where(side >= 0, fine_feat[np.maximum(side, 0)], -1)
+    is_map = sf[:, 0] != sf[:, 1]
+    report.segments_dissolved = int(np.count_nonzero(~is_map))
+    # Points are a sorted subset, so the kept segments stay a < b and sorted.
+    kept = segments[is_map]
+    used = np.zeros(len(points), dtype=bool)
+    used[kept.ravel()] = True
+    remap_pts = np.cumsum(used) - 1
+    points2, segments2 = points[used], remap_pts[kept]
+    seg_faces = sf[is_map].astype(np.int32)
+    faces2, side2 = polygonize_segments(points2, segments2)
+    stages.done("dissolve")
+
+    face_feature = np.full(len(faces2), -2, dtype=np.int32)
+    for col in (0, 1):
+        has = side2[:, col] >= 0
+        face_feature[side2[has, col]] = seg_faces[has, col]
+    if (face_feature == -2).any():
+        raise RuntimeError("a face has no labelled boundary segment (internal error)")
+
+    # --- features that got no face (covered by others under the rule)
+    present = np.zeros(len(rows), dtype=bool)
+    present[face_feature[face_feature >= 0]] = True
+    if not present.all():
+        for k in np.flatnonzero(~present):
+            problem(fid[k], f"is entirely covered by other features and gets no area under"
+                            f" overlap_rule={rule!r}")
+        remap = np.cumsum(present) - 1
+        remap = np.r_[remap, -1]  # index -1 stays -1
+        seg_faces = remap[seg_faces].astype(np.int32)
+        face_feature = remap[face_feature].astype(np.int32)
+        rows, q, fid = rows[present], q[present], fid[present]
+
+    # --- gaps
+    area2 = shapely.area(faces2)
+    sl2, w2 = _shape_stats(faces2)
+    for f in np.flatnonzero(face_feature == -1):
+        nb = set()
+        for col, other in ((0, 1), (1, 0)):
+            m = side2[:, col] == f
+            nb.update(int(x) for x in seg_faces[m, other] if x >= 0)
+        report.gaps.append(Gap(face=int(f), area=float(area2[f]) * grid.cell_area,
+                               neighbours=tuple(fid[sorted(nb)]), sliver=bool(sl2[f]),
+                               width=float(w2[f])))
+    if report.snapping is not None:
+        report.snapping.slivers_after = report.slivers
+    elif report.slivers >= MANY_SLIVERS:
+        widths = [g.width for g in report.gaps if g.sliver] + \
+            [o.width for o in report.overlaps if o.sliver]
+        report.suggested_snap = float(math.ceil(np.percentile(widths, 90)))
+
+    columns = {k: v[rows] for k, v in lay.columns.items()}
+    features = Features(ids=fid, columns=columns, id_field=id_field, id_source=report.id_source,
+                        rows=rows, input_polygons=q, source=lay.source, layer=lay.layer)
+    pm = PlanarMap(grid=grid, points=points2, segments=segments2, segment_faces=seg_faces,
+                   segment_face_ids=side2, face_feature=face_feature,
+                   face_area=area2.astype(np.float64), features=features, report=report)
+    stages.done("report")
+    return pm
+
+
+def read(source, layer: str | None = None, id_field: str | None = None,
+         precision: float | None = None, bits: int | None = None, snap: float | None = None,
+         overlap_rule: str = "first", on_error: str = "raise",
+         progress: bool | None = None, crs: str | None = None) -> PlanarMap:
+    """Read a polygon layer and build its planar map on the integer grid.
+
+    Parameters
+    ----------
+    source : str, os.PathLike or GeoDataFrame
+        GeoPackage, Shapefile, GeoJSON, FlatGeobuf (anything GDAL reads), a
+        TopoJSON topology (recognised by content), or a GeoDataFrame.
+    layer : str, optional
+        GDAL layer or TopoJSON object; required when the source has several.
+    id_field : str, optional
+        Column with the feature ids.  Default: the TopoJSON ``id`` members,
+        else a column ``id``, ``ID`` or ``fid`` with distinct values, else the
+        row index.  Ids must be unique: duplicates raise ValueError naming them.
+    precision : float, optional
+        Grid cell size in CRS units.
+    bits : int, optional
+        Instead of ``precision``: the data extent spans fewer than ``2**bits``
+        cells (finest power-of-two cell size that does; at most 30).
+        Default for both: TopoJSON keeps its own grid; other sources get the
+        coarsest step on which every coordinate lies (integers, decimals,
+        binary fractions) when the data then fits, else ``bits=29``.
+        ``map.grid`` says which grid was chosen and whether it is lossless.
+    snap : float, optional
+        Snapping tolerance in grid cells (default 0: exact).  Merges borders
+        digitized twice by neighbours before noding; ``map.report.snapping``
+        says what moved.  The report suggests a value when it finds many slivers.
+    overlap_rule : {"first", "last", "largest", "smallest", "error"}
+        Who gets a region that several features cover (see ``RULES``).
+        Regions no feature covers (gaps) stay faces of feature -1.
+    on_error : {"raise", "warn"}
+        A feature with no, an empty or a non-polygon geometry, one that
+        collapses on the grid or gets no area under the overlap rule: raise
+        ValueError naming it (default), or warn, drop it and list it in
+        ``map.report.dropped``.
+    progress : bool, optional
+        Show progress bars (tqdm); default: when stderr is a terminal.
+    crs : str, optional
+        Override or supply the CRS (e.g. ``"EPSG:4326"`` for us-atlas TopoJSON,
+        which does not state it).
+
+    Returns
+    -------
+    PlanarMap
+
+    Raises
+    ------
+    ValueError
+        Missing file, unknown layer, empty layer, duplicate ids, bad options,
+        and (with ``on_error="raise"``) every feature problem above.
+
+    Examples
+    --------
+    >>> import pmcdt
+    >>> from importlib import resources
+    >>> path = resources.files("pmcdt") / "data" / "nl-gemeenten.topo.json"
+    >>> m = pmcdt.read(path, layer="gm_features")
+    >>> m.grid.method, m.grid.lossless, m.n_features
+    ('topojson', True, 352)
+    >>> m.check()
+    """
+    t = time.perf_counter()
+    lay = read_layer(source, layer)
+    dt = time.perf_counter() - t
+    pm = build(lay, id_field=id_field, precision=precision, bits=bits, snap=snap,
+               overlap_rule=overlap_rule, on_error=on_error, progress=progress, crs=crs)
+    pm.report.timings = {"read": dt, **pm.report.timings}
+    return pm
+
+
+def build_from_polygons(polygons, ids=None, **kwargs) -> PlanarMap:
+    """Build a planar map from shapely polygons (CRS-less), e.g. for tests.
+
+    Parameters
+    ----------
+    polygons : sequence of shapely geometries
+    ids : sequence, optional
+        Feature ids (default: the index).
+    **kwargs
+        As for :func:`read`.
+    """
+    geoms = np.empty(len(polygons), dtype=object)
+    geoms[:] = list(polygons)
+    cols = {} if ids is None else {"id": np.asarray(list(ids), dtype=object)}
+    lay = Layer(geometries=geoms, columns=cols, crs=None, source="polygons")
+    if ids is not None:
+        kwargs.setdefault("id_field", "id")
+    return build(lay, **kwargs)

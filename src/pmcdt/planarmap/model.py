@@ -1,0 +1,252 @@
+"""The planar map: grid, vertices, noded segments, faces, features; exact validation."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+from numpy.typing import ArrayLike, NDArray
+
+from .report import Report
+
+#: Exclusive upper bound of a grid index (DESIGN.md section 4: 30 bits per axis).
+GRID_LIMIT = 1 << 30
+
+
+@dataclass(frozen=True)
+class Grid:
+    """The integer grid of DESIGN.md section 4: ``x = origin_x + i * scale_x``.
+
+    Attributes
+    ----------
+    origin : tuple of float
+        CRS coordinates of grid index ``(0, 0)``.
+    scale : tuple of float
+        Cell size along x and y, in CRS units (TopoJSON grids may differ per axis).
+    crs : str or None
+        ``"EPSG:<code>"``, a WKT string, or None when the source does not say.
+    lossless : bool
+        True when every input coordinate lies on a grid point (up to 1e-6 of a
+        cell plus floating-point rounding), so nothing moved in quantization.
+    method : str
+        How the grid was chosen: ``"topojson"`` (the topology's own transform),
+        ``"integer"``, ``"decimal"``, ``"binary"`` (a lossless common step found
+        in the input), ``"precision"``, ``"bits"``, or ``"finest"`` (the
+        default for inputs on no usable common step).
+    max_error : float
+        Largest distance an input coordinate moved, per axis, in CRS units.
+    """
+
+    origin: tuple[float, float]
+    scale: tuple[float, float]
+    crs: str | None = None
+    lossless: bool = True
+    method: str = "integer"
+    max_error: float = 0.0
+
+    def to_crs_coords(self, ij: ArrayLike) -> NDArray[np.float64]:
+        """Grid indices to CRS coordinates, ``origin + i * scale``.
+
+        Examples
+        --------
+        >>> Grid((10.0, 20.0), (0.5, 0.25)).to_crs_coords([[2, 4]])
+        array([[11., 21.]])
+        """
+        a = np.asarray(ij, dtype=np.float64)
+        return np.asarray(self.origin) + a * np.asarray(self.scale)
+
+    def from_crs_coords(self, xy: ArrayLike) -> NDArray[np.int64]:
+        """CRS coordinates to the nearest grid indices (half-way cases to even).
+
+        Examples
+        --------
+        >>> Grid((10.0, 20.0), (0.5, 0.25)).from_crs_coords([[11.1, 21.0]])
+        array([[2, 4]])
+        """
+        a = np.asarray(xy, dtype=np.float64)
+        return np.rint((a - np.asarray(self.origin)) / np.asarray(self.scale)).astype(np.int64)
+
+    @property
+    def cell_area(self) -> float:
+        """Area of one grid cell in CRS units squared."""
+        return float(self.scale[0] * self.scale[1])
+
+    def __str__(self) -> str:
+        state = "lossless" if self.lossless else f"max error {self.max_error:.3g}"
+        return (f"grid {self.method}: origin ({self.origin[0]:.17g}, {self.origin[1]:.17g}),"
+                f" cell ({self.scale[0]:.17g}, {self.scale[1]:.17g}), {state},"
+                f" crs {self.crs or 'unknown'}")
+
+
+@dataclass
+class Features:
+    """The features of the map: ids, attributes and their quantized input polygons.
+
+    Attributes
+    ----------
+    ids : ndarray of object
+        One id per feature, unique (ints or strings).  Feature index ``k`` of
+        every other array refers to ``ids[k]``.
+    columns : dict of str to ndarray
+        Every attribute column of the source, restricted to the kept features,
+        in source order (dtype as read).
+    id_field : str or None
+        The column the ids come from, or None (TopoJSON ``id`` or row index).
+    id_source : str
+        How the ids were chosen (e.g. ``"column 'id'"``, ``"row index"``).
+    rows : ndarray of int64
+        The input row of each feature (dropped rows are absent).
+    input_polygons : ndarray of shapely geometries
+        Each feature's input polygon quantized onto the grid (grid coordinates,
+        valid, snapped when ``snap > 0``), *before* the overlap rule.
+    source : str
+        Where the features came from.
+    layer : str or None
+        The layer or TopoJSON object read.
+    """
+
+    ids: NDArray[np.object_]
+    columns: dict[str, NDArray]
+    id_field: str | None
+    id_source: str
+    rows: NDArray[np.int64]
+    input_polygons: NDArray[np.object_]
+    source: str = ""
+    layer: str | None = None
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+    def index_of(self, feature_id) -> int:
+        """The feature index of an id (raises KeyError when absent)."""
+        hits = np.flatnonzero([i == feature_id for i in self.ids])
+        if not len(hits):
+            raise KeyError(feature_id)
+        return int(hits[0])
+
+
+@dataclass
+class PlanarMap:
+    """A polygon partition on the integer grid, ready for a conforming triangulation.
+
+    Attributes
+    ----------
+    grid : Grid
+        The grid (origin, scale, CRS, lossless flag, how it was chosen).
+    points : ndarray, shape (N, 2), int64
+        Grid coordinates of the vertices, distinct, sorted by (x, y), each in
+        ``[0, 2**30)``.  Only vertices of map segments are kept.
+    segments : ndarray, shape (S, 2), int64
+        Map edges as point indices ``(a, b)`` with ``a < b``, sorted.  Noded:
+        no two segments cross, overlap or touch except at a shared endpoint, no
+        vertex lies inside a segment, no duplicates, no zero length.  Only
+        edges with different features on their two sides are kept.
+    segment_faces : ndarray, shape (S, 2), int32
+        Feature index on the left and on the right of each segment, walking
+        from ``points[a]`` to ``points[b]``; -1 for a gap or the outside.
+        The two always differ.
+    segment_face_ids : ndarray, shape (S, 2), int32
+        Face index (into ``face_feature``) left and right; -1 for the unbounded
+        outside.
+    face_feature : ndarray, shape (F,), int32
+        Feature index of each face (a connected region bounded by segments),
+        -1 for a gap.  The unbounded outside is not a face.
+    face_area : ndarray, shape (F,), float64
+        Area of each face in grid cells (exact: a half-integer sum).
+    features : Features
+        Ids, attributes, input polygons.
+    report : Report
+        Gaps, overlaps, collapsed and dropped features, snapping, noding.
+
+    Examples
+    --------
+    >>> import shapely, numpy as np
+    >>> import geopandas  # doctest: +SKIP
+    >>> from pmcdt.planarmap import build_from_polygons
+    >>> pm = build_from_polygons([shapely.box(0, 0, 2, 2), shapely.box(2, 0, 4, 2)])
+    >>> pm.check()
+    >>> len(pm.points), len(pm.segments), pm.face_feature.tolist()
+    (6, 7, [0, 1])
+    """
+
+    grid: Grid
+    points: NDArray[np.int64]
+    segments: NDArray[np.int64]
+    segment_faces: NDArray[np.int32]
+    segment_face_ids: NDArray[np.int32]
+    face_feature: NDArray[np.int32]
+    face_area: NDArray[np.float64]
+    features: Features
+    report: Report = field(default_factory=Report)
+
+    # ------------------------------------------------------------------ views
+    @property
+    def n_features(self) -> int:
+        """Number of features."""
+        return len(self.features)
+
+    def face_polygons(self) -> NDArray[np.object_]:
+        """Each face as a shapely Polygon in grid coordinates (holes included)."""
+        from .polygonize import polygonize_segments
+
+        polys, _ = polygonize_segments(self.points, self.segments)
+        return polys
+
+    def feature_polygons(self, crs: bool = False) -> NDArray[np.object_]:
+        """Each feature's (multi)polygon after the overlap rule.
+
+        Parameters
+        ----------
+        crs : bool
+            False (default): grid coordinates (exact integers); True: CRS
+            coordinates through :meth:`Grid.to_crs_coords`.
+
+        Returns
+        -------
+        ndarray of shapely geometries, one per feature (a Polygon when the
+        feature is one face, else a MultiPolygon of its faces).
+        """
+        faces = self.face_polygons()
+        out = np.empty(self.n_features, dtype=object)
+        order = np.argsort(self.face_feature, kind="stable")
+        ff = self.face_feature[order]
+        starts = np.searchsorted(ff, np.arange(self.n_features))
+        ends = np.searchsorted(ff, np.arange(self.n_features), side="right")
+        for k in range(self.n_features):
+            parts = faces[order[starts[k]:ends[k]]]
+            out[k] = parts[0] if len(parts) == 1 else shapely.multipolygons(list(parts))
+        if crs:
+            g = self.grid
+            out = shapely.transform(out, lambda c: g.to_crs_coords(c))
+        return out
+
+    def to_crs_coords(self, ij: ArrayLike | None = None) -> NDArray[np.float64]:
+        """CRS coordinates of grid indices (default: of :attr:`points`)."""
+        return self.grid.to_crs_coords(self.points if ij is None else ij)
+
+    # ------------------------------------------------------------- validation
+    def check(self) -> None:
+        """Validate the map exactly, in integer arithmetic.
+
+        Checks that points are distinct and on the grid; segments are valid
+        indices, sorted ``a < b``, distinct and of non-zero length; no two
+        segments cross, overlap or touch other than at shared endpoints and no
+        point lies inside a segment (exact 64-bit orientations); the labels are
+        consistent around every vertex (the region between two consecutive
+        segments has one face and one feature); every segment separates two
+        different features; faces map to features consistently; and every face
+        has the positive area recorded, from exact integer sums.
+
+        Raises
+        ------
+        ValueError
+            Naming the first offending points, segments or faces.
+        """
+        from .validate import check_planar_map
+
+        check_planar_map(self)
+
+    def __repr__(self) -> str:
+        return (f"PlanarMap({self.n_features} features, {len(self.points)} points,"
+                f" {len(self.segments)} segments, {len(self.face_feature)} faces; {self.grid})")

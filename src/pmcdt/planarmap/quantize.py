@@ -1,0 +1,223 @@
+"""Choosing the grid (DESIGN.md section 4) and rounding the polygons onto it."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+
+from ..io.layer import TopoGrid
+from .model import GRID_LIMIT, Grid
+
+#: Cells kept free around the data on each side (room for the conforming step).
+MARGIN = 1 << 20
+#: Bits of the data extent for the default grid of inputs on no common step:
+#: one bit below the 30 of the grid, so the data never fills the whole grid.
+DEFAULT_BITS = 29
+#: Tolerance, in cells, under which an input coordinate counts as on the grid.
+ON_GRID_TOL = 1e-6
+
+
+def _extent_cells(lo: np.ndarray, hi: np.ndarray, step: float) -> float:
+    return float(np.max((hi - lo) / step))
+
+
+def _on_step(v: np.ndarray, mult: float) -> bool:
+    """Whether every value is an integer multiple of ``1 / mult`` (within tolerance)."""
+    q = v * mult
+    if not np.all(np.abs(q) < 2.0 ** 44):  # beyond this, float rounding fakes integers
+        return False
+    return bool(np.all(np.abs(q - np.rint(q)) <= ON_GRID_TOL))
+
+
+def find_lossless_step(xy: NDArray[np.float64], max_cells: int) -> tuple[float, str] | None:
+    """The coarsest step, 1 or finer, on which every coordinate lies.
+
+    Steps tried: ``10**-d`` (decimal data) and ``2**-k`` (binary fractions, e.g.
+    float32 shapefiles), coarse to fine, as long as the data extent stays
+    below ``max_cells`` cells.
+
+    Returns
+    -------
+    (step, kind) or None
+        ``kind`` is ``"integer"``, ``"decimal"`` or ``"binary"``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> find_lossless_step(np.array([[0.25, 1.5], [3.0, 2.75]]), 2**29)
+    (0.25, 'binary')
+    >>> find_lossless_step(np.array([[0.1, 1.3], [3.0, 2.7]]), 2**29)
+    (0.1, 'decimal')
+    """
+    if len(xy) == 0:
+        return (1.0, "integer")
+    lo, hi = xy.min(axis=0), xy.max(axis=0)
+    cands = [(10.0 ** -d, 10.0 ** d, "decimal") for d in range(1, 16)]
+    cands += [(2.0 ** -k, 2.0 ** k, "binary") for k in range(1, 60)]
+    cands.sort(key=lambda c: -c[0])
+    for step, mult, kind in [(1.0, 1.0, "integer")] + cands:
+        if _extent_cells(lo, hi, step) >= max_cells:
+            return None
+        if _on_step(xy[:, 0], mult) and _on_step(xy[:, 1], mult):
+            return step, kind
+    return None
+
+
+def _aligned_origin(lo: np.ndarray, hi: np.ndarray, step: float) -> tuple[float, float]:
+    """An origin on the step's own lattice with the data well inside the grid."""
+    out = []
+    for a, b in zip(lo, hi, strict=False):
+        cells = int(math.ceil((b - a) / step))
+        margin = min(MARGIN, max(0, (GRID_LIMIT - 1 - cells) // 2))
+        out.append((math.floor(a / step) - margin) * step)
+    return (out[0], out[1])
+
+
+def choose_grid(xy: NDArray[np.float64], topo: TopoGrid | None = None,
+                precision: float | None = None, bits: int | None = None) -> Grid:
+    """Choose the grid for a layer's coordinates.
+
+    Parameters
+    ----------
+    xy : ndarray, shape (M, 2)
+        Every input coordinate (CRS units, or TopoJSON integers when ``topo``).
+    topo : TopoGrid or None
+        A TopoJSON transform: its grid is kept as it is (lossless).
+    precision : float or None
+        Cell size in CRS units.
+    bits : int or None
+        Make the data extent span fewer than ``2**bits`` cells, with the
+        finest power-of-two cell size that does.
+
+    Default (neither): the coarsest lossless step (integer, decimal or binary
+    fraction) when the data then fits with room around it, else ``bits=29``.
+
+    Raises
+    ------
+    ValueError
+        If both ``precision`` and ``bits`` are given, or the grid does not fit
+        in ``2**30`` cells per axis.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> g = choose_grid(np.array([[0.0, 0.0], [10.0, 5.0]]))
+    >>> g.method, g.scale, g.lossless
+    ('integer', (1.0, 1.0), True)
+    """
+    if precision is not None and bits is not None:
+        raise ValueError("give precision or bits, not both")
+    xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+    if len(xy) and not np.isfinite(xy).all():
+        raise ValueError("coordinates contain NaN or infinite values")
+    lo = xy.min(axis=0) if len(xy) else np.zeros(2)
+    hi = xy.max(axis=0) if len(xy) else np.zeros(2)
+    if topo is not None:
+        # The integers before the transform ARE the grid.  Shift by whole cells
+        # only if they leave [0, 2**30) (never for us-atlas / world-atlas).
+        shift = np.where(lo < 0, lo, 0) + np.where(hi >= GRID_LIMIT, hi - GRID_LIMIT + 1, 0)
+        if np.any(hi - lo >= GRID_LIMIT):
+            raise ValueError("TopoJSON coordinates span more than 2**30 cells")
+        origin = (topo.translate[0] + shift[0] * topo.scale[0],
+                  topo.translate[1] + shift[1] * topo.scale[1])
+        return Grid(origin, topo.scale, lossless=True, method="topojson")
+    if precision is not None:
+        if not (precision > 0 and math.isfinite(precision)):
+            raise ValueError(f"precision must be a positive cell size, got {precision!r}")
+        step, method = float(precision), "precision"
+        if _extent_cells(lo, hi, step) >= GRID_LIMIT - 2:
+            need = math.ceil(math.log2(max(_extent_cells(lo, hi, step), 2)))
+            raise ValueError(
+                f"precision {precision:g} needs {need} bits for this data extent; the grid has 30:"
+                f" use a coarser precision (at least {float(np.max(hi - lo)) / 2**29:.3g})")
+    elif bits is not None:
+        if not (isinstance(bits, (int, np.integer)) and 1 <= bits <= 30):
+            raise ValueError(f"bits must be an integer in 1..30, got {bits!r}")
+        step, method = _binary_step(lo, hi, int(bits)), "bits"
+    else:
+        found = find_lossless_step(xy, (GRID_LIMIT - 2 * MARGIN) if len(xy) else GRID_LIMIT)
+        if found is not None:
+            step, method = found
+        else:
+            step, method = _binary_step(lo, hi, DEFAULT_BITS), "finest"
+    origin = _aligned_origin(lo, hi, step)
+    grid = Grid(origin, (step, step), lossless=False, method=method)
+    err = quantization_error(grid, xy)
+    lossless = err <= ON_GRID_TOL * step + 8 * np.spacing(float(np.max(np.abs(xy))) if len(xy)
+                                                         else 0.0)
+    return Grid(origin, (step, step), lossless=bool(lossless), method=method,
+                max_error=0.0 if lossless else err)
+
+
+def _binary_step(lo: np.ndarray, hi: np.ndarray, bits: int) -> float:
+    extent = float(np.max(hi - lo))
+    if extent <= 0:
+        return 1.0
+    step = 2.0 ** math.ceil(math.log2(extent / ((1 << bits) - 1)))
+    while extent / step >= (1 << bits) - 1:
+        step *= 2
+    return step
+
+
+def quantization_error(grid: Grid, xy: NDArray[np.float64]) -> float:
+    """Largest per-axis distance (CRS units) between a coordinate and its grid point."""
+    if len(xy) == 0:
+        return 0.0
+    back = grid.to_crs_coords(grid.from_crs_coords(xy))
+    return float(np.max(np.abs(back - xy)))
+
+
+def to_grid(geoms: NDArray[np.object_], grid: Grid, topo: bool) -> NDArray[np.object_]:
+    """Geometries in grid units (still floats, not yet rounded)."""
+    if topo:
+        # Already grid integers; only the (rare) whole-cell shift applies.
+        return geoms
+    o, s = np.asarray(grid.origin), np.asarray(grid.scale)
+    return shapely.transform(geoms, lambda c: (c - o) / s)
+
+
+def round_polygons(grid_geoms: NDArray[np.object_]) -> NDArray[np.object_]:
+    """Round polygons onto the unit grid, each made valid.
+
+    Vertices are rounded to the nearest grid point; a polygon that is then
+    invalid (self-touching, crossing rings) is repaired with ``make_valid``
+    (method "structure": exteriors unioned, holes subtracted) and snap-rounded
+    again with the GEOS precision model, so every result is valid with integer
+    vertices.  A ring that collapses (fewer than three distinct points, zero
+    area) disappears; a feature all of whose rings collapse becomes empty.
+    """
+    out = shapely.transform(grid_geoms, np.rint)
+    bad = np.flatnonzero(~shapely.is_valid(out))
+    for k in bad:
+        g = out[k]
+        # Repair first: GEOS snap rounding of an invalid polygon is undefined.
+        g = shapely.make_valid(g, method="structure", keep_collapsed=False)
+        g = shapely.set_precision(g, 1.0)
+        out[k] = g
+    # Keep only the polygonal part (repairs may leave lines or points).
+    for k in bad:
+        g = out[k]
+        if g.geom_type not in ("Polygon", "MultiPolygon"):
+            parts = [p for p in shapely.get_parts(g) if p.geom_type in ("Polygon",
+                                                                          "MultiPolygon")]
+            out[k] = shapely.union_all(parts) if parts else shapely.Polygon()
+    return out
+
+
+def count_rings(geoms: NDArray[np.object_]) -> NDArray[np.int64]:
+    """Rings (exteriors and holes) of each polygonal geometry."""
+    parts, idx = shapely.get_parts(geoms, return_index=True)
+    per_part = 1 + shapely.get_num_interior_rings(parts)
+    return np.bincount(idx, weights=per_part, minlength=len(geoms)).astype(np.int64)
+
+
+def collapsed_rings(grid_geom) -> tuple[int, float]:
+    """Rings of one geometry that vanish on the grid, and their area (grid cells)."""
+    rings = shapely.get_rings(shapely.get_parts(grid_geom))
+    polys = shapely.polygons(rings)
+    r = round_polygons(polys)
+    gone = shapely.is_empty(r) | (shapely.area(r) <= 0)
+    return int(gone.sum()), float(shapely.area(polys[gone]).sum())
