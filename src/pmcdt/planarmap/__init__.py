@@ -116,16 +116,16 @@ def _shape_stats(faces: NDArray[np.object_]) -> tuple[NDArray[np.bool_], NDArray
 
 def _arrange(q: NDArray[np.object_], rule: str, feature_area: NDArray[np.float64]):
     """Node, polygonize, cover, resolve: the fine arrangement of the polygons."""
-    points, segments = node_polygons(q)
+    points, segments, method = node_polygons(q)
     faces, side = polygonize_segments(points, segments)
     fi, gi = coverage(faces, q)
     face_feat = resolve(len(faces), fi, gi, rule, feature_area)
-    return points, segments, faces, side, fi, gi, face_feat
+    return points, segments, faces, side, fi, gi, face_feat, method
 
 
 def _gap_overlap_stats(q, rule, feature_area) -> tuple[int, float, float]:
     """Slivers, gap area and overlap area (grid cells) of an arrangement."""
-    _p, _s, faces, _side, fi, _gi, face_feat = _arrange(q, rule, feature_area)
+    _p, _s, faces, _side, fi, _gi, _ff, _m = _arrange(q, rule, feature_area)
     n_cov = np.bincount(fi, minlength=len(faces))
     sliver, _w = _shape_stats(faces)
     area = shapely.area(faces)
@@ -237,8 +237,9 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs) -> 
     stages.done("snap")
 
     # --- noding, faces, coverage
-    points, segments, faces, side, fi, gi, fine_feat = _arrange(q, rule, feature_area)
+    points, segments, faces, side, fi, gi, fine_feat, method = _arrange(q, rule, feature_area)
     report.noded_vertices, report.noded_segments = len(points), len(segments)
+    report.noding = method
     stages.done("node, polygonize, assign")
     fid = ids[rows]
 

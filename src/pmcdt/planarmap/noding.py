@@ -47,20 +47,33 @@ def index_segments(seg: NDArray[np.float64]) -> tuple[NDArray[np.int64], NDArray
     return pts.astype(np.int64), e.astype(np.int64)
 
 
-def node_polygons(polys: NDArray[np.object_]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+def node_polygons(polys: NDArray[np.object_]
+                  ) -> tuple[NDArray[np.int64], NDArray[np.int64], str]:
     """Node the boundaries of polygons (grid coordinates) into a planar segment graph.
 
-    ``shapely.union_all(..., grid_size=1)`` runs GEOS OverlayNG with a fixed
-    precision model, i.e. snap rounding: every crossing becomes a grid vertex
-    and every segment passing within half a cell of a vertex is routed through
-    it, so the output has no crossings, overlaps or T-junctions.
+    First the exact way: GEOS noding in floating point, kept when every vertex
+    it produces is an integer (borders that coincide or meet at vertices, as in
+    clean data): then nothing moves.  Otherwise (proper crossings at non-grid
+    points) ``shapely.union_all(..., grid_size=1)``: GEOS OverlayNG with a
+    fixed precision model, i.e. snap rounding — every crossing becomes a grid
+    vertex and every segment passing within half a cell of a vertex is routed
+    through it, so the output has no crossings, overlaps or T-junctions.  The
+    result is validated exactly by :meth:`PlanarMap.check` either way.
 
     Returns
     -------
-    points : (N, 2) int64, segments : (S, 2) int64
+    points : (N, 2) int64, segments : (S, 2) int64, method : str
+        ``method`` is ``"exact"`` or ``"snap rounding"``.
     """
     lines = shapely.boundary(polys[~shapely.is_empty(polys)])
     if not len(lines):
-        return np.empty((0, 2), np.int64), np.empty((0, 2), np.int64)
+        return np.empty((0, 2), np.int64), np.empty((0, 2), np.int64), "exact"
+    try:
+        noded = shapely.union_all(lines)
+        seg = segments_of_lines(noded)
+        if np.array_equal(seg, np.rint(seg)):
+            return (*index_segments(seg), "exact")
+    except shapely.errors.GEOSException:
+        pass
     noded = shapely.union_all(lines, grid_size=1.0)
-    return index_segments(segments_of_lines(noded))
+    return (*index_segments(segments_of_lines(noded)), "snap rounding")

@@ -131,6 +131,7 @@ class Report:
     noded_vertices: int = 0
     noded_segments: int = 0
     segments_dissolved: int = 0
+    noding: str = ""
     notes: list[str] = field(default_factory=list)
     timings: dict[str, float] = field(default_factory=dict)
 
@@ -173,7 +174,7 @@ class Report:
                  f"  features: {self.n_input} read, ids from {self.id_source},"
                  f" {len(self.dropped)} dropped",
                  f"  vertices: {self.input_vertices:,} in, {self.noded_vertices:,} after noding;"
-                 f" segments: {self.noded_segments:,}"
+                 f" segments: {self.noded_segments:,} ({self.noding})"
                  + (f" ({self.segments_dissolved:,} inside one feature dissolved)"
                     if self.segments_dissolved else "")]
         lines.append(f"  gaps: {len(self.gaps)} (area {self.gap_area:.6g})"
