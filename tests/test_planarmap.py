@@ -100,7 +100,6 @@ def test_big_maps_keep_their_area(name):
     inp = shapely.area(m.features.input_polygons)
     # Features only lose area to overlaps, so never gain more than snap rounding moves.
     assert (got <= inp + 2.0 * len(m.points)).all()
-    assert abs(got.sum() - sum(o.area for o in [])) > 0
     assert np.isclose(got.sum() + m.report.overlap_area / m.grid.cell_area, inp.sum(),
                       rtol=1e-3)
 

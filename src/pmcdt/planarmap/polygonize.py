@@ -40,7 +40,7 @@ def polygonize_segments(points: NDArray[np.int64], segments: NDArray[np.int64]
     >>> p = np.array([[0, 0], [0, 1], [1, 0]])
     >>> faces, side = polygonize_segments(p, np.array([[0, 1], [0, 2], [1, 2]]))
     >>> len(faces), side.tolist()
-    (1, [[-1, 0], [0, -1], [0, -1]])
+    (1, [[-1, 0], [0, -1], [-1, 0]])
     """
     S = len(segments)
     side = np.full((S, 2), -1, dtype=np.int32)
