@@ -1,0 +1,676 @@
+// Conforming Delaunay triangulation on the integer grid.
+//
+// Start from the canonical Delaunay triangulation of the input points and keep
+// it dynamic (locate.hpp).  Each input segment is a chain of nodes, its two
+// endpoints and the Steiner points inserted on it; a *piece* is a pair of
+// consecutive nodes.  A piece is fine when it is an edge of the current
+// triangulation (the opposite angles sum to at most 180 degrees under the
+// canonical perturbation: weaker than a Gabriel test, so fewer splits).  A
+// piece that is not fine is split at a grid point near the segment; pieces
+// that a later insertion flips away are queued again.  At the end a removal
+// pass deletes every Steiner point whose two pieces can merge into one fine
+// piece.
+//
+// Topology.  Rounding a split point to the grid bends the chain off the
+// segment by up to one cell.  For a piece (u, v) of segment (a, b) the *quad*
+// is the closed region between the piece and the segment, bounded by the
+// perpendiculars to ab through u and v.  The nodes of a chain advance strictly
+// along ab, so the quads of a segment tile the polygon a, s1, ..., sk, b.  The
+// conformer keeps one invariant at every step: no vertex lies in any quad
+// (other than the quad's own two nodes).  It holds for the input (no point on
+// a segment), a split point is accepted only when it lies in no other quad and
+// its two new quads are empty, and deleting a vertex cannot fill a quad.  With
+// chains made of Delaunay edges this is what guarantees that straightening the
+// chains gives back the input graph.
+//
+// Termination.  Split points go first to concentric shells (powers of two from
+// an input vertex, so that splits on segments meeting at a small angle line up)
+// or the midpoint, then to other fractions of the piece, each tried at the grid
+// points within one cell of the segment nearest the ideal point.  Every split
+// shortens a piece, the number of Steiner points is bounded by an explicit cap,
+// and a piece with no usable grid point is reported (never retried forever).
+#include "conforming.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <deque>
+#include <stdexcept>
+#include <string>
+#include <unordered_map>
+#include <unordered_set>
+#include <utility>
+
+#include "delaunay.hpp"
+#include "locate.hpp"
+
+namespace pmcdt {
+
+namespace {
+
+using u64 = std::uint64_t;
+using u32 = std::uint32_t;
+
+inline u64 edge_key(i32 a, i32 b) {
+    if (a > b) std::swap(a, b);
+    return (u64(u32(a)) << 32) | u32(b);
+}
+inline u64 point_key(Pt p) { return (u64(u32(p.x)) << 32) | u32(p.y); }
+
+std::string pt_str(Pt p) { return "(" + std::to_string(p.x) + ", " + std::to_string(p.y) + ")"; }
+
+// Exact coordinates along segment (a, b): D is the dot product with b - a (the
+// position along the segment, scaled by |b - a|), H the cross product (the
+// signed offset, scaled the same way).  Both fit in 62 bits.
+struct Frame {
+    Pt a;
+    i64 dx, dy;
+    i64 D(Pt w) const { return (i64(w.x) - a.x) * dx + (i64(w.y) - a.y) * dy; }
+    i64 H(Pt w) const { return dx * (i64(w.y) - a.y) - dy * (i64(w.x) - a.x); }
+    i64 L2() const { return dx * dx + dy * dy; }
+};
+
+// Is w in the closed quad of piece (u, v) (D(u) < D(v)): between the
+// perpendiculars through u and v, and between the segment and the piece?
+// The piece's offset at w's position is Hu + (Hv - Hu) (Dw - Du) / (Dv - Du);
+// comparing without the division keeps it exact in 128 bits (< 2^125).
+bool in_quad(const Frame& f, Pt u, Pt v, Pt w) {
+    const i64 Du = f.D(u), Dv = f.D(v), Dw = f.D(w);
+    if (Dw < Du || Dw > Dv) return false;
+    const i64 Hu = f.H(u), Hv = f.H(v), Hw = f.H(w);
+    const i128 den = i128(Dv - Du);
+    const i128 L = i128(Hu) * den + i128(Hv - Hu) * i128(Dw - Du);
+    const i128 R = i128(Hw) * den;
+    return L >= 0 ? (R >= 0 && R <= L) : (R <= 0 && R >= L);
+}
+
+// A uniform bucket grid over the bounding box (points slightly outside are
+// clamped into the border cells, consistently for insertion and query).  Only
+// used to find candidates; every decision is an exact test.
+struct Grid {
+    double x0 = 0, y0 = 0, B = 1;
+    i32 nx = 1, ny = 1;
+
+    void init(const std::vector<Pt>& P, std::size_t n_items) {
+        if (P.empty()) return;
+        i64 xmin = P[0].x, xmax = P[0].x, ymin = P[0].y, ymax = P[0].y;
+        for (const Pt& p : P) {
+            xmin = std::min<i64>(xmin, p.x);
+            xmax = std::max<i64>(xmax, p.x);
+            ymin = std::min<i64>(ymin, p.y);
+            ymax = std::max<i64>(ymax, p.y);
+        }
+        x0 = double(xmin);
+        y0 = double(ymin);
+        const double W = double(xmax - xmin + 1), H = double(ymax - ymin + 1);
+        const double n = double(std::max<std::size_t>(1, n_items));
+        B = std::max(1.0, std::ceil(std::sqrt(W * H / n)));
+        for (;;) {
+            nx = i32(std::floor(W / B)) + 1;
+            ny = i32(std::floor(H / B)) + 1;
+            if (double(nx) * ny <= 4 * n + 64) break;
+            B *= 1.5;
+        }
+    }
+    std::size_t size() const { return std::size_t(nx) * ny; }
+    i32 cx(double x) const {
+        const double c = std::floor((x - x0) / B);
+        return c < 0 ? 0 : c >= nx ? nx - 1 : i32(c);
+    }
+    i32 cy(double y) const {
+        const double c = std::floor((y - y0) / B);
+        return c < 0 ? 0 : c >= ny ? ny - 1 : i32(c);
+    }
+    std::size_t cell(Pt p) const { return std::size_t(cy(p.y)) * nx + cx(p.x); }
+
+    // Calls f(cell) for every cell within distance r of segment uv (and maybe
+    // a few more).
+    template <class F>
+    void visit_strip(Pt u, Pt v, double r, F&& f) const {
+        double ux = u.x, uy = u.y, vx = v.x, vy = v.y;
+        if (ux > vx) {
+            std::swap(ux, vx);
+            std::swap(uy, vy);
+        }
+        const i32 c0 = cx(ux - r), c1 = cx(vx + r);
+        for (i32 c = c0; c <= c1; ++c) {
+            double xa = std::max(ux, x0 + c * B - r), xb = std::min(vx, x0 + (c + 1) * B + r);
+            if (c == 0) xa = ux;
+            if (c == nx - 1) xb = vx;
+            if (xa > xb) xa = xb = std::min(std::max(xa, ux), vx);
+            double ya = uy, yb = vy;
+            if (vx != ux) {
+                ya = uy + (vy - uy) * (xa - ux) / (vx - ux);
+                yb = uy + (vy - uy) * (xb - ux) / (vx - ux);
+            }
+            const i32 r0 = cy(std::min(ya, yb) - r), r1 = cy(std::max(ya, yb) + r);
+            for (i32 rr = r0; rr <= r1; ++rr) f(std::size_t(rr) * nx + c);
+        }
+    }
+};
+
+// Exact test of two segments without a common endpoint: proper crossing or a
+// collinear overlap.  (An endpoint on the other's interior is reported by the
+// point check, which names the point.)
+int segment_conflict(Pt a, Pt b, Pt c, Pt d) {
+    const int o1 = sign(orient(a, b, c)), o2 = sign(orient(a, b, d));
+    const int o3 = sign(orient(c, d, a)), o4 = sign(orient(c, d, b));
+    if (o1 == 0 && o2 == 0) {
+        // Collinear: do the projections on the common line overlap?
+        const bool usex = a.x != b.x;
+        const i64 a0 = usex ? a.x : a.y, a1 = usex ? b.x : b.y;
+        const i64 c0 = usex ? c.x : c.y, c1 = usex ? d.x : d.y;
+        const i64 lo = std::max(std::min(a0, a1), std::min(c0, c1));
+        const i64 hi = std::min(std::max(a0, a1), std::max(c0, c1));
+        return lo < hi ? 2 : 0;
+    }
+    if (o1 * o2 < 0 && o3 * o4 < 0) return 1;
+    return 0;
+}
+
+// Is p strictly inside segment ab?
+bool on_interior(Pt a, Pt b, Pt p) {
+    if (orient(a, b, p) != 0) return false;
+    const i64 t = (i64(p.x) - a.x) * (i64(b.x) - a.x) + (i64(p.y) - a.y) * (i64(b.y) - a.y);
+    const i64 l2 = (i64(b.x) - a.x) * (i64(b.x) - a.x) + (i64(b.y) - a.y) * (i64(b.y) - a.y);
+    return t > 0 && t < l2;
+}
+
+std::vector<i32> normalized_triangles(const std::vector<i32>& tri) {
+    const std::size_t m = tri.size() / 3;
+    std::vector<std::array<i32, 3>> T(m);
+    for (std::size_t t = 0; t < m; ++t) {
+        i32 a = tri[3 * t], b = tri[3 * t + 1], c = tri[3 * t + 2];
+        while (a > b || a > c) {
+            const i32 x = a;
+            a = b;
+            b = c;
+            c = x;
+        }
+        T[t] = {a, b, c};
+    }
+    std::sort(T.begin(), T.end());
+    std::vector<i32> out(3 * m);
+    for (std::size_t t = 0; t < m; ++t)
+        for (int k = 0; k < 3; ++k) out[3 * t + k] = T[t][k];
+    return out;
+}
+
+struct PieceRef {
+    i32 s, u;
+};
+
+class Conformer {
+   public:
+    Conformer(const std::vector<Pt>& P, const std::vector<i32>& seg, const ConformingOptions& opt)
+        : N_(i32(P.size())), S_(i32(seg.size() / 2)), seg_(seg), opt_(opt),
+          dt_(P, delaunay_mesh(P)) {}
+
+    ConformingResult run() {
+        setup();
+        if (dt_.m.tri.empty() && S_ > 0)
+            throw std::invalid_argument(
+                "conforming: the points are all collinear (or fewer than 3): there is no "
+                "triangulation to conform to");
+        const i64 bound = opt_.max_steiner >= 0 ? opt_.max_steiner : 16 * (i64(N_) + S_) + 4096;
+        i64 inserted = 0;
+        std::vector<PieceRef> stuck;
+        for (i32 s = 0; s < S_; ++s) work_.push_back({s, seg_[2 * s]});
+        while (!work_.empty()) {
+            const PieceRef w = work_.front();
+            work_.pop_front();
+            const i32 v = next(w.s, w.u);
+            if (dt_.has_edge(w.u, v)) continue;
+            if (inserted >= bound)
+                throw std::runtime_error(
+                    "conforming: more than max_steiner=" + std::to_string(bound) +
+                    " Steiner points needed (segment " + std::to_string(w.s) +
+                    " still unconformed); the input has thin corridors: raise max_steiner or "
+                    "use a budget");
+            const i32 p = split(w.s, w.u, v);
+            if (p < 0) {
+                stuck.push_back(w);
+                continue;
+            }
+            ++inserted;
+            work_.push_back({w.s, w.u});
+            work_.push_back({w.s, p});
+        }
+        if (!stuck.empty()) {
+            std::vector<i32> names;
+            for (const PieceRef& w : stuck)
+                if (!dt_.has_edge(w.u, next(w.s, w.u))) names.push_back(w.s);
+            std::sort(names.begin(), names.end());
+            names.erase(std::unique(names.begin(), names.end()), names.end());
+            if (!names.empty()) {
+                std::string list;
+                for (std::size_t i = 0; i < names.size() && i < 10; ++i)
+                    list += (i ? ", " : "") + std::to_string(names[i]);
+                if (names.size() > 10) list += " and " + std::to_string(names.size() - 10) + " more";
+                throw std::runtime_error(
+                    "conforming: segments " + list +
+                    " cannot be conformed on the grid (no grid point within one cell of the "
+                    "segment keeps the topology); refine the grid or keep them as constraints");
+            }
+        }
+        if (opt_.remove_pass) removal_pass();
+        return output(inserted);
+    }
+
+   private:
+    const i32 N_, S_;
+    const std::vector<i32>& seg_;
+    const ConformingOptions& opt_;
+    DynamicDelaunay dt_;
+    std::vector<Frame> frame_;
+    std::vector<i32> head_, tail_;                  // per segment: node after a, node before b
+    std::vector<i32> nxt_, prv_, sseg_;             // per Steiner point (index - N)
+    std::vector<char> alive_;                       // per Steiner point
+    std::unordered_map<u64, i32> pieces_;           // chain edge -> segment
+    std::unordered_map<u64, i32> at_;               // coordinates -> vertex
+    Grid grid_;
+    std::vector<std::vector<i32>> vcell_;           // vertices per cell
+    std::vector<std::vector<PieceRef>> pcell_;      // pieces whose quad may touch the cell
+    std::deque<PieceRef> work_;
+    bool notify_ = true;
+
+    void setup() {
+        frame_.resize(S_);
+        head_.resize(S_);
+        tail_.resize(S_);
+        pieces_.reserve(2 * std::size_t(S_));
+        at_.reserve(2 * std::size_t(N_));
+        grid_.init(dt_.P, std::size_t(N_) + S_);
+        vcell_.assign(grid_.size(), {});
+        pcell_.assign(grid_.size(), {});
+        for (i32 i = 0; i < N_; ++i) {
+            at_[point_key(dt_.P[i])] = i;
+            vcell_[grid_.cell(dt_.P[i])].push_back(i);
+        }
+        for (i32 s = 0; s < S_; ++s) {
+            const i32 a = seg_[2 * s], b = seg_[2 * s + 1];
+            const Pt A = dt_.P[a], B = dt_.P[b];
+            frame_[s] = {A, i64(B.x) - A.x, i64(B.y) - A.y};
+            head_[s] = b;
+            tail_[s] = a;
+            pieces_[edge_key(a, b)] = s;
+            register_piece(s, a, b);
+        }
+    }
+
+    i32 next(i32 s, i32 u) const { return u < N_ ? head_[s] : nxt_[u - N_]; }
+    i32 prev(i32 s, i32 v) const { return v < N_ ? tail_[s] : prv_[v - N_]; }
+
+    void register_piece(i32 s, i32 u, i32 v) {
+        grid_.visit_strip(dt_.P[u], dt_.P[v], 2.0, [&](std::size_t c) { pcell_[c].push_back({s, u}); });
+    }
+
+    // No vertex other than u, v and `skip` in the quad of (u, v) on segment s.
+    bool quad_empty(i32 s, i32 u, i32 v, i32 skip) const {
+        const Frame& f = frame_[s];
+        const Pt U = dt_.P[u], V = dt_.P[v];
+        bool empty = true;
+        grid_.visit_strip(U, V, 2.0, [&](std::size_t c) {
+            if (!empty) return;
+            for (const i32 w : vcell_[c])
+                if (w != u && w != v && w != skip && in_quad(f, U, V, dt_.P[w])) {
+                    empty = false;
+                    return;
+                }
+        });
+        return empty;
+    }
+
+    // Does q lie in the quad of a current piece of a segment other than s?
+    bool in_other_quad(Pt q, i32 s) const {
+        for (const PieceRef& r : pcell_[grid_.cell(q)]) {
+            if (r.s == s) continue;
+            if (r.u >= N_ && !alive_[r.u - N_]) continue;
+            const i32 v = next(r.s, r.u);
+            if (in_quad(frame_[r.s], dt_.P[r.u], dt_.P[v], q)) return true;
+        }
+        return false;
+    }
+
+    void on_flip(i32 a, i32 b) {
+        if (!notify_) return;
+        const auto it = pieces_.find(edge_key(a, b));
+        if (it == pieces_.end()) return;
+        const i32 s = it->second;
+        const bool a_first = a != seg_[2 * s + 1] && next(s, a) == b;
+        work_.push_back({s, a_first ? a : b});
+    }
+
+    // Target positions along the segment (parameter in [0, 1] of ab) for
+    // splitting piece (u, v), best first.
+    void targets(i32 s, i32 u, i32 v, std::vector<double>& out) const {
+        const Frame& f = frame_[s];
+        const double L2 = double(f.L2()), len = std::sqrt(L2);
+        const double tu = double(f.D(dt_.P[u])) / L2, tv = double(f.D(dt_.P[v])) / L2;
+        const double piece = (tv - tu) * len;
+        out.clear();
+        const bool uo = u < N_, vo = v < N_;
+        if (uo != vo && piece >= 3.0) {
+            // Concentric shells: the power of two in (piece / 3, 2 piece / 3]
+            // from the input vertex.
+            const double r = std::exp2(std::floor(std::log2(piece * 2.0 / 3.0)));
+            out.push_back(uo ? tu + r / len : tv - r / len);
+        }
+        for (const double l : {0.5, 1.0 / 3, 2.0 / 3, 0.25, 0.75, 0.125, 0.875})
+            out.push_back(tu + l * (tv - tu));
+    }
+
+    // Splits piece (u, v) of segment s; returns the new vertex or -1.
+    i32 split(i32 s, i32 u, i32 v) {
+        const Frame& f = frame_[s];
+        const Pt U = dt_.P[u], V = dt_.P[v];
+        const i64 Du = f.D(U), Dv = f.D(V);
+        const i128 L2 = f.L2();
+        std::vector<double> ts;
+        targets(s, u, v, ts);
+        std::vector<u64> tried;
+        struct Cand {
+            double d2;
+            Pt p;
+        };
+        std::vector<Cand> cands;
+        for (const double t : ts) {
+            const double X = f.a.x + t * double(f.dx), Y = f.a.y + t * double(f.dy);
+            const i64 ix = i64(std::floor(X)), iy = i64(std::floor(Y));
+            cands.clear();
+            for (i64 ox = -1; ox <= 2; ++ox)
+                for (i64 oy = -1; oy <= 2; ++oy) {
+                    const i64 x = ix + ox, y = iy + oy;
+                    if (x < 0 || y < 0 || x >= (i64(1) << 30) || y >= (i64(1) << 30)) continue;
+                    const Pt p{i32(x), i32(y)};
+                    const i64 D = f.D(p), H = f.H(p);
+                    if (D <= Du || D >= Dv) continue;
+                    if (i128(H) * H > L2) continue;  // farther than one cell from the segment
+                    cands.push_back({(x - X) * (x - X) + (y - Y) * (y - Y), p});
+                }
+            std::sort(cands.begin(), cands.end(),
+                      [](const Cand& a, const Cand& b) { return a.d2 < b.d2; });
+            for (const Cand& c : cands) {
+                const u64 key = point_key(c.p);
+                if (std::find(tried.begin(), tried.end(), key) != tried.end()) continue;
+                tried.push_back(key);
+                const i32 p = try_insert(s, u, v, c.p);
+                if (p >= 0) return p;
+            }
+        }
+        return -1;
+    }
+
+    i32 try_insert(i32 s, i32 u, i32 v, Pt c) {
+        if (at_.count(point_key(c))) return -1;
+        if (in_other_quad(c, s)) return -1;
+        // The two new quads must be empty: check them with c as a vertex.
+        const Frame& f = frame_[s];
+        const Pt U = dt_.P[u], V = dt_.P[v];
+        bool ok = true;
+        for (const auto& [x, y] : {std::pair<Pt, Pt>{U, c}, std::pair<Pt, Pt>{c, V}}) {
+            grid_.visit_strip(x, y, 2.0, [&](std::size_t cell) {
+                if (!ok) return;
+                for (const i32 w : vcell_[cell])
+                    if (w != u && w != v && in_quad(f, x, y, dt_.P[w])) {
+                        ok = false;
+                        return;
+                    }
+            });
+            if (!ok) return -1;
+        }
+        const DynamicDelaunay::Loc loc = dt_.locate(c, dt_.vhe[u]);
+        if (loc.where == DynamicDelaunay::Where::Outside ||
+            loc.where == DynamicDelaunay::Where::OnVertex)
+            return -1;
+        const i32 p = dt_.add_point(c);
+        nxt_.push_back(v);
+        prv_.push_back(u);
+        sseg_.push_back(s);
+        alive_.push_back(1);
+        dt_.insert(p, loc, [this](i32 a, i32 b) { on_flip(a, b); });
+        if (u < N_) head_[s] = p;
+        else nxt_[u - N_] = p;
+        if (v < N_) tail_[s] = p;
+        else prv_[v - N_] = p;
+        pieces_.erase(edge_key(u, v));
+        pieces_[edge_key(u, p)] = s;
+        pieces_[edge_key(p, v)] = s;
+        at_[point_key(c)] = p;
+        vcell_[grid_.cell(c)].push_back(p);
+        register_piece(s, u, p);
+        register_piece(s, p, v);
+        return p;
+    }
+
+    void removal_pass() {
+        notify_ = false;
+        const i32 K = i32(nxt_.size());
+        for (int pass = 0; pass < 3; ++pass) {
+            i32 removed = 0;
+            for (i32 k = 0; k < K; ++k) {
+                if (!alive_[k]) continue;
+                const i32 p = N_ + k, s = sseg_[k], u = prv_[k], v = nxt_[k];
+                if (!quad_empty(s, u, v, p)) continue;
+                if (!dt_.remove(p)) continue;
+                if (!dt_.has_edge(u, v)) {
+                    // Put it back: the canonical triangulation is unique, so this
+                    // restores exactly the triangles before the deletion.
+                    dt_.insert(p, dt_.locate(dt_.P[p], dt_.vhe[u]), [](i32, i32) {});
+                    continue;
+                }
+                alive_[k] = 0;
+                ++removed;
+                if (u < N_) head_[s] = v;
+                else nxt_[u - N_] = v;
+                if (v < N_) tail_[s] = u;
+                else prv_[v - N_] = u;
+                pieces_.erase(edge_key(u, p));
+                pieces_.erase(edge_key(p, v));
+                pieces_[edge_key(u, v)] = s;
+                at_.erase(point_key(dt_.P[p]));
+                auto& cell = vcell_[grid_.cell(dt_.P[p])];
+                cell.erase(std::find(cell.begin(), cell.end(), p));
+                register_piece(s, u, v);
+            }
+            if (removed == 0) break;
+        }
+        notify_ = true;
+    }
+
+    ConformingResult output(i64 inserted) const {
+        ConformingResult r;
+        r.inserted = inserted;
+        const i32 K = i32(nxt_.size());
+        std::vector<i32> id(std::size_t(N_) + K, -1);
+        r.points.assign(dt_.P.begin(), dt_.P.begin() + N_);
+        for (i32 i = 0; i < N_; ++i) id[i] = i;
+        for (i32 k = 0; k < K; ++k)
+            if (alive_[k]) {
+                id[N_ + k] = i32(r.points.size());
+                r.points.push_back(dt_.P[N_ + k]);
+                r.steiner_segment.push_back(sseg_[k]);
+            }
+        std::vector<i32> tri;
+        tri.reserve(dt_.m.tri.size());
+        dt_.for_each_triangle([&](i32 a, i32 b, i32 c) {
+            tri.push_back(id[a]);
+            tri.push_back(id[b]);
+            tri.push_back(id[c]);
+        });
+        r.triangles = normalized_triangles(tri);
+        r.chain_offsets.reserve(std::size_t(S_) + 1);
+        r.chain_offsets.push_back(0);
+        for (i32 s = 0; s < S_; ++s) {
+            const i32 a = seg_[2 * s], b = seg_[2 * s + 1];
+            r.chain_nodes.push_back(a);
+            for (i32 x = head_[s]; x != b; x = nxt_[x - N_]) r.chain_nodes.push_back(id[x]);
+            r.chain_nodes.push_back(b);
+            r.chain_offsets.push_back(i32(r.chain_nodes.size()));
+        }
+        return r;
+    }
+};
+
+}  // namespace
+
+void validate_pslg(const std::vector<Pt>& P, const std::vector<i32>& seg) {
+    const i32 n = i32(P.size()), S = i32(seg.size() / 2);
+    for (i32 s = 0; s < S; ++s)
+        for (int k = 0; k < 2; ++k)
+            if (seg[2 * s + k] < 0 || seg[2 * s + k] >= n)
+                throw std::invalid_argument("segment " + std::to_string(s) + " has point index " +
+                                            std::to_string(seg[2 * s + k]) + " outside [0, " +
+                                            std::to_string(n) + ")");
+    for (i32 s = 0; s < S; ++s)
+        if (seg[2 * s] == seg[2 * s + 1])
+            throw std::invalid_argument("segment " + std::to_string(s) +
+                                        " has zero length (both ends are point " +
+                                        std::to_string(seg[2 * s]) + ")");
+    {
+        std::vector<std::pair<u64, i32>> keys(S);
+        for (i32 s = 0; s < S; ++s) keys[s] = {edge_key(seg[2 * s], seg[2 * s + 1]), s};
+        std::sort(keys.begin(), keys.end());
+        for (i32 i = 1; i < S; ++i)
+            if (keys[i].first == keys[i - 1].first)
+                throw std::invalid_argument(
+                    "segments " + std::to_string(keys[i - 1].second) + " and " +
+                    std::to_string(keys[i].second) + " are duplicates (points " +
+                    std::to_string(seg[2 * keys[i].second]) + " and " +
+                    std::to_string(seg[2 * keys[i].second + 1]) + ")");
+    }
+    {
+        std::unordered_map<u64, i32> seen;
+        seen.reserve(P.size());
+        for (i32 i = 0; i < n; ++i) {
+            const auto [it, fresh] = seen.emplace(point_key(P[i]), i);
+            if (!fresh)
+                throw std::invalid_argument("duplicate points: " + std::to_string(it->second) +
+                                            " and " + std::to_string(i) + " are both " +
+                                            pt_str(P[i]));
+        }
+    }
+    if (S == 0) return;
+    Grid g;
+    g.init(P, std::size_t(n) + S);
+    std::vector<std::vector<i32>> cells(g.size());
+    for (i32 s = 0; s < S; ++s)
+        g.visit_strip(P[seg[2 * s]], P[seg[2 * s + 1]], 0.5,
+                      [&](std::size_t c) { cells[c].push_back(s); });
+    for (i32 i = 0; i < n; ++i)
+        for (const i32 s : cells[g.cell(P[i])]) {
+            const i32 a = seg[2 * s], b = seg[2 * s + 1];
+            if (i != a && i != b && on_interior(P[a], P[b], P[i]))
+                throw std::invalid_argument("point " + std::to_string(i) + " " + pt_str(P[i]) +
+                                            " lies on the interior of segment " +
+                                            std::to_string(s) + " (points " + std::to_string(a) +
+                                            " and " + std::to_string(b) + ")");
+        }
+    for (const auto& cell : cells)
+        for (std::size_t x = 0; x < cell.size(); ++x)
+            for (std::size_t y = x + 1; y < cell.size(); ++y) {
+                const i32 s = cell[x], t = cell[y];
+                i32 a = seg[2 * s], b = seg[2 * s + 1], c = seg[2 * t], d = seg[2 * t + 1];
+                int kind = 0;
+                if (a == c || a == d || b == c || b == d) {
+                    // Common endpoint: overlapping when the other ends go the same way.
+                    if (b == c || b == d) std::swap(a, b);
+                    if (d == a) std::swap(c, d);
+                    if (orient(P[a], P[b], P[d]) == 0 &&
+                        (i64(P[b].x) - P[a].x) * (i64(P[d].x) - P[a].x) +
+                                (i64(P[b].y) - P[a].y) * (i64(P[d].y) - P[a].y) >
+                            0)
+                        kind = 2;
+                } else {
+                    kind = segment_conflict(P[a], P[b], P[c], P[d]);
+                }
+                if (kind)
+                    throw std::invalid_argument("segments " + std::to_string(std::min(s, t)) +
+                                                " and " + std::to_string(std::max(s, t)) +
+                                                (kind == 1 ? " cross" : " overlap") +
+                                                " (use node_segments to node them)");
+            }
+}
+
+ConformingResult conforming_mesh(const std::vector<Pt>& P, const std::vector<i32>& seg,
+                                 const ConformingOptions& opt) {
+    validate_pslg(P, seg);
+    Conformer c(P, seg, opt);
+    ConformingResult r = c.run();
+    if (opt.verify) verify_conforming(r, seg, i32(P.size()));
+    return r;
+}
+
+void verify_conforming(const ConformingResult& r, const std::vector<i32>& seg, i32 n_input) {
+    auto fail = [](const std::string& what) {
+        throw std::runtime_error("conforming verify: " + what);
+    };
+    const std::vector<Pt>& P = r.points;
+    const i32 n = i32(P.size()), S = i32(seg.size() / 2), K = n - n_input;
+    if (i32(r.steiner_segment.size()) != K) fail("steiner_segment has the wrong length");
+    // 1. The triangles are the canonical Delaunay triangulation of the points.
+    {
+        const Mesh ref = delaunay_mesh(P);
+        if (normalized_triangles(ref.tri) != r.triangles)
+            fail("triangles differ from the canonical Delaunay triangulation of the points");
+    }
+    // 2. Chains: endpoints, every Steiner point on exactly its own chain, strictly
+    //    advancing along the segment, within one cell of it, consecutive nodes
+    //    joined by a triangle edge.
+    std::unordered_set<u64> edges;
+    edges.reserve(r.triangles.size());
+    for (std::size_t e = 0; e < r.triangles.size(); ++e)
+        edges.insert(edge_key(r.triangles[e], r.triangles[e % 3 == 2 ? e - 2 : e + 1]));
+    std::vector<char> used(std::max(K, 0), 0);
+    if (i32(r.chain_offsets.size()) != S + 1) fail("chain_offsets has the wrong length");
+    for (i32 s = 0; s < S; ++s) {
+        const i32 lo = r.chain_offsets[s], hi = r.chain_offsets[s + 1];
+        const std::string name = "segment " + std::to_string(s);
+        if (hi - lo < 2 || r.chain_nodes[lo] != seg[2 * s] || r.chain_nodes[hi - 1] != seg[2 * s + 1])
+            fail(name + ": chain does not run from its first to its second endpoint");
+        const Pt A = P[seg[2 * s]], B = P[seg[2 * s + 1]];
+        const Frame f{A, i64(B.x) - A.x, i64(B.y) - A.y};
+        i64 lastD = -1;
+        for (i32 i = lo; i < hi; ++i) {
+            const i32 x = r.chain_nodes[i];
+            if (x < 0 || x >= n) fail(name + ": chain node out of range");
+            if (i > lo && i < hi - 1) {
+                if (x < n_input) fail(name + ": an input point inside the chain");
+                if (used[x - n_input]++) fail(name + ": Steiner point on two chains");
+                if (r.steiner_segment[x - n_input] != s) fail(name + ": steiner_segment mismatch");
+                const i64 H = f.H(P[x]);
+                if (i128(H) * H > i128(f.L2()))
+                    fail(name + ": Steiner point " + std::to_string(x) +
+                         " farther than one cell from the segment");
+            }
+            const i64 D = f.D(P[x]);
+            if (D <= lastD) fail(name + ": chain does not advance along the segment");
+            lastD = D;
+            if (i > lo && !edges.count(edge_key(r.chain_nodes[i - 1], x)))
+                fail(name + ": chain nodes " + std::to_string(r.chain_nodes[i - 1]) + " and " +
+                     std::to_string(x) + " are not joined by a triangle edge");
+        }
+    }
+    for (i32 k = 0; k < K; ++k)
+        if (!used[k]) fail("Steiner point " + std::to_string(n_input + k) + " is on no chain");
+    // 3. No vertex in the region between a segment and its chain.
+    Grid g;
+    g.init(P, std::size_t(n));
+    std::vector<std::vector<i32>> cells(g.size());
+    for (i32 i = 0; i < n; ++i) cells[g.cell(P[i])].push_back(i);
+    for (i32 s = 0; s < S; ++s) {
+        const Pt A = P[seg[2 * s]], B = P[seg[2 * s + 1]];
+        const Frame f{A, i64(B.x) - A.x, i64(B.y) - A.y};
+        for (i32 i = r.chain_offsets[s]; i + 1 < r.chain_offsets[s + 1]; ++i) {
+            const i32 x = r.chain_nodes[i], y = r.chain_nodes[i + 1];
+            g.visit_strip(P[x], P[y], 2.0, [&](std::size_t c) {
+                for (const i32 w : cells[c])
+                    if (w != x && w != y && in_quad(f, P[x], P[y], P[w]))
+                        fail("point " + std::to_string(w) + " " + pt_str(P[w]) +
+                             " lies between segment " + std::to_string(s) + " and its chain");
+            });
+        }
+    }
+}
+
+}  // namespace pmcdt

@@ -1,0 +1,46 @@
+// Conforming Delaunay triangulation of a planar straight-line graph on the
+// integer grid (DESIGN.md sections 3 and 4, issue 3).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "mesh.hpp"
+
+namespace pmcdt {
+
+struct ConformingOptions {
+    std::int64_t max_steiner = -1;  // explicit bound on work; -1: 16 (N + S) + 4096
+    bool remove_pass = true;        // try removing every Steiner point again
+    bool verify = false;            // check every guarantee exactly, throw if one fails
+};
+
+struct ConformingResult {
+    std::vector<Pt> points;              // inputs first, then the Steiner points
+    std::vector<i32> triangles;          // canonical Delaunay triangles, each starting at its
+                                         // smallest index, sorted
+    std::vector<i32> chain_offsets;      // S + 1
+    std::vector<i32> chain_nodes;        // CSR node chains, first to second endpoint
+    std::vector<i32> steiner_segment;    // K
+    std::int64_t inserted = 0;           // Steiner points inserted before the removal pass
+};
+
+// Throws std::invalid_argument naming the offending points / segments when the
+// graph is not a valid PSLG: index out of range, zero-length or duplicate
+// segments, duplicate points, crossing or overlapping segments, a point on the
+// interior of a segment.
+void validate_pslg(const std::vector<Pt>& P, const std::vector<i32>& seg);
+
+// Every segment (seg[2i], seg[2i+1]) becomes a chain of Delaunay edges.
+// Throws std::invalid_argument for invalid input and std::runtime_error naming
+// the segment when a segment cannot be conformed on the grid or the work
+// bound is exceeded.
+ConformingResult conforming_mesh(const std::vector<Pt>& P, const std::vector<i32>& seg,
+                                 const ConformingOptions& opt);
+
+// Checks the guarantees of a result exactly; throws std::runtime_error naming
+// the first failure.  `n_input` is the number of input points.
+void verify_conforming(const ConformingResult& r, const std::vector<i32>& seg, i32 n_input);
+
+}  // namespace pmcdt
