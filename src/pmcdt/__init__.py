@@ -4,7 +4,9 @@ The layers point one way: the compiled core (``pmcdt._core``) knows nothing of
 maps; ``pmcdt.geometry`` is the validated numpy API over it.
 """
 
+from .conforming import Conforming, conforming_delaunay, node_segments, validate_segments
 from .geometry import GRID_LIMIT, canonicalize, delaunay, delaunay_edges, triangle_edges
 
-__all__ = ["GRID_LIMIT", "canonicalize", "delaunay", "delaunay_edges", "triangle_edges"]
+__all__ = ["GRID_LIMIT", "canonicalize", "delaunay", "delaunay_edges", "triangle_edges",
+           "Conforming", "conforming_delaunay", "node_segments", "validate_segments"]
 __version__ = "0.1.0"

@@ -34,6 +34,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <deque>
 #include <stdexcept>
 #include <string>
@@ -196,6 +198,11 @@ std::vector<i32> normalized_triangles(const std::vector<i32>& tri) {
     return out;
 }
 
+// Some pieces found no usable grid point.
+struct Unconformable : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
+
 struct PieceRef {
     i32 s, u;
 };
@@ -219,6 +226,7 @@ class Conformer {
         while (!work_.empty()) {
             const PieceRef w = work_.front();
             work_.pop_front();
+            if (w.u >= N_ && !alive_[w.u - N_]) continue;  // dropped by a reset
             const i32 v = next(w.s, w.u);
             if (dt_.has_edge(w.u, v)) continue;
             if (inserted >= bound)
@@ -229,7 +237,17 @@ class Conformer {
                     "use a budget");
             const i32 p = split(w.s, w.u, v);
             if (p < 0) {
-                stuck.push_back(w);
+                if (!reset_around(w.s, w.u, v)) {
+                    stuck.push_back(w);
+                    if (std::getenv("PMCDT_DEBUG")) {
+                        std::fprintf(stderr, "stuck s=%d u=%d (%d,%d) v=%d (%d,%d)\n", w.s, w.u, dt_.P[w.u].x, dt_.P[w.u].y, v, dt_.P[v].x, dt_.P[v].y);
+                        for (i32 k = 0; k < i32(nxt_.size()); ++k) if (alive_[k]) {
+                            const Pt q = dt_.P[N_+k];
+                            if (std::abs(q.x - dt_.P[w.u].x) < 30 && std::abs(q.y - dt_.P[w.u].y) < 30)
+                                std::fprintf(stderr, "  steiner %d (%d,%d) seg %d plain %d\n", N_+k, q.x, q.y, sseg_[k], plain_[sseg_[k]]);
+                        }
+                    }
+                }
                 continue;
             }
             ++inserted;
@@ -247,7 +265,7 @@ class Conformer {
                 for (std::size_t i = 0; i < names.size() && i < 10; ++i)
                     list += (i ? ", " : "") + std::to_string(names[i]);
                 if (names.size() > 10) list += " and " + std::to_string(names.size() - 10) + " more";
-                throw std::runtime_error(
+                throw Unconformable(
                     "conforming: segments " + list +
                     " cannot be conformed on the grid (no grid point within one cell of the "
                     "segment keeps the topology); refine the grid or keep them as constraints");
@@ -266,6 +284,7 @@ class Conformer {
     std::vector<i32> head_, tail_;                  // per segment: node after a, node before b
     std::vector<i32> nxt_, prv_, sseg_;             // per Steiner point (index - N)
     std::vector<char> alive_;                       // per Steiner point
+    std::vector<char> plain_;                       // per segment: reset, split without projection
     std::unordered_map<u64, i32> pieces_;           // chain edge -> segment
     std::unordered_map<u64, i32> at_;               // coordinates -> vertex
     Grid grid_;
@@ -276,6 +295,7 @@ class Conformer {
 
     void setup() {
         frame_.resize(S_);
+        plain_.assign(S_, 0);
         head_.resize(S_);
         tail_.resize(S_);
         pieces_.reserve(2 * std::size_t(S_));
@@ -349,6 +369,17 @@ class Conformer {
         const double tu = double(f.D(dt_.P[u])) / L2, tv = double(f.D(dt_.P[v])) / L2;
         const double piece = (tv - tu) * len;
         out.clear();
+        if (opt_.project && !plain_[s]) {
+            // The vertex that blocks uv the most (largest angle u w v among the
+            // vertices of the triangles crossed by uv): splitting at its
+            // projection puts it outside the diametral circles of both halves.
+            const i32 w = worst_blocker(u, v);
+            if (w >= 0) {
+                const double tw = double(f.D(dt_.P[w])) / L2;
+                const double lo = tu + 0.2 * (tv - tu), hi = tu + 0.8 * (tv - tu);
+                out.push_back(std::min(hi, std::max(lo, tw)));
+            }
+        }
         const bool uo = u < N_, vo = v < N_;
         if (uo != vo && piece >= 3.0) {
             // Concentric shells: the power of two in (piece / 3, 2 piece / 3]
@@ -358,6 +389,72 @@ class Conformer {
         }
         for (const double l : {0.5, 1.0 / 3, 2.0 / 3, 0.25, 0.75, 0.125, 0.875})
             out.push_back(tu + l * (tv - tu));
+    }
+
+    // Among the vertices of the triangles that segment uv crosses (uv is not
+    // an edge), the one seeing uv under the largest angle; -1 if none found.
+    i32 worst_blocker(i32 u, i32 v) const {
+        const std::vector<Pt>& P = dt_.P;
+        const Mesh& m = dt_.m;
+        const Pt U = P[u], V = P[v];
+        // The triangle at u whose wedge contains the direction of v.
+        const i32 h0 = dt_.vhe[u];
+        i32 h = h0, start = -1;
+        for (int guard = 0; guard < 1 << 16; ++guard) {
+            const Pt X = P[m.tri[next_he(h)]], Y = P[m.tri[prev_he(h)]];
+            if (orient(U, X, V) > 0 && orient(U, Y, V) < 0) {
+                start = h;
+                break;
+            }
+            const i32 g = m.opp[prev_he(h)];
+            if (g < 0) {  // hull: go clockwise instead
+                i32 k = h0;
+                for (int guard2 = 0; guard2 < 1 << 16; ++guard2) {
+                    const i32 o = m.opp[k];
+                    if (o < 0) return -1;
+                    k = next_he(o);
+                    const Pt X2 = P[m.tri[next_he(k)]], Y2 = P[m.tri[prev_he(k)]];
+                    if (orient(U, X2, V) > 0 && orient(U, Y2, V) < 0) {
+                        start = k;
+                        break;
+                    }
+                }
+                break;
+            }
+            h = g;
+            if (h == h0) break;
+        }
+        if (start < 0) return -1;
+        double best = 2.0;
+        i32 bw = -1;
+        auto consider = [&](i32 w) {
+            const double ax = double(U.x) - P[w].x, ay = double(U.y) - P[w].y;
+            const double bx = double(V.x) - P[w].x, by = double(V.y) - P[w].y;
+            const double c = (ax * bx + ay * by) / std::sqrt((ax * ax + ay * ay) * (bx * bx + by * by));
+            if (c < best) {
+                best = c;
+                bw = w;
+            }
+        };
+        // Crossed edge x -> y (half-edge e, seen from the triangle before it).
+        i32 e = next_he(start);
+        for (int guard = 0; guard < 4096; ++guard) {
+            const i32 x = m.tri[e], y = m.tri[next_he(e)];
+            consider(x);
+            consider(y);
+            const i32 o = m.opp[e];
+            if (o < 0) break;
+            const i32 z = m.tri[prev_he(o)];
+            if (z == v) break;
+            // o runs y -> x; the triangle is (y, x, z).  Leave through x -> z or z -> y.
+            const i64 side = orient(U, V, P[z]);
+            if (side == 0) {
+                consider(z);
+                break;
+            }
+            e = side > 0 ? next_he(o) : prev_he(o);
+        }
+        return bw;
     }
 
     // Splits piece (u, v) of segment s; returns the new vertex or -1.
@@ -441,6 +538,65 @@ class Conformer {
         register_piece(s, u, p);
         register_piece(s, p, v);
         return p;
+    }
+
+    // A piece found no usable split point.  Blocking Steiner points placed by
+    // projection break the symmetry that concentric shells rely on near small
+    // angles, so the segment and the segments owning Steiner points near the
+    // piece are reset to their two endpoints and conformed again with shells
+    // and midpoints only.  Each segment is reset at most once, so this ends;
+    // returns false when nothing could be reset.
+    bool reset_around(i32 s, i32 u, i32 v) {
+        std::vector<i32> owners{s};
+        const Frame& f = frame_[s];
+        const double len = std::sqrt(double(f.L2()));
+        grid_.visit_strip(dt_.P[u], dt_.P[v], 3.0, [&](std::size_t c) {
+            for (const i32 w : vcell_[c])
+                if (w >= N_ && std::fabs(double(f.H(dt_.P[w]))) <= 3.0 * len)
+                    owners.push_back(sseg_[w - N_]);
+        });
+        std::sort(owners.begin(), owners.end());
+        owners.erase(std::unique(owners.begin(), owners.end()), owners.end());
+        bool changed = false;
+        for (const i32 t : owners) {
+            if (plain_[t]) continue;
+            plain_[t] = 1;
+            changed = true;
+            reset(t);
+        }
+        return changed;
+    }
+
+    void reset(i32 t) {
+        const i32 a = seg_[2 * t], b = seg_[2 * t + 1];
+        const bool saved = notify_;
+        notify_ = false;  // deletions only add edges: no piece is flipped away
+        i32 x = head_[t], last = a;
+        while (x != b) {
+            const i32 k = x - N_, nx = nxt_[k];
+            if (dt_.remove(x)) {
+                alive_[k] = 0;
+                pieces_.erase(edge_key(last, x));
+                at_.erase(point_key(dt_.P[x]));
+                auto& cell = vcell_[grid_.cell(dt_.P[x])];
+                cell.erase(std::find(cell.begin(), cell.end(), x));
+                // relink last -> nx
+                if (last < N_) head_[t] = nx;
+                else nxt_[last - N_] = nx;
+                if (nx < N_) tail_[t] = last;
+                else prv_[nx - N_] = last;
+                pieces_.erase(edge_key(x, nx));
+                pieces_[edge_key(last, nx)] = t;
+            } else {  // on the hull: keep it
+                last = x;
+            }
+            x = nx;
+        }
+        notify_ = saved;
+        for (i32 y = a; y != b; y = next(t, y)) {
+            register_piece(t, y, next(t, y));
+            work_.push_back({t, y});
+        }
     }
 
     void removal_pass() {
@@ -595,8 +751,17 @@ void validate_pslg(const std::vector<Pt>& P, const std::vector<i32>& seg) {
 ConformingResult conforming_mesh(const std::vector<Pt>& P, const std::vector<i32>& seg,
                                  const ConformingOptions& opt) {
     validate_pslg(P, seg);
-    Conformer c(P, seg, opt);
-    ConformingResult r = c.run();
+    ConformingResult r;
+    try {
+        r = Conformer(P, seg, opt).run();
+    } catch (const Unconformable&) {
+        if (!opt.project) throw;
+        // Projected split points can break the symmetry of concentric shells
+        // in hair-thin wedges; conform again with shells and midpoints only.
+        ConformingOptions plain = opt;
+        plain.project = false;
+        r = Conformer(P, seg, plain).run();
+    }
     if (opt.verify) verify_conforming(r, seg, i32(P.size()));
     return r;
 }

@@ -14,6 +14,7 @@ struct ConformingOptions {
     std::int64_t max_steiner = -1;  // explicit bound on work; -1: 16 (N + S) + 4096
     bool remove_pass = true;        // try removing every Steiner point again
     bool verify = false;            // check every guarantee exactly, throw if one fails
+    bool project = true;            // split at the projection of the worst blocking vertex
 };
 
 struct ConformingResult {

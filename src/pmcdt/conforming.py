@@ -1,0 +1,231 @@
+"""Conforming Delaunay triangulation of planar straight-line graphs on the grid.
+
+Every input segment becomes a chain of edges of the canonical Delaunay
+triangulation (DESIGN.md sections 3 and 4): the server side of the pmcdt
+codec.  The compiled core does the work; this module validates the arrays
+and wraps the result.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _core
+from .geometry import _name_indices, as_grid_points
+
+__all__ = ["Conforming", "conforming_delaunay", "node_segments", "validate_segments"]
+
+
+@dataclass(frozen=True)
+class Conforming:
+    """Result of `conforming_delaunay`.
+
+    Attributes
+    ----------
+    points : ndarray of int64, shape (N + K, 2)
+        The N input points, unchanged and in order, then the K Steiner points
+        (grid points).
+    triangles : ndarray of int32, shape (M, 3)
+        The canonical Delaunay triangulation of `points`: the same triangles
+        as ``pmcdt.delaunay(points)``, each counter-clockwise and starting at
+        its smallest index, sorted.
+    chain_offsets : ndarray of int64, shape (S + 1,)
+    chain_nodes : ndarray of int32
+        CSR node chains: segment ``i`` runs through
+        ``chain_nodes[chain_offsets[i]:chain_offsets[i + 1]]``, from its first
+        to its second endpoint; consecutive nodes are joined by an edge of
+        `triangles`.
+    steiner_segment : ndarray of int32, shape (K,)
+        The segment each Steiner point lies on (``points[N + k]`` is on
+        segment ``steiner_segment[k]``).
+    constrained : ndarray of int32, shape (C,)
+        Segments kept as explicit constraints (empty: every segment is
+        conformed).
+    """
+
+    points: NDArray[np.int64]
+    triangles: NDArray[np.int32]
+    chain_offsets: NDArray[np.int64]
+    chain_nodes: NDArray[np.int32]
+    steiner_segment: NDArray[np.int32]
+    constrained: NDArray[np.int32]
+
+    @property
+    def n_steiner(self) -> int:
+        """Number of Steiner points K."""
+        return len(self.steiner_segment)
+
+    def chain(self, i: int) -> NDArray[np.int32]:
+        """The node chain of segment `i`, from its first to its second endpoint."""
+        return self.chain_nodes[self.chain_offsets[i]:self.chain_offsets[i + 1]]
+
+
+def _as_segments(segments: ArrayLike, n_points: int) -> NDArray[np.int32]:
+    s = np.asarray(segments)
+    if s.size == 0:
+        return np.empty((0, 2), dtype=np.int32)
+    if s.ndim != 2 or s.shape[1] != 2:
+        raise ValueError(f"segments: expected an (S, 2) array, got shape {s.shape}")
+    if s.dtype == np.bool_ or not np.issubdtype(s.dtype, np.integer):
+        raise ValueError(f"segments: expected integer point indices, got dtype {s.dtype}")
+    bad = np.flatnonzero(((s < 0) | (s >= n_points)).any(axis=1))
+    if len(bad):
+        raise ValueError(f"segments: point index outside [0, {n_points}) at segments "
+                         f"{_name_indices(bad)} (first: {s[bad[0]].tolist()})")
+    return np.ascontiguousarray(s, dtype=np.int32)
+
+
+def validate_segments(points: ArrayLike, segments: ArrayLike) -> None:
+    """Check that points and segments form a planar straight-line graph.
+
+    Raises
+    ------
+    ValueError
+        Naming the offending points or segments: duplicate points, index out
+        of range, zero-length or duplicate segments, crossing or overlapping
+        segments, a point on the interior of a segment.
+
+    Examples
+    --------
+    >>> validate_segments([[0, 0], [4, 4], [0, 4], [4, 0]], [[0, 1], [2, 3]])
+    Traceback (most recent call last):
+    ...
+    ValueError: segments 0 and 1 cross (use node_segments to node them)
+    """
+    p = as_grid_points(points)
+    _core.validate_pslg(p, _as_segments(segments, len(p)))
+
+
+def conforming_delaunay(points: ArrayLike, segments: ArrayLike, budget: int | None = None,
+                        verify: bool = False, max_steiner: int | None = None) -> Conforming:
+    """Conforming Delaunay triangulation of a planar straight-line graph on the grid.
+
+    Adds Steiner points (grid points) until every segment is a chain of edges
+    of the canonical Delaunay triangulation of all points.  A chain edge only
+    has to be a Delaunay edge (the angles opposite it sum to at most 180
+    degrees), so far fewer points are needed than for Gabriel-style
+    conforming.  Missing pieces are split at the projection of the vertex
+    blocking them, at concentric shells near input vertices or at midpoints,
+    rounded to the grid; a final pass removes every Steiner point that is not
+    needed.
+
+    Guarantees (checked exactly with ``verify=True``): consecutive chain
+    nodes are joined by an edge of `triangles`; every Steiner point is within
+    one grid cell of its segment and the chain advances strictly along it; no
+    point lies in the region between a segment and its chain, so
+    straightening the chains gives back the input graph exactly.
+
+    Parameters
+    ----------
+    points : array_like
+        ``(N, 2)`` distinct integer coordinates in ``[0, 2**30)``.
+    segments : array_like
+        ``(S, 2)`` point indices; the segments must only meet at common
+        endpoints (see `node_segments` to repair input that does not).
+    budget : int, optional
+        Not available yet: every segment is conformed (the default).
+    verify : bool
+        Check every guarantee exactly before returning (about doubles the
+        time) and raise ``RuntimeError`` if one fails.
+    max_steiner : int, optional
+        Bound on the Steiner points inserted; default ``16 (N + S) + 4096``.
+        Thin corridors (two segments running one cell apart for a long way)
+        can need millions: the call then raises instead of running away.
+
+    Returns
+    -------
+    Conforming
+
+    Raises
+    ------
+    ValueError
+        For invalid points or segments, naming them (see `validate_segments`).
+    RuntimeError
+        Naming the segments that cannot be conformed on the grid (no grid
+        point within one cell keeps the topology), or when `max_steiner` is
+        exceeded.
+
+    Examples
+    --------
+    A segment that the Delaunay triangulation of its four points lacks (the
+    short diagonal from (5, 1) to (5, 3) wins) gets one Steiner point:
+
+    >>> r = conforming_delaunay([[0, 2], [10, 2], [5, 3], [5, 1]], [[0, 1]])
+    >>> r.points[4:].tolist(), r.chain(0).tolist()
+    ([[5, 2]], [0, 4, 1])
+    >>> r.triangles.tolist()
+    [[0, 3, 4], [0, 4, 2], [1, 2, 4], [1, 4, 3]]
+    """
+    if budget is not None:
+        raise NotImplementedError(
+            "conforming_delaunay: budget (explicit constraints) is not available yet")
+    p = as_grid_points(points)
+    s = _as_segments(segments, len(p))
+    cap = -1 if max_steiner is None else int(max_steiner)
+    if max_steiner is not None and cap < 0:
+        raise ValueError(f"max_steiner must be >= 0, got {max_steiner}")
+    pts, tri, off, nodes, sseg, _ = _core.conforming(p, s, cap, True, bool(verify))
+    return Conforming(points=pts, triangles=tri, chain_offsets=off.astype(np.int64),
+                      chain_nodes=nodes, steiner_segment=sseg,
+                      constrained=np.empty(0, dtype=np.int32))
+
+
+def node_segments(points: ArrayLike, segments: ArrayLike
+                  ) -> tuple[NDArray[np.int64], NDArray[np.int32]]:
+    """Node segments on the grid so that they only meet at common endpoints.
+
+    Crossing and overlapping segments, T-junctions, points on segments,
+    zero-length and duplicate segments are repaired by a snap-rounded overlay
+    on the unit grid (GEOS via shapely, which must be installed): crossings
+    become grid vertices, which can move the segments by up to half a cell
+    and merge vertices closer than that.
+
+    Parameters
+    ----------
+    points : array_like
+        ``(N, 2)`` integer coordinates in ``[0, 2**30)``.
+    segments : array_like
+        ``(S, 2)`` point indices.
+
+    Returns
+    -------
+    points : ndarray of int64, shape (N', 2)
+        The distinct vertices of the noded graph, sorted (isolated input
+        points that are on no segment are dropped).
+    segments : ndarray of int32, shape (S', 2)
+        Unique segments ``(i, j)``, ``i < j``, sorted; a valid input of
+        `conforming_delaunay`.
+
+    Examples
+    --------
+    >>> pts, seg = node_segments([[0, 0], [4, 4], [0, 4], [4, 0]], [[0, 1], [2, 3]])
+    >>> pts.tolist()
+    [[0, 0], [0, 4], [2, 2], [4, 0], [4, 4]]
+    >>> seg.tolist()
+    [[0, 2], [1, 2], [2, 3], [2, 4]]
+    """
+    try:
+        import shapely
+    except ImportError as e:  # pragma: no cover - depends on the environment
+        raise ImportError("node_segments needs shapely (pip install shapely)") from e
+    p = as_grid_points(points).astype(np.float64)
+    s = np.asarray(segments)
+    if s.size == 0:
+        return np.empty((0, 2), dtype=np.int64), np.empty((0, 2), dtype=np.int32)
+    s = _as_segments(s, len(p))
+    lines = shapely.linestrings(p[s])
+    noded = shapely.union_all(lines, grid_size=1)
+    parts = shapely.get_parts(noded)
+    parts = parts[shapely.get_type_id(parts) == 1]  # linestrings (points come from zero length)
+    coords, index = shapely.get_coordinates(parts, return_index=True)
+    coords = np.rint(coords).astype(np.int64)
+    a = np.flatnonzero(index[1:] == index[:-1])
+    out_pts, inv = np.unique(coords, axis=0, return_inverse=True)
+    inv = inv.reshape(-1)
+    seg = np.stack([inv[a], inv[a + 1]], axis=1)
+    seg = seg[seg[:, 0] != seg[:, 1]]
+    seg = np.unique(np.sort(seg, axis=1), axis=0).astype(np.int32)
+    return out_pts, seg.reshape(-1, 2)
