@@ -4,9 +4,11 @@ The layers point one way: the compiled core (``pmcdt._core``) knows nothing of
 maps; ``pmcdt.geometry`` is the validated numpy API over it.
 """
 
+from .conforming import Conforming, conforming_delaunay, node_segments, validate_segments
 from .geometry import GRID_LIMIT, canonicalize, delaunay, delaunay_edges, triangle_edges
 from .planarmap import PlanarMap, read
 
-__all__ = ["GRID_LIMIT", "PlanarMap", "canonicalize", "delaunay", "delaunay_edges", "read",
-           "triangle_edges"]
+__all__ = ["GRID_LIMIT", "canonicalize", "Conforming", "conforming_delaunay", "delaunay",
+           "delaunay_edges", "node_segments", "PlanarMap", "read", "triangle_edges",
+           "validate_segments"]
 __version__ = "0.1.0"

@@ -16,6 +16,8 @@
 namespace nb = nanobind;
 using namespace pmcdt;
 
+void bind_conforming(nanobind::module_&);
+
 namespace {
 
 using PointsIn = nb::ndarray<const std::int32_t, nb::shape<-1, 2>, nb::c_contig, nb::device::cpu>;
@@ -114,4 +116,5 @@ NB_MODULE(_core, m) {
         "Validates a triangulation and flips it into the canonical Delaunay triangulation.");
 
     bind_entropy(m);
+    bind_conforming(m);
 }
