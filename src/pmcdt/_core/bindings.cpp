@@ -15,6 +15,8 @@
 namespace nb = nanobind;
 using namespace pmcdt;
 
+void bind_constrained(nanobind::module_&);  // bind_constrained.cpp
+
 namespace {
 
 using PointsIn = nb::ndarray<const std::int32_t, nb::shape<-1, 2>, nb::c_contig, nb::device::cpu>;
@@ -115,4 +117,6 @@ NB_MODULE(_core, m) {
         },
         nb::arg("points"), nb::arg("triangles"),
         "Validates a triangulation and flips it into the canonical Delaunay triangulation.");
+
+    bind_constrained(m);
 }

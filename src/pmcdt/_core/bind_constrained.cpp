@@ -1,0 +1,111 @@
+// Python bindings of the constrained Delaunay triangulation (nanobind).  The
+// validated API lives in pmcdt.constrained.
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/pair.h>
+
+#include <algorithm>
+#include <utility>
+#include <vector>
+
+#include "constrained.hpp"
+#include "delaunay.hpp"
+
+namespace nb = nanobind;
+using namespace pmcdt;
+
+namespace {
+
+using PairsIn = nb::ndarray<const std::int32_t, nb::shape<-1, 2>, nb::c_contig, nb::device::cpu>;
+using Array2 = nb::ndarray<nb::numpy, std::int32_t, nb::ndim<2>>;
+using Flags = nb::ndarray<nb::numpy, bool, nb::ndim<1>>;
+
+std::vector<Pt> to_points(const PairsIn& a) {
+    std::vector<Pt> P(a.shape(0));
+    const std::int32_t* d = a.data();
+    for (std::size_t i = 0; i < P.size(); ++i) P[i] = {d[2 * i], d[2 * i + 1]};
+    return P;
+}
+
+template <class T, class Out>
+Out owned_array(std::vector<T>&& v, std::size_t ndim, const std::size_t* shape) {
+    auto* owned = new std::vector<T>(std::move(v));
+    nb::capsule owner(owned, [](void* p) noexcept { delete static_cast<std::vector<T>*>(p); });
+    return Out(owned->data(), ndim, shape, owner);
+}
+
+Array2 to_array(std::vector<std::int32_t>&& v, std::size_t cols) {
+    const std::size_t shape[2] = {v.size() / cols, cols};
+    return owned_array<std::int32_t, Array2>(std::move(v), 2, shape);
+}
+
+// The sorted edges of the mesh and, per edge, whether it lies on a constraint.
+std::pair<std::vector<std::int32_t>, std::vector<bool>> edges_and_flags(
+    const Mesh& M, const std::vector<char>& on_constraint, std::int32_t n) {
+    std::vector<std::int32_t> edges = sorted_edges(M.tri.data(), M.tri.size() / 3, n);
+    const std::size_t ne = edges.size() / 2;
+    std::vector<bool> flag(ne, false);
+    auto key = [&](std::size_t k) { return std::pair(edges[2 * k], edges[2 * k + 1]); };
+    for (std::size_t e = 0; e < M.tri.size(); ++e) {
+        if (!on_constraint[e]) continue;
+        std::int32_t a = M.tri[e], b = M.tri[next_he(std::int32_t(e))];
+        if (a > b) std::swap(a, b);
+        // Binary search over the (from, to)-sorted edge list.
+        std::size_t lo = 0, hi = ne;
+        while (lo < hi) {
+            const std::size_t mid = (lo + hi) / 2;
+            if (key(mid) < std::pair(a, b)) lo = mid + 1;
+            else hi = mid;
+        }
+        flag[lo] = true;
+    }
+    return {std::move(edges), std::move(flag)};
+}
+
+}  // namespace
+
+void bind_constrained(nb::module_& m) {
+    m.def(
+        "constrained_delaunay",
+        [](PairsIn points, PairsIn constraints) {
+            const std::vector<Pt> P = to_points(points);
+            std::vector<std::int32_t> C(constraints.data(),
+                                        constraints.data() + 2 * constraints.shape(0));
+            std::vector<std::int32_t> tri;
+            {
+                nb::gil_scoped_release release;
+                tri = std::move(constrained_mesh(P, C).tri);
+            }
+            return to_array(std::move(tri), 3);
+        },
+        nb::arg("points"), nb::arg("constraints"),
+        "Canonical constrained Delaunay triangles (M, 3) of distinct int32 grid points.");
+
+    m.def(
+        "constrained_delaunay_edges",
+        [](PairsIn points, PairsIn constraints) {
+            const std::vector<Pt> P = to_points(points);
+            std::vector<std::int32_t> C(constraints.data(),
+                                        constraints.data() + 2 * constraints.shape(0));
+            std::vector<std::int32_t> edges;
+            std::vector<bool> flags;
+            {
+                nb::gil_scoped_release release;
+                std::vector<char> on;
+                const Mesh M = constrained_mesh(P, C, &on);
+                auto r = edges_and_flags(M, on, std::int32_t(P.size()));
+                edges = std::move(r.first);
+                flags = std::move(r.second);
+            }
+            std::vector<char> f(flags.begin(), flags.end());
+            const std::size_t shape[1] = {f.size()};
+            auto* owned = new std::vector<char>(std::move(f));
+            nb::capsule owner(owned,
+                              [](void* p) noexcept { delete static_cast<std::vector<char>*>(p); });
+            Flags flag_array(reinterpret_cast<bool*>(owned->data()), 1, shape, owner);
+            return std::make_pair(to_array(std::move(edges), 2), flag_array);
+        },
+        nb::arg("points"), nb::arg("constraints"),
+        "Constrained Delaunay edges (E, 2), from < to, sorted by (from, to), and a bool flag "
+        "per edge telling whether it lies on a constraint.");
+}

@@ -1,0 +1,34 @@
+// Canonical constrained Delaunay triangulation of grid points with constraint
+// edges (DESIGN.md sections 2 and 3).
+#pragma once
+
+#include <vector>
+
+#include "mesh.hpp"
+
+namespace pmcdt {
+
+// Canonical constrained Delaunay triangulation of P with the given constraint
+// edges (pairs of vertex indices, flattened: constraint i joins
+// constraints[2i] and constraints[2i+1]).
+//
+// Definition (normative): the unique triangulation of the convex hull of the
+// points, using every point, containing every constraint as an edge, in which
+// every non-constraint edge is locally Delaunay under the canonical perturbed
+// in-circle test (incircle_perturbed, DESIGN.md section 3).  With no
+// constraints it is delaunay_mesh(P), triangle for triangle.  It does not
+// depend on the order of the points or of the constraints beyond relabelling
+// (the triangle order included: the constraints are inserted in an order
+// defined by their coordinates).  Every decision is an exact integer
+// predicate.
+//
+// Returns the mesh (empty when fewer than three points or all collinear); if
+// is_constraint_he is non-null it receives, per half-edge, 1 when that
+// half-edge lies on a constraint.  Throws std::invalid_argument naming the
+// constraint at fault: crossing another (both named), passing through a point
+// (the point named), zero length, duplicate (both named), index out of range;
+// and, from delaunay_mesh, naming duplicate points.
+Mesh constrained_mesh(const std::vector<Pt>& P, const std::vector<i32>& constraints,
+                      std::vector<char>* is_constraint_he = nullptr);
+
+}  // namespace pmcdt

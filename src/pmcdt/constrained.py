@@ -1,0 +1,170 @@
+"""Canonical constrained Delaunay triangulation: the decoder side of the hybrid.
+
+Where conforming a map edge would cost more than naming it, the stream sends
+the edge explicitly and both sides triangulate with the canonical
+*constrained* Delaunay triangulation (DESIGN.md section 2).  Like
+`pmcdt.delaunay`, it is defined mathematically, so every correct
+implementation produces the same triangles, and every decision is an exact
+integer predicate.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _core
+from .geometry import _name_indices, as_grid_points
+
+__all__ = ["as_constraints", "constrained_delaunay", "constrained_delaunay_edges"]
+
+
+def as_constraints(constraints: ArrayLike, n_points: int,
+                   name: str = "constraints") -> NDArray[np.int32]:
+    """Validate constraint edges and return them as a C-contiguous ``(S, 2)`` int32 array.
+
+    Checks what needs no geometry: shape, integer dtype, indices in range,
+    zero-length and duplicate edges.  Crossings and edges through a point are
+    found by the triangulation itself.
+
+    Parameters
+    ----------
+    constraints : array_like
+        ``(S, 2)`` point indices; ``(0, 2)`` or an empty list for none.
+    n_points : int
+        Number of points the indices refer to.
+
+    Raises
+    ------
+    ValueError
+        Naming the offending rows.
+
+    Examples
+    --------
+    >>> as_constraints([[0, 1], [1, 2]], 3).tolist()
+    [[0, 1], [1, 2]]
+    >>> as_constraints([[0, 1], [1, 0]], 3)
+    Traceback (most recent call last):
+    ...
+    ValueError: constraints: rows 0 and 1 are duplicates (both join points 0 and 1)
+    """
+    c = np.asarray(constraints)
+    if c.size == 0:
+        return np.empty((0, 2), dtype=np.int32)
+    if c.ndim != 2 or c.shape[1] != 2:
+        raise ValueError(f"{name}: expected an (S, 2) array, got shape {c.shape}")
+    if c.dtype == np.bool_ or not np.issubdtype(c.dtype, np.integer):
+        raise ValueError(f"{name}: expected integer point indices, got dtype {c.dtype}")
+    bad = np.flatnonzero(((c < 0) | (c >= n_points)).any(axis=1))
+    if len(bad):
+        raise ValueError(f"{name}: point index outside [0, {n_points}) at rows "
+                         f"{_name_indices(bad)} (first: {c[bad[0]].tolist()})")
+    bad = np.flatnonzero(c[:, 0] == c[:, 1])
+    if len(bad):
+        raise ValueError(f"{name}: zero-length edges (both ends the same point) at rows "
+                         f"{_name_indices(bad)}")
+    c = c.astype(np.int64)
+    key = np.minimum(c[:, 0], c[:, 1]) * n_points + np.maximum(c[:, 0], c[:, 1])
+    order = np.argsort(key, kind="stable")
+    dup = np.flatnonzero(key[order[1:]] == key[order[:-1]])
+    if len(dup):
+        i, j = sorted((int(order[dup[0]]), int(order[dup[0] + 1])))
+        lo, hi = sorted(c[i].tolist())
+        raise ValueError(f"{name}: rows {i} and {j} are duplicates (both join points {lo} and "
+                         f"{hi})" + (f"; {len(dup) - 1} more duplicate pairs" if len(dup) > 1
+                                     else ""))
+    return np.ascontiguousarray(c, dtype=np.int32)
+
+
+def constrained_delaunay(points: ArrayLike, constraints: ArrayLike) -> NDArray[np.int32]:
+    """Canonical constrained Delaunay triangulation of grid points with constraint edges.
+
+    Definition: the unique triangulation of the convex hull of the points,
+    using every point, containing every constraint as an edge, in which every
+    non-constraint edge is locally Delaunay under the canonical perturbed
+    in-circle test of DESIGN.md section 3 (exact in-circle determinant,
+    cocircular ties broken by the lexicographic symbolic perturbation).  With
+    no constraints, or constraints that are already Delaunay edges, it is
+    `pmcdt.delaunay`.  It depends only on the geometry, never on the order of
+    the points or of the constraints (beyond relabelling).  No decision depends
+    on floating-point rounding.
+
+    Parameters
+    ----------
+    points : array_like
+        ``(N, 2)`` distinct integer coordinates in ``[0, 2**30)``.
+    constraints : array_like
+        ``(S, 2)`` indices into `points`: the edges the triangulation must
+        contain.  They must not cross each other nor pass through a point.
+
+    Returns
+    -------
+    ndarray of int32, shape (M, 3)
+        Counter-clockwise triangles as indices into `points`,
+        ``M = 2N - h - 2`` with ``h`` the number of points on the hull; empty
+        when fewer than three points or all are collinear.
+
+    Raises
+    ------
+    ValueError
+        For invalid coordinates or duplicate points (as `pmcdt.delaunay`); for
+        constraints with a bad shape, an index out of range, zero length or a
+        duplicate (the rows are named); for two constraints that cross (both
+        named) or a constraint passing through a point (both named).
+
+    See Also
+    --------
+    pmcdt.delaunay : the unconstrained canonical triangulation.
+    constrained_delaunay_edges : its edges, with the constraint flag.
+
+    Examples
+    --------
+    The Delaunay triangulation of this quadrilateral uses the diagonal 1-3; a
+    constraint forces the other one:
+
+    >>> pts = [[0, 0], [4, 1], [5, 5], [1, 4]]
+    >>> from pmcdt import delaunay
+    >>> delaunay(pts).tolist()
+    [[1, 3, 0], [1, 2, 3]]
+    >>> constrained_delaunay(pts, [[0, 2]]).tolist()
+    [[2, 0, 1], [0, 2, 3]]
+    >>> constrained_delaunay(pts, [[0, 2], [1, 3]])
+    Traceback (most recent call last):
+    ...
+    ValueError: constraints 0 (joining points 0 and 2) and 1 (joining points 1 and 3) cross
+    """
+    p = as_grid_points(points)
+    c = as_constraints(constraints, len(p))
+    return _core.constrained_delaunay(p, c)
+
+
+def constrained_delaunay_edges(
+        points: ArrayLike, constraints: ArrayLike) -> tuple[NDArray[np.int32], NDArray[np.bool_]]:
+    """Edges of the canonical constrained Delaunay triangulation, and which are constraints.
+
+    Parameters
+    ----------
+    points, constraints : array_like
+        As for `constrained_delaunay`.
+
+    Returns
+    -------
+    edges : ndarray of int32, shape (E, 2)
+        ``(from, to)`` with ``from < to``, sorted by ``(from, to)``: the order
+        of `pmcdt.delaunay_edges` and of the stream's edge bits.
+    is_constraint : ndarray of bool, shape (E,)
+        True for the edges that are constraints (exactly ``S`` of them).
+
+    Examples
+    --------
+    >>> edges, is_constraint = constrained_delaunay_edges(
+    ...     [[0, 0], [4, 1], [5, 5], [1, 4]], [[2, 0]])
+    >>> edges.tolist()
+    [[0, 1], [0, 2], [0, 3], [1, 2], [2, 3]]
+    >>> is_constraint.tolist()
+    [False, True, False, False, False]
+    """
+    p = as_grid_points(points)
+    c = as_constraints(constraints, len(p))
+    edges, flags = _core.constrained_delaunay_edges(p, c)
+    return edges, flags
