@@ -17,7 +17,7 @@ def planar_map_of(source: Any, **read_options: Any):
         if read_options:
             raise ValueError(f"read options {sorted(read_options)} given with a PlanarMap")
         return source
-    from .io import read
+    from .planarmap import read
 
     return read(source, **read_options)
 
