@@ -4,28 +4,28 @@
 // one at a time.  For a constraint ab that is not already an edge, walk from
 // a towards b through the triangles the open segment crosses (exact orient
 // tests; a vertex on the open segment or a crossed constraint is an input
-// error).  Those triangles form a cavity; the segment splits it into two
-// pseudo-polygons, one on each side, which are retriangulated by Anglada's
-// recursion: on the base edge (u, v) of a pseudo-polygon, the apex is the
-// chain vertex c whose circumcircle with u and v contains no other chain
-// vertex, and the two sub-polygons left and right of c recurse.  Under a
-// consistent lifting the result is the constrained Delaunay triangulation of
-// each pseudo-polygon, and inserting a segment changes only the triangles it
-// crosses (Shewchuk and Brown, "Fast segment insertion and incremental
-// construction of constrained Delaunay triangulations", 2015), so after every
-// insertion the mesh is the canonical CDT of the constraints so far.
+// error).  The crossed edges are then removed by Sloan's flips (flip any
+// crossed edge whose quadrilateral is strictly convex, until none crosses),
+// and Lawson flips with the canonical in-circle test, never flipping a
+// constraint, restore local Delaunayness from every edge of the region.
 //
-// The canonical in-circle test (incircle_perturbed) is the sign of the
-// paraboloid lifting under a symbolic perturbation of the heights, i.e. a
-// consistent lifting of points in general position: "w is inside the circle
-// (u, v, c)" orders the chain vertices totally, so the apex scan below is well
-// defined, and the constrained Delaunay triangulation under it is unique.  A
-// Lawson pass over the new triangles (never flipping a constraint) follows
-// each insertion as a safety net; by the argument above it finds nothing to
-// flip, but it makes local Delaunayness hold by construction.
+// Why this is the canonical answer: a constrained triangulation in which
+// every non-constraint edge is locally Delaunay is the constrained Delaunay
+// triangulation (the constrained Delaunay lemma), and the canonical in-circle
+// test (incircle_perturbed) is the sign of the paraboloid lifting under a
+// symbolic perturbation of the heights, i.e. a consistent lifting of points
+// in general position.  Lawson flips lower the lifted surface, so they end,
+// and the CDT under such a lifting is unique.  Hence the result does not
+// depend on the order of insertion or of the flips.
 //
-// Constraints are inserted in an order defined by their coordinates, so the
-// output (triangle order included) depends only on the geometry.
+// (Retriangulating the crossed region as two pseudo-polygons, Anglada's
+// recursion, is faster in theory but assumes the region is a simple polygon
+// on each side; in a CDT a vertex can hang into it on a single edge, which the
+// flip-based insertion handles without special cases.)
+//
+// Constraints are inserted in an order defined by their coordinates, each
+// from its lexicographically smaller end, so the output (triangle order
+// included) depends only on the geometry.
 #include "constrained.hpp"
 
 #include <algorithm>
@@ -96,12 +96,16 @@ struct Fan {
 class Inserter {
    public:
     Inserter(const std::vector<Pt>& P, const std::vector<i32>& C, Mesh& M)
-        : P_(P), C_(C), M_(M), vhe_(P.size(), -1), cid_(M.tri.size(), -1) {
+        : P_(P), C_(C), M_(M), vhe_(P.size(), -1), cid_(M.tri.size(), -1),
+          qpos_(M.tri.size(), -1) {
         for (i32 e = 0; e < i32(M.tri.size()); ++e) vhe_[M.tri[e]] = e;
     }
 
     void insert(i32 ci) {
+        // Walk from the lexicographically smaller end: with the geometric
+        // insertion order this makes the output independent of input order.
         i32 a = C_[2 * ci], b = C_[2 * ci + 1];
+        if (lex_less(P_[b], P_[a])) std::swap(a, b);
         // Search the fans of both ends in lockstep: the cost is that of the
         // smaller fan (hubs where many map edges meet are common).
         Fan fa(vhe_[a]), fb(vhe_[b]);
@@ -159,134 +163,109 @@ class Inserter {
         if (M_.opp[e] >= 0) cid_[M_.opp[e]] = ci;
     }
 
-    // Walks a -> b from the triangle of half-edge e (leaving a), removes the
-    // crossed triangles and retriangulates both sides.
+    // Walks a -> b from the triangle of half-edge e (leaving a), collecting
+    // the edges the open segment crosses, then removes them by flips.
     void cavity(i32 ci, i32 a, i32 b, i32 e) {
         slots_.clear();
-        R_.assign(1, a);
-        L_.assign(1, a);
-        Rout_.clear();
-        Rcid_.clear();
-        Lout_.clear();
-        Lcid_.clear();
-        // Right chain R = a, r1, ..., b: its cavity half-edges run R[j] -> R[j+1].
-        // Left chain L = a, l1, ..., b: its cavity half-edges run L[j+1] -> L[j].
-        auto push_right = [&](i32 v, i32 he) {
-            R_.push_back(v);
-            Rout_.push_back(M_.opp[he]);
-            Rcid_.push_back(cid_[he]);
-        };
-        auto push_left = [&](i32 v, i32 he) {
-            L_.push_back(v);
-            Lout_.push_back(M_.opp[he]);
-            Lcid_.push_back(cid_[he]);
-        };
+        queue_.clear();
         slots_.push_back(e / 3);
-        push_right(M_.tri[next_he(e)], e);   // a -> u, u right of a -> b
-        push_left(M_.tri[prev_he(e)], prev_he(e));  // w -> a, w left
-        i32 h = next_he(e);                  // crossed: u -> w, right end to left end
+        i32 h = next_he(e);  // crossed: u -> w, from the right of a -> b to the left
         for (;;) {
-            if (cid_[h] >= 0) {
-                const i32 cj = cid_[h];
-                throw std::invalid_argument("constraints " + std::to_string(std::min(ci, cj)) +
-                                            " (joining points " +
-                                            std::to_string(C_[2 * std::min(ci, cj)]) + " and " +
-                                            std::to_string(C_[2 * std::min(ci, cj) + 1]) +
-                                            ") and " + std::to_string(std::max(ci, cj)) +
-                                            " (joining points " +
-                                            std::to_string(C_[2 * std::max(ci, cj)]) + " and " +
-                                            std::to_string(C_[2 * std::max(ci, cj) + 1]) +
-                                            ") cross");
-            }
+            if (cid_[h] >= 0) throw_cross(ci, cid_[h]);
+            enqueue(h);
             const i32 o = M_.opp[h];
             if (o < 0) throw std::logic_error("pmcdt: constraint walk left the hull");
             slots_.push_back(o / 3);
             const i32 v = M_.tri[prev_he(o)];  // o runs w -> u; v is the apex beyond
-            if (v == b) {
-                push_right(b, next_he(o));  // u -> b
-                push_left(b, prev_he(o));   // b -> w
-                break;
-            }
+            if (v == b) break;
             const i64 s = orient(P_[a], P_[b], P_[v]);
             if (s == 0) throw_through(P_, C_, ci, v);
-            if (s > 0) {
-                push_left(v, prev_he(o));  // v -> w
-                h = next_he(o);            // u -> v
+            h = s > 0 ? next_he(o)   // v is left: cross u -> v
+                      : prev_he(o);  // v is right: cross v -> w
+        }
+
+        // Sloan's segment insertion: flip a crossed edge whenever its
+        // quadrilateral is strictly convex; the new diagonal goes back into the
+        // queue while it still crosses a -> b.  Some edge in the queue always
+        // has a convex quadrilateral, so this ends.  Flips stay inside the
+        // triangles the segment crossed (slots_), and the triangulation is
+        // valid throughout: unlike retriangulating the cavity as two polygons,
+        // nothing here assumes the cavity is a simple polygon (it need not be:
+        // a vertex can hang into it on a single edge).
+        std::size_t head = 0;
+        while (head < queue_.size()) {
+            const i32 x = queue_[head++];
+            qpos_[x] = -1;
+            const i32 f = M_.opp[x];
+            const i32 c = M_.tri[prev_he(x)], d = M_.tri[prev_he(f)];
+            const int sx = sign(orient(P_[c], P_[d], P_[M_.tri[x]]));
+            const int sy = sign(orient(P_[c], P_[d], P_[M_.tri[f]]));
+            if (sx * sy < 0) {
+                flip(x);  // the new diagonal c -> d sits at prev_he(x)
+                const int sc = sign(orient(P_[a], P_[b], P_[c]));
+                const int sd = sign(orient(P_[a], P_[b], P_[d]));
+                if (sc * sd < 0) enqueue(prev_he(x));
             } else {
-                push_right(v, next_he(o));  // u -> v
-                h = prev_he(o);             // v -> w
+                enqueue(x);
+            }
+            if (head > 4096 && 2 * head > queue_.size()) {  // drop the consumed front
+                queue_.erase(queue_.begin(), queue_.begin() + std::ptrdiff_t(head));
+                head = 0;
+                for (std::size_t q = 0; q < queue_.size(); ++q) qpos_[queue_[q]] = i32(q);
             }
         }
 
-        next_slot_ = 0;
-        // Right polygon a, r1, ..., b (counter-clockwise) on base b -> a.
-        const i32 base = fill(R_, Rout_, Rcid_, -1);
-        // Left polygon b, ..., l1, a (counter-clockwise) on base a -> b.
-        std::reverse(L_.begin(), L_.end());
-        std::reverse(Lout_.begin(), Lout_.end());
-        std::reverse(Lcid_.begin(), Lcid_.end());
-        const i32 base2 = fill(L_, Lout_, Lcid_, base);
-        cid_[base] = cid_[base2] = ci;
-        if (next_slot_ != slots_.size())
-            throw std::logic_error("pmcdt: cavity triangle count mismatch");
-
-        // Safety net (see the header comment): Lawson flips over the new triangles.
+        // Mark the new edge, then restore local Delaunayness (Lawson, never
+        // flipping a constraint) starting from every edge of the flipped region.
         stack_.clear();
+        bool marked = false;
         for (const i32 t : slots_)
-            for (i32 k = 0; k < 3; ++k) stack_.push_back(3 * t + k);
+            for (i32 k = 0; k < 3; ++k) {
+                const i32 g = 3 * t + k;
+                if (M_.tri[g] == a && M_.tri[next_he(g)] == b) {
+                    mark(g, ci);
+                    marked = true;
+                }
+                stack_.push_back(g);
+            }
+        if (!marked) throw std::logic_error("pmcdt: inserted constraint edge not found");
         legalize();
     }
 
-    // Triangulates the polygon V[0], ..., V[m-1] (counter-clockwise) whose edge
-    // V[i] -> V[i+1] has outside half-edge out[i] (constraint id ocid[i]); the
-    // base half-edge V[m-1] -> V[0] is linked to `parent`.  Returns the base.
-    i32 fill(const std::vector<i32>& V, const std::vector<i32>& out, const std::vector<i32>& ocid,
-             i32 parent) {
-        tasks_.clear();
-        tasks_.push_back({0, i32(V.size()) - 1, parent});
-        i32 base = -1;
-        while (!tasks_.empty()) {
-            const Task k = tasks_.back();
-            tasks_.pop_back();
-            if (k.j == k.i + 1) {  // a cavity boundary edge: relink it
-                M_.link(k.par, out[k.i]);
-                cid_[k.par] = ocid[k.i];
-                continue;
-            }
-            // Apex: the chain vertex whose circle with the base holds no other.
-            const Pt pu = P_[V[k.j]], pv = P_[V[k.i]];
-            i32 c = k.i + 1;
-            for (i32 q = k.i + 2; q < k.j; ++q)
-                if (incircle_perturbed(pu, pv, P_[V[c]], P_[V[q]])) c = q;
-            const i32 t = slots_[next_slot_++];
-            const i32 e = 3 * t;
-            M_.tri[e] = V[k.j];
-            M_.tri[e + 1] = V[k.i];
-            M_.tri[e + 2] = V[c];
-            cid_[e] = cid_[e + 1] = cid_[e + 2] = -1;
-            M_.opp[e + 1] = M_.opp[e + 2] = -1;
-            M_.link(e, k.par);
-            vhe_[V[k.j]] = e;
-            vhe_[V[k.i]] = e + 1;
-            vhe_[V[c]] = e + 2;
-            if (base < 0) base = e;
-            tasks_.push_back({k.i, c, e + 1});
-            tasks_.push_back({c, k.j, e + 2});
-        }
-        return base;
+    void enqueue(i32 h) {
+        qpos_[h] = i32(queue_.size());
+        queue_.push_back(h);
     }
 
-    // Flips the edge of e0, carrying the constraint marks of the two outer
-    // half-edges that change slot and keeping vhe_ valid (Mesh::flip layout).
+    [[noreturn]] void throw_cross(i32 ci, i32 cj) const {
+        if (cj < ci) std::swap(ci, cj);
+        throw std::invalid_argument("constraints " + std::to_string(ci) + " (joining points " +
+                                    std::to_string(C_[2 * ci]) + " and " +
+                                    std::to_string(C_[2 * ci + 1]) + ") and " +
+                                    std::to_string(cj) + " (joining points " +
+                                    std::to_string(C_[2 * cj]) + " and " +
+                                    std::to_string(C_[2 * cj + 1]) + ") cross");
+    }
+
+    // Flips the edge of e0, carrying the constraint marks and queue positions
+    // of the two outer half-edges that change slot (d -> b moves from
+    // prev(f0) to e0, c -> a from prev(e0) to f0: Mesh::flip) and keeping
+    // vhe_ valid.  e0 and f0 themselves are never queued when flipped.
     void flip(i32 e0) {
         const i32 f0 = M_.opp[e0];
         const i32 e2 = prev_he(e0), f2 = prev_he(f0);
         const i32 a = M_.tri[e0], b = M_.tri[f0];
         const i32 ce2 = cid_[e2], cf2 = cid_[f2];
+        const i32 qe2 = qpos_[e2], qf2 = qpos_[f2];
         M_.flip(e0);
         cid_[e0] = cf2;
         cid_[f0] = ce2;
         cid_[e2] = cid_[f2] = -1;
+        qpos_[e2] = qpos_[f2] = -1;
+        qpos_[e0] = qf2;
+        qpos_[f0] = qe2;
+        if (qf2 >= 0) queue_[qf2] = e0;
+        if (qe2 >= 0) queue_[qe2] = f0;
         vhe_[a] = next_he(f0);
         vhe_[b] = next_he(e0);
     }
@@ -313,14 +292,9 @@ class Inserter {
     Mesh& M_;
     std::vector<i32> vhe_;  // a half-edge leaving each vertex
     std::vector<i32> cid_;  // constraint id per half-edge, -1 when none
+    std::vector<i32> qpos_;  // position of a half-edge in queue_, -1 when not queued
     // Scratch, reused across insertions.
-    std::vector<i32> slots_, R_, L_, Rout_, Rcid_, Lout_, Lcid_, stack_;
-    std::size_t next_slot_ = 0;
-    // Polygon V[i..j] on base V[j] -> V[i], whose base links to par.
-    struct Task {
-        i32 i, j, par;
-    };
-    std::vector<Task> tasks_;
+    std::vector<i32> slots_, queue_, stack_;
 };
 
 // All points collinear (or fewer than three): no triangles, and a constraint
