@@ -14,11 +14,12 @@ from __future__ import annotations
 import itertools
 import json
 import random
+import re
 from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 import pmcdt
@@ -246,7 +247,7 @@ def cocircular_points(draw):
 
 families = st.one_of(random_points(), grid_points(), cocircular_points())
 
-SETTINGS = settings(max_examples=60, deadline=None,
+SETTINGS = settings(max_examples=150, deadline=None,
                     suppress_health_check=[HealthCheck.too_slow])
 
 
@@ -342,6 +343,42 @@ def test_delaunay_edges_as_constraints_give_delaunay(pts, seed, frac):
     assert int(flag.sum()) == len(cons)
 
 
+@SETTINGS
+@given(pts=st.one_of(random_points(max_n=20, hi=12), grid_points(), cocircular_points()),
+       seed=st.integers(0, 2**32 - 1), k=st.integers(1, 12))
+def test_validation_matches_independent_check(pts, seed, k):
+    """Unfiltered random segments: an error exactly when invalid, naming a real fault."""
+    rng = random.Random(seed)
+    cons = random_pairs(len(pts), k, rng)
+    key = [frozenset(s) for s in cons]
+    valid = (len(set(key)) == len(key)
+             and not any(_on_open_segment(pts[a], pts[b], q) for a, b in cons for q in pts)
+             and not any(_conflict(pts, s, t) for s, t in itertools.combinations(cons, 2)))
+    event("valid" if valid else "invalid")
+    p, c = as_arrays(pts, cons)
+    if valid:
+        check_cdt(p, c, constrained_delaunay(p, c))
+        return
+    with pytest.raises(ValueError) as info:
+        constrained_delaunay(p, c)
+    msg = str(info.value)
+    if m := re.match(r"constraints: rows (\d+) and (\d+) are duplicates", msg):
+        assert key[int(m[1])] == key[int(m[2])]
+    elif m := re.match(r"constraints (\d+) \(joining points (\d+) and (\d+)\) and (\d+) "
+                       r"\(joining points (\d+) and (\d+)\) cross$", msg):
+        i, j = int(m[1]), int(m[4])
+        assert cons[i] == (int(m[2]), int(m[3])) and cons[j] == (int(m[5]), int(m[6]))
+        assert _conflict(pts, cons[i], cons[j])
+    elif m := re.match(r"constraint (\d+) \(joining points (\d+) and (\d+)\) passes through "
+                       r"point (\d+) at \((\d+), (\d+)\)$", msg):
+        i, v = int(m[1]), int(m[4])
+        assert cons[i] == (int(m[2]), int(m[3]))
+        assert pts[v] == (int(m[5]), int(m[6]))
+        assert _on_open_segment(pts[cons[i][0]], pts[cons[i][1]], pts[v])
+    else:
+        pytest.fail(f"unexpected message: {msg}")
+
+
 def test_collinear_points():
     pts = [(3 * i, 2 * i) for i in range(6)]
     rng = random.Random(1)
@@ -381,6 +418,23 @@ def test_matches_triangle_in_general_position(seed, n, k):
     if ref_edges != edge_set(ours):
         ref_tris = canonical_flip(p, c, ref_tris)
     assert edge_set(ref_tris) == edge_set(ours)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(pts=st.one_of(grid_points(), cocircular_points()), seed=st.integers(0, 2**32 - 1),
+       k=st.integers(0, 25))
+def test_matches_triangle_flipped_on_degenerate_input(pts, seed, k):
+    """Grids and cocircular sets: Triangle's CDT, Lawson-flipped to the canonical rule."""
+    triangle = pytest.importorskip("triangle")
+    rng = random.Random(seed)
+    cons = greedy_constraints(pts, random_pairs(len(pts), k, rng))
+    p, c = as_arrays(pts, cons)
+    inp = {"vertices": p.astype(float)}
+    if len(c):
+        inp["segments"] = c.astype(np.int32)
+    ref = triangle.triangulate(inp, "pcQ")
+    assert len(ref["vertices"]) == len(p)
+    assert edge_set(canonical_flip(p, c, ref["triangles"])) == edge_set(constrained_delaunay(p, c))
 
 
 def canonical_flip(points, constraints, tris):
@@ -505,3 +559,49 @@ def test_comb():
     check_cdt(pts, cons, tris)
     # The comb's teeth are far from Delaunay: the constraints do change the mesh.
     assert edge_set(tris) != edge_set(pmcdt.delaunay(pts))
+
+
+def load_topojson_edges(path: Path):
+    """Points and unique segments of the integer arcs of a quantized TopoJSON file."""
+    topo = json.loads(path.read_text())
+    index: dict[tuple[int, int], int] = {}
+    edges = set()
+    for arc in topo["arcs"]:
+        x = y = 0
+        ids = []
+        for dx, dy in arc:
+            x, y = x + dx, y + dy
+            ids.append(index.setdefault((x, y), len(index)))
+        for a, b in zip(ids[:-1], ids[1:], strict=True):
+            if a != b:
+                edges.add((min(a, b), max(a, b)))
+    pts = np.array(list(index), dtype=np.int64)
+    return pts - pts.min(axis=0), np.array(sorted(edges), dtype=np.int64)
+
+
+def test_real_map_states():
+    """us-atlas states-10m: its arcs are clean (no crossing), 11,358 constraints."""
+    path = DATA / "real" / "states-10m.json"
+    if not path.exists():
+        pytest.skip("shared data folder absent")
+    pts, cons = load_topojson_edges(path)
+    edges, flag = constrained_delaunay_edges(pts, cons)
+    assert {tuple(e) for e in edges[flag].tolist()} == {tuple(e) for e in cons.tolist()}
+    tris = constrained_delaunay(pts, cons)
+    check_cdt(pts, cons, tris)
+    # Some map edges are not Delaunay edges (that is why the constraints matter).
+    assert not {tuple(e) for e in cons.tolist()} <= edge_set(pmcdt.delaunay(pts))
+
+
+def test_real_map_with_crossings_is_rejected():
+    """counties-10m has proper crossings (data/SOURCES.md): a ValueError names two of them."""
+    path = DATA / "real" / "counties-10m.json"
+    if not path.exists():
+        pytest.skip("shared data folder absent")
+    pts, cons = load_topojson_edges(path)
+    with pytest.raises(ValueError, match=r"constraints \d+ .* cross") as info:
+        constrained_delaunay(pts, cons)
+    m = re.match(r"constraints (\d+) \(.*\) and (\d+) \(", str(info.value))
+    i, j = int(m[1]), int(m[2])
+    p = [tuple(map(int, q)) for q in pts]
+    assert _conflict(p, tuple(cons[i]), tuple(cons[j]))
