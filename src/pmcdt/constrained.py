@@ -127,7 +127,7 @@ def constrained_delaunay(points: ArrayLike, constraints: ArrayLike) -> NDArray[n
     >>> delaunay(pts).tolist()
     [[1, 3, 0], [1, 2, 3]]
     >>> constrained_delaunay(pts, [[0, 2]]).tolist()
-    [[2, 0, 1], [0, 2, 3]]
+    [[2, 3, 0], [1, 2, 0]]
     >>> constrained_delaunay(pts, [[0, 2], [1, 3]])
     Traceback (most recent call last):
     ...
