@@ -379,6 +379,29 @@ def test_validation_matches_independent_check(pts, seed, k):
         pytest.fail(f"unexpected message: {msg}")
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_sheared_delaunay_edges_as_constraints(seed):
+    """Dense, long constraints at scale: the Delaunay edges of a sheared copy of the points.
+
+    A shear maps segments to segments and keeps crossings, so the Delaunay
+    triangulation of the sheared points is a (far from Delaunay) triangulation
+    of the originals.  All of its edges as constraints must give it back
+    exactly; a random half must give a valid canonical CDT.
+    """
+    rng = np.random.default_rng(seed)
+    pts = np.unique(rng.integers(0, 1 << 12, (3000, 2)), axis=0) if seed % 2 else \
+        np.unique(rng.integers(0, 1 << 20, (3000, 2)), axis=0)
+    shear = np.array([[1, 7], [0, 1]]) if seed < 2 else np.array([[1, 0], [-3, 1]])
+    moved = pts @ shear.T
+    moved -= moved.min(axis=0)
+    other = pmcdt.delaunay(moved)
+    tri_edges = pmcdt.delaunay_edges(moved)
+    full = constrained_delaunay(pts, tri_edges)
+    assert tri_set(full) == tri_set(other)
+    half = tri_edges[rng.random(len(tri_edges)) < 0.5]
+    check_cdt(pts, half, constrained_delaunay(pts, half))
+
+
 def test_collinear_points():
     pts = [(3 * i, 2 * i) for i in range(6)]
     rng = random.Random(1)
