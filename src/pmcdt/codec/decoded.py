@@ -112,8 +112,7 @@ class DecodedMap:
         rings: list[list[list[int]]] = [[] for _ in self.features]
         for f, ring in _trace_rings(self.triangles, self.triangle_face, len(self.points)):
             kept = [v for v in ring if not self.is_steiner[v]]
-            if len(kept) >= 3:
-                rings[f].append(kept)
+            rings[f].extend(r for r in _split_at_repeats(kept) if len(r) >= 3)
         return rings
 
     def feature_polygons(self) -> list[list[tuple[list[int], list[list[int]]]]]:
@@ -201,6 +200,28 @@ def _trace_rings(tri: NDArray, face: NDArray, n: int):
             ring.append(from_l[e])
             e = succ[e]
         yield int(he_face[h]), ring
+
+
+def _split_at_repeats(ring: list[int]) -> list[list[int]]:
+    """Split a closed walk that passes a vertex twice into simple rings.
+
+    Tracing keeps apart the parts of a feature that meet at a vertex, but a
+    hole touching its shell at a vertex comes out as one walk through that
+    vertex twice; simple features want a shell and a hole touching there.
+    """
+    out, stack = [], [ring]
+    while stack:
+        r = stack.pop()
+        first: dict[int, int] = {}
+        for j, v in enumerate(r):
+            i = first.setdefault(v, j)
+            if i != j:
+                stack.append(r[i:j])
+                stack.append(r[:i] + r[j:])
+                break
+        else:
+            out.append(r)
+    return out
 
 
 def _twice_area(points: NDArray, ring: list[int]) -> int:

@@ -188,10 +188,15 @@ def _paper_seeds(P: NDArray, tri: NDArray, region: NDArray, rfeat: NDArray) -> b
 
 def _verify(data: bytes, P: NDArray, tri: NDArray, tri_face: NDArray, features: list) -> None:
     d = decode(data, _stream_order=True)
-    same_points = np.array_equal(d.points, P)
-    key = {tuple(sorted(t)): f for t, f in zip(tri.tolist(), tri_face.tolist())}
-    got = {tuple(sorted(t)): f for t, f in zip(d.triangles.tolist(), d.triangle_face.tolist())}
-    if not same_points or key != got or len(d.features) != len(features):
+
+    def canonical(t, f):
+        t = np.sort(np.asarray(t), axis=1)
+        order = np.lexsort((t[:, 2], t[:, 1], t[:, 0]))
+        return t[order], np.asarray(f)[order]
+
+    (ta, fa), (tb, fb) = canonical(tri, tri_face), canonical(d.triangles, d.triangle_face)
+    if not (np.array_equal(d.points, P) and np.array_equal(ta, tb) and np.array_equal(fa, fb)
+            and d.features == json.loads(json.dumps(features, default=_json_default))):
         raise AssertionError("pmcdt encoder self-check failed: the stream does not decode to "
                              "the map it was made from (please report this as a bug)")
 

@@ -1,0 +1,122 @@
+"""End to end on every shared map: GIS file -> planar map -> conforming triangulation -> stream
+-> decoded map, exactly the planar map's features again, in both profiles."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+import shapely
+
+from pmcdt.codec import decode, encode
+from pmcdt.embed import embed
+from pmcdt.pipeline import planar_map_of, triangulate
+from pmcdt.verify import verify
+
+DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+
+MAPS = [
+    ("real/counties-10m.json", {"layer": "counties"}),
+    ("real/states-10m.json", {"layer": "states"}),
+    ("real/countries-110m.json", {"layer": "countries"}),
+    ("real/countries-50m.json", {"layer": "countries"}),
+    ("real/nl-gemeenten.topo.json", {"layer": "gm_features"}),
+    ("real/nybb.topojson", {}),
+    ("real/sids2/sids2.shp", {}),
+    ("real/columbus/columbus.shp", {}),
+    ("real/mexicojoin/mexicojoin.shp", {}),
+    ("real/virginia/virginia.shp", {}),
+    ("synthetic/cadastre.geojson", {}),
+    ("synthetic/koch.geojson", {}),
+    ("synthetic/nested.geojson", {}),
+    ("synthetic/rings.geojson", {}),
+    ("synthetic/sloppy-sids2.geojson", {}),
+    ("synthetic/voronoi.geojson", {}),
+]
+
+pytestmark = pytest.mark.skipif(not DATA.is_dir(), reason=f"shared data not found at {DATA}")
+
+
+@pytest.fixture(scope="module", params=MAPS, ids=lambda m: Path(m[0]).stem)
+def encoded(request):
+    path, opts = request.param
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # collapsed features are reported, not lost silently
+        pm = planar_map_of(DATA / path, on_error="warn", **opts)
+    cf = triangulate(pm)
+    tm = embed(pm, cf)
+    streams = {p: encode(tm, profile=p) for p in ("compact", "paper")}
+    return pm, cf, streams
+
+
+def test_decoded_features_are_exactly_the_planar_map(encoded):
+    pm, _, streams = encoded
+    for data in streams.values():
+        result = verify(pm, data)
+        assert result["ok"], result["problems"][:5]
+        assert result["features_equal"] == len(pm.features.ids)
+
+
+def test_profiles_decode_to_the_same_map(encoded):
+    _, _, streams = encoded
+    a, b = (decode(streams[p]) for p in ("compact", "paper"))
+
+    def by_coords(d):
+        pts = [tuple(p) for p in d.points.tolist()]
+        ids = [f["id"] for f in d.features]
+        return {tuple(sorted(pts[v] for v in t)): (ids[f] if f >= 0 else None)
+                for t, f in zip(d.triangles.tolist(), d.triangle_face.tolist())}
+
+    assert by_coords(a) == by_coords(b)
+    # Feature numbering follows first appearance in each profile's node order; ids stay.
+    assert {f["id"]: f["properties"] for f in a.features} == \
+        {f["id"]: f["properties"] for f in b.features}
+
+
+def test_feature_polygons_are_valid_and_tile_the_faces(encoded):
+    pm, _, streams = encoded
+    d = decode(streams["compact"])
+    pts = d.points
+    t = pts[d.triangles]
+    twice = ((t[:, 1, 0] - t[:, 0, 0]) * (t[:, 2, 1] - t[:, 0, 1])
+             - (t[:, 1, 1] - t[:, 0, 1]) * (t[:, 2, 0] - t[:, 0, 0]))
+    assert (twice > 0).all()
+    e = d.edges[d.edge_is_map]
+    at_steiner = e[d.is_steiner[e[:, 0]] | d.is_steiner[e[:, 1]]]
+    wiggle = np.sqrt(2) * np.hypot(*(pts[at_steiner[:, 0]] - pts[at_steiner[:, 1]]).T).sum()
+    per_feature = np.bincount(d.triangle_face[d.triangle_face >= 0],
+                              weights=twice[d.triangle_face >= 0], minlength=len(d.features))
+    for k, polys in enumerate(d.feature_polygons()):
+        parts = [shapely.Polygon(pts[s], [pts[h] for h in hs]) for s, hs in polys]
+        geom = shapely.MultiPolygon(parts) if len(parts) > 1 else parts[0]
+        assert geom.is_valid, (d.features[k]["id"], shapely.is_valid_reason(geom))
+        # Straightening removed Steiner points only: each lies within a cell (at most
+        # sqrt(2) units) of its segment, so twice the area moves by at most sqrt(2) times
+        # the length of the map edges at Steiner points, summed.
+        assert abs(2 * geom.area - per_feature[k]) <= wiggle + 1e-6 * per_feature[k]
+
+
+def test_adjacency_is_kept(encoded):
+    pm, _, streams = encoded
+    want = {frozenset((pm.features.ids[a], pm.features.ids[b]))
+            for a, b in np.asarray(pm.segment_faces).tolist() if a >= 0 and b >= 0}
+    d = decode(streams["compact"])
+    # Two features are adjacent when a map edge has one on each side.
+    tri = d.triangles
+    face = d.triangle_face
+    half = np.stack([tri.reshape(-1), tri[:, [1, 2, 0]].reshape(-1)], axis=1).astype(np.int64)
+    hface = np.repeat(face, 3)
+    keys = np.minimum(half[:, 0], half[:, 1]) * (1 << 32) + np.maximum(half[:, 0], half[:, 1])
+    order = np.argsort(keys, kind="stable")
+    k, f = keys[order], hface[order]
+    pair = np.flatnonzero(k[1:] == k[:-1])
+    ids = [x["id"] for x in d.features]
+    got = {frozenset((ids[a], ids[b])) for a, b in zip(f[pair], f[pair + 1])
+           if a >= 0 and b >= 0 and a != b}
+    assert got == {frozenset(map(_json_id, p)) for p in want}
+
+
+def _json_id(v):
+    return v.item() if isinstance(v, np.generic) else v
