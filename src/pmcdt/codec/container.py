@@ -86,10 +86,17 @@ def section_sizes(data: bytes) -> dict[str, int]:
 
 
 def inflate(section: str, payload: bytes) -> bytes:
+    """Inflate one complete zlib stream that fills the whole payload."""
+    d = zlib.decompressobj()
     try:
-        return zlib.decompress(payload)
+        out = d.decompress(payload)
     except zlib.error as e:
         raise StreamError(section, f"bad deflate data ({e})") from None
+    if not d.eof:
+        raise StreamError(section, "truncated deflate data")
+    if d.unused_data:
+        raise StreamError(section, f"{len(d.unused_data)} bytes after the deflate data")
+    return out
 
 
 def deflate(payload: bytes) -> bytes:

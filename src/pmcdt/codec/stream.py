@@ -277,8 +277,12 @@ def decode(data: bytes, _stream_order: bool = False) -> DecodedMap:
     try:
         attrs = json.loads(inflate("ATTR", s["ATTR"]).decode("utf-8"))
         features = attrs["features"]
+        ok = isinstance(features, list) and all(
+            isinstance(f, dict) and "id" in f and isinstance(f.get("properties", {}), dict)
+            for f in features)
     except (ValueError, KeyError, TypeError) as e:
         raise StreamError("ATTR", f"not a valid attribute table ({e})") from None
+    require("ATTR", ok, "features must be a list of {id, properties} objects")
     require("ATTR", len(features) == c["features"],
             f"{len(features)} features, the header says {c['features']}")
 
@@ -297,18 +301,28 @@ def _triangulate(P: NDArray, cons: NDArray) -> NDArray[np.int32]:
     return constrained_delaunay(P, cons)
 
 
+_COUNTS = ("nodes", "original", "triangles", "edges", "map_edges", "constraints", "regions",
+           "features")
+
+
 def _read_header(payload: bytes) -> dict:
     try:
         h = json.loads(payload.decode("utf-8"))
-        c = h["counts"]
-        ok = (h["profile"] in PROFILES and all(
-            isinstance(c[k], int) and c[k] >= 0 for k in
-            ("nodes", "original", "triangles", "edges", "map_edges", "constraints", "regions",
-             "features")) and len(h["grid"]["origin"]) == 2 and len(h["grid"]["scale"]) == 2)
+        c, g = h["counts"], h["grid"]
+        ok = (isinstance(h, dict) and h["profile"] in PROFILES
+              and all(type(c[k]) is int and c[k] >= 0 for k in _COUNTS)
+              and c["original"] <= c["nodes"]
+              and _numbers(g["origin"], 2) and _numbers(g["scale"], 2)
+              and (g["crs"] is None or isinstance(g["crs"], str)))
     except (ValueError, KeyError, TypeError) as e:
         raise StreamError("HEAD", f"not a valid header ({e})") from None
     require("HEAD", ok, "missing or invalid field")
     return h
+
+
+def _numbers(v, n: int) -> bool:
+    return (isinstance(v, list) and len(v) == n
+            and all(type(x) in (int, float) for x in v))
 
 
 def _read_seeds(raw: bytes, P: NDArray, tri: NDArray, region: NDArray, n_regions: int):
