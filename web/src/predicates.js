@@ -16,7 +16,7 @@ import {incircle} from '../vendor/robust-predicates/incircle.js';
  * turn counter-clockwise.  Only the sign is meaningful.
  */
 export function orient(px, py, qx, qy, rx, ry) {
-    return -orient2d(px, py, qx, qy, rx, ry);
+    return 0 - orient2d(px, py, qx, qy, rx, ry); // 0 - x: never -0
 }
 
 /**

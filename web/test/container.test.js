@@ -1,0 +1,74 @@
+import {test} from 'node:test';
+import assert from 'node:assert/strict';
+import {crc32, unpack} from '../src/container.js';
+import {decode, StreamError} from '../pmcdt.js';
+import {fixtures} from '../testlib/fixtures.js';
+import {split, pack} from '../testlib/helpers.js';
+
+const fx = fixtures();
+const skip = fx.skip;
+
+test('crc32 matches CRC-32/ISO-HDLC check values', () => {
+    const enc = new TextEncoder();
+    assert.equal(crc32(enc.encode('123456789')), 0xcbf43926);
+    assert.equal(crc32(new Uint8Array(0)), 0);
+    assert.equal(crc32(enc.encode('The quick brown fox jumps over the lazy dog')), 0x414fa339);
+    // Continuation equals one pass over the concatenation.
+    const all = enc.encode('HEAD{"profile":"compact"}');
+    assert.equal(crc32(all.subarray(4), crc32(all.subarray(0, 4))), crc32(all));
+});
+
+test('the container of a reference stream splits into its sections', {skip}, () => {
+    const s = unpack(fx.read('small.pmcdt'));
+    assert.deepEqual(Object.keys(s), ['HEAD', 'NODE', 'EDGE', 'CONS', 'FACE', 'ATTR', 'END ']);
+    assert.equal(JSON.parse(new TextDecoder().decode(s.HEAD)).profile, 'compact');
+});
+
+async function rejects(bytes, section, pattern) {
+    await assert.rejects(decode(bytes), (e) => {
+        assert.ok(e instanceof StreamError, `not a StreamError: ${e}`);
+        if (section) assert.equal(e.section, section, e.message);
+        if (pattern) assert.match(e.message, pattern);
+        return true;
+    });
+}
+
+test('foreign, future and damaged containers are rejected naming the section', {skip}, async () => {
+    const good = fx.read('small.pmcdt');
+    await rejects(new TextEncoder().encode('{"type": "FeatureCollection"}'), 'container', /magic/);
+    await rejects(good.subarray(0, 5), 'container', /too short/);
+    const v2 = good.slice();
+    v2[8] = 2;
+    await rejects(v2, 'container', /version 2\.0/);
+    await rejects(new Uint8Array([...good, 0]), 'END', /unexpected bytes/);
+    // A flipped byte inside a payload is caught by that section's CRC.
+    const s = split(good);
+    const nodeAt = 12 + 12 + s.HEAD.length + 8;
+    const bad = good.slice();
+    bad[nodeAt] ^= 0x40;
+    await rejects(bad, 'NODE', /checksum/);
+    // Sections out of order.
+    const swapped = good.slice();
+    swapped.set(new TextEncoder().encode('EDGE'), nodeAt - 8);
+    await rejects(swapped, 'NODE', /found tag "EDGE"/);
+    // A future minor version is read (and then fails only the whole-stream CRC).
+    const minor = good.slice();
+    minor[10] = 7;
+    await rejects(minor, 'END', /whole-stream/);
+    const repacked = pack(s, 1, 7);
+    assert.equal((await decode(repacked)).triangles.length, (await decode(good)).triangles.length);
+});
+
+test('every truncation of a stream is rejected', {skip}, async () => {
+    const good = fx.read('small.pmcdt');
+    for (let len = 0; len < good.length; len++) await rejects(good.subarray(0, len));
+});
+
+test('every single flipped byte is rejected', {skip}, async () => {
+    const good = fx.read('small.pmcdt');
+    for (let i = 0; i < good.length; i++) {
+        const bad = good.slice();
+        bad[i] ^= 1 << (i % 8);
+        await rejects(bad);
+    }
+});

@@ -1,0 +1,113 @@
+import {test} from 'node:test';
+import assert from 'node:assert/strict';
+import {RangeDecoder, models, UINT_SLOTS, SINT_SLOTS} from '../src/rangecoder.js';
+import {decodeNodesCompact, decodeEdgeBitsCompact, decodeFacesCompact} from '../src/compact.js';
+import {StreamError} from '../src/errors.js';
+import {fixtures, hexBytes} from '../testlib/fixtures.js';
+
+const fx = fixtures();
+
+// The matching encoder of docs/format.md 5.0 (64-bit low as an exact double:
+// it never exceeds 2^33), written here to test the decoder independently.
+class RangeEncoder {
+    constructor() { this.low = 0; this.range = 0xffffffff; this.cache = 0; this.pending = 1; this.out = []; }
+    bit(m, i, bit) {
+        const p = m[i], bound = (this.range >>> 12) * p;
+        if (bit === 0) { this.range = bound; m[i] = p + ((4096 - p) >> 5); }
+        else { this.low += bound; this.range -= bound; m[i] = p - (p >> 5); }
+        while (this.range < 2 ** 24) { this.range = (this.range << 8) >>> 0; this.shift(); }
+    }
+    shift() {
+        if (this.low < 0xff000000 || this.low >= 2 ** 32) {
+            const carry = this.low >= 2 ** 32 ? 1 : 0;
+            let byte = this.cache;
+            do { this.out.push((byte + carry) & 0xff); byte = 0xff; } while (--this.pending !== 0);
+            this.cache = Math.floor(this.low / 2 ** 24) & 0xff;
+        }
+        this.pending++;
+        this.low = (this.low % 2 ** 24) * 256;
+    }
+    uint(m, o, v) {
+        const w = v + 1, k = Math.floor(Math.log2(w));
+        for (let i = 0; i < k; i++) this.bit(m, o + i, 1);
+        this.bit(m, o + k, 0);
+        for (let j = 0; j < k; j++) this.bit(m, o + 33 + 32 * k + j, Math.floor(w / 2 ** (k - 1 - j)) & 1);
+    }
+    sint(m, o, v) {
+        this.bit(m, o, v !== 0 ? 1 : 0);
+        if (v === 0) return;
+        this.bit(m, o + 1, v < 0 ? 1 : 0);
+        this.uint(m, o + 2, Math.abs(v) - 1);
+    }
+    finish() { for (let i = 0; i < 5; i++) this.shift(); return Uint8Array.from(this.out); }
+}
+
+function lcg(seed) {
+    let s = seed >>> 0;
+    return () => ((s = (Math.imul(s, 1664525) + 1013904223) >>> 0) / 2 ** 32);
+}
+
+test('the range decoder inverts the specified encoder (skewed bits, integers)', () => {
+    for (const seed of [1, 2, 3]) {
+        const rnd = lcg(seed);
+        const ops = [];
+        for (let i = 0; i < 5000; i++) {
+            const r = rnd();
+            if (r < 0.6) ops.push(['bit', Math.floor(rnd() * 4), rnd() < 0.05 * (1 + (i % 4)) ? 1 : 0]);
+            else if (r < 0.8) ops.push(['uint', 0, Math.floor(rnd() ** 4 * 2 ** (rnd() < 0.02 ? 33 : 20))]);
+            else ops.push(['sint', 0, Math.round((rnd() - 0.5) * 2 ** (1 + Math.floor(rnd() * 31))) || 0]);
+        }
+        const enc = new RangeEncoder();
+        let mb = models(4), mu = models(UINT_SLOTS), ms = models(SINT_SLOTS);
+        for (const [op, slot, v] of ops) {
+            if (op === 'bit') enc.bit(mb, slot, v);
+            else if (op === 'uint') enc.uint(mu, 0, v);
+            else enc.sint(ms, 0, v);
+        }
+        const bytes = enc.finish();
+        assert.equal(bytes[0], 0);
+        const dec = new RangeDecoder(bytes, 'TEST');
+        mb = models(4); mu = models(UINT_SLOTS); ms = models(SINT_SLOTS);
+        for (const [op, slot, v] of ops) {
+            const got = op === 'bit' ? dec.bit(mb, slot) : op === 'uint' ? dec.uint(mu, 0) : dec.sint(ms, 0);
+            assert.equal(got, v);
+        }
+        dec.finish('test');
+        // Cutting the flush short makes the decoder read past the end.
+        const cut = new RangeDecoder(bytes.subarray(0, bytes.length - 3), 'TEST');
+        mb = models(4); mu = models(UINT_SLOTS); ms = models(SINT_SLOTS);
+        for (const [op, slot] of ops) {
+            if (op === 'bit') cut.bit(mb, slot); else if (op === 'uint') cut.uint(mu, 0); else cut.sint(ms, 0);
+        }
+        assert.throws(() => cut.finish('test'), StreamError);
+    }
+});
+
+test('a payload must start with a zero byte and hold five bytes', () => {
+    assert.throws(() => new RangeDecoder(Uint8Array.of(1, 0, 0, 0, 0), 'NODE'), /section NODE: .*first byte/);
+    assert.throws(() => new RangeDecoder(Uint8Array.of(0, 0, 0, 0), 'EDGE'), /section EDGE/);
+});
+
+test('an integer prefix longer than 32 is rejected', () => {
+    const enc = new RangeEncoder();
+    const m = models(UINT_SLOTS);
+    for (let i = 0; i < 40; i++) enc.bit(m, Math.min(i, 32), 1);
+    const dec = new RangeDecoder(enc.finish(), 'FACE');
+    assert.throws(() => dec.uint(models(UINT_SLOTS), 0), /corrupt integer prefix/);
+});
+
+test('payloads of the compiled core decode to their values', {skip: fx.skip}, () => {
+    const p = fx.json('payloads.json');
+    const nodes = decodeNodesCompact(hexBytes(p.nodes.hex), p.nodes.xy.length);
+    assert.deepEqual(Array.from(nodes.X), p.nodes.xy.map((q) => q[0]));
+    assert.deepEqual(Array.from(nodes.Y), p.nodes.xy.map((q) => q[1]));
+    assert.deepEqual(Array.from(nodes.steiner), p.nodes.steiner);
+    const edges = Int32Array.from(p.edges.edges.flat());
+    const bits = decodeEdgeBitsCompact(hexBytes(p.edges.hex), edges, Uint8Array.from(p.edges.steiner), 200);
+    assert.deepEqual(Array.from(bits), p.edges.bits);
+    assert.deepEqual(Array.from(decodeFacesCompact(hexBytes(p.faces.hex), p.faces.features.length)),
+        p.faces.features);
+    // One region too many reads past the end of the payload.
+    assert.throws(() => decodeFacesCompact(hexBytes(p.faces.hex), p.faces.features.length + 50),
+        /section FACE/);
+});
