@@ -61,7 +61,8 @@ def main(out: Path) -> None:
                   "xy": xy.tolist(), "steiner": steiner.tolist()},
         "edges": {"hex": _core.encode_edge_bits(edges, bits, st200).hex(),
                   "edges": edges.tolist(), "bits": bits.tolist(), "steiner": st200.tolist()},
-        "faces": {"hex": _core.encode_regions(np.asarray(feats, np.int64)).hex(), "features": feats},
+        "faces": {"hex": _core.encode_regions(np.asarray(feats, np.int64)).hex(),
+                  "features": feats},
     }
     (out / "payloads.json").write_text(json.dumps(payloads))
 

@@ -1,0 +1,29 @@
+// Decodes .pmcdt files with pmcdt.js and prints one JSON line per file:
+//   {"file", "ok": true, "points", "nOriginal", "triangles", "triangleFace", "edges",
+//    "edgeIsMap", "faces", "features", "ms"}
+// or {"file", "ok": false, "name", "section", "message"}.  With --errors-only,
+// successful decodes print only {"file", "ok": true}.  Used by
+// tests/test_browser_decoder.py to compare with the Python decoder.
+import {readFileSync} from 'node:fs';
+import {decode} from '../pmcdt.js';
+
+const args = process.argv.slice(2);
+const brief = args.includes('--errors-only');
+for (const file of args.filter((a) => !a.startsWith('--'))) {
+    const bytes = new Uint8Array(readFileSync(file));
+    const t0 = performance.now();
+    let line;
+    try {
+        const d = await decode(bytes);
+        const ms = performance.now() - t0;
+        line = brief ? {file, ok: true} : {
+            file, ok: true, ms, points: Array.from(d.points), nOriginal: d.nOriginal,
+            triangles: Array.from(d.triangles), triangleFace: Array.from(d.triangleFace),
+            edges: Array.from(d.edges), edgeIsMap: Array.from(d.edgeIsMap), faces: Array.from(d.faces),
+            features: d.features,
+        };
+    } catch (e) {
+        line = {file, ok: false, name: e.name, section: e.section ?? null, message: String(e.message)};
+    }
+    process.stdout.write(JSON.stringify(line) + '\n');
+}
