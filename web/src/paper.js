@@ -49,23 +49,35 @@ export function decodeFacesPaper(raw, X, Y, tri, region, nRegions) {
     require('FACE', raw.length % SEED === 0, 'truncated seed list');
     const v = new DataView(raw.buffer, raw.byteOffset, raw.byteLength);
     const M = tri.length / 3;
-    // Seeds of the reference encoder are vertex sums of a triangle: look them up.
-    const lookup = new Map();
-    for (let t = 0; t < M; t++) {
+    const S = raw.length / SEED;
+    const sx = new Array(S), sy = new Array(S), f = new Int32Array(S), at = new Int32Array(S).fill(-1);
+    // Seeds of the reference encoder are vertex sums of a triangle: find those
+    // in one pass, keyed by the x sum (an exact number below 2^32).
+    const byX = new Map();
+    for (let s = 0; s < S; s++) {
+        sx[s] = v.getBigInt64(SEED * s, true);
+        sy[s] = v.getBigInt64(SEED * s + 8, true);
+        f[s] = v.getInt32(SEED * s + 16, true);
+        if (sx[s] >= 0n && sx[s] < 2n ** 32n && sy[s] >= 0n && sy[s] < 2n ** 32n) {
+            const k = Number(sx[s]);
+            if (!byX.has(k)) byX.set(k, []);
+            byX.get(k).push(s);
+        }
+    }
+    for (let t = 0; t < M && byX.size; t++) {
         const a = tri[3 * t], b = tri[3 * t + 1], c = tri[3 * t + 2];
-        const key = `${X[a] + X[b] + X[c]},${Y[a] + Y[b] + Y[c]}`;
-        if (!lookup.has(key)) lookup.set(key, t);
+        const list = byX.get(X[a] + X[b] + X[c]);
+        if (list === undefined) continue;
+        const ys = Y[a] + Y[b] + Y[c];
+        for (const s of list) if (at[s] < 0 && Number(sy[s]) === ys) at[s] = t;
     }
     const rfeat = new Int32Array(nRegions).fill(-1);
-    for (let s = 0; s < raw.length / SEED; s++) {
-        const sx = v.getBigInt64(SEED * s, true), sy = v.getBigInt64(SEED * s + 8, true);
-        const f = v.getInt32(SEED * s + 16, true);
-        let t = lookup.get(`${sx},${sy}`);
-        if (t === undefined) t = locateSeed(X, Y, tri, sx, sy);
+    for (let s = 0; s < S; s++) {
+        const t = at[s] >= 0 ? at[s] : locateSeed(X, Y, tri, sx[s], sy[s]);
         const r = region[t];
-        require('FACE', rfeat[r] === -1 || rfeat[r] === f, `two seeds in one face (${rfeat[r]} and ${f})`);
-        require('FACE', f >= 0, 'negative feature index in a seed');
-        rfeat[r] = f;
+        require('FACE', rfeat[r] === -1 || rfeat[r] === f[s], `two seeds in one face (${rfeat[r]} and ${f[s]})`);
+        require('FACE', f[s] >= 0, 'negative feature index in a seed');
+        rfeat[r] = f[s];
     }
     return rfeat;
 }
