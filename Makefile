@@ -22,9 +22,14 @@ $(VENV)/.installed-test: $(BIN)/python pyproject.toml CMakeLists.txt $(wildcard 
 demo: $(VENV)/.installed
 	$(BIN)/pmcdt demo
 
-test: $(VENV)/.installed-test
+web/node_modules/.installed: web/package.json web/package-lock.json
+	cd web && npm ci --silent
+	touch $@
+
+test: $(VENV)/.installed-test web/node_modules/.installed
 	$(BIN)/ruff check src tests bench
-	$(BIN)/python -m pytest -q --doctest-modules src/pmcdt tests
+	cd web && PMCDT_PYTHON=../$(BIN)/python node --test
+	$(BIN)/python -m pytest -q --doctest-modules --pyargs pmcdt tests
 
 # Developer build: editable, no isolation (fast rebuilds).
 build: $(BIN)/python

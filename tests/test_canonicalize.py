@@ -114,7 +114,10 @@ def test_qhull_really_loses_points_untranslated(qhull_loses_points_near_2_30):
 def test_scipy_on_degenerate_families(points):
     if len(pmcdt.delaunay(points)) == 0:
         return  # Qhull refuses flat input; the empty case is tested elsewhere
-    tris = scipy_triangles(points)
+    try:
+        tris = scipy_triangles(points)
+    except scipy_spatial.QhullError:
+        return  # Qhull (doubles) calls nearly flat sets flat: 3 points 1 wide, 2^30 tall
     if not is_valid(points, tris):
         # Qhull in doubles can still be wrong; canonicalize must then refuse it.
         with pytest.raises(ValueError, match="not a triangulation"):
