@@ -7,9 +7,10 @@ maps; ``pmcdt.geometry`` is the validated numpy API over it.
 from .conforming import Conforming, conforming_delaunay, node_segments, validate_segments
 from .constrained import constrained_delaunay, constrained_delaunay_edges
 from .geometry import GRID_LIMIT, canonicalize, delaunay, delaunay_edges, triangle_edges
+from .pipeline import DecodedMap, decode, encode
 from .planarmap import PlanarMap, read
 
-__all__ = ["GRID_LIMIT", "canonicalize", "Conforming", "conforming_delaunay",
+__all__ = ["GRID_LIMIT", "DecodedMap", "canonicalize", "decode", "encode", "Conforming", "conforming_delaunay",
            "constrained_delaunay", "constrained_delaunay_edges", "delaunay", "delaunay_edges",
            "node_segments", "PlanarMap", "read", "triangle_edges", "validate_segments"]
 __version__ = "0.1.0"
