@@ -3,6 +3,8 @@
 PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
+# Everything the installed package is built from: a change reinstalls it.
+SOURCES := pyproject.toml CMakeLists.txt $(shell find src -type f -not -path '*/__pycache__/*')
 
 .PHONY: demo test build lint bench clean
 
@@ -11,11 +13,11 @@ $(BIN)/python:
 	$(BIN)/pip install --quiet --upgrade pip
 
 # The package itself, compiled core included (a plain `pip install .`).
-$(VENV)/.installed: $(BIN)/python pyproject.toml CMakeLists.txt $(wildcard src/pmcdt/_core/*)
+$(VENV)/.installed: $(BIN)/python $(SOURCES)
 	$(BIN)/pip install --quiet .
 	touch $@
 
-$(VENV)/.installed-test: $(BIN)/python pyproject.toml CMakeLists.txt $(wildcard src/pmcdt/_core/*)
+$(VENV)/.installed-test: $(BIN)/python $(SOURCES)
 	$(BIN)/pip install --quiet ".[test]"
 	touch $@ $(VENV)/.installed
 

@@ -1,7 +1,8 @@
 """pmcdt: planar maps through conforming Delaunay triangulations.
 
 The layers point one way: the compiled core (``pmcdt._core``) knows nothing of
-maps; ``pmcdt.geometry`` is the validated numpy API over it.
+maps; ``pmcdt.geometry`` is the validated numpy API over it; the planar map,
+the codec and the pipeline build on those.
 """
 
 from .conforming import Conforming, conforming_delaunay, node_segments, validate_segments
@@ -10,7 +11,8 @@ from .geometry import GRID_LIMIT, canonicalize, delaunay, delaunay_edges, triang
 from .pipeline import DecodedMap, decode, encode
 from .planarmap import PlanarMap, read
 
-__all__ = ["GRID_LIMIT", "DecodedMap", "canonicalize", "decode", "encode", "Conforming", "conforming_delaunay",
-           "constrained_delaunay", "constrained_delaunay_edges", "delaunay", "delaunay_edges",
-           "node_segments", "PlanarMap", "read", "triangle_edges", "validate_segments"]
+__all__ = ["GRID_LIMIT", "Conforming", "DecodedMap", "PlanarMap", "canonicalize",
+           "conforming_delaunay", "constrained_delaunay", "constrained_delaunay_edges", "decode",
+           "delaunay", "delaunay_edges", "encode", "node_segments", "read", "triangle_edges",
+           "validate_segments"]
 __version__ = "0.1.0"
