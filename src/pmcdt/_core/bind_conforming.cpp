@@ -52,7 +52,7 @@ void bind_conforming(nb::module_& m) {
     m.def(
         "conforming",
         [](PointsIn points, SegmentsIn segments, std::int64_t max_steiner, bool remove_pass,
-           bool verify) {
+           bool verify, bool project) {
             const std::vector<Pt> P = points_of(points);
             const std::vector<i32> seg(segments.data(), segments.data() + 2 * segments.shape(0));
             ConformingResult r;
@@ -62,6 +62,7 @@ void bind_conforming(nb::module_& m) {
                 opt.max_steiner = max_steiner;
                 opt.remove_pass = remove_pass;
                 opt.verify = verify;
+                opt.project = project;
                 r = conforming_mesh(P, seg, opt);
             }
             const std::size_t n = r.points.size();
@@ -79,7 +80,7 @@ void bind_conforming(nb::module_& m) {
                                   owned_array(std::move(r.steiner_segment), ns, 0), r.inserted);
         },
         nb::arg("points"), nb::arg("segments"), nb::arg("max_steiner") = -1,
-        nb::arg("remove_pass") = true, nb::arg("verify") = false,
+        nb::arg("remove_pass") = true, nb::arg("verify") = false, nb::arg("project") = true,
         "Conforming Delaunay triangulation: (points, triangles, chain_offsets, chain_nodes, "
         "steiner_segment, inserted).");
 }

@@ -33,6 +33,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -51,6 +52,19 @@ namespace pmcdt {
 namespace {
 
 using u64 = std::uint64_t;
+
+// Phase timings on stderr when PMCDT_DEBUG is set (development aid).
+struct PhaseClock {
+    bool on = std::getenv("PMCDT_DEBUG") != nullptr;
+    std::chrono::steady_clock::time_point t = std::chrono::steady_clock::now();
+    void lap(const char* what) {
+        if (!on) return;
+        const auto now = std::chrono::steady_clock::now();
+        std::fprintf(stderr, "  %-12s %8.2f ms\n", what,
+                     std::chrono::duration<double, std::milli>(now - t).count());
+        t = now;
+    }
+};
 using u32 = std::uint32_t;
 
 inline u64 edge_key(i32 a, i32 b) {
@@ -178,8 +192,13 @@ bool on_interior(Pt a, Pt b, Pt p) {
     return t > 0 && t < l2;
 }
 
+// Each triangle rotated to start at its smallest index, the triangles sorted:
+// a counting sort on the first index, then a small sort within each bucket.
 std::vector<i32> normalized_triangles(const std::vector<i32>& tri) {
     const std::size_t m = tri.size() / 3;
+    i32 n = 0;
+    for (const i32 v : tri) n = std::max(n, v + 1);
+    std::vector<i32> start(std::size_t(n) + 1, 0);
     std::vector<std::array<i32, 3>> T(m);
     for (std::size_t t = 0; t < m; ++t) {
         i32 a = tri[3 * t], b = tri[3 * t + 1], c = tri[3 * t + 2];
@@ -190,11 +209,20 @@ std::vector<i32> normalized_triangles(const std::vector<i32>& tri) {
             c = x;
         }
         T[t] = {a, b, c};
+        ++start[a + 1];
     }
-    std::sort(T.begin(), T.end());
+    for (i32 v = 0; v < n; ++v) start[v + 1] += start[v];
+    std::vector<std::array<i32, 3>> S(m);
+    {
+        std::vector<i32> fill(start.begin(), start.end() - 1);
+        for (const auto& t : T) S[fill[t[0]]++] = t;
+    }
     std::vector<i32> out(3 * m);
-    for (std::size_t t = 0; t < m; ++t)
-        for (int k = 0; k < 3; ++k) out[3 * t + k] = T[t][k];
+    for (i32 v = 0; v < n; ++v) {
+        std::sort(S.begin() + start[v], S.begin() + start[v + 1]);
+        for (i32 t = start[v]; t < start[v + 1]; ++t)
+            for (int k = 0; k < 3; ++k) out[3 * std::size_t(t) + k] = S[t][k];
+    }
     return out;
 }
 
@@ -211,10 +239,12 @@ class Conformer {
    public:
     Conformer(const std::vector<Pt>& P, const std::vector<i32>& seg, const ConformingOptions& opt)
         : N_(i32(P.size())), S_(i32(seg.size() / 2)), seg_(seg), opt_(opt),
-          dt_(P, delaunay_mesh(P)) {}
+          clock_(), dt_(P, delaunay_mesh(P)) {}
 
     ConformingResult run() {
+        clock_.lap("delaunay");
         setup();
+        clock_.lap("setup");
         if (dt_.m.tri.empty() && S_ > 0)
             throw std::invalid_argument(
                 "conforming: the points are all collinear (or fewer than 3): there is no "
@@ -251,6 +281,7 @@ class Conformer {
                 continue;
             }
             ++inserted;
+            if (dt_.P.size() > 2 * grid_items_) regrid();
             work_.push_back({w.s, w.u});
             work_.push_back({w.s, p});
         }
@@ -271,41 +302,93 @@ class Conformer {
                     "segment keeps the topology); refine the grid or keep them as constraints");
             }
         }
+        clock_.lap("split");
         if (opt_.remove_pass) removal_pass();
-        return output(inserted);
+        clock_.lap("removal");
+        ConformingResult r = output(inserted);
+        clock_.lap("output");
+        return r;
     }
 
    private:
     const i32 N_, S_;
     const std::vector<i32>& seg_;
     const ConformingOptions& opt_;
+    PhaseClock clock_;
     DynamicDelaunay dt_;
     std::vector<Frame> frame_;
     std::vector<i32> head_, tail_;                  // per segment: node after a, node before b
     std::vector<i32> nxt_, prv_, sseg_;             // per Steiner point (index - N)
     std::vector<char> alive_;                       // per Steiner point
     std::vector<char> plain_;                       // per segment: reset, split without projection
-    std::unordered_map<u64, i32> pieces_;           // chain edge -> segment
-    std::unordered_map<u64, i32> at_;               // coordinates -> vertex
+    std::vector<i32> inc_off_, inc_seg_;            // CSR: segments at each input point
     Grid grid_;
-    std::vector<std::vector<i32>> vcell_;           // vertices per cell
-    std::vector<std::vector<PieceRef>> pcell_;      // pieces whose quad may touch the cell
+    // Bucket lists as linked lists in flat arrays (cheap to build and grow):
+    // vertices per cell, and piece references whose quad may touch the cell.
+    std::vector<i32> vhead_, vlink_;
+    std::vector<i32> phead_;
+    std::vector<PieceRef> pref_;
+    std::vector<i32> plink_;
     std::deque<PieceRef> work_;
     bool notify_ = true;
+    std::size_t grid_items_ = 0;
+
+    // The bucket grid adapts to the points: rebuilt (finer) whenever the number
+    // of vertices doubles, so a cell keeps O(1) vertices on average even where
+    // Steiner points concentrate.
+    void regrid() {
+        grid_items_ = dt_.P.size();
+        std::vector<Pt> live;
+        live.reserve(dt_.P.size());
+        for (i32 i = 0; i < i32(dt_.P.size()); ++i)
+            if (i < N_ || alive_[i - N_]) live.push_back(dt_.P[i]);
+        grid_.init(live, live.size() + S_);
+        reset_cells();
+        for (i32 i = 0; i < i32(dt_.P.size()); ++i)
+            if (i < N_ || alive_[i - N_]) add_vertex_cell(i);
+        for (i32 s = 0; s < S_; ++s)
+            for (i32 y = seg_[2 * s]; y != seg_[2 * s + 1]; y = next(s, y)) register_piece(s, y, next(s, y));
+    }
+
+    void reset_cells() {
+        vhead_.assign(grid_.size(), -1);
+        vlink_.assign(dt_.P.size(), -1);
+        phead_.assign(grid_.size(), -1);
+        pref_.clear();
+        plink_.clear();
+    }
+    void add_vertex_cell(i32 v) {
+        if (i32(vlink_.size()) <= v) vlink_.resize(std::size_t(v) + 1, -1);
+        const std::size_t c = grid_.cell(dt_.P[v]);
+        vlink_[v] = vhead_[c];
+        vhead_[c] = v;
+    }
+    void remove_vertex_cell(i32 v) {
+        i32* x = &vhead_[grid_.cell(dt_.P[v])];
+        while (*x != v) x = &vlink_[*x];
+        *x = vlink_[v];
+    }
+    template <class F>
+    void for_vertices(std::size_t c, F&& f) const {
+        for (i32 w = vhead_[c]; w >= 0; w = vlink_[w]) f(w);
+    }
 
     void setup() {
+        grid_items_ = std::size_t(N_) + S_;
         frame_.resize(S_);
         plain_.assign(S_, 0);
         head_.resize(S_);
         tail_.resize(S_);
-        pieces_.reserve(2 * std::size_t(S_));
-        at_.reserve(2 * std::size_t(N_));
         grid_.init(dt_.P, std::size_t(N_) + S_);
-        vcell_.assign(grid_.size(), {});
-        pcell_.assign(grid_.size(), {});
-        for (i32 i = 0; i < N_; ++i) {
-            at_[point_key(dt_.P[i])] = i;
-            vcell_[grid_.cell(dt_.P[i])].push_back(i);
+        reset_cells();
+        for (i32 i = 0; i < N_; ++i) add_vertex_cell(i);
+        inc_off_.assign(std::size_t(N_) + 1, 0);
+        for (const i32 v : seg_) ++inc_off_[v + 1];
+        for (i32 i = 0; i < N_; ++i) inc_off_[i + 1] += inc_off_[i];
+        inc_seg_.resize(seg_.size());
+        {
+            std::vector<i32> fill(inc_off_.begin(), inc_off_.end() - 1);
+            for (i32 k = 0; k < i32(seg_.size()); ++k) inc_seg_[fill[seg_[k]]++] = k / 2;
         }
         for (i32 s = 0; s < S_; ++s) {
             const i32 a = seg_[2 * s], b = seg_[2 * s + 1];
@@ -313,7 +396,6 @@ class Conformer {
             frame_[s] = {A, i64(B.x) - A.x, i64(B.y) - A.y};
             head_[s] = b;
             tail_[s] = a;
-            pieces_[edge_key(a, b)] = s;
             register_piece(s, a, b);
         }
     }
@@ -322,7 +404,11 @@ class Conformer {
     i32 prev(i32 s, i32 v) const { return v < N_ ? tail_[s] : prv_[v - N_]; }
 
     void register_piece(i32 s, i32 u, i32 v) {
-        grid_.visit_strip(dt_.P[u], dt_.P[v], 2.0, [&](std::size_t c) { pcell_[c].push_back({s, u}); });
+        grid_.visit_strip(dt_.P[u], dt_.P[v], 2.0, [&](std::size_t c) {
+            pref_.push_back({s, u});
+            plink_.push_back(phead_[c]);
+            phead_[c] = i32(pref_.size()) - 1;
+        });
     }
 
     // No vertex other than u, v and `skip` in the quad of (u, v) on segment s.
@@ -332,7 +418,7 @@ class Conformer {
         bool empty = true;
         grid_.visit_strip(U, V, 2.0, [&](std::size_t c) {
             if (!empty) return;
-            for (const i32 w : vcell_[c])
+            for (i32 w = vhead_[c]; w >= 0; w = vlink_[w])
                 if (w != u && w != v && w != skip && in_quad(f, U, V, dt_.P[w])) {
                     empty = false;
                     return;
@@ -343,7 +429,8 @@ class Conformer {
 
     // Does q lie in the quad of a current piece of a segment other than s?
     bool in_other_quad(Pt q, i32 s) const {
-        for (const PieceRef& r : pcell_[grid_.cell(q)]) {
+        for (i32 k = phead_[grid_.cell(q)]; k >= 0; k = plink_[k]) {
+            const PieceRef& r = pref_[k];
             if (r.s == s) continue;
             if (r.u >= N_ && !alive_[r.u - N_]) continue;
             const i32 v = next(r.s, r.u);
@@ -354,11 +441,20 @@ class Conformer {
 
     void on_flip(i32 a, i32 b) {
         if (!notify_) return;
-        const auto it = pieces_.find(edge_key(a, b));
-        if (it == pieces_.end()) return;
-        const i32 s = it->second;
-        const bool a_first = a != seg_[2 * s + 1] && next(s, a) == b;
-        work_.push_back({s, a_first ? a : b});
+        // Is a-b a piece?  A Steiner point knows its two chain neighbours; an
+        // input point looks through its incident segments.
+        if (b >= N_) std::swap(a, b);
+        if (a >= N_) {
+            const i32 k = a - N_;
+            if (nxt_[k] == b) work_.push_back({sseg_[k], a});
+            else if (prv_[k] == b) work_.push_back({sseg_[k], b});
+            return;
+        }
+        for (i32 j = inc_off_[a]; j < inc_off_[a + 1]; ++j) {
+            const i32 s = inc_seg_[j];
+            if (seg_[2 * s] == a && head_[s] == b) work_.push_back({s, a});
+            else if (seg_[2 * s + 1] == a && tail_[s] == b) work_.push_back({s, b});
+        }
     }
 
     // Target positions along the segment (parameter in [0, 1] of ab) for
@@ -499,7 +595,11 @@ class Conformer {
     }
 
     i32 try_insert(i32 s, i32 u, i32 v, Pt c) {
-        if (at_.count(point_key(c))) return -1;
+        // A grid point that is already a vertex, or outside the hull, is out.
+        const DynamicDelaunay::Loc loc = dt_.locate(c, dt_.vhe[u]);
+        if (loc.where == DynamicDelaunay::Where::Outside ||
+            loc.where == DynamicDelaunay::Where::OnVertex)
+            return -1;
         if (in_other_quad(c, s)) return -1;
         // The two new quads must be empty: check them with c as a vertex.
         const Frame& f = frame_[s];
@@ -508,7 +608,7 @@ class Conformer {
         for (const auto& [x, y] : {std::pair<Pt, Pt>{U, c}, std::pair<Pt, Pt>{c, V}}) {
             grid_.visit_strip(x, y, 2.0, [&](std::size_t cell) {
                 if (!ok) return;
-                for (const i32 w : vcell_[cell])
+                for (i32 w = vhead_[cell]; w >= 0; w = vlink_[w])
                     if (w != u && w != v && in_quad(f, x, y, dt_.P[w])) {
                         ok = false;
                         return;
@@ -516,10 +616,6 @@ class Conformer {
             });
             if (!ok) return -1;
         }
-        const DynamicDelaunay::Loc loc = dt_.locate(c, dt_.vhe[u]);
-        if (loc.where == DynamicDelaunay::Where::Outside ||
-            loc.where == DynamicDelaunay::Where::OnVertex)
-            return -1;
         const i32 p = dt_.add_point(c);
         nxt_.push_back(v);
         prv_.push_back(u);
@@ -530,11 +626,7 @@ class Conformer {
         else nxt_[u - N_] = p;
         if (v < N_) tail_[s] = p;
         else prv_[v - N_] = p;
-        pieces_.erase(edge_key(u, v));
-        pieces_[edge_key(u, p)] = s;
-        pieces_[edge_key(p, v)] = s;
-        at_[point_key(c)] = p;
-        vcell_[grid_.cell(c)].push_back(p);
+        add_vertex_cell(p);
         register_piece(s, u, p);
         register_piece(s, p, v);
         return p;
@@ -551,7 +643,7 @@ class Conformer {
         const Frame& f = frame_[s];
         const double len = std::sqrt(double(f.L2()));
         grid_.visit_strip(dt_.P[u], dt_.P[v], 3.0, [&](std::size_t c) {
-            for (const i32 w : vcell_[c])
+            for (i32 w = vhead_[c]; w >= 0; w = vlink_[w])
                 if (w >= N_ && std::fabs(double(f.H(dt_.P[w]))) <= 3.0 * len)
                     owners.push_back(sseg_[w - N_]);
         });
@@ -576,17 +668,12 @@ class Conformer {
             const i32 k = x - N_, nx = nxt_[k];
             if (dt_.remove(x)) {
                 alive_[k] = 0;
-                pieces_.erase(edge_key(last, x));
-                at_.erase(point_key(dt_.P[x]));
-                auto& cell = vcell_[grid_.cell(dt_.P[x])];
-                cell.erase(std::find(cell.begin(), cell.end(), x));
+                remove_vertex_cell(x);
                 // relink last -> nx
                 if (last < N_) head_[t] = nx;
                 else nxt_[last - N_] = nx;
                 if (nx < N_) tail_[t] = last;
                 else prv_[nx - N_] = last;
-                pieces_.erase(edge_key(x, nx));
-                pieces_[edge_key(last, nx)] = t;
             } else {  // on the hull: keep it
                 last = x;
             }
@@ -621,12 +708,7 @@ class Conformer {
                 else nxt_[u - N_] = v;
                 if (v < N_) tail_[s] = u;
                 else prv_[v - N_] = u;
-                pieces_.erase(edge_key(u, p));
-                pieces_.erase(edge_key(p, v));
-                pieces_[edge_key(u, v)] = s;
-                at_.erase(point_key(dt_.P[p]));
-                auto& cell = vcell_[grid_.cell(dt_.P[p])];
-                cell.erase(std::find(cell.begin(), cell.end(), p));
+                remove_vertex_cell(p);
                 register_piece(s, u, v);
             }
             if (removed == 0) break;
@@ -709,12 +791,21 @@ void validate_pslg(const std::vector<Pt>& P, const std::vector<i32>& seg) {
     if (S == 0) return;
     Grid g;
     g.init(P, std::size_t(n) + S);
-    std::vector<std::vector<i32>> cells(g.size());
+    // Segments per cell, CSR (two passes over the strips).
+    std::vector<i32> cstart(g.size() + 1, 0), citem;
     for (i32 s = 0; s < S; ++s)
-        g.visit_strip(P[seg[2 * s]], P[seg[2 * s + 1]], 0.5,
-                      [&](std::size_t c) { cells[c].push_back(s); });
+        g.visit_strip(P[seg[2 * s]], P[seg[2 * s + 1]], 0.5, [&](std::size_t c) { ++cstart[c + 1]; });
+    for (std::size_t c = 0; c < g.size(); ++c) cstart[c + 1] += cstart[c];
+    citem.resize(cstart.back());
+    {
+        std::vector<i32> fill(cstart.begin(), cstart.end() - 1);
+        for (i32 s = 0; s < S; ++s)
+            g.visit_strip(P[seg[2 * s]], P[seg[2 * s + 1]], 0.5,
+                          [&](std::size_t c) { citem[fill[c]++] = s; });
+    }
     for (i32 i = 0; i < n; ++i)
-        for (const i32 s : cells[g.cell(P[i])]) {
+        for (i32 j = cstart[g.cell(P[i])]; j < cstart[g.cell(P[i]) + 1]; ++j) {
+            const i32 s = citem[j];
             const i32 a = seg[2 * s], b = seg[2 * s + 1];
             if (i != a && i != b && on_interior(P[a], P[b], P[i]))
                 throw std::invalid_argument("point " + std::to_string(i) + " " + pt_str(P[i]) +
@@ -722,10 +813,10 @@ void validate_pslg(const std::vector<Pt>& P, const std::vector<i32>& seg) {
                                             std::to_string(s) + " (points " + std::to_string(a) +
                                             " and " + std::to_string(b) + ")");
         }
-    for (const auto& cell : cells)
-        for (std::size_t x = 0; x < cell.size(); ++x)
-            for (std::size_t y = x + 1; y < cell.size(); ++y) {
-                const i32 s = cell[x], t = cell[y];
+    for (std::size_t c = 0; c < g.size(); ++c)
+        for (i32 x = cstart[c]; x < cstart[c + 1]; ++x)
+            for (i32 y = x + 1; y < cstart[c + 1]; ++y) {
+                const i32 s = citem[x], t = citem[y];
                 i32 a = seg[2 * s], b = seg[2 * s + 1], c = seg[2 * t], d = seg[2 * t + 1];
                 int kind = 0;
                 if (a == c || a == d || b == c || b == d) {
