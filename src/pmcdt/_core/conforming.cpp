@@ -241,6 +241,14 @@ class Conformer {
         : N_(i32(P.size())), S_(i32(seg.size() / 2)), seg_(seg), opt_(opt),
           clock_(), dt_(P, delaunay_mesh(P)) {}
 
+    // Per segment: is it an edge of the initial Delaunay triangulation?
+    std::vector<char> initial_edges() const {
+        std::vector<char> e(S_);
+        for (i32 s = 0; s < S_; ++s) e[s] = dt_.vhe[seg_[2 * s]] >= 0 &&
+                                           dt_.has_edge(seg_[2 * s], seg_[2 * s + 1]);
+        return e;
+    }
+
     ConformingResult run() {
         clock_.lap("delaunay");
         setup();
@@ -330,6 +338,7 @@ class Conformer {
     std::vector<PieceRef> pref_;
     std::vector<i32> plink_;
     std::deque<PieceRef> work_;
+    std::vector<i32> ring_;
     bool notify_ = true;
     std::size_t grid_items_ = 0;
 
@@ -686,6 +695,51 @@ class Conformer {
         }
     }
 
+    // Would u-v be a Delaunay edge once p (between u and v on a chain) is
+    // deleted?  Deleting p re-triangulates its cavity with the Delaunay
+    // triangulation of its link vertices and changes nothing else, so uv must
+    // cross the cavity (no link edge in the way) and, among the link vertices,
+    // the apex on each side of uv (the one whose circle through u, v holds no
+    // other vertex of that side) must not lie in the other apex's circle.
+    // Exact, with the canonical perturbation; the deletion that follows
+    // confirms it anyway.
+    bool removable(i32 p, i32 u, i32 v) {
+        const std::vector<Pt>& P = dt_.P;
+        const Mesh& m = dt_.m;
+        ring_.clear();
+        const i32 h0 = dt_.vhe[p];
+        i32 h = h0;
+        do {
+            if (m.opp[h] < 0) return false;  // hull vertex
+            ring_.push_back(m.tri[next_he(h)]);
+            h = m.opp[prev_he(h)];
+            if (h < 0) return false;
+        } while (h != h0);
+        const Pt U = P[u], V = P[v];
+        i32 l = -1, r = -1;
+        const std::size_t d = ring_.size();
+        for (std::size_t i = 0; i < d; ++i) {
+            const i32 x = ring_[i], y = ring_[(i + 1) % d];
+            if (x != u && x != v) {
+                const i64 o = orient(U, V, P[x]);
+                if (o == 0) {
+                    if (on_interior(U, V, P[x])) return false;
+                } else if (o > 0) {
+                    if (l < 0 || incircle_perturbed(U, V, P[l], P[x])) l = x;
+                } else {
+                    if (r < 0 || incircle_perturbed(V, U, P[r], P[x])) r = x;
+                }
+            }
+            if (x == u || x == v || y == u || y == v) continue;
+            // Link edge x-y must not cross uv.
+            const i64 o1 = orient(U, V, P[x]), o2 = orient(U, V, P[y]);
+            const i64 o3 = orient(P[x], P[y], U), o4 = orient(P[x], P[y], V);
+            if (sign(o1) * sign(o2) <= 0 && sign(o3) * sign(o4) <= 0) return false;
+        }
+        if (l < 0 || r < 0) return false;
+        return !incircle_perturbed(U, V, P[l], P[r]);
+    }
+
     void removal_pass() {
         notify_ = false;
         const i32 K = i32(nxt_.size());
@@ -694,6 +748,7 @@ class Conformer {
             for (i32 k = 0; k < K; ++k) {
                 if (!alive_[k]) continue;
                 const i32 p = N_ + k, s = sseg_[k], u = prv_[k], v = nxt_[k];
+                if (!removable(p, u, v)) continue;
                 if (!quad_empty(s, u, v, p)) continue;
                 if (!dt_.remove(p)) continue;
                 if (!dt_.has_edge(u, v)) {
@@ -752,7 +807,10 @@ class Conformer {
 
 }  // namespace
 
-void validate_pslg(const std::vector<Pt>& P, const std::vector<i32>& seg) {
+namespace {
+
+// Indices in range, no zero-length and no duplicate segments.
+void check_indices(const std::vector<Pt>& P, const std::vector<i32>& seg) {
     const i32 n = i32(P.size()), S = i32(seg.size() / 2);
     for (i32 s = 0; s < S; ++s)
         for (int k = 0; k < 2; ++k)
@@ -777,7 +835,14 @@ void validate_pslg(const std::vector<Pt>& P, const std::vector<i32>& seg) {
                     std::to_string(seg[2 * keys[i].second]) + " and " +
                     std::to_string(seg[2 * keys[i].second + 1]) + ")");
     }
-    {
+}
+
+// Distinct points (unless `safe` is given: the triangulation has checked
+// them), no crossing or overlapping segments, no point on a segment.
+void check_geometry(const std::vector<Pt>& P, const std::vector<i32>& seg,
+                    const std::vector<char>* safe) {
+    const i32 n = i32(P.size()), S = i32(seg.size() / 2);
+    if (!safe) {
         std::unordered_map<u64, i32> seen;
         seen.reserve(P.size());
         for (i32 i = 0; i < n; ++i) {
@@ -803,20 +868,36 @@ void validate_pslg(const std::vector<Pt>& P, const std::vector<i32>& seg) {
             g.visit_strip(P[seg[2 * s]], P[seg[2 * s + 1]], 0.5,
                           [&](std::size_t c) { citem[fill[c]++] = s; });
     }
-    for (i32 i = 0; i < n; ++i)
-        for (i32 j = cstart[g.cell(P[i])]; j < cstart[g.cell(P[i]) + 1]; ++j) {
-            const i32 s = citem[j];
-            const i32 a = seg[2 * s], b = seg[2 * s + 1];
-            if (i != a && i != b && on_interior(P[a], P[b], P[i]))
-                throw std::invalid_argument("point " + std::to_string(i) + " " + pt_str(P[i]) +
-                                            " lies on the interior of segment " +
-                                            std::to_string(s) + " (points " + std::to_string(a) +
-                                            " and " + std::to_string(b) + ")");
-        }
+    // Points per cell, CSR.
+    std::vector<i32> pstart(g.size() + 1, 0), pitem(n);
+    for (i32 i = 0; i < n; ++i) ++pstart[g.cell(P[i]) + 1];
+    for (std::size_t c = 0; c < g.size(); ++c) pstart[c + 1] += pstart[c];
+    {
+        std::vector<i32> fill(pstart.begin(), pstart.end() - 1);
+        for (i32 i = 0; i < n; ++i) pitem[fill[g.cell(P[i])]++] = i;
+    }
+    auto is_safe = [&](i32 s) { return safe && (*safe)[s]; };
+    // A segment that is an edge of a triangulation of the points has no point
+    // on its interior and crosses no other such edge: only the others are checked.
+    for (i32 s = 0; s < S; ++s) {
+        if (is_safe(s)) continue;
+        const i32 a = seg[2 * s], b = seg[2 * s + 1];
+        g.visit_strip(P[a], P[b], 0.5, [&](std::size_t c) {
+            for (i32 j = pstart[c]; j < pstart[c + 1]; ++j) {
+                const i32 i = pitem[j];
+                if (i != a && i != b && on_interior(P[a], P[b], P[i]))
+                    throw std::invalid_argument("point " + std::to_string(i) + " " + pt_str(P[i]) +
+                                                " lies on the interior of segment " +
+                                                std::to_string(s) + " (points " + std::to_string(a) +
+                                                " and " + std::to_string(b) + ")");
+            }
+        });
+    }
     for (std::size_t c = 0; c < g.size(); ++c)
         for (i32 x = cstart[c]; x < cstart[c + 1]; ++x)
             for (i32 y = x + 1; y < cstart[c + 1]; ++y) {
                 const i32 s = citem[x], t = citem[y];
+                if (is_safe(s) && is_safe(t)) continue;
                 i32 a = seg[2 * s], b = seg[2 * s + 1], c = seg[2 * t], d = seg[2 * t + 1];
                 int kind = 0;
                 if (a == c || a == d || b == c || b == d) {
@@ -839,12 +920,24 @@ void validate_pslg(const std::vector<Pt>& P, const std::vector<i32>& seg) {
             }
 }
 
+}  // namespace
+
+void validate_pslg(const std::vector<Pt>& P, const std::vector<i32>& seg,
+                   const std::vector<char>* safe) {
+    check_indices(P, seg);
+    check_geometry(P, seg, safe);
+}
+
 ConformingResult conforming_mesh(const std::vector<Pt>& P, const std::vector<i32>& seg,
                                  const ConformingOptions& opt) {
-    validate_pslg(P, seg);
     ConformingResult r;
     try {
-        r = Conformer(P, seg, opt).run();
+        Conformer c(P, seg, opt);  // the Delaunay triangulation names duplicate points
+        check_indices(P, seg);
+        // Segments that already are Delaunay edges need no geometric check.
+        const std::vector<char> safe = c.initial_edges();
+        check_geometry(P, seg, &safe);
+        r = c.run();
     } catch (const Unconformable&) {
         if (!opt.project) throw;
         // Projected split points can break the symmetry of concentric shells

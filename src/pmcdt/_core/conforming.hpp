@@ -31,7 +31,10 @@ struct ConformingResult {
 // graph is not a valid PSLG: index out of range, zero-length or duplicate
 // segments, duplicate points, crossing or overlapping segments, a point on the
 // interior of a segment.
-void validate_pslg(const std::vector<Pt>& P, const std::vector<i32>& seg);
+// With `safe` (per segment: known to be an edge of a triangulation of P, and P
+// known to be distinct), only the other segments are checked.
+void validate_pslg(const std::vector<Pt>& P, const std::vector<i32>& seg,
+                   const std::vector<char>* safe = nullptr);
 
 // Every segment (seg[2i], seg[2i+1]) becomes a chain of Delaunay edges.
 // Throws std::invalid_argument for invalid input and std::runtime_error naming
