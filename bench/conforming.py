@@ -239,7 +239,7 @@ def main() -> None:
         rows_m.append(rm)
 
     mins = (time.time() - started) / 60
-    body = [f"## Conforming Delaunay triangulation (issue 3)", "",
+    body = ["## Conforming Delaunay triangulation (issue 3)", "",
             f"- Date: {utc_now()}; the run took {mins:.1f} min; git {git_revision()}.",
             f"- Machine: {cpu_model()}, {cores()}; peak 1-min load average {peak_load:.1f}.",
             f"- Versions: pmcdt {package_version('pmcdt')}, triangle "
@@ -258,12 +258,11 @@ def main() -> None:
     note = shared_machine_note(peak_load)
     if note:
         body += [note, ""]
-    body += ["### Steiner points", "", markdown_table(header, rows_k, "ll" + "r" * len(methods)),
-             "", "### Time", "",
-             markdown_table(["map"] + [METHODS[m] for m in methods], rows_t, "l" + "r" * len(methods)),
-             "", "### Peak memory", "",
-             markdown_table(["map"] + [METHODS[m] for m in methods], rows_m, "l" + "r" * len(methods)),
-             ""]
+    cols = ["map"] + [METHODS[m] for m in methods]
+    align = "l" + "r" * len(methods)
+    body += ["### Steiner points", "", markdown_table(header, rows_k, "l" + align), "",
+             "### Time", "", markdown_table(cols, rows_t, align), "",
+             "### Peak memory", "", markdown_table(cols, rows_m, align), ""]
     comb = results.get(("pmcdt-capped", "synthetic/comb"))
     if comb is not None:
         n, s = sizes["synthetic/comb"]
