@@ -239,8 +239,12 @@ def test_point_on_segment_interior_is_named():
 def test_overlap_is_named():
     # A collinear overlap always puts an endpoint on the other segment's interior.
     pts = [[0, 0], [4, 0], [2, 0], [6, 0], [0, 5]]
-    with pytest.raises(ValueError, match=r"point 1 \(4, 0\) lies on the interior of segment 1"):
+    either = (r"point 1 \(4, 0\) lies on the interior of segment 1"
+              r"|point 2 \(2, 0\) lies on the interior of segment 0")
+    with pytest.raises(ValueError, match=either):
         pmcdt.conforming_delaunay(pts, [[0, 1], [2, 3]])
+    with pytest.raises(ValueError, match=either):
+        pmcdt.validate_segments(pts, [[0, 1], [2, 3]])
     with pytest.raises(ValueError, match=r"point 1 \(4, 0\) lies on the interior of segment 1"):
         pmcdt.validate_segments([[0, 0], [4, 0], [8, 0], [0, 5]], [[0, 1], [0, 2]])
 
