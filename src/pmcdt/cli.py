@@ -221,6 +221,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("demo", help="encode, decode and draw the bundled Dutch map")
     p.add_argument("--out", default="pmcdt-demo", help="folder for the demo's files")
+    p.add_argument("--no-serve", action="store_true",
+                   help="do not start the map server on the demo map afterwards")
+    p.add_argument("--host", default="127.0.0.1")
+    p.add_argument("--port", type=int, default=8000)
     p.set_defaults(func=cmd_demo)
     return parser
 
