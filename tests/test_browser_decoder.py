@@ -81,7 +81,42 @@ def streams(web, tmp_path_factory) -> list[tuple[str, bytes, Path]]:
     return cases
 
 
+@pytest.fixture(scope="module")
+def map_streams(web, tmp_path_factory) -> list[tuple[str, bytes, Path]]:
+    """Streams of every shared map that conforms without a budget, both profiles."""
+    import warnings
+
+    from test_pipeline import DATA, MAPS
+
+    from pmcdt.embed import embed
+    from pmcdt.pipeline import planar_map_of, triangulate
+
+    if not DATA.is_dir():
+        pytest.skip(f"shared data not found at {DATA}")
+    out = tmp_path_factory.mktemp("map-streams")
+    cases = []
+    for path, opts in MAPS:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            pm = planar_map_of(DATA / path, on_error="warn", **opts)
+        tm = embed(pm, triangulate(pm))
+        for profile in ("compact", "paper"):
+            data = encode(tm, profile)
+            p = out / f"{Path(path).stem}-{profile}.pmcdt"
+            p.write_bytes(data)
+            cases.append((f"{path} {profile}", data, p))
+    return cases
+
+
+def test_browser_decoder_equals_python_decoder_on_every_shared_map(map_streams):
+    check_against_python(map_streams)
+
+
 def test_browser_decoder_equals_python_decoder(streams):
+    check_against_python(streams)
+
+
+def check_against_python(streams):
     results = js_decode([p for _, _, p in streams])
     assert len(results) == len(streams)
     for (name, data, _), got in zip(streams, results):
