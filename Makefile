@@ -6,7 +6,7 @@ BIN := $(VENV)/bin
 # Everything the installed package is built from: a change reinstalls it.
 SOURCES := pyproject.toml CMakeLists.txt $(shell find src -type f -not -path '*/__pycache__/*')
 
-.PHONY: demo test build lint bench clean
+.PHONY: demo test build lint bench clean chromium
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -28,7 +28,13 @@ web/node_modules/.installed: web/package.json web/package-lock.json
 	cd web && npm ci --silent
 	touch $@
 
-test: $(VENV)/.installed-test web/node_modules/.installed
+# Browser tests drive Debian's chromium (Playwright cannot download a browser here).
+chromium:
+	@command -v chromium >/dev/null 2>&1 || { \
+	  if [ "$$(id -u)" = 0 ]; then apt-get update -qq && apt-get install -y -qq chromium >/dev/null; \
+	  else echo "chromium is missing: install Debian's chromium (browser tests will fail)"; fi; }
+
+test: $(VENV)/.installed-test web/node_modules/.installed chromium
 	$(BIN)/ruff check src tests bench
 	cd web && PMCDT_PYTHON=../$(BIN)/python node --test
 	$(BIN)/python -m pytest -q --doctest-modules --pyargs pmcdt tests
