@@ -195,3 +195,59 @@ def test_region_coder_round_trips_first_appearance_sequences(raw):
 def test_region_coder_rejects_out_of_order_features():
     with pytest.raises(ValueError, match="first-appearance"):
         _core.encode_regions(np.array([1, 0], dtype=np.int64))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.integers(-300, 300), st.integers(-300, 300),
+                          st.lists(st.tuples(st.floats(0, 1), st.integers(-3, 3)), max_size=3)),
+                min_size=2, max_size=60),
+       st.integers(2**20, 2**29))
+def test_node_coder_round_trips_steiner_points_on_and_off_segments(steps, base):
+    """Steiner points right after a segment's end, at any position along it and up to three
+    cells across (two is the most the 'on segment' mode takes), ends of the segment included."""
+    xy, flags = [(base, base)], [0]
+    for dx, dy, steiner in steps:
+        ax, ay = xy[max(i for i, f in enumerate(flags) if f == 0)]
+        bx, by = ax + dx, ay + dy
+        if (dx, dy) == (0, 0):
+            continue
+        xy.append((bx, by))
+        flags.append(0)
+        for frac, off in steiner:
+            t = frac
+            xy.append((round(ax + t * dx) + off, round(ay + t * dy)))
+            flags.append(1)
+    pts = np.array(xy, dtype=np.int64)
+    f = np.array(flags, dtype=np.uint8)
+    got, got_flags = _core.decode_nodes(_core.encode_nodes(pts, f), len(f))
+    assert np.array_equal(got, pts) and np.array_equal(got_flags, f)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(2, 40), st.integers(0, 30),
+       st.lists(st.tuples(st.integers(0, 69), st.integers(0, 69)), max_size=150))
+def test_stream_order_is_a_permutation_of_any_graph(n_original, n_steiner, raw_edges):
+    from pmcdt.codec.order import stream_order
+
+    n = n_original + n_steiner
+    edges = np.array([(a % n, b % n) for a, b in raw_edges if a % n != b % n],
+                     dtype=np.int64).reshape(-1, 2)
+    order = stream_order(n, n_original, edges)
+    assert sorted(order.tolist()) == list(range(n))
+
+
+def test_steiner_points_on_segments_cost_less_than_deltas():
+    rng = np.random.default_rng(0)
+    originals = np.cumsum(rng.integers(-5000, 5000, (400, 2)), axis=0) + 2**28
+    xy, flags = [], []
+    for a, b in zip(originals[:-1], originals[1:]):
+        xy.append(b)
+        flags.append(0)
+        xy.append(np.rint(a + rng.random() * (b - a)).astype(np.int64))
+        flags.append(1)
+    pts, f = np.array(xy, dtype=np.int64), np.array(flags, dtype=np.uint8)
+    on_segment = len(_core.encode_nodes(pts, f))
+    # The same points with the Steiner points first: no segment to code them on.
+    swapped = pts.reshape(-1, 2, 2)[:, ::-1].reshape(-1, 2).copy()
+    as_deltas = len(_core.encode_nodes(swapped, f.reshape(-1, 2)[:, ::-1].reshape(-1).copy()))
+    assert on_segment < 0.85 * as_deltas

@@ -26,15 +26,80 @@ constexpr int kDxContexts = 16 * 3, kDyContexts = 16 * 3;
 inline int dx_context(std::int64_t pdx) { return mag_class(pdx) * 3 + sign3(pdx); }
 inline int dy_context(std::int64_t dx, std::int64_t pdy) { return mag_class(dx) * 3 + sign3(pdy); }
 
-// Node model.  Consecutive nodes of a boundary run in nearly the same
-// direction with nearly the same step: dx is coded in the context of the
-// previous dx (size class and sign), dy in the context of this node's dx size
-// class and the previous dy's sign.
+// Node model.  Original vertices are coded as deltas from the previous
+// original: consecutive vertices of a boundary run in nearly the same direction
+// with nearly the same step, so dx is coded in the context of the previous dx
+// (size class and sign), dy in the context of this dx's size class and the
+// previous dy's sign.  A Steiner point lies within a cell of a segment, and the
+// encoder places the Steiner points of the segment between the last two
+// originals right after them: such a point is coded by its position along that
+// segment (predicted at the middle of what is left of it) and a small offset
+// across it.  Other Steiner points are deltas from the previous node.
 struct NodeModels {
     UIntModel first_x, first_y;
-    BitModel steiner[2];             // context: previous node is a Steiner point
-    SIntModel dx[kDxContexts], dy[kDyContexts];
+    BitModel steiner[2];      // context: previous node is a Steiner point
+    BitModel on_segment[3];   // context: Steiner points since the last original (capped)
+    SIntModel dx[kDxContexts], dy[kDyContexts];      // originals
+    SIntModel sdx[kDxContexts], sdy[kDyContexts];    // Steiner points off the segment
+    SIntModel along[16], across;                     // Steiner points on the segment
 };
+
+struct NodeState {
+    std::int64_t qx = 0, qy = 0;             // previous node
+    std::int64_t ax = 0, ay = 0, bx = 0, by = 0;  // the last two originals (A, then B)
+    std::int64_t originals = 0;
+    std::int64_t pdx = 0, pdy = 0, sdx = 0, sdy = 0;
+    std::int64_t t_prev = 0;
+    int pst = 0, since = 0;
+};
+
+// floor((2p + q) / (2q)) for q > 0: p / q rounded to nearest, ties upwards.
+inline std::int64_t round_div(std::int64_t p, std::int64_t q) {
+    const std::int64_t num = 2 * p + q, den = 2 * q;
+    return num >= 0 ? num / den : -((-num + den - 1) / den);
+}
+
+// The segment A -> B seen along its major axis: the point at parameter t
+// (0 <= t <= len) has major coordinate A + step * t and minor coordinate
+// A + round(t * minor_delta / len).
+struct Frame {
+    int major;  // 0: x, 1: y
+    std::int64_t len, step, minor_delta, a[2];
+    explicit Frame(const NodeState& s) {
+        const std::int64_t dx = s.bx - s.ax, dy = s.by - s.ay;
+        major = std::llabs(dx) >= std::llabs(dy) ? 0 : 1;
+        const std::int64_t dm = major == 0 ? dx : dy;
+        len = std::llabs(dm);
+        step = dm >= 0 ? 1 : -1;
+        minor_delta = major == 0 ? dy : dx;
+        a[0] = s.ax;
+        a[1] = s.ay;
+    }
+    void point(std::int64_t t, std::int64_t across, std::int64_t& x, std::int64_t& y) const {
+        std::int64_t p[2];
+        p[major] = a[major] + step * t;
+        p[1 - major] = a[1 - major] + round_div(t * minor_delta, len) + across;
+        x = p[0];
+        y = p[1];
+    }
+};
+
+inline void after_node(NodeState& s, std::int64_t x, std::int64_t y, int st) {
+    s.qx = x;
+    s.qy = y;
+    s.pst = st;
+    if (st) {
+        ++s.since;
+        return;
+    }
+    s.ax = s.bx;
+    s.ay = s.by;
+    s.bx = x;
+    s.by = y;
+    ++s.originals;
+    s.since = 0;
+    s.t_prev = 0;
+}
 
 void check_payload_end(const RangeDecoder& rc, const char* what) {
     if (rc.overran()) throw std::invalid_argument(std::string(what) + ": payload ends early");
@@ -45,25 +110,51 @@ void check_payload_end(const RangeDecoder& rc, const char* what) {
 std::vector<u8> encode_nodes(const std::int64_t* xy, const u8* steiner, std::size_t n) {
     RangeEncoder rc;
     auto m = std::make_unique<NodeModels>();
-    std::int64_t px = 0, py = 0, pdx = 0, pdy = 0;
-    int pst = 0;
+    NodeState s;
     for (std::size_t i = 0; i < n; ++i) {
         const std::int64_t x = xy[2 * i], y = xy[2 * i + 1];
         const int st = steiner[i] ? 1 : 0;
-        rc.encode(m->steiner[pst], st);
+        rc.encode(m->steiner[s.pst], st);
         if (i == 0) {
             encode_uint(rc, m->first_x, std::uint64_t(x));
             encode_uint(rc, m->first_y, std::uint64_t(y));
+        } else if (!st) {
+            const std::int64_t dx = x - s.bx, dy = y - s.by;
+            encode_sint(rc, m->dx[dx_context(s.pdx)], dx);
+            encode_sint(rc, m->dy[dy_context(dx, s.pdy)], dy);
+            s.pdx = dx;
+            s.pdy = dy;
         } else {
-            const std::int64_t dx = x - px, dy = y - py;
-            encode_sint(rc, m->dx[dx_context(pdx)], dx);
-            encode_sint(rc, m->dy[dy_context(dx, pdy)], dy);
-            pdx = dx;
-            pdy = dy;
+            // On the segment of the last two originals, within two cells across it?
+            bool on = false;
+            std::int64_t t = 0, across = 0;
+            if (s.originals >= 2) {
+                const Frame f(s);
+                const std::int64_t p[2] = {x, y};
+                t = f.step * (p[f.major] - f.a[f.major]);
+                if (t >= 0 && t <= f.len) {
+                    std::int64_t bx, by;
+                    f.point(t, 0, bx, by);
+                    across = f.major == 0 ? y - by : x - bx;
+                    on = std::llabs(across) <= 2;
+                }
+                rc.encode(m->on_segment[std::min(s.since, 2)], on);
+                if (on) {
+                    encode_sint(rc, m->along[mag_class(f.len)], t - (s.t_prev + f.len) / 2);
+                    encode_sint(rc, m->across, across);
+                    s.t_prev = t;
+                }
+            }
+            if (!on) {
+                const std::int64_t dx = x - s.qx, dy = y - s.qy;
+                encode_sint(rc, m->sdx[dx_context(s.sdx)], dx);
+                encode_sint(rc, m->sdy[dy_context(dx, s.sdy)], dy);
+                s.sdx = dx;
+                s.sdy = dy;
+            }
         }
-        px = x;
-        py = y;
-        pst = st;
+        if (i == 0) s.bx = x, s.by = y;
+        after_node(s, x, y, st);
     }
     return rc.finish();
 }
@@ -71,28 +162,54 @@ std::vector<u8> encode_nodes(const std::int64_t* xy, const u8* steiner, std::siz
 void decode_nodes(const u8* data, std::size_t size, std::size_t n, std::int64_t* xy, u8* steiner) {
     RangeDecoder rc(data, size);
     auto m = std::make_unique<NodeModels>();
-    std::int64_t px = 0, py = 0, pdx = 0, pdy = 0;
-    int pst = 0;
+    NodeState s;
     for (std::size_t i = 0; i < n; ++i) {
-        const int st = rc.decode(m->steiner[pst]);
+        const int st = rc.decode(m->steiner[s.pst]);
         std::int64_t x, y;
         if (i == 0) {
             x = std::int64_t(decode_uint(rc, m->first_x));
             y = std::int64_t(decode_uint(rc, m->first_y));
+        } else if (!st) {
+            const std::int64_t dx = decode_sint(rc, m->dx[dx_context(s.pdx)]);
+            const std::int64_t dy = decode_sint(rc, m->dy[dy_context(dx, s.pdy)]);
+            x = s.bx + dx;
+            y = s.by + dy;
+            s.pdx = dx;
+            s.pdy = dy;
         } else {
-            const std::int64_t dx = decode_sint(rc, m->dx[dx_context(pdx)]);
-            const std::int64_t dy = decode_sint(rc, m->dy[dy_context(dx, pdy)]);
-            x = px + dx;
-            y = py + dy;
-            pdx = dx;
-            pdy = dy;
+            bool on = false;
+            if (s.originals >= 2) {
+                on = rc.decode(m->on_segment[std::min(s.since, 2)]);
+                if (on) {
+                    const Frame f(s);
+                    const std::int64_t t =
+                        decode_sint(rc, m->along[mag_class(f.len)]) + (s.t_prev + f.len) / 2;
+                    const std::int64_t across = decode_sint(rc, m->across);
+                    if (t < 0 || t > f.len)
+                        throw std::invalid_argument("nodes: node " + std::to_string(i) +
+                                                    " lies off its segment");
+                    f.point(t, across, x, y);
+                    s.t_prev = t;
+                }
+            }
+            if (!on) {
+                const std::int64_t dx = decode_sint(rc, m->sdx[dx_context(s.sdx)]);
+                const std::int64_t dy = decode_sint(rc, m->sdy[dy_context(dx, s.sdy)]);
+                x = s.qx + dx;
+                y = s.qy + dy;
+                s.sdx = dx;
+                s.sdy = dy;
+            }
         }
+        if (x < 0 || y < 0 || x >= (1 << 30) || y >= (1 << 30))
+            throw std::invalid_argument("nodes: node " + std::to_string(i) + " (" +
+                                        std::to_string(x) + ", " + std::to_string(y) +
+                                        ") lies outside the grid");
+        if (i == 0) s.bx = x, s.by = y;
         xy[2 * i] = x;
         xy[2 * i + 1] = y;
         steiner[i] = u8(st);
-        px = x;
-        py = y;
-        pst = st;
+        after_node(s, x, y, st);
     }
     check_payload_end(rc, "nodes");
 }

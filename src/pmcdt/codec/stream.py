@@ -22,7 +22,7 @@ from ..geometry import delaunay, triangle_edges
 from . import container
 from .container import StreamError, deflate, inflate, require
 from .decoded import DecodedMap, Grid
-from .order import boundary_walk
+from .order import stream_order
 
 PROFILES = ("compact", "paper")
 
@@ -102,7 +102,8 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
     cons = np.unique(_edge_keys(tm.constraints))
 
     if profile == "compact":
-        order = boundary_walk(n, np.stack([map_keys >> 32, map_keys & 0xFFFFFFFF], axis=1))
+        pairs = np.stack([map_keys >> 32, map_keys & 0xFFFFFFFF], axis=1)
+        order = stream_order(n, tm.n_original, pairs)
     else:
         order = np.arange(n, dtype=np.int64)
     new = np.empty(n, dtype=np.int64)
