@@ -25,15 +25,15 @@ function roundDiv(p, q) {
  * segment of the last two originals or as deltas from the previous node. */
 export function decodeNodesCompact(payload, n) {
     const rc = new RangeDecoder(payload, 'NODE');
-    const FX = models(UINT_SLOTS), FY = models(UINT_SLOTS), ST = models(2), ON = models(3);
+    const FX = models(UINT_SLOTS), FY = models(UINT_SLOTS), ST = models(3 * MAG_CLASSES), ON = models(3);
     const DX = models(3 * MAG_CLASSES * SINT_SLOTS), DY = models(3 * MAG_CLASSES * SINT_SLOTS);
     const SX = models(3 * MAG_CLASSES * SINT_SLOTS), SY = models(3 * MAG_CLASSES * SINT_SLOTS);
     const AL = models(MAG_CLASSES * SINT_SLOTS), AC = models(SINT_SLOTS);
     const X = new Float64Array(n), Y = new Float64Array(n), steiner = new Uint8Array(n);
     let qx = 0, qy = 0, ax = 0, ay = 0, bx = 0, by = 0, originals = 0;
-    let pdx = 0, pdy = 0, sdx = 0, sdy = 0, tprev = 0, pst = 0, since = 0;
+    let pdx = 0, pdy = 0, sdx = 0, sdy = 0, tprev = 0, since = 0;
     for (let k = 0; k < n; k++) {
-        const st = rc.bit(ST, pst);
+        const st = rc.bit(ST, (since < 2 ? since : 2) * MAG_CLASSES + Math.max(magClass(pdx), magClass(pdy)));
         let x, y;
         if (k === 0) {
             x = rc.uint(FX, 0);
@@ -79,7 +79,6 @@ export function decodeNodesCompact(payload, n) {
         steiner[k] = st;
         qx = x;
         qy = y;
-        pst = st;
         if (st) {
             since++;
         } else {

@@ -37,7 +37,7 @@ inline int dy_context(std::int64_t dx, std::int64_t pdy) { return mag_class(dx) 
 // across it.  Other Steiner points are deltas from the previous node.
 struct NodeModels {
     UIntModel first_x, first_y;
-    BitModel steiner[2];      // context: previous node is a Steiner point
+    BitModel steiner[3 * 16];  // context: steiner_context()
     BitModel on_segment[3];   // context: Steiner points since the last original (capped)
     SIntModel dx[kDxContexts], dy[kDyContexts];      // originals
     SIntModel sdx[kDxContexts], sdy[kDyContexts];    // Steiner points off the segment
@@ -50,7 +50,7 @@ struct NodeState {
     std::int64_t originals = 0;
     std::int64_t pdx = 0, pdy = 0, sdx = 0, sdy = 0;
     std::int64_t t_prev = 0;
-    int pst = 0, since = 0;
+    int since = 0;
 };
 
 // floor((2p + q) / (2q)) for q > 0: p / q rounded to nearest, ties upwards.
@@ -84,10 +84,15 @@ struct Frame {
     }
 };
 
+// Is the next node a Steiner point?  Long segments are the ones that get split,
+// and a split segment often has more than one.
+inline int steiner_context(const NodeState& s) {
+    return std::min(s.since, 2) * 16 + std::max(mag_class(s.pdx), mag_class(s.pdy));
+}
+
 inline void after_node(NodeState& s, std::int64_t x, std::int64_t y, int st) {
     s.qx = x;
     s.qy = y;
-    s.pst = st;
     if (st) {
         ++s.since;
         return;
@@ -114,7 +119,7 @@ std::vector<u8> encode_nodes(const std::int64_t* xy, const u8* steiner, std::siz
     for (std::size_t i = 0; i < n; ++i) {
         const std::int64_t x = xy[2 * i], y = xy[2 * i + 1];
         const int st = steiner[i] ? 1 : 0;
-        rc.encode(m->steiner[s.pst], st);
+        rc.encode(m->steiner[steiner_context(s)], st);
         if (i == 0) {
             encode_uint(rc, m->first_x, std::uint64_t(x));
             encode_uint(rc, m->first_y, std::uint64_t(y));
@@ -164,7 +169,7 @@ void decode_nodes(const u8* data, std::size_t size, std::size_t n, std::int64_t*
     auto m = std::make_unique<NodeModels>();
     NodeState s;
     for (std::size_t i = 0; i < n; ++i) {
-        const int st = rc.decode(m->steiner[s.pst]);
+        const int st = rc.decode(m->steiner[steiner_context(s)]);
         std::int64_t x, y;
         if (i == 0) {
             x = std::int64_t(decode_uint(rc, m->first_x));
