@@ -31,7 +31,9 @@ class Conforming:
     triangles : ndarray of int32, shape (M, 3)
         The canonical Delaunay triangulation of `points`: the same triangles
         as ``pmcdt.delaunay(points)``, each counter-clockwise and starting at
-        its smallest index, sorted.
+        its smallest index, sorted.  With constrained segments, the canonical
+        constrained Delaunay triangulation with their chain edges as
+        constraints (``pmcdt.constrained_delaunay``).
     chain_offsets : ndarray of int64, shape (S + 1,)
     chain_nodes : ndarray of int32
         CSR node chains: segment ``i`` runs through
@@ -42,8 +44,8 @@ class Conforming:
         The segment each Steiner point lies on (``points[N + k]`` is on
         segment ``steiner_segment[k]``).
     constrained : ndarray of int32, shape (C,)
-        Segments kept as explicit constraints (empty: every segment is
-        conformed).
+        Segments kept as explicit constraints, sorted (empty: every segment
+        is conformed; only a `budget` makes constraints).
     """
 
     points: NDArray[np.int64]
@@ -126,7 +128,13 @@ def conforming_delaunay(points: ArrayLike, segments: ArrayLike, budget: int | No
         ``(S, 2)`` point indices; the segments must only meet at common
         endpoints (see `node_segments` to repair input that does not).
     budget : int, optional
-        Not available yet: every segment is conformed (the default).
+        Steiner points allowed per segment (the cost model: a Steiner point
+        costs about a node's bytes in the stream, an explicit edge a few
+        bits).  A segment that would need more stays an explicit constraint,
+        listed in ``constrained`` with the chain ``[a, b]``, and `triangles`
+        is then the canonical *constrained* Delaunay triangulation of all
+        points with those segments (``pmcdt.constrained_delaunay``).  Thin
+        corridors need this.  Default: every segment is conformed.
     verify : bool
         Check every guarantee exactly before returning (about doubles the
         time) and raise ``RuntimeError`` if one fails.
@@ -159,18 +167,18 @@ def conforming_delaunay(points: ArrayLike, segments: ArrayLike, budget: int | No
     >>> r.triangles.tolist()
     [[0, 3, 4], [0, 4, 2], [1, 2, 4], [1, 4, 3]]
     """
-    if budget is not None:
-        raise NotImplementedError(
-            "conforming_delaunay: budget (explicit constraints) is not available yet")
     p = as_grid_points(points)
     s = _as_segments(segments, len(p))
     cap = -1 if max_steiner is None else int(max_steiner)
     if max_steiner is not None and cap < 0:
         raise ValueError(f"max_steiner must be >= 0, got {max_steiner}")
-    pts, tri, off, nodes, sseg, _ = _core.conforming(p, s, cap, True, bool(verify))
+    b = -1 if budget is None else int(budget)
+    if budget is not None and (b < 0 or b != budget):
+        raise ValueError(f"budget must be a non-negative integer, got {budget!r}")
+    pts, tri, off, nodes, sseg, cons, _ = _core.conforming(
+        p, s, max_steiner=cap, verify=bool(verify), budget=b)
     return Conforming(points=pts, triangles=tri, chain_offsets=off.astype(np.int64),
-                      chain_nodes=nodes, steiner_segment=sseg,
-                      constrained=np.empty(0, dtype=np.int32))
+                      chain_nodes=nodes, steiner_segment=sseg, constrained=cons)
 
 
 def node_segments(points: ArrayLike, segments: ArrayLike

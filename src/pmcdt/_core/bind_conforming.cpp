@@ -52,7 +52,7 @@ void bind_conforming(nb::module_& m) {
     m.def(
         "conforming",
         [](PointsIn points, SegmentsIn segments, std::int64_t max_steiner, bool remove_pass,
-           bool verify, bool project) {
+           bool verify, bool project, std::int64_t budget) {
             const std::vector<Pt> P = points_of(points);
             const std::vector<i32> seg(segments.data(), segments.data() + 2 * segments.shape(0));
             ConformingResult r;
@@ -63,6 +63,7 @@ void bind_conforming(nb::module_& m) {
                 opt.remove_pass = remove_pass;
                 opt.verify = verify;
                 opt.project = project;
+                opt.budget = budget;
                 r = conforming_mesh(P, seg, opt);
             }
             const std::size_t n = r.points.size();
@@ -72,15 +73,18 @@ void bind_conforming(nb::module_& m) {
                 pts[2 * i + 1] = r.points[i].y;
             }
             const std::size_t nt = r.triangles.size() / 3, no = r.chain_offsets.size(),
-                              nc = r.chain_nodes.size(), ns = r.steiner_segment.size();
+                              nc = r.chain_nodes.size(), ns = r.steiner_segment.size(),
+                              nk = r.constrained.size();
             return nb::make_tuple(owned_array(std::move(pts), n, 2),
                                   owned_array(std::move(r.triangles), nt, 3),
                                   owned_array(std::move(r.chain_offsets), no, 0),
                                   owned_array(std::move(r.chain_nodes), nc, 0),
-                                  owned_array(std::move(r.steiner_segment), ns, 0), r.inserted);
+                                  owned_array(std::move(r.steiner_segment), ns, 0),
+                                  owned_array(std::move(r.constrained), nk, 0), r.inserted);
         },
         nb::arg("points"), nb::arg("segments"), nb::arg("max_steiner") = -1,
         nb::arg("remove_pass") = true, nb::arg("verify") = false, nb::arg("project") = true,
+        nb::arg("budget") = -1,
         "Conforming Delaunay triangulation: (points, triangles, chain_offsets, chain_nodes, "
-        "steiner_segment, inserted).");
+        "steiner_segment, constrained, inserted).");
 }

@@ -44,6 +44,7 @@
 #include <unordered_set>
 #include <utility>
 
+#include "constrained.hpp"
 #include "delaunay.hpp"
 #include "locate.hpp"
 
@@ -265,8 +266,15 @@ class Conformer {
             const PieceRef w = work_.front();
             work_.pop_front();
             if (w.u >= N_ && !alive_[w.u - N_]) continue;  // dropped by a reset
+            if (constrained_[w.s]) continue;
             const i32 v = next(w.s, w.u);
             if (dt_.has_edge(w.u, v)) continue;
+            if (opt_.budget >= 0 && used_[w.s] >= opt_.budget) {
+                // Conforming this segment costs more than naming it: keep it
+                // as an explicit constraint, without Steiner points.
+                make_constraint(w.s);
+                continue;
+            }
             if (inserted >= bound)
                 throw std::runtime_error(
                     "conforming: more than max_steiner=" + std::to_string(bound) +
@@ -276,19 +284,16 @@ class Conformer {
             const i32 p = split(w.s, w.u, v);
             if (p < 0) {
                 if (!reset_around(w.s, w.u, v)) {
-                    stuck.push_back(w);
-                    if (std::getenv("PMCDT_DEBUG")) {
-                        std::fprintf(stderr, "stuck s=%d u=%d (%d,%d) v=%d (%d,%d)\n", w.s, w.u, dt_.P[w.u].x, dt_.P[w.u].y, v, dt_.P[v].x, dt_.P[v].y);
-                        for (i32 k = 0; k < i32(nxt_.size()); ++k) if (alive_[k]) {
-                            const Pt q = dt_.P[N_+k];
-                            if (std::abs(q.x - dt_.P[w.u].x) < 30 && std::abs(q.y - dt_.P[w.u].y) < 30)
-                                std::fprintf(stderr, "  steiner %d (%d,%d) seg %d plain %d\n", N_+k, q.x, q.y, sseg_[k], plain_[sseg_[k]]);
-                        }
+                    if (opt_.budget >= 0) {
+                        make_constraint(w.s);
+                        continue;
                     }
+                    stuck.push_back(w);
                 }
                 continue;
             }
             ++inserted;
+            ++used_[w.s];
             if (dt_.P.size() > 2 * grid_items_) regrid();
             work_.push_back({w.s, w.u});
             work_.push_back({w.s, p});
@@ -296,7 +301,7 @@ class Conformer {
         if (!stuck.empty()) {
             std::vector<i32> names;
             for (const PieceRef& w : stuck)
-                if (!dt_.has_edge(w.u, next(w.s, w.u))) names.push_back(w.s);
+                if ((w.u < N_ || alive_[w.u - N_]) && !dt_.has_edge(w.u, next(w.s, w.u))) names.push_back(w.s);
             std::sort(names.begin(), names.end());
             names.erase(std::unique(names.begin(), names.end()), names.end());
             if (!names.empty()) {
@@ -329,6 +334,8 @@ class Conformer {
     std::vector<i32> nxt_, prv_, sseg_;             // per Steiner point (index - N)
     std::vector<char> alive_;                       // per Steiner point
     std::vector<char> plain_;                       // per segment: reset, split without projection
+    std::vector<char> constrained_;                 // per segment: kept as a constraint
+    std::vector<i64> used_;                         // per segment: Steiner points inserted
     std::vector<i32> inc_off_, inc_seg_;            // CSR: segments at each input point
     Grid grid_;
     // Bucket lists as linked lists in flat arrays (cheap to build and grow):
@@ -386,6 +393,8 @@ class Conformer {
         grid_items_ = std::size_t(N_) + S_;
         frame_.resize(S_);
         plain_.assign(S_, 0);
+        constrained_.assign(S_, 0);
+        used_.assign(S_, 0);
         head_.resize(S_);
         tail_.resize(S_);
         grid_.init(dt_.P, std::size_t(N_) + S_);
@@ -660,12 +669,17 @@ class Conformer {
         owners.erase(std::unique(owners.begin(), owners.end()), owners.end());
         bool changed = false;
         for (const i32 t : owners) {
-            if (plain_[t]) continue;
+            if (plain_[t] || constrained_[t]) continue;
             plain_[t] = 1;
             changed = true;
             reset(t);
         }
         return changed;
+    }
+
+    void make_constraint(i32 s) {
+        constrained_[s] = 1;
+        reset(s);
     }
 
     void reset(i32 t) {
@@ -800,6 +814,7 @@ class Conformer {
             for (i32 x = head_[s]; x != b; x = nxt_[x - N_]) r.chain_nodes.push_back(id[x]);
             r.chain_nodes.push_back(b);
             r.chain_offsets.push_back(i32(r.chain_nodes.size()));
+            if (constrained_[s]) r.constrained.push_back(s);
         }
         return r;
     }
@@ -920,6 +935,134 @@ void check_geometry(const std::vector<Pt>& P, const std::vector<i32>& seg,
             }
 }
 
+// The chain pieces of the constrained segments.
+std::vector<i32> constraint_edges(const ConformingResult& r, const std::vector<char>& cons) {
+    std::vector<i32> e;
+    for (i32 s = 0; s + 1 < i32(r.chain_offsets.size()); ++s)
+        if (cons[s])
+            for (i32 i = r.chain_offsets[s]; i + 1 < r.chain_offsets[s + 1]; ++i) {
+                e.push_back(r.chain_nodes[i]);
+                e.push_back(r.chain_nodes[i + 1]);
+            }
+    return e;
+}
+
+// The result without the Steiner points of the segments marked in `drop`.
+ConformingResult drop_steiner(const ConformingResult& r, const std::vector<i32>& seg, i32 n_input,
+                              const std::vector<char>& drop) {
+    const i32 S = i32(seg.size() / 2), n = i32(r.points.size());
+    std::vector<i32> id(n, -1);
+    ConformingResult q;
+    q.inserted = r.inserted;
+    q.constrained = r.constrained;
+    for (i32 i = 0; i < n; ++i) {
+        if (i >= n_input && drop[r.steiner_segment[i - n_input]]) continue;
+        id[i] = i32(q.points.size());
+        q.points.push_back(r.points[i]);
+        if (i >= n_input) q.steiner_segment.push_back(r.steiner_segment[i - n_input]);
+    }
+    q.chain_offsets.push_back(0);
+    for (i32 s = 0; s < S; ++s) {
+        for (i32 i = r.chain_offsets[s]; i < r.chain_offsets[s + 1]; ++i)
+            if (id[r.chain_nodes[i]] >= 0) q.chain_nodes.push_back(id[r.chain_nodes[i]]);
+        q.chain_offsets.push_back(i32(q.chain_nodes.size()));
+    }
+    return q;
+}
+
+// With constrained segments, the triangles are the canonical constrained
+// Delaunay triangulation of all points with those segments.  Every chain
+// edge of a conformed segment is a Delaunay edge, hence an edge of that
+// triangulation unless it crosses a constraint; a segment whose chain does
+// becomes a constraint too (its Steiner points are dropped: deleting points
+// keeps the other chains Delaunay), until all chains are edges.
+void apply_constraints(ConformingResult& r, const std::vector<i32>& seg, i32 n_input) {
+    const i32 S = i32(seg.size() / 2);
+    std::vector<char> cons(S, 0);
+    for (const i32 s : r.constrained) cons[s] = 1;
+    {
+        // Propagate first, without triangulating: a chain edge that crosses a
+        // constraint makes its segment a constraint, whose straight segment
+        // may cross further chains.  Chain edges per cell, CSR.
+        const std::vector<Pt>& P = r.points;
+        Grid g;
+        g.init(P, P.size());
+        std::vector<i32> start(g.size() + 1, 0), item;
+        std::vector<i32> owner(r.chain_nodes.size(), -1);
+        for (i32 s = 0; s < S; ++s)
+            for (i32 i = r.chain_offsets[s]; i + 1 < r.chain_offsets[s + 1]; ++i) owner[i] = s;
+        auto each_piece = [&](auto&& f) {
+            for (i32 i = 0; i + 1 < i32(r.chain_nodes.size()); ++i)
+                if (owner[i] >= 0 && !cons[owner[i]]) f(i);
+        };
+        each_piece([&](i32 i) {
+            g.visit_strip(P[r.chain_nodes[i]], P[r.chain_nodes[i + 1]], 0.5,
+                          [&](std::size_t c) { ++start[c + 1]; });
+        });
+        for (std::size_t c = 0; c < g.size(); ++c) start[c + 1] += start[c];
+        item.resize(start.back());
+        {
+            std::vector<i32> fill(start.begin(), start.end() - 1);
+            each_piece([&](i32 i) {
+                g.visit_strip(P[r.chain_nodes[i]], P[r.chain_nodes[i + 1]], 0.5,
+                              [&](std::size_t c) { item[fill[c]++] = i; });
+            });
+        }
+        std::vector<i32> queue(r.constrained.begin(), r.constrained.end());
+        while (!queue.empty()) {
+            const i32 t = queue.back();
+            queue.pop_back();
+            const Pt A = P[seg[2 * t]], B = P[seg[2 * t + 1]];
+            g.visit_strip(A, B, 0.5, [&](std::size_t c) {
+                for (i32 j = start[c]; j < start[c + 1]; ++j) {
+                    const i32 i = item[j], s = owner[i];
+                    if (cons[s]) continue;
+                    const Pt X = P[r.chain_nodes[i]], Y = P[r.chain_nodes[i + 1]];
+                    if (sign(orient(A, B, X)) * sign(orient(A, B, Y)) < 0 &&
+                        sign(orient(X, Y, A)) * sign(orient(X, Y, B)) < 0) {
+                        cons[s] = 1;
+                        queue.push_back(s);
+                    }
+                }
+            });
+        }
+        // Drop the Steiner points of the segments made constraints here.
+        bool dropped = false;
+        for (i32 k = 0; k < i32(r.steiner_segment.size()) && !dropped; ++k)
+            dropped = cons[r.steiner_segment[k]];
+        if (dropped) r = drop_steiner(r, seg, n_input, cons);
+    }
+    for (;;) {
+        const Mesh cm = constrained_mesh(r.points, constraint_edges(r, cons));
+        std::vector<i32> tri = normalized_triangles(cm.tri);
+        std::unordered_set<u64> edges;
+        edges.reserve(tri.size());
+        for (std::size_t e = 0; e < tri.size(); ++e)
+            edges.insert(edge_key(tri[e], tri[e % 3 == 2 ? e - 2 : e + 1]));
+        std::vector<char> fail(S, 0);
+        bool any = false;
+        for (i32 s = 0; s < S; ++s) {
+            if (cons[s]) continue;
+            for (i32 i = r.chain_offsets[s]; i + 1 < r.chain_offsets[s + 1]; ++i)
+                if (!edges.count(edge_key(r.chain_nodes[i], r.chain_nodes[i + 1]))) {
+                    fail[s] = 1;
+                    any = true;
+                    break;
+                }
+        }
+        if (!any) {
+            r.triangles = std::move(tri);
+            r.constrained.clear();
+            for (i32 s = 0; s < S; ++s)
+                if (cons[s]) r.constrained.push_back(s);
+            return;
+        }
+        for (i32 s = 0; s < S; ++s)
+            if (fail[s]) cons[s] = 1;
+        r = drop_steiner(r, seg, n_input, cons);
+    }
+}
+
 }  // namespace
 
 void validate_pslg(const std::vector<Pt>& P, const std::vector<i32>& seg,
@@ -946,6 +1089,7 @@ ConformingResult conforming_mesh(const std::vector<Pt>& P, const std::vector<i32
         plain.project = false;
         r = Conformer(P, seg, plain).run();
     }
+    if (!r.constrained.empty()) apply_constraints(r, seg, i32(P.size()));
     if (opt.verify) verify_conforming(r, seg, i32(P.size()));
     return r;
 }
@@ -958,10 +1102,19 @@ void verify_conforming(const ConformingResult& r, const std::vector<i32>& seg, i
     const i32 n = i32(P.size()), S = i32(seg.size() / 2), K = n - n_input;
     if (i32(r.steiner_segment.size()) != K) fail("steiner_segment has the wrong length");
     // 1. The triangles are the canonical Delaunay triangulation of the points.
-    {
+    std::vector<char> cons(S, 0);
+    for (const i32 s : r.constrained) {
+        if (s < 0 || s >= S) fail("constrained segment out of range");
+        cons[s] = 1;
+    }
+    if (r.constrained.empty()) {
         const Mesh ref = delaunay_mesh(P);
         if (normalized_triangles(ref.tri) != r.triangles)
             fail("triangles differ from the canonical Delaunay triangulation of the points");
+    } else {
+        const Mesh ref = constrained_mesh(P, constraint_edges(r, cons));
+        if (normalized_triangles(ref.tri) != r.triangles)
+            fail("triangles differ from the canonical constrained Delaunay triangulation");
     }
     // 2. Chains: endpoints, every Steiner point on exactly its own chain, strictly
     //    advancing along the segment, within one cell of it, consecutive nodes

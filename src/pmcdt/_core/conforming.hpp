@@ -15,6 +15,8 @@ struct ConformingOptions {
     bool remove_pass = true;        // try removing every Steiner point again
     bool verify = false;            // check every guarantee exactly, throw if one fails
     bool project = true;            // split at the projection of the worst blocking vertex
+    std::int64_t budget = -1;       // Steiner points allowed per segment; beyond, the segment
+                                    // stays an explicit constraint.  -1: conform every segment
 };
 
 struct ConformingResult {
@@ -24,6 +26,9 @@ struct ConformingResult {
     std::vector<i32> chain_offsets;      // S + 1
     std::vector<i32> chain_nodes;        // CSR node chains, first to second endpoint
     std::vector<i32> steiner_segment;    // K
+    std::vector<i32> constrained;        // segments kept as explicit constraints (sorted); then
+                                         // `triangles` is the canonical constrained Delaunay
+                                         // triangulation with those segments
     std::int64_t inserted = 0;           // Steiner points inserted before the removal pass
 };
 
