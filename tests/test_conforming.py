@@ -19,7 +19,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from pslg import DATA, REAL_MAPS, SYNTHETIC_MAPS, map_graph
-from reference import check_delaunay, triangle_set
+from reference import check_delaunay, check_triangulation, incircle_perturbed, triangle_set
 
 import pmcdt
 
@@ -88,18 +88,26 @@ def check_conforming(points, segments, r: pmcdt.Conforming, reference: str = "ex
     K = len(P) - N
     assert r.steiner_segment.shape == (K,)
     assert len(np.unique(P, axis=0)) == len(P), "points must be distinct"
-    assert r.constrained.size == 0
+    off, nodes = np.asarray(r.chain_offsets), np.asarray(r.chain_nodes, dtype=np.int64)
 
-    # The triangles: the canonical Delaunay triangulation of all points.
+    # The triangles: the canonical Delaunay triangulation of all points, or
+    # with constrained segments the canonical constrained one.
     ours = triangle_set(r.triangles)
-    if reference == "cgal":
+    if r.constrained.size:
+        cons = np.asarray(r.constrained)
+        assert np.all(np.diff(cons) > 0) and cons[0] >= 0 and cons[-1] < S
+        pieces = np.concatenate([np.c_[nodes[off[s]:off[s + 1] - 1], nodes[off[s] + 1:off[s + 1]]]
+                                 for s in cons.tolist()])
+        assert ours == triangle_set(pmcdt.constrained_delaunay(P, pieces))
+        check_triangulation(P, r.triangles)
+        check_locally_delaunay(P, r.triangles, pieces)
+    elif reference == "cgal":
         assert ours == triangle_set(cgal_triangles(P))
     else:
         check_delaunay(P, r.triangles)  # exact pure-Python checker: raises on failure
         assert ours == triangle_set(pmcdt.delaunay(P))
 
     # Chains: CSR layout, endpoints, Steiner points each on exactly its own chain.
-    off, nodes = np.asarray(r.chain_offsets), np.asarray(r.chain_nodes, dtype=np.int64)
     assert off.shape == (S + 1,) and off[0] == 0 and off[-1] == len(nodes)
     assert np.all(np.diff(off) >= 2)
     assert np.array_equal(nodes[off[:-1]], segments[:, 0])
@@ -148,6 +156,23 @@ def check_conforming(points, segments, r: pmcdt.Conforming, reference: str = "ex
                 inside = in_closed_polygon(P[chain], P[cand])
                 assert not inside.any(), (
                     f"points {cand[inside][:5]} lie between segment {s} and its chain")
+
+
+def check_locally_delaunay(P: np.ndarray, triangles, constraints: np.ndarray) -> None:
+    """Every edge shared by two triangles and not a constraint passes the exact
+    canonical in-circle test (pure Python, reference.incircle_perturbed)."""
+    fixed = {tuple(sorted(e)) for e in np.asarray(constraints).tolist()}
+    apex: dict[tuple[int, int], int] = {}
+    pts = [tuple(p) for p in P.tolist()]
+    for a, b, c in np.asarray(triangles).tolist():
+        for x, y, z in ((a, b, c), (b, c, a), (c, a, b)):
+            apex[(x, y)] = z
+    for (x, y), z in apex.items():
+        w = apex.get((y, x))
+        if w is None or x > y or (x, y) in fixed:
+            continue
+        assert not incircle_perturbed(pts[x], pts[y], pts[z], pts[w]), (
+            f"edge {x}-{y} is neither a constraint nor locally Delaunay")
 
 
 def conform_and_check(points, segments, reference="exact", **kw) -> pmcdt.Conforming:
@@ -260,9 +285,20 @@ def test_duplicate_points_and_bad_shapes():
         pmcdt.conforming_delaunay([[0, 0], [4, 0], [8, 0]], [[0, 1]])
 
 
-def test_budget_is_not_faked():
-    with pytest.raises(NotImplementedError):
-        pmcdt.conforming_delaunay([[0, 0], [4, 0], [0, 4]], [[0, 1]], budget=10)
+def test_budget_zero_keeps_the_missing_segment_as_a_constraint():
+    pts = [[0, 2], [10, 2], [5, 3], [5, 1]]
+    r = conform_and_check(pts, [[0, 1]], budget=0)
+    assert r.constrained.tolist() == [0] and r.n_steiner == 0
+    assert r.chain(0).tolist() == [0, 1]
+    # The constraint replaces the Delaunay diagonal (5, 1)-(5, 3).
+    assert triangle_set(r.triangles) == triangle_set([[0, 3, 1], [0, 1, 2]])
+    r = conform_and_check(pts, [[0, 1]], budget=1)
+    assert r.constrained.size == 0 and r.n_steiner == 1
+
+
+def test_bad_budget():
+    with pytest.raises(ValueError, match="budget"):
+        pmcdt.conforming_delaunay([[0, 0], [4, 0], [0, 4]], [[0, 1]], budget=-1)
 
 
 def test_validation_of_many_crossings_names_a_pair():
@@ -421,7 +457,7 @@ def node(pts, seg):
     return p, s
 
 
-def run_graph(pts, seg, allow_unconformable: bool):
+def run_graph(pts, seg, allow_unconformable: bool, budget: int | None = None):
     p, s = node(pts, seg)
     if len(s) == 0 or len(p) < 3:
         return
@@ -430,7 +466,7 @@ def run_graph(pts, seg, allow_unconformable: bool):
     except ValueError as e:  # GEOS noding left something: report it clearly
         pytest.fail(f"node_segments output is not a valid PSLG: {e}")
     try:
-        conform_and_check(p, s, max_steiner=20_000)
+        conform_and_check(p, s, max_steiner=20_000, budget=budget)
     except ValueError as e:
         assert "collinear" in str(e)
     except RuntimeError as e:
@@ -443,6 +479,14 @@ def run_graph(pts, seg, allow_unconformable: bool):
 @given(random_noded())
 def test_random_noded_graphs(g):
     run_graph(*g, allow_unconformable=True)
+
+
+@settings(max_examples=60)
+@given(st.one_of(random_noded(), fans(), short_segments()), st.integers(0, 3))
+def test_budget_never_fails(g, budget):
+    # With a budget, a segment that cannot (or should not) be conformed becomes a
+    # constraint: the call always succeeds.
+    run_graph(*g, allow_unconformable=False, budget=budget)
 
 
 @settings(max_examples=40)
@@ -517,6 +561,18 @@ def test_real_maps(name):
 def test_synthetic_maps(name):
     p, s = map_graph(name)
     conform_and_check(p, s, reference="cgal" if len(p) > 3000 else "exact")
+
+
+@needs_data
+@pytest.mark.parametrize("name, budget", [("synthetic/comb", 4), ("synthetic/comb", 32),
+                                          ("synthetic/sharp", 8), ("nl-gemeenten.topo.json", 4)])
+def test_budget_keeps_thin_corridors_explicit(name, budget):
+    p, s = map_graph(name)
+    r = conform_and_check(p, s, budget=budget)
+    assert np.bincount(r.steiner_segment, minlength=len(s)).max() <= budget
+    if name == "synthetic/comb":
+        assert r.constrained.size > 0
+        assert len(r.points) < 5000  # "a few thousand points at most"
 
 
 @needs_data
