@@ -68,6 +68,7 @@ METHODS = {
 PROTOTYPE = {"counties-10m.json": "5,493 + 20 left", "countries-50m.json": "2,039",
              "nl-gemeenten.topo.json": "139 + 1 left", "states-10m.json": "1,178 + 1 left"}
 COMB_CAP = 200_000
+COMB_BUDGETS = (4, 32)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -82,6 +83,11 @@ def run_method(method: str, pts: np.ndarray, seg: np.ndarray) -> tuple[int, dict
 
         r = pmcdt.conforming_delaunay(pts, seg)
         return r.n_steiner, {}
+    if method.startswith("pmcdt-budget"):
+        import pmcdt
+
+        r = pmcdt.conforming_delaunay(pts, seg, budget=int(method.rsplit("-", 1)[1]))
+        return r.n_steiner, {"constrained": int(r.constrained.size)}
     if method == "pmcdt-capped":
         import pmcdt
 
@@ -149,7 +155,7 @@ def worker(method: str, graph: str, repeat: int) -> None:
         assert k2 == k, "non-deterministic Steiner count"
     out = {"steiner": k, "median": statistics.median(times), "min": min(times),
            "peak": meter.peak_increase, "peak_method": meter.method}
-    for key in ("build", "conform"):
+    for key in ("build", "conform", "constrained"):
         if key in extras[0]:
             out[key] = statistics.median(e[key] for e in extras)
     if "error" in extras[0]:
@@ -194,6 +200,7 @@ def main() -> None:
         jobs = [(m, name) for name in maps for m in methods]
         if not args.quick and not args.no_comb:
             jobs.append(("pmcdt-capped", "synthetic/comb"))
+            jobs += [(f"pmcdt-budget-{b}", "synthetic/comb") for b in COMB_BUDGETS]
         graphs: dict[str, str] = {}
         for method, name in jobs:
             if name not in graphs:
@@ -201,7 +208,7 @@ def main() -> None:
                 sizes[name] = (len(pts), len(seg))
                 graphs[name] = str(Path(tmp) / (name.replace("/", "_") + ".npz"))
                 np.savez(graphs[name], points=pts, segments=seg)
-            repeat = 1 if method.startswith("pmcdt-capped") else args.repeat
+            repeat = 1 if method == "pmcdt-capped" else args.repeat
             cmd = [sys.executable, __file__, "--worker", method, graphs[name], str(repeat)]
             try:
                 p = subprocess.run(cmd, capture_output=True, text=True, timeout=args.timeout)
@@ -271,6 +278,14 @@ def main() -> None:
         body += [f"Thin corridors: `synthetic/comb` ({n:,} / {s:,}) with "
                  f"`max_steiner={COMB_CAP:,}` {what}. Triangle and CGAL are not run on it "
                  "(issue 3: 23.6 million and 12.4 million Steiner points).", ""]
+        for b in COMB_BUDGETS:
+            rb = results.get((f"pmcdt-budget-{b}", "synthetic/comb"), {})
+            if "steiner" in rb:
+                body.append(f"- With `budget={b}` (Steiner points per segment): "
+                            f"{rb['steiner']:,} Steiner points, {rb['constrained']:,} segments "
+                            f"kept as constraints, {fmt_time(rb['median'])}, "
+                            f"{fmt_mib(rb['peak'])} peak.")
+        body.append("")
     text = "\n".join(body)
     print(text)
     if not args.quick:

@@ -542,7 +542,7 @@ needs_data = pytest.mark.skipif(not DATA.is_dir(), reason="shared data folder is
 
 #: Steiner points of "a simple prototype on the grid" (issue 3); ours must be fewer.
 PROTOTYPE = {"counties-10m.json": 5493, "countries-50m.json": 2039,
-             "nl-gemeenten.topo.json": 139 + 1, "states-10m.json": 1178}
+             "nl-gemeenten.topo.json": 139, "states-10m.json": 1178}
 
 
 @needs_data
@@ -551,7 +551,7 @@ def test_real_maps(name):
     pytest.importorskip("CGAL")
     p, s = map_graph(name)
     r = conform_and_check(p, s, reference="cgal")
-    if name in PROTOTYPE and name != "nl-gemeenten.topo.json":
+    if name in PROTOTYPE:
         assert r.n_steiner < PROTOTYPE[name]
 
 

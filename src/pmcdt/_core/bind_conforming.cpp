@@ -52,7 +52,7 @@ void bind_conforming(nb::module_& m) {
     m.def(
         "conforming",
         [](PointsIn points, SegmentsIn segments, std::int64_t max_steiner, bool remove_pass,
-           bool verify, bool project, std::int64_t budget) {
+           bool verify, bool project, std::int64_t budget, double small_angle) {
             const std::vector<Pt> P = points_of(points);
             const std::vector<i32> seg(segments.data(), segments.data() + 2 * segments.shape(0));
             ConformingResult r;
@@ -64,6 +64,7 @@ void bind_conforming(nb::module_& m) {
                 opt.verify = verify;
                 opt.project = project;
                 opt.budget = budget;
+                opt.small_angle = small_angle;
                 r = conforming_mesh(P, seg, opt);
             }
             const std::size_t n = r.points.size();
@@ -84,7 +85,7 @@ void bind_conforming(nb::module_& m) {
         },
         nb::arg("points"), nb::arg("segments"), nb::arg("max_steiner") = -1,
         nb::arg("remove_pass") = true, nb::arg("verify") = false, nb::arg("project") = true,
-        nb::arg("budget") = -1,
+        nb::arg("budget") = -1, nb::arg("small_angle") = 0.017453292519943295,
         "Conforming Delaunay triangulation: (points, triangles, chain_offsets, chain_nodes, "
         "steiner_segment, constrained, inserted).");
 }

@@ -389,6 +389,31 @@ class Conformer {
         for (i32 w = vhead_[c]; w >= 0; w = vlink_[w]) f(w);
     }
 
+    // Segments meeting another at an angle below opt_.small_angle (radians)
+    // are split with concentric shells and midpoints only (plain_): near a
+    // small angle the shells of the two segments must line up.
+    void mark_small_angles() {
+        std::vector<std::pair<double, i32>> dirs;
+        for (i32 v = 0; v < N_; ++v) {
+            if (inc_off_[v + 1] - inc_off_[v] < 2) continue;
+            dirs.clear();
+            for (i32 j = inc_off_[v]; j < inc_off_[v + 1]; ++j) {
+                const i32 s = inc_seg_[j], w = seg_[2 * s] == v ? seg_[2 * s + 1] : seg_[2 * s];
+                dirs.push_back({std::atan2(double(dt_.P[w].y) - dt_.P[v].y,
+                                           double(dt_.P[w].x) - dt_.P[v].x), s});
+            }
+            std::sort(dirs.begin(), dirs.end());
+            const std::size_t d = dirs.size();
+            for (std::size_t i = 0; i < d; ++i) {
+                const auto& x = dirs[i];
+                const auto& y = dirs[(i + 1) % d];
+                double gap = y.first - x.first;
+                if (i + 1 == d) gap += 2 * M_PI;
+                if (gap < opt_.small_angle) plain_[x.second] = plain_[y.second] = 1;
+            }
+        }
+    }
+
     void setup() {
         grid_items_ = std::size_t(N_) + S_;
         frame_.resize(S_);
@@ -408,6 +433,7 @@ class Conformer {
             std::vector<i32> fill(inc_off_.begin(), inc_off_.end() - 1);
             for (i32 k = 0; k < i32(seg_.size()); ++k) inc_seg_[fill[seg_[k]]++] = k / 2;
         }
+        if (opt_.small_angle > 0) mark_small_angles();
         for (i32 s = 0; s < S_; ++s) {
             const i32 a = seg_[2 * s], b = seg_[2 * s + 1];
             const Pt A = dt_.P[a], B = dt_.P[b];

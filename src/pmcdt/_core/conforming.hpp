@@ -15,6 +15,8 @@ struct ConformingOptions {
     bool remove_pass = true;        // try removing every Steiner point again
     bool verify = false;            // check every guarantee exactly, throw if one fails
     bool project = true;            // split at the projection of the worst blocking vertex
+    double small_angle = 0.017453292519943295;  // 1 degree: segments meeting another at a smaller angle
+                                    // are split at shells / midpoints only
     std::int64_t budget = -1;       // Steiner points allowed per segment; beyond, the segment
                                     // stays an explicit constraint.  -1: conform every segment
 };
