@@ -208,6 +208,43 @@ def test_checker_catches_broken_results():
         check_conforming(pts, [[0, 1]], bad)
 
 
+def test_core_verify_catches_broken_results():
+    segs = [[0, 1]]
+    pts = [[0, 2], [10, 2], [5, 3], [5, 1]]
+    r = pmcdt.conforming_delaunay(pts, segs)
+    pmcdt.verify_conforming(r, segs)
+
+    def broken(**kw):
+        fields = dict(points=r.points, triangles=r.triangles, chain_offsets=r.chain_offsets,
+                      chain_nodes=r.chain_nodes, steiner_segment=r.steiner_segment,
+                      constrained=r.constrained)
+        fields.update(kw)
+        with pytest.raises(RuntimeError, match="conforming verify"):
+            pmcdt.verify_conforming(pmcdt.Conforming(**fields), segs)
+
+    broken(chain_nodes=np.array([0, 1, 4], dtype=np.int32))   # wrong endpoints
+    broken(chain_nodes=np.array([0, 1], dtype=np.int32),
+           chain_offsets=np.array([0, 2]))                     # Steiner point on no chain
+    broken(triangles=r.triangles[:-1])                         # not the triangulation
+    broken(steiner_segment=np.array([3], dtype=np.int32))      # no such segment
+    # A constraint the triangles do not have (the Delaunay ones lack 0-1).
+    broken(points=r.points[:4], triangles=pmcdt.delaunay(pts),
+           chain_nodes=np.array([0, 1], dtype=np.int32), chain_offsets=np.array([0, 2]),
+           steiner_segment=np.empty(0, dtype=np.int32), constrained=np.array([0], dtype=np.int32))
+    moved = r.points.copy()
+    moved[4] = [5, 0]
+    broken(points=moved)
+    # A point between the segment and its chain: the chain (0, 4, 1) bent through
+    # (5, 3) with (5, 2) below it, all Delaunay edges.
+    pts2 = np.array([[0, 2], [10, 2], [5, 2], [5, 0]])
+    r2 = pmcdt.Conforming(np.vstack([pts2, [[5, 3]]]).astype(np.int64),
+                          pmcdt.delaunay(np.vstack([pts2, [[5, 3]]])),
+                          np.array([0, 3]), np.array([0, 4, 1], dtype=np.int32),
+                          np.array([0], dtype=np.int32), np.empty(0, dtype=np.int32))
+    with pytest.raises(RuntimeError, match=r"point 2 \(5, 2\) lies between segment 0 and its"):
+        pmcdt.verify_conforming(r2, [[0, 1]])
+
+
 # --------------------------------------------------------------------------
 # small exact cases
 

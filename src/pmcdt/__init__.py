@@ -4,12 +4,19 @@ The layers point one way: the compiled core (``pmcdt._core``) knows nothing of
 maps; ``pmcdt.geometry`` is the validated numpy API over it.
 """
 
-from .conforming import Conforming, conforming_delaunay, node_segments, validate_segments
+from .conforming import (
+    Conforming,
+    conforming_delaunay,
+    node_segments,
+    validate_segments,
+    verify_conforming,
+)
 from .constrained import constrained_delaunay, constrained_delaunay_edges
 from .geometry import GRID_LIMIT, canonicalize, delaunay, delaunay_edges, triangle_edges
 from .planarmap import PlanarMap, read
 
 __all__ = ["GRID_LIMIT", "canonicalize", "Conforming", "conforming_delaunay",
            "constrained_delaunay", "constrained_delaunay_edges", "delaunay", "delaunay_edges",
-           "node_segments", "PlanarMap", "read", "triangle_edges", "validate_segments"]
+           "node_segments", "PlanarMap", "read", "triangle_edges", "validate_segments",
+           "verify_conforming"]
 __version__ = "0.1.0"

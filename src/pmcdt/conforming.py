@@ -16,7 +16,8 @@ from numpy.typing import ArrayLike, NDArray
 from . import _core
 from .geometry import _name_indices, as_grid_points
 
-__all__ = ["Conforming", "conforming_delaunay", "node_segments", "validate_segments"]
+__all__ = ["Conforming", "conforming_delaunay", "node_segments", "validate_segments",
+           "verify_conforming"]
 
 
 @dataclass(frozen=True)
@@ -179,6 +180,46 @@ def conforming_delaunay(points: ArrayLike, segments: ArrayLike, budget: int | No
         p, s, max_steiner=cap, verify=bool(verify), budget=b)
     return Conforming(points=pts, triangles=tri, chain_offsets=off.astype(np.int64),
                       chain_nodes=nodes, steiner_segment=sseg, constrained=cons)
+
+
+def verify_conforming(result: Conforming, segments: ArrayLike) -> None:
+    """Check every guarantee of a `conforming_delaunay` result exactly.
+
+    The same check as ``verify=True``, on any result (for instance one read
+    back from a stream): the triangles are the canonical (constrained)
+    Delaunay triangulation of the points, each chain runs from its segment's
+    first to its second endpoint through triangle edges, advancing strictly
+    along the segment, each Steiner point lies on exactly its own chain
+    within one grid cell of the segment, and no point lies in the region
+    between a segment and its chain.
+
+    Raises
+    ------
+    RuntimeError
+        Naming the first guarantee that fails.
+
+    Examples
+    --------
+    >>> segs = [[0, 1]]
+    >>> r = conforming_delaunay([[0, 2], [10, 2], [5, 3], [5, 1]], segs)
+    >>> verify_conforming(r, segs)
+    >>> wrong = np.array([3], dtype=np.int32)  # there is no segment 3
+    >>> verify_conforming(Conforming(r.points, r.triangles, r.chain_offsets, r.chain_nodes,
+    ...                              wrong, r.constrained), segs)
+    Traceback (most recent call last):
+    ...
+    RuntimeError: conforming verify: steiner_segment out of range
+    """
+    def ix(a, shape=(-1,)):
+        return np.ascontiguousarray(np.asarray(a).reshape(shape), dtype=np.int32)
+
+    pts = np.asarray(result.points)
+    if pts.size and (pts.min() < 0 or pts.max() >= 1 << 30):
+        raise RuntimeError("conforming verify: points outside the grid")
+    _core.verify_conforming(ix(pts, (-1, 2)), ix(result.triangles, (-1, 3)),
+                            ix(result.chain_offsets), ix(result.chain_nodes),
+                            ix(result.steiner_segment), ix(result.constrained),
+                            ix(segments, (-1, 2)))
 
 
 def node_segments(points: ArrayLike, segments: ArrayLike

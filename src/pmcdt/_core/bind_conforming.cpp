@@ -15,6 +15,15 @@ namespace {
 
 using PointsIn = nb::ndarray<const std::int32_t, nb::shape<-1, 2>, nb::c_contig, nb::device::cpu>;
 using SegmentsIn = nb::ndarray<const std::int32_t, nb::shape<-1, 2>, nb::c_contig, nb::device::cpu>;
+using TrianglesIn = nb::ndarray<const std::int32_t, nb::shape<-1, 3>, nb::c_contig, nb::device::cpu>;
+using IndexIn = nb::ndarray<const std::int32_t, nb::shape<-1>, nb::c_contig, nb::device::cpu>;
+
+template <class A>
+std::vector<i32> flat(const A& a) {
+    std::size_t n = 1;
+    for (std::size_t d = 0; d < a.ndim(); ++d) n *= a.shape(d);
+    return std::vector<i32>(a.data(), a.data() + n);
+}
 
 template <class T>
 nb::ndarray<nb::numpy, T> owned_array(std::vector<T>&& v, std::size_t rows, std::size_t cols) {
@@ -38,6 +47,26 @@ std::vector<Pt> points_of(const PointsIn& a) {
 }  // namespace
 
 void bind_conforming(nb::module_& m) {
+    m.def(
+        "verify_conforming",
+        [](PointsIn points, TrianglesIn triangles, IndexIn chain_offsets, IndexIn chain_nodes,
+           IndexIn steiner_segment, IndexIn constrained, SegmentsIn segments) {
+            ConformingResult r;
+            r.points = points_of(points);
+            r.triangles = flat(triangles);
+            r.chain_offsets = flat(chain_offsets);
+            r.chain_nodes = flat(chain_nodes);
+            r.steiner_segment = flat(steiner_segment);
+            r.constrained = flat(constrained);
+            const std::vector<i32> seg = flat(segments);
+            const i32 n_input = i32(r.points.size() - r.steiner_segment.size());
+            nb::gil_scoped_release release;
+            verify_conforming(r, seg, n_input);
+        },
+        nb::arg("points"), nb::arg("triangles"), nb::arg("chain_offsets"), nb::arg("chain_nodes"),
+        nb::arg("steiner_segment"), nb::arg("constrained"), nb::arg("segments"),
+        "Checks a conforming result exactly; raises RuntimeError naming the first failure.");
+
     m.def(
         "validate_pslg",
         [](PointsIn points, SegmentsIn segments) {

@@ -1126,20 +1126,37 @@ void verify_conforming(const ConformingResult& r, const std::vector<i32>& seg, i
     };
     const std::vector<Pt>& P = r.points;
     const i32 n = i32(P.size()), S = i32(seg.size() / 2), K = n - n_input;
-    if (i32(r.steiner_segment.size()) != K) fail("steiner_segment has the wrong length");
+    // 0. Shapes and index ranges (the result may come from outside).
+    if (K < 0 || i32(r.steiner_segment.size()) != K) fail("steiner_segment has the wrong length");
+    for (const i32 v : seg)
+        if (v < 0 || v >= n_input) fail("segment index out of range");
+    for (const i32 s : r.steiner_segment)
+        if (s < 0 || s >= S) fail("steiner_segment out of range");
+    for (const i32 v : r.triangles)
+        if (v < 0 || v >= n) fail("triangle vertex out of range");
+    if (r.triangles.size() % 3) fail("triangles are not triples");
+    if (i32(r.chain_offsets.size()) != S + 1 || r.chain_offsets[0] != 0 ||
+        r.chain_offsets[S] != i32(r.chain_nodes.size()))
+        fail("chain_offsets do not describe chain_nodes");
+    for (i32 s = 0; s < S; ++s)
+        if (r.chain_offsets[s + 1] < r.chain_offsets[s]) fail("chain_offsets decrease");
+    for (const i32 v : r.chain_nodes)
+        if (v < 0 || v >= n) fail("chain node out of range");
     // 1. The triangles are the canonical Delaunay triangulation of the points.
     std::vector<char> cons(S, 0);
     for (const i32 s : r.constrained) {
         if (s < 0 || s >= S) fail("constrained segment out of range");
         cons[s] = 1;
     }
+    // Compared as sets of counter-clockwise triangles (rotations and order free).
+    const std::vector<i32> mine = normalized_triangles(r.triangles);
     if (r.constrained.empty()) {
         const Mesh ref = delaunay_mesh(P);
-        if (normalized_triangles(ref.tri) != r.triangles)
+        if (normalized_triangles(ref.tri) != mine)
             fail("triangles differ from the canonical Delaunay triangulation of the points");
     } else {
         const Mesh ref = constrained_mesh(P, constraint_edges(r, cons));
-        if (normalized_triangles(ref.tri) != r.triangles)
+        if (normalized_triangles(ref.tri) != mine)
             fail("triangles differ from the canonical constrained Delaunay triangulation");
     }
     // 2. Chains: endpoints, every Steiner point on exactly its own chain, strictly
