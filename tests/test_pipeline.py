@@ -120,3 +120,18 @@ def test_adjacency_is_kept(encoded):
 
 def _json_id(v):
     return v.item() if isinstance(v, np.generic) else v
+
+
+def test_inconsistent_face_sides_are_rejected_not_encoded():
+    """A planar map whose segment sides disagree (here: one segment's left and right swapped)
+    must not produce a stream: the faces of the triangulation would be ambiguous."""
+    import dataclasses
+
+    pm = planar_map_of(DATA / "real/nl-gemeenten.topo.json", layer="gm_features")
+    cf = triangulate(pm)
+    faces = np.array(pm.segment_faces, copy=True)
+    k = int(np.flatnonzero((faces >= 0).all(axis=1))[0])
+    faces[k] = faces[k, ::-1]
+    bad = dataclasses.replace(pm, segment_faces=faces)
+    with pytest.raises(ValueError, match="inconsistent planar map"):
+        embed(bad, cf)
