@@ -1,0 +1,408 @@
+"""The Starlette application: OGC API Features Part 1 routes and the pmcdt map route.
+
+Routes (all GET, HEAD too):
+
+==========================================  =========================================
+``/``                                       landing page (JSON; HTML through a hook)
+``/conformance``                            conformance classes
+``/api``                                    OpenAPI 3.0 document
+``/collections``                            every collection
+``/collections/{id}``                       one collection
+``/collections/{id}/items``                 GeoJSON features (bbox, limit, offset), or
+                                            the pmcdt map (``Accept``, ``f=pmcdt``)
+``/collections/{id}/items/{featureId}``     one feature
+``/collections/{id}/map``                   the map clipped to bbox, ``application/vnd.pmcdt``
+==========================================  =========================================
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import logging
+import os
+from collections.abc import Awaitable, Callable, Iterable
+from contextlib import asynccontextmanager
+from pathlib import Path
+from typing import Any
+
+from starlette.applications import Starlette
+from starlette.exceptions import HTTPException
+from starlette.requests import Request
+from starlette.responses import Response
+from starlette.routing import Mount, Route
+
+from .. import __version__
+from ..codec import MEDIA_TYPE, PROFILES
+from .collections import CRS84, Collection, load_collections
+from .errors import ApiError, api_error, http_error, server_error
+from .features import items_body, parse_bbox, parse_int, parse_limit
+from .maps import MapCache, MapKey, etag_of, region_of
+from .openapi import OPENAPI_MEDIA_TYPE, openapi_document
+
+log = logging.getLogger("pmcdt.server")
+
+GEOJSON = "application/geo+json"
+CONF = "http://www.opengis.net/spec/ogcapi-features-1/1.0/conf/"
+
+LandingHook = Callable[[Request], "Awaitable[Response] | Response"]
+
+
+# ----------------------------------------------------------------- helpers
+
+def negotiate(accept: str | None, offered: list[str]) -> str:
+    """The offered media type the ``Accept`` header prefers (the first one without it).
+
+    Examples
+    --------
+    >>> negotiate("text/html,application/xhtml+xml,*/*;q=0.8", ["application/json", "text/html"])
+    'text/html'
+    >>> negotiate("application/vnd.pmcdt", ["application/geo+json", "application/vnd.pmcdt"])
+    'application/vnd.pmcdt'
+    >>> negotiate(None, ["application/geo+json", "application/vnd.pmcdt"])
+    'application/geo+json'
+    """
+    if not accept:
+        return offered[0]
+    ranges = []
+    for part in accept.split(","):
+        fields = [f.strip() for f in part.split(";")]
+        mt, q = fields[0].lower(), 1.0
+        for p in fields[1:]:
+            if p.startswith("q="):
+                try:
+                    q = float(p[2:])
+                except ValueError:
+                    q = 0.0
+        if mt:
+            ranges.append((mt, q))
+
+    def quality(t: str) -> tuple[float, int]:
+        best, spec = -1.0, -1
+        major = t.split("/")[0]
+        for mt, q in ranges:
+            s = 2 if mt == t else 1 if mt == f"{major}/*" else 0 if mt == "*/*" else -1
+            if s > spec:
+                best, spec = q, s
+        return best, spec
+
+    # Highest q wins; among equal q the earlier offer (the server's default order).
+    scored = [(quality(t)[0], t) for t in offered]
+    best_q = max(q for q, _t in scored)
+    if best_q > 0:
+        return next(t for q, t in scored if q == best_q)
+    return offered[0]
+
+
+def _check_params(request: Request, allowed: Iterable[str]) -> None:
+    """400 on query parameters the route does not define (OGC /req/core/query-param-unknown)."""
+    allowed = set(allowed)
+    unknown = [k for k in request.query_params if k not in allowed]
+    if unknown:
+        raise ApiError(400, f"unknown query parameter(s) {', '.join(sorted(unknown))} "
+                            f"(allowed: {', '.join(sorted(allowed))})")
+
+
+def _base(request: Request) -> str:
+    return str(request.base_url).rstrip("/")
+
+
+def _json(doc: Any, media_type: str = "application/json", status: int = 200) -> Response:
+    return Response(json.dumps(doc, separators=(",", ":")), status_code=status,
+                    media_type=media_type)
+
+
+def _crs_uri(crs: str | None) -> str | None:
+    if crs is None:
+        return None
+    if crs in ("OGC:CRS84", "EPSG:4326"):
+        return CRS84 if crs == "OGC:CRS84" else "http://www.opengis.net/def/crs/EPSG/0/4326"
+    if crs.startswith("EPSG:"):
+        return f"http://www.opengis.net/def/crs/EPSG/0/{crs[5:]}"
+    return crs
+
+
+def _etag_matches(request: Request, etag: str) -> bool:
+    inm = request.headers.get("if-none-match")
+    if not inm:
+        return False
+    tags = [t.strip() for t in inm.split(",")]
+    return "*" in tags or any(t.removeprefix("W/") == etag for t in tags)
+
+
+# ----------------------------------------------------------------- the app
+
+class Server:
+    """The route handlers over a set of collections (one instance per app)."""
+
+    def __init__(self, collections: dict[str, Collection], maps: MapCache,
+                 landing_html: LandingHook | None = None):
+        self.collections = collections
+        self.maps = maps
+        self.landing_html = landing_html
+
+    # -- capabilities
+    def conformance_classes(self) -> list[str]:
+        # No "html" class even with the viewer hook: that class needs every
+        # resource in HTML, and only the landing page is.
+        return [CONF + "core", CONF + "geojson", CONF + "oas30"]
+
+    async def landing(self, request: Request) -> Response:
+        _check_params(request, {"f"})
+        f = request.query_params.get("f")
+        formats = ["json"] + (["html"] if self.landing_html is not None else [])
+        if f is not None and f not in formats:
+            raise ApiError(400, f"unknown f={f!r} for the landing page (use {formats})")
+        if self.landing_html is not None and (
+                f == "html" or (f is None and negotiate(request.headers.get("accept"),
+                                                        ["application/json", "text/html"])
+                                == "text/html")):
+            r = self.landing_html(request)
+            return await r if asyncio.iscoroutine(r) else r  # type: ignore[return-value]
+        b = _base(request)
+        links = [
+            {"href": f"{b}/", "rel": "self", "type": "application/json", "title": "this document"},
+            {"href": f"{b}/api", "rel": "service-desc", "type": OPENAPI_MEDIA_TYPE,
+             "title": "the API definition (OpenAPI 3.0)"},
+            {"href": f"{b}/conformance", "rel": "conformance", "type": "application/json",
+             "title": "conformance classes"},
+            {"href": f"{b}/collections", "rel": "data", "type": "application/json",
+             "title": "the collections"},
+        ]
+        if self.landing_html is not None:
+            links.append({"href": f"{b}/?f=html", "rel": "alternate", "type": "text/html",
+                          "title": "the map viewer"})
+        return _json({"title": "pmcdt map server",
+                      "description": "Planar maps as OGC API Features and as pmcdt streams "
+                                     "(conforming Delaunay triangulations)",
+                      "links": links})
+
+    async def conformance(self, request: Request) -> Response:
+        _check_params(request, {"f"})
+        self._only_json(request)
+        return _json({"conformsTo": self.conformance_classes()})
+
+    async def api(self, request: Request) -> Response:
+        _check_params(request, {"f"})
+        self._only_json(request)
+        doc = openapi_document(_base(request), list(self.collections), __version__,
+                               html=self.landing_html is not None)
+        return _json(doc, media_type=OPENAPI_MEDIA_TYPE)
+
+    def _only_json(self, request: Request) -> None:
+        f = request.query_params.get("f")
+        if f is not None and f != "json":
+            raise ApiError(400, f"unknown f={f!r} for {request.url.path} (use json)")
+
+    def _collection(self, cid: str) -> Collection:
+        c = self.collections.get(cid)
+        if c is None:
+            raise ApiError(404, f"no collection {cid!r} (collections: "
+                                f"{', '.join(self.collections)})")
+        return c
+
+    def collection_doc(self, c: Collection, b: str) -> dict:
+        u = f"{b}/collections/{c.id}"
+        desc = f"{len(c)} features from {c.source}"
+        if c.notes:
+            desc += "; " + "; ".join(c.notes)
+        doc = {
+            "id": c.id, "title": c.title, "description": desc,
+            "links": [
+                {"href": u, "rel": "self", "type": "application/json", "title": c.title},
+                {"href": f"{u}/items", "rel": "items", "type": GEOJSON,
+                 "title": "features (GeoJSON)"},
+                {"href": f"{u}/map", "rel": "items", "type": MEDIA_TYPE,
+                 "title": "the planar map as a pmcdt stream (clip with bbox)"},
+            ],
+            "itemType": "feature",
+            "extent": {"spatial": {"bbox": [list(c.extent84)],
+                                   "crs": CRS84 if c.crs84 else _crs_uri(c.crs)}},
+        }
+        if c.crs84:
+            doc["crs"] = [CRS84]
+        storage = _crs_uri(c.crs)
+        if storage is not None:
+            doc["storageCrs"] = storage
+        return doc
+
+    async def collections_list(self, request: Request) -> Response:
+        _check_params(request, {"f"})
+        self._only_json(request)
+        b = _base(request)
+        return _json({"links": [{"href": f"{b}/collections", "rel": "self",
+                                 "type": "application/json", "title": "the collections"}],
+                      "collections": [self.collection_doc(c, b)
+                                      for c in self.collections.values()]})
+
+    async def collection(self, request: Request) -> Response:
+        _check_params(request, {"f"})
+        self._only_json(request)
+        c = self._collection(request.path_params["cid"])
+        return _json(self.collection_doc(c, _base(request)))
+
+    # -- data
+    async def items(self, request: Request) -> Response:
+        c = self._collection(request.path_params["cid"])
+        q = request.query_params
+        reserved = {"bbox", "limit", "offset", "f", "datetime", "profile"}
+        _check_params(request, reserved | set(c.columns))
+        f = q.get("f")
+        if f is None:
+            kind = negotiate(request.headers.get("accept"), [GEOJSON, "application/json",
+                                                             MEDIA_TYPE])
+        elif f in ("json", "geojson"):
+            kind = GEOJSON
+        elif f == "pmcdt":
+            kind = MEDIA_TYPE
+        else:
+            raise ApiError(400, f"unknown f={f!r} for items (use json, geojson or pmcdt)")
+        bbox = parse_bbox(q.get("bbox"), geographic=c.crs84)
+        if kind == MEDIA_TYPE:
+            return await self._map_response(request, c, bbox)
+        limit = parse_limit(q.get("limit"))
+        offset = parse_int("offset", q.get("offset"), 0, 0)
+        filters = {k: v for k, v in q.items() if k not in reserved}
+        base = f"{_base(request)}/collections/{c.id}/items"
+        keep = {k: v for k, v in q.items() if k not in ("limit", "offset")}
+        body = items_body(c, base, keep, bbox, limit, offset, filters)
+        return Response(body, media_type=GEOJSON)
+
+    async def feature(self, request: Request) -> Response:
+        _check_params(request, {"f"})
+        f = request.query_params.get("f")
+        if f is not None and f not in ("json", "geojson"):
+            raise ApiError(400, f"unknown f={f!r} for a feature (use json or geojson)")
+        c = self._collection(request.path_params["cid"])
+        fid = request.path_params["fid"]
+        k = c.index_of.get(fid)
+        if k is None:
+            raise ApiError(404, f"collection {c.id!r} has no feature {fid!r}")
+        u = f"{_base(request)}/collections/{c.id}"
+        links = [{"href": f"{u}/items/{fid}", "rel": "self", "type": GEOJSON},
+                 {"href": u, "rel": "collection", "type": "application/json"}]
+        body = c.feature(k)[:-1] + b',"links":' + json.dumps(links).encode() + b"}"
+        return Response(body, media_type=GEOJSON)
+
+    async def map(self, request: Request) -> Response:
+        c = self._collection(request.path_params["cid"])
+        _check_params(request, {"bbox", "f", "profile"})
+        f = request.query_params.get("f")
+        if f is not None and f != "pmcdt":
+            raise ApiError(400, f"unknown f={f!r} for a map (only pmcdt)")
+        bbox = parse_bbox(request.query_params.get("bbox"), geographic=c.crs84)
+        return await self._map_response(request, c, bbox)
+
+    async def _map_response(self, request: Request, c: Collection,
+                            bbox: tuple[float, float, float, float] | None) -> Response:
+        profile = request.query_params.get("profile", "compact")
+        if profile not in PROFILES:
+            raise ApiError(400, f"unknown profile {profile!r} (use {', '.join(PROFILES)})")
+        key = MapKey(c.id, region_of(c, bbox), profile)
+        etag = etag_of(c, key)
+        headers = {"ETag": etag, "Cache-Control": "no-cache", "Vary": "Accept"}
+        if _etag_matches(request, etag):
+            return Response(status_code=304, headers=headers)
+        r = await self.maps.get(key)
+        headers["Pmcdt-Features"] = str(r.features)
+        headers["Pmcdt-Dropped"] = str(r.dropped)
+        if r.data is None:
+            return Response(status_code=204, headers=headers)
+        return Response(r.data, media_type=MEDIA_TYPE, headers=headers)
+
+
+def create_app(sources: Iterable[str | os.PathLike] | dict[str, Collection], *,
+               landing_html: LandingHook | None = None,
+               static_dir: str | os.PathLike | None = None, verify: bool = True,
+               precompute: bool = True, cache_bytes: int = 256 << 20) -> Starlette:
+    """The ASGI application serving maps as OGC API Features collections and pmcdt streams.
+
+    Parameters
+    ----------
+    sources : iterable of paths, or dict of str to Collection
+        GIS files (each polygon layer, each TopoJSON object, becomes a
+        collection), or collections already loaded with
+        :func:`pmcdt.server.collections.load_collections`.
+    landing_html : callable, optional
+        ``f(request) -> Response`` (sync or async) answering ``/`` for clients
+        that prefer HTML (``Accept: text/html``, ``f=html``): the viewer's hook.
+    static_dir : path, optional
+        Served at ``/static`` (the browser decoder, the viewer's assets).
+    verify : bool
+        Have the encoder check each stream by decoding it (default True).
+    precompute : bool
+        Encode every whole map (no bbox) in the background at startup.
+    cache_bytes : int
+        Size of the encoded-map LRU cache.
+
+    Returns
+    -------
+    starlette.applications.Starlette
+
+    Examples
+    --------
+    >>> from starlette.testclient import TestClient
+    >>> from pmcdt.cli import demo_map_path
+    >>> app = create_app([demo_map_path()], precompute=False)
+    >>> with TestClient(app) as client:
+    ...     [c["id"] for c in client.get("/collections").json()["collections"]]
+    ['gm_features']
+    """
+    collections = sources if isinstance(sources, dict) else load_collections(sources)
+    maps = MapCache(collections, max_bytes=cache_bytes, verify=verify)
+    srv = Server(collections, maps, landing_html)
+
+    @asynccontextmanager
+    async def lifespan(app: Starlette):
+        task = asyncio.create_task(_precompute(maps, list(collections))) if precompute else None
+        yield
+        if task is not None:
+            task.cancel()
+
+    routes = [
+        Route("/", srv.landing),
+        Route("/conformance", srv.conformance),
+        Route("/api", srv.api),
+        Route("/collections", srv.collections_list),
+        Route("/collections/{cid}", srv.collection),
+        Route("/collections/{cid}/items", srv.items),
+        Route("/collections/{cid}/items/{fid}", srv.feature),
+        Route("/collections/{cid}/map", srv.map),
+    ]
+    if static_dir is not None:
+        from starlette.staticfiles import StaticFiles
+
+        routes.append(Mount("/static", StaticFiles(directory=str(static_dir)), name="static"))
+    app = Starlette(routes=routes, lifespan=lifespan, exception_handlers={
+        ApiError: api_error, HTTPException: http_error, Exception: server_error})
+    app.state.collections = collections
+    app.state.maps = maps
+    app.state.server = srv
+    return app
+
+
+async def _precompute(maps: MapCache, ids: list[str]) -> None:
+    """Encode the whole maps one after the other (requests meanwhile join these builds)."""
+    for cid in ids:
+        try:
+            await maps.get(MapKey(cid, None, "compact"))
+        except asyncio.CancelledError:
+            raise
+        except Exception:
+            log.exception("precomputing the whole map of %s failed", cid)
+
+
+def serve(paths: Iterable[str | os.PathLike], host: str = "127.0.0.1", port: int = 8000,
+          access_log: bool = False, **options: Any) -> None:
+    """Load the sources and run the server with uvicorn until interrupted.
+
+    ``options`` go to :func:`create_app`.  The access log is off by default
+    (it costs about a tenth of the throughput under load).
+    """
+    import uvicorn
+
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s: %(name)s: %(message)s")
+    app = create_app([Path(p) for p in paths], **options)
+    for c in app.state.collections.values():
+        log.info("collection %s: %d features (%s)", c.id, len(c), c.source)
+    uvicorn.run(app, host=host, port=port, log_level="info", access_log=access_log)
