@@ -182,6 +182,13 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_serve(args: argparse.Namespace) -> int:
+    from .server import serve
+
+    serve(args.paths, host=args.host, port=args.port)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pmcdt", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -222,6 +229,12 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("demo", help="encode, decode and draw the bundled Dutch map")
     p.add_argument("--out", default="pmcdt-demo", help="folder for the demo's files")
     p.set_defaults(func=cmd_demo)
+
+    p = sub.add_parser("serve", help="serve maps as OGC API Features and pmcdt streams")
+    p.add_argument("paths", nargs="+", metavar="PATH", help="GIS files (each layer: a collection)")
+    p.add_argument("--host", default="127.0.0.1")
+    p.add_argument("--port", type=int, default=8000)
+    p.set_defaults(func=cmd_serve)
     return parser
 
 

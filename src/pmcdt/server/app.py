@@ -34,8 +34,8 @@ from starlette.routing import Mount, Route
 
 from .. import __version__
 from ..codec import MEDIA_TYPE, PROFILES
-from .collections import CRS84, Collection, load_collections
-from .errors import ApiError, api_error, http_error, server_error
+from .collections import CRS84, Collection, _is_lonlat_crs, load_collections
+from .errors import ApiError, api_error, error_response, http_error, server_error
 from .features import items_body, parse_bbox, parse_int, parse_limit
 from .maps import MapCache, MapKey, etag_of, region_of
 from .openapi import OPENAPI_MEDIA_TYPE, openapi_document
@@ -221,9 +221,14 @@ class Server:
         }
         if c.crs84:
             doc["crs"] = [CRS84]
-        storage = _crs_uri(c.crs)
-        if storage is not None:
-            doc["storageCrs"] = storage
+        # storageCrs is a Part 2 member that clients (GDAL) take as an offer to
+        # serve that CRS, which only CRS84 is here; a projected source's CRS is
+        # named in "pmcdt:sourceCrs" (the pmcdt stream is in it).
+        if c.crs84:
+            doc["storageCrs"] = CRS84
+        source = _crs_uri(c.crs)
+        if source is not None and not (c.crs84 and _is_lonlat_crs(c.crs or "")):
+            doc["pmcdt:sourceCrs"] = source
         return doc
 
     async def collections_list(self, request: Request) -> Response:
@@ -245,8 +250,9 @@ class Server:
     async def items(self, request: Request) -> Response:
         c = self._collection(request.path_params["cid"])
         q = request.query_params
-        reserved = {"bbox", "limit", "offset", "f", "datetime", "profile"}
+        reserved = {"bbox", "limit", "offset", "f", "datetime", "profile", "crs", "bbox-crs"}
         _check_params(request, reserved | set(c.columns))
+        self._check_crs(request, c)
         f = q.get("f")
         if f is None:
             kind = negotiate(request.headers.get("accept"), [GEOJSON, "application/json",
@@ -266,14 +272,26 @@ class Server:
         base = f"{_base(request)}/collections/{c.id}/items"
         keep = {k: v for k, v in q.items() if k not in ("limit", "offset")}
         body = items_body(c, base, keep, bbox, limit, offset, filters)
-        return Response(body, media_type=GEOJSON)
+        return Response(body, media_type=GEOJSON, headers=self._content_crs(c))
+
+    def _check_crs(self, request: Request, c: Collection) -> None:
+        """``crs`` / ``bbox-crs`` (clients that read ``storageCrs`` send them): CRS84 only."""
+        for name in ("crs", "bbox-crs"):
+            v = request.query_params.get(name)
+            if v is not None and (not c.crs84 or v.strip("<>[]") not in (CRS84, "OGC:CRS84")):
+                raise ApiError(400, f"{name}={v!r} is not supported: items are served in "
+                                    f"{CRS84 if c.crs84 else 'the source coordinates'} only")
+
+    def _content_crs(self, c: Collection) -> dict[str, str]:
+        return {"Content-Crs": f"<{CRS84}>"} if c.crs84 else {}
 
     async def feature(self, request: Request) -> Response:
-        _check_params(request, {"f"})
+        _check_params(request, {"f", "crs"})
         f = request.query_params.get("f")
         if f is not None and f not in ("json", "geojson"):
             raise ApiError(400, f"unknown f={f!r} for a feature (use json or geojson)")
         c = self._collection(request.path_params["cid"])
+        self._check_crs(request, c)
         fid = request.path_params["fid"]
         k = c.index_of.get(fid)
         if k is None:
@@ -282,7 +300,7 @@ class Server:
         links = [{"href": f"{u}/items/{fid}", "rel": "self", "type": GEOJSON},
                  {"href": u, "rel": "collection", "type": "application/json"}]
         body = c.feature(k)[:-1] + b',"links":' + json.dumps(links).encode() + b"}"
-        return Response(body, media_type=GEOJSON)
+        return Response(body, media_type=GEOJSON, headers=self._content_crs(c))
 
     async def map(self, request: Request) -> Response:
         c = self._collection(request.path_params["cid"])
@@ -360,14 +378,14 @@ def create_app(sources: Iterable[str | os.PathLike] | dict[str, Collection], *,
             task.cancel()
 
     routes = [
-        Route("/", srv.landing),
-        Route("/conformance", srv.conformance),
-        Route("/api", srv.api),
-        Route("/collections", srv.collections_list),
-        Route("/collections/{cid}", srv.collection),
-        Route("/collections/{cid}/items", srv.items),
-        Route("/collections/{cid}/items/{fid}", srv.feature),
-        Route("/collections/{cid}/map", srv.map),
+        Route("/", _guard(srv.landing)),
+        Route("/conformance", _guard(srv.conformance)),
+        Route("/api", _guard(srv.api)),
+        Route("/collections", _guard(srv.collections_list)),
+        Route("/collections/{cid}", _guard(srv.collection)),
+        Route("/collections/{cid}/items", _guard(srv.items)),
+        Route("/collections/{cid}/items/{fid}", _guard(srv.feature)),
+        Route("/collections/{cid}/map", _guard(srv.map)),
     ]
     if static_dir is not None:
         from starlette.staticfiles import StaticFiles
@@ -379,6 +397,23 @@ def create_app(sources: Iterable[str | os.PathLike] | dict[str, Collection], *,
     app.state.maps = maps
     app.state.server = srv
     return app
+
+
+def _guard(handler: Callable[[Request], Awaitable[Response]]):
+    """Errors of a handler as JSON responses, here rather than in Starlette's outer
+    error middleware (which re-raises, and the client may see a reset connection)."""
+    async def endpoint(request: Request) -> Response:
+        try:
+            return await handler(request)
+        except ApiError as e:
+            return error_response(e.status, e.code, e.description)
+        except Exception as e:
+            log.exception("unexpected error on %s %s", request.method, request.url)
+            return error_response(500, "ServerError", f"unexpected server error "
+                                  f"({type(e).__name__}); it has been logged")
+
+    endpoint.__name__ = getattr(handler, "__name__", "endpoint")
+    return endpoint
 
 
 async def _precompute(maps: MapCache, ids: list[str]) -> None:
