@@ -68,6 +68,7 @@ def utm_copy(tmp: Path) -> Path:
     path = tmp / "virginia_utm.gpkg"
     if not path.exists():
         gdf = gpd.read_file(VIRGINIA / "virginia.shp").to_crs(32617)
+        gdf["id"] = [f"va{k}" for k in range(len(gdf))]  # the ids: row k of the shapefile
         gdf.to_file(path, layer="virginia_utm", driver="GPKG")
     return path
 
