@@ -364,7 +364,7 @@ def create_app(sources: Iterable[str | os.PathLike] | dict[str, Collection], *,
     >>> app = create_app([demo_map_path()], precompute=False)
     >>> with TestClient(app) as client:
     ...     [c["id"] for c in client.get("/collections").json()["collections"]]
-    ['gm_features']
+    ['nl_features', 'gm_features']
     """
     collections = sources if isinstance(sources, dict) else load_collections(sources)
     maps = MapCache(collections, max_bytes=cache_bytes, verify=verify)

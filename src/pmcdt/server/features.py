@@ -40,7 +40,7 @@ def parse_bbox(text: str | None, geographic: bool = True
     --------
     >>> parse_bbox("1,2,3,4")
     (1.0, 2.0, 3.0, 4.0)
-    >>> parse_bbox("-10,40,0,20,5,60")
+    >>> parse_bbox("-10,20,0,5,60,100")
     (-10.0, 20.0, 5.0, 60.0)
     >>> parse_bbox("1,2,3")
     Traceback (most recent call last):
