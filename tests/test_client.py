@@ -232,3 +232,17 @@ def test_client_items_and_collections(client, reference):
     raw = client.map_bytes("states", bbox=(-80, 36, -76, 39))
     assert triangle_set(decode(raw)) == triangle_set(client.map("states", bbox=(-80, 36, -76, 39)))
     assert len(triangle_set(decode(raw))) == len(decode(raw).triangles)
+
+
+def test_concurrent_requests_share_one_build(live):
+    from concurrent.futures import ThreadPoolExecutor
+
+    maps = live[1].state.maps
+    b0 = maps.builds
+    url = f"{live[0]}/collections/counties/map"
+    params = {"bbox": "-104.5,41.5,-101.5,44.5"}
+    with ThreadPoolExecutor(6) as ex:
+        answers = list(ex.map(lambda _: httpx.get(url, params=params, timeout=60), range(6)))
+    assert all(r.status_code == 200 for r in answers)
+    assert len({r.content for r in answers}) == 1
+    assert maps.builds == b0 + 1

@@ -34,7 +34,7 @@ from starlette.routing import Mount, Route
 
 from .. import __version__
 from ..codec import MEDIA_TYPE, PROFILES
-from .collections import CRS84, Collection, _is_lonlat_crs, load_collections
+from .collections import CRS84, Collection, load_collections
 from .errors import ApiError, api_error, error_response, http_error, server_error
 from .features import items_body, parse_bbox, parse_int, parse_limit
 from .maps import MapCache, MapKey, etag_of, region_of
@@ -227,7 +227,7 @@ class Server:
         if c.crs84:
             doc["storageCrs"] = CRS84
         source = _crs_uri(c.crs)
-        if source is not None and not (c.crs84 and _is_lonlat_crs(c.crs or "")):
+        if source is not None and not c.lonlat:
             doc["pmcdt:sourceCrs"] = source
         return doc
 

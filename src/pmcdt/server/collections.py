@@ -85,6 +85,11 @@ class Collection:
     geoms_grid: NDArray[np.object_]
     fingerprint: str
     notes: list[str] = field(default_factory=list)
+    #: Whether the source CRS is lon/lat WGS 84 (a bbox is a box in it).
+    lonlat: bool = False
+    #: Lazily filled by pmcdt.server.maps: repaired grid geometries, CRS84 -> source transformer.
+    valid_grid: NDArray[np.object_] | None = field(default=None, repr=False)
+    from84: Any = field(default=None, repr=False)
     tree84: shapely.STRtree = field(init=False, repr=False)
     tree_grid: shapely.STRtree = field(init=False, repr=False)
     feature_json: list[bytes] = field(init=False, repr=False)
@@ -230,7 +235,7 @@ def collection_from_layer(cid: str, lay: Layer, fingerprint: str,
         f" (layer {lay.layer})" if lay.layer else ""), ids=ids, columns=dict(lay.columns),
         geoms84=geoms84, crs84=crs84, crs=crs, grid_origin=tuple(grid.origin),
         grid_scale=tuple(grid.scale), geoms_grid=geoms_grid, fingerprint=fingerprint,
-        notes=notes)
+        notes=notes, lonlat=crs84 and crs is not None and _is_lonlat_crs(crs))
 
 
 def source_layers(path: Path) -> list[str | None]:

@@ -22,6 +22,7 @@ import asyncio
 import hashlib
 import logging
 import math
+import os
 import time
 import warnings
 from collections import OrderedDict
@@ -32,7 +33,7 @@ import shapely
 from starlette.concurrency import run_in_threadpool
 
 from .. import __version__
-from .collections import Collection, _is_lonlat_crs
+from .collections import Collection
 from .errors import ApiError
 
 log = logging.getLogger("pmcdt.server")
@@ -81,7 +82,7 @@ def region_of(c: Collection, bbox: tuple[float, float, float, float] | None
     ex = c.extent_grid
     lo_x, lo_y = math.floor(ex[0]), math.floor(ex[1])
     hi_x, hi_y = math.ceil(ex[2]), math.ceil(ex[3])
-    if not c.crs84 or c.crs is None or _is_lonlat_crs(c.crs):
+    if not c.crs84 or c.crs is None or c.lonlat:
         # The box itself, rounded outwards so the map covers all of it.
         g0 = (np.asarray(bbox[:2]) - o) / s
         g1 = (np.asarray(bbox[2:]) - o) / s
@@ -101,7 +102,9 @@ def region_of(c: Collection, bbox: tuple[float, float, float, float] | None
         np.column_stack([np.full_like(t, x1), y0 + (y1 - y0) * t]),
         np.column_stack([x1 - (x1 - x0) * t, np.full_like(t, y1)]),
         np.column_stack([np.full_like(t, x0), y1 - (y1 - y0) * t])])
-    tr = pyproj.Transformer.from_crs("OGC:CRS84", c.crs, always_xy=True)
+    if c.from84 is None:
+        c.from84 = pyproj.Transformer.from_crs("OGC:CRS84", c.crs, always_xy=True)
+    tr = c.from84
     px, py = tr.transform(ring[:, 0], ring[:, 1])
     xy = np.column_stack([px, py])
     if not np.isfinite(xy).all():
@@ -151,14 +154,14 @@ def _valid_geoms(c: Collection) -> np.ndarray:
     real data); the repair is the one :func:`pmcdt.read` applies after
     rounding (``make_valid``, method "structure"), keeping the polygonal part.
     """
-    v = getattr(c, "_valid_grid", None)
+    v = c.valid_grid
     if v is None:
         v = c.geoms_grid.copy()
         bad = np.flatnonzero(~shapely.is_valid(v) & ~shapely.is_missing(v))
         for k in bad:
             fixed = shapely.make_valid(v[k], method="structure", keep_collapsed=False)
             v[k] = _polygonal(fixed)
-        c._valid_grid = v  # type: ignore[attr-defined]
+        c.valid_grid = v
     return v
 
 
@@ -229,13 +232,19 @@ class MapCache:
     collections : dict of str to Collection
     max_bytes : int
         Total size of the cached streams before the least recently used go.
+    max_builds : int, optional
+        Builds running at once (default: the number of CPUs).
     verify : bool
         Have the encoder decode its own output again (the codec's self-check).
     """
 
     def __init__(self, collections: dict[str, Collection], max_bytes: int = 256 << 20,
-                 verify: bool = True):
+                 verify: bool = True, max_builds: int | None = None):
         self.collections = collections
+        # Builds are CPU-bound: more at once than cores only adds memory and
+        # latency, while cache hits and items must stay quick meanwhile.
+        self.max_builds = max_builds or max(1, os.cpu_count() or 1)
+        self._slots: asyncio.Semaphore | None = None
         self.max_bytes = max_bytes
         self.verify = verify
         self._lru: OrderedDict[MapKey, MapResult] = OrderedDict()
@@ -270,9 +279,12 @@ class MapCache:
         fut = asyncio.get_running_loop().create_future()
         self._pending[key] = fut
         try:
-            self.builds += 1
-            r = await run_in_threadpool(build_map, self.collections[key.collection], key,
-                                        self.verify)
+            if self._slots is None:
+                self._slots = asyncio.Semaphore(self.max_builds)
+            async with self._slots:
+                self.builds += 1
+                r = await run_in_threadpool(build_map, self.collections[key.collection], key,
+                                            self.verify)
         except BaseException as e:
             fut.set_exception(e)
             fut.exception()  # mark retrieved: waiters, if any, get it re-raised
