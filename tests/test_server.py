@@ -388,3 +388,68 @@ def test_garbage_requests_do_not_kill_the_server(live, http):
     assert http.get("/conformance").status_code == 200
     r = http.get("/collections/counties/items", params={"bbox": "\u00e9,1,2,3"})
     assert r.status_code == 400 and json.loads(r.text)["code"]
+
+
+# ------------------------------------------------------------------ the command line
+
+def test_pmcdt_serve_command(tmp_path):
+    import subprocess
+    import sys
+
+    port = free_port()
+    log = open(tmp_path / "serve.log", "w")
+    p = subprocess.Popen([sys.executable, "-m", "pmcdt", "serve", str(VIRGINIA), "--port",
+                          str(port)], stdout=log, stderr=subprocess.STDOUT)
+    try:
+        t0 = time.monotonic()
+        while True:
+            try:
+                r = httpx.get(f"http://127.0.0.1:{port}/collections", timeout=5)
+                break
+            except httpx.HTTPError:
+                assert p.poll() is None and time.monotonic() - t0 < 60, "serve did not start"
+                time.sleep(0.2)
+        assert [c["id"] for c in r.json()["collections"]] == ["virginia"]
+        r = httpx.get(f"http://127.0.0.1:{port}/collections/virginia/map", timeout=60)
+        assert r.status_code == 200 and r.headers["content-type"] == "application/vnd.pmcdt"
+    finally:
+        p.terminate()
+        p.wait(10)
+        log.close()
+    bad = subprocess.run([sys.executable, "-m", "pmcdt", "serve", str(tmp_path / "nope.gpkg")],
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and "no such file" in bad.stderr
+    assert "Traceback" not in bad.stderr
+
+
+def test_source_without_crs_is_served_in_its_own_coordinates():
+    """nybb (TopoJSON in State Plane feet, no CRS named): no CRS84 claim, bbox in its units."""
+    import pyogrio
+    from starlette.testclient import TestClient
+
+    from pmcdt.server import create_app
+
+    path = DATA / "real" / "nybb.topojson"
+    ref = pyogrio.read_dataframe(path)
+    app = create_app([path], precompute=False)
+    with TestClient(app) as tc:
+        doc = tc.get("/collections/data").json()
+        assert "crs" not in doc and "storageCrs" not in doc
+        assert "not CRS84" in doc["description"]
+        x0, y0, x1, y1 = ref.total_bounds
+        bbox = (x0, y0, (x0 + x1) / 2, (y0 + y1) / 2)
+        body = tc.get("/collections/data/items",
+                      params={"bbox": ",".join(map(str, bbox)), "limit": 1000}).json()
+        assert {str(f["id"]) for f in body["features"]} == ref_ids(ref, bbox)
+        assert 0 < len(body["features"]) < len(ref)
+        assert tc.get("/collections/data/items", params={"crs": CRS84_URI}).status_code == 400
+        r = tc.get("/collections/data/map", params={"bbox": ",".join(map(str, bbox))})
+        assert r.status_code == 200
+        from pmcdt.codec import decode
+
+        got = decode(r.content).to_geodataframe()
+        assert set(got["id"].astype(str)) == ref_ids(ref, bbox)
+        assert got.total_bounds[2] <= bbox[2] + 1 and got.total_bounds[3] <= bbox[3] + 1
+
+
+CRS84_URI = "http://www.opengis.net/def/crs/OGC/1.3/CRS84"
