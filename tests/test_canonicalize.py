@@ -114,7 +114,10 @@ def test_qhull_really_loses_points_untranslated(qhull_loses_points_near_2_30):
 def test_scipy_on_degenerate_families(points):
     if len(pmcdt.delaunay(points)) == 0:
         return  # Qhull refuses flat input; the empty case is tested elsewhere
-    tris = scipy_triangles(points)
+    try:
+        tris = scipy_triangles(points)
+    except scipy_spatial.QhullError:
+        return  # Qhull (doubles) calls nearly flat sets flat: 3 points 1 wide, 2^30 tall
     if not is_valid(points, tris):
         # Qhull in doubles can still be wrong; canonicalize must then refuse it.
         with pytest.raises(ValueError, match="not a triangulation"):
@@ -266,3 +269,24 @@ def test_corrupted_triangulations_are_refused_exactly_when_invalid(points, rng, 
     else:
         with pytest.raises(ValueError, match="not a triangulation|outside"):
             pmcdt.canonicalize(points, np.array(tris))
+
+
+# --------------------------------------------------------------------------
+# Empty and flat input.
+
+
+@pytest.mark.parametrize("points", [[], [[3, 4]], [[0, 0], [9, 9]], [[0, 0], [1, 1], [5, 5]]],
+                         ids=["none", "one", "two", "collinear"])
+def test_flat_input_with_no_triangles_gives_an_empty_result(points):
+    got = pmcdt.canonicalize(points, np.zeros((0, 3), dtype=np.int32))
+    assert got.shape == (0, 3) and got.dtype == np.int32
+
+
+def test_triangles_on_collinear_points_are_degenerate():
+    with pytest.raises(ValueError, match="degenerate"):
+        pmcdt.canonicalize([[0, 0], [1, 1], [5, 5]], [[0, 1, 2]])
+
+
+def test_empty_triangle_list_for_a_2d_point_set_is_refused():
+    with pytest.raises(ValueError, match=r"point 0 is not a vertex"):
+        pmcdt.canonicalize([[0, 0], [10, 0], [0, 10]], np.zeros((0, 3), dtype=np.int32))

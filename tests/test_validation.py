@@ -53,6 +53,15 @@ def test_duplicate_points_name_both_indices(n, data):
         assert names(str(info.value), i, j), str(info.value)
 
 
+@pytest.mark.parametrize("points, pair", [
+    ([[1, 1], [1, 1]], (0, 1)),
+    ([[0, 0], [1, 1], [2, 2], [1, 1]], (1, 3)),
+], ids=["two-points", "collinear"])
+def test_duplicates_are_refused_even_when_the_result_would_be_empty(entry, points, pair):
+    with pytest.raises(ValueError, match=rf"duplicate points: {pair[0]} and {pair[1]}"):
+        entry(points)
+
+
 def test_duplicate_points_at_the_top_of_the_range():
     pts = np.array([[L - 1, L - 1], [0, 0], [5, 9], [L - 1, L - 1]])
     with pytest.raises(ValueError, match=r"duplicate points: 0 and 3"):
@@ -91,6 +100,19 @@ def test_many_bad_rows_are_summarised():
 def test_other_integer_dtypes_are_accepted(dtype):
     pts = np.array([[0, 0], [3, 0], [0, 3], [3, 3], [1, 2]], dtype=dtype)
     assert len(pmcdt.delaunay(pts)) == 2 * 5 - 4 - 2
+
+
+def test_array_layouts_give_the_same_triangles():
+    base = np.array(S.grid(9, 7, 3, 2, 100, 200), dtype=np.int64)
+    expected = pmcdt.delaunay(base).tolist()
+    fortran = np.asfortranarray(base)
+    big_endian = base.astype(">i4")
+    strided = np.repeat(base, 2, axis=0)[::2]
+    readonly = base.copy()
+    readonly.setflags(write=False)
+    for layout in (fortran, big_endian, strided, readonly, base.astype(np.int32)):
+        assert pmcdt.delaunay(layout).tolist() == expected
+    assert pmcdt.delaunay(base.T.copy().T).tolist() == expected
 
 
 def test_integral_floats_are_accepted():

@@ -16,7 +16,8 @@ from numpy.typing import ArrayLike, NDArray
 from . import _core
 from .geometry import _name_indices, as_grid_points
 
-__all__ = ["Conforming", "conforming_delaunay", "node_segments", "validate_segments"]
+__all__ = ["Conforming", "conforming_delaunay", "node_segments", "validate_segments",
+           "verify_conforming"]
 
 
 @dataclass(frozen=True)
@@ -31,7 +32,9 @@ class Conforming:
     triangles : ndarray of int32, shape (M, 3)
         The canonical Delaunay triangulation of `points`: the same triangles
         as ``pmcdt.delaunay(points)``, each counter-clockwise and starting at
-        its smallest index, sorted.
+        its smallest index, sorted.  With constrained segments, the canonical
+        constrained Delaunay triangulation with their chain edges as
+        constraints (``pmcdt.constrained_delaunay``).
     chain_offsets : ndarray of int64, shape (S + 1,)
     chain_nodes : ndarray of int32
         CSR node chains: segment ``i`` runs through
@@ -42,8 +45,8 @@ class Conforming:
         The segment each Steiner point lies on (``points[N + k]`` is on
         segment ``steiner_segment[k]``).
     constrained : ndarray of int32, shape (C,)
-        Segments kept as explicit constraints (empty: every segment is
-        conformed).
+        Segments kept as explicit constraints, sorted (empty: every segment
+        is conformed; only a `budget` makes constraints).
     """
 
     points: NDArray[np.int64]
@@ -126,7 +129,13 @@ def conforming_delaunay(points: ArrayLike, segments: ArrayLike, budget: int | No
         ``(S, 2)`` point indices; the segments must only meet at common
         endpoints (see `node_segments` to repair input that does not).
     budget : int, optional
-        Not available yet: every segment is conformed (the default).
+        Steiner points allowed per segment (the cost model: a Steiner point
+        costs about a node's bytes in the stream, an explicit edge a few
+        bits).  A segment that would need more stays an explicit constraint,
+        listed in ``constrained`` with the chain ``[a, b]``, and `triangles`
+        is then the canonical *constrained* Delaunay triangulation of all
+        points with those segments (``pmcdt.constrained_delaunay``).  Thin
+        corridors need this.  Default: every segment is conformed.
     verify : bool
         Check every guarantee exactly before returning (about doubles the
         time) and raise ``RuntimeError`` if one fails.
@@ -159,18 +168,58 @@ def conforming_delaunay(points: ArrayLike, segments: ArrayLike, budget: int | No
     >>> r.triangles.tolist()
     [[0, 3, 4], [0, 4, 2], [1, 2, 4], [1, 4, 3]]
     """
-    if budget is not None:
-        raise NotImplementedError(
-            "conforming_delaunay: budget (explicit constraints) is not available yet")
     p = as_grid_points(points)
     s = _as_segments(segments, len(p))
     cap = -1 if max_steiner is None else int(max_steiner)
     if max_steiner is not None and cap < 0:
         raise ValueError(f"max_steiner must be >= 0, got {max_steiner}")
-    pts, tri, off, nodes, sseg, _ = _core.conforming(p, s, cap, True, bool(verify))
+    b = -1 if budget is None else int(budget)
+    if budget is not None and (b < 0 or b != budget):
+        raise ValueError(f"budget must be a non-negative integer, got {budget!r}")
+    pts, tri, off, nodes, sseg, cons, _ = _core.conforming(
+        p, s, max_steiner=cap, verify=bool(verify), budget=b)
     return Conforming(points=pts, triangles=tri, chain_offsets=off.astype(np.int64),
-                      chain_nodes=nodes, steiner_segment=sseg,
-                      constrained=np.empty(0, dtype=np.int32))
+                      chain_nodes=nodes, steiner_segment=sseg, constrained=cons)
+
+
+def verify_conforming(result: Conforming, segments: ArrayLike) -> None:
+    """Check every guarantee of a `conforming_delaunay` result exactly.
+
+    The same check as ``verify=True``, on any result (for instance one read
+    back from a stream): the triangles are the canonical (constrained)
+    Delaunay triangulation of the points, each chain runs from its segment's
+    first to its second endpoint through triangle edges, advancing strictly
+    along the segment, each Steiner point lies on exactly its own chain
+    within one grid cell of the segment, and no point lies in the region
+    between a segment and its chain.
+
+    Raises
+    ------
+    RuntimeError
+        Naming the first guarantee that fails.
+
+    Examples
+    --------
+    >>> segs = [[0, 1]]
+    >>> r = conforming_delaunay([[0, 2], [10, 2], [5, 3], [5, 1]], segs)
+    >>> verify_conforming(r, segs)
+    >>> wrong = np.array([3], dtype=np.int32)  # there is no segment 3
+    >>> verify_conforming(Conforming(r.points, r.triangles, r.chain_offsets, r.chain_nodes,
+    ...                              wrong, r.constrained), segs)
+    Traceback (most recent call last):
+    ...
+    RuntimeError: conforming verify: steiner_segment out of range
+    """
+    def ix(a, shape=(-1,)):
+        return np.ascontiguousarray(np.asarray(a).reshape(shape), dtype=np.int32)
+
+    pts = np.asarray(result.points)
+    if pts.size and (pts.min() < 0 or pts.max() >= 1 << 30):
+        raise RuntimeError("conforming verify: points outside the grid")
+    _core.verify_conforming(ix(pts, (-1, 2)), ix(result.triangles, (-1, 3)),
+                            ix(result.chain_offsets), ix(result.chain_nodes),
+                            ix(result.steiner_segment), ix(result.constrained),
+                            ix(segments, (-1, 2)))
 
 
 def node_segments(points: ArrayLike, segments: ArrayLike

@@ -17,6 +17,7 @@ namespace nb = nanobind;
 using namespace pmcdt;
 
 void bind_conforming(nanobind::module_&);
+void bind_constrained(nanobind::module_&);  // bind_constrained.cpp
 
 namespace {
 
@@ -117,4 +118,5 @@ NB_MODULE(_core, m) {
 
     bind_entropy(m);
     bind_conforming(m);
+    bind_constrained(m);
 }

@@ -15,6 +15,10 @@ struct ConformingOptions {
     bool remove_pass = true;        // try removing every Steiner point again
     bool verify = false;            // check every guarantee exactly, throw if one fails
     bool project = true;            // split at the projection of the worst blocking vertex
+    double small_angle = 0.017453292519943295;  // 1 degree: segments meeting another at a smaller angle
+                                    // are split at shells / midpoints only
+    std::int64_t budget = -1;       // Steiner points allowed per segment; beyond, the segment
+                                    // stays an explicit constraint.  -1: conform every segment
 };
 
 struct ConformingResult {
@@ -24,6 +28,9 @@ struct ConformingResult {
     std::vector<i32> chain_offsets;      // S + 1
     std::vector<i32> chain_nodes;        // CSR node chains, first to second endpoint
     std::vector<i32> steiner_segment;    // K
+    std::vector<i32> constrained;        // segments kept as explicit constraints (sorted); then
+                                         // `triangles` is the canonical constrained Delaunay
+                                         // triangulation with those segments
     std::int64_t inserted = 0;           // Steiner points inserted before the removal pass
 };
 
@@ -31,7 +38,10 @@ struct ConformingResult {
 // graph is not a valid PSLG: index out of range, zero-length or duplicate
 // segments, duplicate points, crossing or overlapping segments, a point on the
 // interior of a segment.
-void validate_pslg(const std::vector<Pt>& P, const std::vector<i32>& seg);
+// With `safe` (per segment: known to be an edge of a triangulation of P, and P
+// known to be distinct), only the other segments are checked.
+void validate_pslg(const std::vector<Pt>& P, const std::vector<i32>& seg,
+                   const std::vector<char>* safe = nullptr);
 
 // Every segment (seg[2i], seg[2i+1]) becomes a chain of Delaunay edges.
 // Throws std::invalid_argument for invalid input and std::runtime_error naming

@@ -22,7 +22,7 @@ from ..geometry import delaunay, triangle_edges
 from . import container
 from .container import StreamError, deflate, inflate, require
 from .decoded import DecodedMap, Grid
-from .order import boundary_walk
+from .order import stream_order
 
 PROFILES = ("compact", "paper")
 
@@ -102,7 +102,8 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
     cons = np.unique(_edge_keys(tm.constraints))
 
     if profile == "compact":
-        order = boundary_walk(n, np.stack([map_keys >> 32, map_keys & 0xFFFFFFFF], axis=1))
+        pairs = np.stack([map_keys >> 32, map_keys & 0xFFFFFFFF], axis=1)
+        order = stream_order(n, tm.n_original, pairs)
     else:
         order = np.arange(n, dtype=np.int64)
     new = np.empty(n, dtype=np.int64)
@@ -188,10 +189,15 @@ def _paper_seeds(P: NDArray, tri: NDArray, region: NDArray, rfeat: NDArray) -> b
 
 def _verify(data: bytes, P: NDArray, tri: NDArray, tri_face: NDArray, features: list) -> None:
     d = decode(data, _stream_order=True)
-    same_points = np.array_equal(d.points, P)
-    key = {tuple(sorted(t)): f for t, f in zip(tri.tolist(), tri_face.tolist())}
-    got = {tuple(sorted(t)): f for t, f in zip(d.triangles.tolist(), d.triangle_face.tolist())}
-    if not same_points or key != got or len(d.features) != len(features):
+
+    def canonical(t, f):
+        t = np.sort(np.asarray(t), axis=1)
+        order = np.lexsort((t[:, 2], t[:, 1], t[:, 0]))
+        return t[order], np.asarray(f)[order]
+
+    (ta, fa), (tb, fb) = canonical(tri, tri_face), canonical(d.triangles, d.triangle_face)
+    if not (np.array_equal(d.points, P) and np.array_equal(ta, tb) and np.array_equal(fa, fb)
+            and d.features == json.loads(json.dumps(features, default=_json_default))):
         raise AssertionError("pmcdt encoder self-check failed: the stream does not decode to "
                              "the map it was made from (please report this as a bug)")
 
@@ -272,8 +278,12 @@ def decode(data: bytes, _stream_order: bool = False) -> DecodedMap:
     try:
         attrs = json.loads(inflate("ATTR", s["ATTR"]).decode("utf-8"))
         features = attrs["features"]
+        ok = isinstance(features, list) and all(
+            isinstance(f, dict) and "id" in f and isinstance(f.get("properties", {}), dict)
+            for f in features)
     except (ValueError, KeyError, TypeError) as e:
         raise StreamError("ATTR", f"not a valid attribute table ({e})") from None
+    require("ATTR", ok, "features must be a list of {id, properties} objects")
     require("ATTR", len(features) == c["features"],
             f"{len(features)} features, the header says {c['features']}")
 
@@ -292,18 +302,28 @@ def _triangulate(P: NDArray, cons: NDArray) -> NDArray[np.int32]:
     return constrained_delaunay(P, cons)
 
 
+_COUNTS = ("nodes", "original", "triangles", "edges", "map_edges", "constraints", "regions",
+           "features")
+
+
 def _read_header(payload: bytes) -> dict:
     try:
         h = json.loads(payload.decode("utf-8"))
-        c = h["counts"]
-        ok = (h["profile"] in PROFILES and all(
-            isinstance(c[k], int) and c[k] >= 0 for k in
-            ("nodes", "original", "triangles", "edges", "map_edges", "constraints", "regions",
-             "features")) and len(h["grid"]["origin"]) == 2 and len(h["grid"]["scale"]) == 2)
+        c, g = h["counts"], h["grid"]
+        ok = (isinstance(h, dict) and h["profile"] in PROFILES
+              and all(type(c[k]) is int and c[k] >= 0 for k in _COUNTS)
+              and c["original"] <= c["nodes"]
+              and _numbers(g["origin"], 2) and _numbers(g["scale"], 2)
+              and (g["crs"] is None or isinstance(g["crs"], str)))
     except (ValueError, KeyError, TypeError) as e:
         raise StreamError("HEAD", f"not a valid header ({e})") from None
     require("HEAD", ok, "missing or invalid field")
     return h
+
+
+def _numbers(v, n: int) -> bool:
+    return (isinstance(v, list) and len(v) == n
+            and all(type(x) in (int, float) for x in v))
 
 
 def _read_seeds(raw: bytes, P: NDArray, tri: NDArray, region: NDArray, n_regions: int):
