@@ -5,6 +5,7 @@ maps; ``pmcdt.geometry`` is the validated numpy API over it; the planar map,
 the codec and the pipeline build on those.
 """
 
+from .client import Client
 from .conforming import (
     Conforming,
     conforming_delaunay,
@@ -17,7 +18,7 @@ from .geometry import GRID_LIMIT, canonicalize, delaunay, delaunay_edges, triang
 from .pipeline import DecodedMap, decode, encode
 from .planarmap import PlanarMap, read
 
-__all__ = ["GRID_LIMIT", "Conforming", "DecodedMap", "PlanarMap", "canonicalize",
+__all__ = ["GRID_LIMIT", "Client", "Conforming", "DecodedMap", "PlanarMap", "canonicalize",
            "conforming_delaunay", "constrained_delaunay", "constrained_delaunay_edges", "decode",
            "delaunay", "delaunay_edges", "encode", "node_segments", "read", "triangle_edges",
            "validate_segments", "verify_conforming"]
