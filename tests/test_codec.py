@@ -251,3 +251,54 @@ def test_steiner_points_on_segments_cost_less_than_deltas():
     swapped = pts.reshape(-1, 2, 2)[:, ::-1].reshape(-1, 2).copy()
     as_deltas = len(_core.encode_nodes(swapped, f.reshape(-1, 2)[:, ::-1].reshape(-1).copy()))
     assert on_segment < 0.85 * as_deltas
+
+
+def test_non_canonical_triangles_are_rejected_up_front():
+    """Regression (found by the server): a map on another valid triangulation of its points
+    failed only in the encoder's self-check, with a confusing FACE error."""
+    pts = np.array([[0, 0], [10, 0], [10, 10], [0, 10]], np.int64)
+    other = np.array([[0, 1, 2], [0, 2, 3]], np.int32)  # the canonical diagonal is 1-3
+    square = np.array([[0, 1], [1, 2], [2, 3], [0, 3]])
+    grid = Grid((0.0, 0.0), (1.0, 1.0))
+    tm = TriangulatedMap(pts, 4, square, other, np.array([-1, -1]), [], grid)
+    with pytest.raises(ValueError, match="not the canonical"):
+        encode(tm)
+
+
+@pytest.mark.parametrize("profile", ["compact", "paper"])
+def test_a_map_without_features_round_trips(profile):
+    pts = np.array([[0, 0], [10, 0], [10, 10], [0, 10]], np.int64)
+    tri = pmcdt.delaunay(pts)
+    square = np.array([[0, 1], [1, 2], [2, 3], [0, 3]])
+    tm = TriangulatedMap(pts, 4, square, tri, np.array([-1, -1]), [], Grid((0.0, 0.0), (1.0, 1.0)))
+    d = decode(encode(tm, profile))
+    assert d.features == [] and (d.triangle_face == -1).all()
+    assert d.to_geojson() == {"type": "FeatureCollection", "features": []}
+
+
+def test_equal_consecutive_originals_then_a_steiner_point_do_not_divide_by_zero():
+    """Regression: the 'on segment' mode divided by the segment's length, which is zero when
+    two originals in a row are equal (the encoder then crashed with SIGFPE)."""
+    xy = np.array([[5, 5], [7, 9], [7, 9], [8, 9]], dtype=np.int64)
+    flags = np.array([0, 0, 0, 1], dtype=np.uint8)
+    got, _ = _core.decode_nodes(_core.encode_nodes(xy, flags), 4)
+    assert np.array_equal(got, xy)
+
+
+def test_random_payloads_never_crash_the_decoders():
+    """Found by fuzzing: garbage that decodes two equal originals then an 'on segment'
+    Steiner point.  Every decoder must answer garbage with ValueError, never a crash."""
+    rng = np.random.default_rng(1)
+    pts = np.unique(rng.integers(0, 40, (60, 2)), axis=0)
+    tri = pmcdt.delaunay(pts)
+    edges = pmcdt.triangle_edges(tri, len(pts))
+    steiner = rng.integers(0, 2, len(pts)).astype(np.uint8)
+    for _ in range(2000):
+        data = b"\0" + rng.integers(0, 256, int(rng.integers(4, 300)), dtype=np.uint8).tobytes()
+        n = int(rng.integers(1, 100))
+        for fn, args in ((_core.decode_nodes, (data, n)), (_core.decode_regions, (data, n)),
+                         (_core.decode_edge_bits, (data, edges, steiner))):
+            try:
+                fn(*args)
+            except ValueError:
+                pass

@@ -54,6 +54,7 @@ export function decodeNodesCompact(payload, n) {
                 const major = Math.abs(Dx) >= Math.abs(Dy) ? 0 : 1;
                 const dm = major === 0 ? Dx : Dy, dn = major === 0 ? Dy : Dx;
                 const len = Math.abs(dm), step = dm >= 0 ? 1 : -1;
+                require('NODE', len > 0, `nodes: node ${k} refers to an empty segment`);
                 const t = rc.sint(AL, magClass(len) * SINT_SLOTS) + Math.floor((tprev + len) / 2);
                 require('NODE', t >= 0 && t <= len, `nodes: node ${k} lies off its segment`);
                 const across = rc.sint(AC, 0);

@@ -137,7 +137,7 @@ std::vector<u8> encode_nodes(const std::int64_t* xy, const u8* steiner, std::siz
                 const Frame f(s);
                 const std::int64_t p[2] = {x, y};
                 t = f.step * (p[f.major] - f.a[f.major]);
-                if (t >= 0 && t <= f.len) {
+                if (f.len > 0 && t >= 0 && t <= f.len) {
                     std::int64_t bx, by;
                     f.point(t, 0, bx, by);
                     across = f.major == 0 ? y - by : x - bx;
@@ -187,6 +187,9 @@ void decode_nodes(const u8* data, std::size_t size, std::size_t n, std::int64_t*
                 on = rc.decode(m->on_segment[std::min(s.since, 2)]);
                 if (on) {
                     const Frame f(s);
+                    if (f.len == 0)  // two equal originals in a row: no segment to be on
+                        throw std::invalid_argument("nodes: node " + std::to_string(i) +
+                                                    " refers to an empty segment");
                     const std::int64_t t =
                         decode_sint(rc, m->along[mag_class(f.len)]) + (s.t_prev + f.len) / 2;
                     const std::int64_t across = decode_sint(rc, m->across);

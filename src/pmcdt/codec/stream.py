@@ -111,6 +111,14 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
     P = np.ascontiguousarray(pts[order])
     steiner = np.ascontiguousarray((order >= tm.n_original).astype(np.uint8))
     tri = new[np.asarray(tm.triangles, dtype=np.int64)].astype(np.int32)
+    cons_new = _edge_keys(np.stack([new[cons >> 32], new[cons & 0xFFFFFFFF]], axis=1))
+    cons_new.sort()
+    cons_pairs = np.stack([cons_new >> 32, cons_new & 0xFFFFFFFF], axis=1)
+    # The decoder rebuilds the canonical triangulation: the map must live on exactly it.
+    if not _same_triangles(tri, _triangulate(P, cons_pairs)):
+        raise ValueError("the triangles are not the canonical (constrained) Delaunay "
+                         "triangulation of the points; use pmcdt.delaunay, "
+                         "pmcdt.constrained_delaunay or pmcdt.canonicalize")
     edges = triangle_edges(tri, n)
     ekeys = _edge_keys(edges)
     mk = np.unique(_edge_keys(np.stack([new[map_keys >> 32], new[map_keys & 0xFFFFFFFF]], axis=1)))
@@ -133,10 +141,6 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
     rfeat_new = np.where(rfeat >= 0, renum[rfeat], -1)
     features = [tm.features[f] for f in first]
 
-    cons_new = _edge_keys(np.stack([new[cons >> 32], new[cons & 0xFFFFFFFF]], axis=1))
-    cons_new.sort()
-    cons_pairs = np.stack([cons_new >> 32, cons_new & 0xFFFFFFFF], axis=1)
-
     header = {
         "profile": profile,
         "grid": {"origin": list(map(float, tm.grid.origin)),
@@ -150,8 +154,8 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
     sections = {
         "HEAD": json.dumps(header, separators=(",", ":")).encode("utf-8"),
         "CONS": deflate(cons_pairs.astype("<u4").tobytes()),
-        "ATTR": deflate(json.dumps({"features": features}, separators=(",", ":"),
-                                   ensure_ascii=False, default=_json_default).encode("utf-8")),
+        "ATTR": deflate(json.dumps(_attribute_table(features), separators=(",", ":"),
+                                   ensure_ascii=False).encode("utf-8")),
     }
     if profile == "compact":
         sections["NODE"] = _core.encode_nodes(P, steiner)
@@ -165,6 +169,45 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
     if verify:
         _verify(data, P, tri, rfeat_new[region], features)
     return data
+
+
+def _attribute_table(features: list[dict[str, Any]]) -> dict[str, Any]:
+    """The ATTR table: by columns when every feature has the same properties (it compresses
+    far better), the id column stored once; else one object per feature."""
+    features = json.loads(json.dumps(features, default=_json_default))  # as a decoder sees them
+    names = list(features[0].get("properties", {})) if features else []
+    if any(list(f.get("properties", {})) != names for f in features):
+        return {"features": features}
+    ids = [f["id"] for f in features]
+    id_column = next((c for c in names if all(f["properties"][c] == f["id"] and
+                                              type(f["properties"][c]) is type(f["id"])
+                                              for f in features)), None)
+    return {"names": names, "id_column": id_column, "ids": ids,
+            "columns": {c: [f["properties"][c] for f in features]
+                        for c in names if c != id_column}}
+
+
+def _read_attribute_table(attrs: Any) -> list[dict[str, Any]]:
+    if not isinstance(attrs, dict):
+        raise TypeError("the table is not an object")
+    if "features" in attrs:
+        features = attrs["features"]
+        ok = isinstance(features, list) and all(
+            isinstance(f, dict) and "id" in f and isinstance(f.get("properties", {}), dict)
+            for f in features)
+        if not ok:
+            raise TypeError("features must be a list of {id, properties} objects")
+        return features
+    names, id_column, ids, columns = (attrs["names"], attrs["id_column"], attrs["ids"],
+                                      attrs["columns"])
+    if not (isinstance(names, list) and isinstance(ids, list) and isinstance(columns, dict)
+            and set(columns) | ({id_column} - {None}) == set(names)
+            and (id_column is None or id_column not in columns)
+            and all(isinstance(v, list) and len(v) == len(ids) for v in columns.values())):
+        raise TypeError("inconsistent columns")
+    return [{"id": fid, "properties": {c: fid if c == id_column else columns[c][k]
+                                       for c in names}}
+            for k, fid in enumerate(ids)]
 
 
 def _json_default(v: Any) -> Any:
@@ -187,15 +230,21 @@ def _paper_seeds(P: NDArray, tri: NDArray, region: NDArray, rfeat: NDArray) -> b
     return bytes(out)
 
 
+def _sorted_triangles(t: NDArray, f: NDArray | None = None):
+    """Triangles as sorted vertex triples in lexicographic order (and their faces)."""
+    t = np.sort(np.asarray(t), axis=1)
+    order = np.lexsort((t[:, 2], t[:, 1], t[:, 0]))
+    return t[order], (None if f is None else np.asarray(f)[order])
+
+
+def _same_triangles(a: NDArray, b: NDArray) -> bool:
+    return len(a) == len(b) and np.array_equal(_sorted_triangles(a)[0], _sorted_triangles(b)[0])
+
+
 def _verify(data: bytes, P: NDArray, tri: NDArray, tri_face: NDArray, features: list) -> None:
     d = decode(data, _stream_order=True)
-
-    def canonical(t, f):
-        t = np.sort(np.asarray(t), axis=1)
-        order = np.lexsort((t[:, 2], t[:, 1], t[:, 0]))
-        return t[order], np.asarray(f)[order]
-
-    (ta, fa), (tb, fb) = canonical(tri, tri_face), canonical(d.triangles, d.triangle_face)
+    (ta, fa), (tb, fb) = _sorted_triangles(tri, tri_face), _sorted_triangles(d.triangles,
+                                                                            d.triangle_face)
     if not (np.array_equal(d.points, P) and np.array_equal(ta, tb) and np.array_equal(fa, fb)
             and d.features == json.loads(json.dumps(features, default=_json_default))):
         raise AssertionError("pmcdt encoder self-check failed: the stream does not decode to "
@@ -276,14 +325,9 @@ def decode(data: bytes, _stream_order: bool = False) -> DecodedMap:
             "a face refers to a feature that does not exist")
 
     try:
-        attrs = json.loads(inflate("ATTR", s["ATTR"]).decode("utf-8"))
-        features = attrs["features"]
-        ok = isinstance(features, list) and all(
-            isinstance(f, dict) and "id" in f and isinstance(f.get("properties", {}), dict)
-            for f in features)
+        features = _read_attribute_table(json.loads(inflate("ATTR", s["ATTR"]).decode("utf-8")))
     except (ValueError, KeyError, TypeError) as e:
         raise StreamError("ATTR", f"not a valid attribute table ({e})") from None
-    require("ATTR", ok, "features must be a list of {id, properties} objects")
     require("ATTR", len(features) == c["features"],
             f"{len(features)} features, the header says {c['features']}")
 
