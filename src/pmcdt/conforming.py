@@ -110,10 +110,22 @@ def conforming_delaunay(points: ArrayLike, segments: ArrayLike, budget: int | No
     of the canonical Delaunay triangulation of all points.  A chain edge only
     has to be a Delaunay edge (the angles opposite it sum to at most 180
     degrees), so far fewer points are needed than for Gabriel-style
-    conforming.  Missing pieces are split at the projection of the vertex
-    blocking them, at concentric shells near input vertices or at midpoints,
-    rounded to the grid; a final pass removes every Steiner point that is not
-    needed.
+    conforming.  A missing piece is split at the projection of the vertex
+    that blocks it most (it then lies outside the diametral circles of both
+    halves), or, on segments meeting another at less than a degree, at
+    concentric shells (powers of two from the shared vertex, so that the
+    splits of the two segments line up) and midpoints; the point is rounded
+    to the nearest usable grid point within one cell of the segment.  A final
+    pass deletes every Steiner point whose two pieces can merge into one
+    Delaunay edge (an exact test on the point's cavity).
+
+    Grid rounding bends a chain off its segment by up to one cell.  No vertex
+    is ever allowed into the region between a segment and its chain (a split
+    point that would break this is not used), which, with chains made of
+    Delaunay edges, is what makes straightening the chains give back the input
+    graph.  Work is bounded (`max_steiner`); a piece with no usable grid point
+    is reported, or with a `budget` kept as a constraint, never retried
+    forever.
 
     Guarantees (checked exactly with ``verify=True``): consecutive chain
     nodes are joined by an edge of `triangles`; every Steiner point is within
@@ -153,20 +165,24 @@ def conforming_delaunay(points: ArrayLike, segments: ArrayLike, budget: int | No
     ValueError
         For invalid points or segments, naming them (see `validate_segments`).
     RuntimeError
-        Naming the segments that cannot be conformed on the grid (no grid
-        point within one cell keeps the topology), or when `max_steiner` is
-        exceeded.
+        Without a budget: naming the segments that cannot be conformed on
+        the grid (no grid point within one cell keeps the topology: refine
+        the grid or pass a budget), or when `max_steiner` is exceeded.
 
     Examples
     --------
     A segment that the Delaunay triangulation of its four points lacks (the
-    short diagonal from (5, 1) to (5, 3) wins) gets one Steiner point:
+    short diagonal from (5, 1) to (5, 3) wins) gets one Steiner point, or,
+    with a budget of 0, stays an explicit constraint:
 
     >>> r = conforming_delaunay([[0, 2], [10, 2], [5, 3], [5, 1]], [[0, 1]])
     >>> r.points[4:].tolist(), r.chain(0).tolist()
     ([[5, 2]], [0, 4, 1])
     >>> r.triangles.tolist()
     [[0, 3, 4], [0, 4, 2], [1, 2, 4], [1, 4, 3]]
+    >>> c = conforming_delaunay([[0, 2], [10, 2], [5, 3], [5, 1]], [[0, 1]], budget=0)
+    >>> c.constrained.tolist(), c.n_steiner, c.triangles.tolist()
+    ([0], 0, [[0, 1, 2], [0, 3, 1]])
     """
     p = as_grid_points(points)
     s = _as_segments(segments, len(p))

@@ -23,12 +23,28 @@
 // chains made of Delaunay edges this is what guarantees that straightening the
 // chains gives back the input graph.
 //
-// Termination.  Split points go first to concentric shells (powers of two from
-// an input vertex, so that splits on segments meeting at a small angle line up)
-// or the midpoint, then to other fractions of the piece, each tried at the grid
-// points within one cell of the segment nearest the ideal point.  Every split
-// shortens a piece, the number of Steiner points is bounded by an explicit cap,
-// and a piece with no usable grid point is reported (never retried forever).
+// Split points.  A piece is split first at the projection of the vertex that
+// blocks it most (largest angle over the piece among the vertices of the
+// triangles it crosses): that vertex then lies outside the diametral circles
+// of both halves, so one point often resolves the conflict.  Segments meeting
+// another at less than ConformingOptions::small_angle use concentric shells
+// (powers of two from the input vertex, so that the splits of the two
+// segments line up) and midpoints instead.  Then other fractions of the
+// piece; each ideal point is tried at the grid points within one cell of the
+// segment nearest to it.
+//
+// Termination.  Every split shortens a piece, the number of Steiner points is
+// bounded by an explicit cap, and a piece with no usable grid point first
+// resets the segments around it to shells-only splitting (once per segment),
+// then is reported -- or, with a budget, kept as an explicit constraint --
+// never retried forever.  If projection splits left a piece unconformable,
+// the whole run is repeated with shells and midpoints only.
+//
+// Budget.  A segment that would need more than `budget` Steiner points loses
+// them and stays an explicit constraint; the output triangles are then the
+// canonical constrained Delaunay triangulation (constrained.hpp).  Chains of
+// the conformed segments are Delaunay edges, hence constrained Delaunay edges
+// unless they cross a constraint; such segments become constraints as well.
 #include "conforming.hpp"
 
 #include <algorithm>
