@@ -368,7 +368,7 @@ def _conflict(P, s, t) -> bool:
     return on(a, b, c) or on(a, b, d) or on(c, d, a) or on(c, d, b)
 
 
-@settings(max_examples=80)
+@settings(max_examples=150)
 @given(st.integers(0, 2**32 - 1), st.integers(2, 30), st.integers(5, 200))
 def test_validation_agrees_with_brute_force(seed, n_seg, extent):
     rng = np.random.default_rng(seed)
@@ -392,11 +392,19 @@ def test_validation_agrees_with_brute_force(seed, n_seg, extent):
             if ((bx - ax) * (y - ay) - (by - ay) * (x - ax) == 0
                     and min(ax, bx) <= x <= max(ax, bx) and min(ay, by) <= y <= max(ay, by)):
                 bad = True
+    # validate_segments (bucket grid) and conforming_delaunay (walks through the
+    # Delaunay triangulation) find conflicts by different means.
     if bad:
         with pytest.raises(ValueError):
             pmcdt.validate_segments(pts, seg)
+        with pytest.raises(ValueError, match="cross|interior|overlap|collinear"):
+            pmcdt.conforming_delaunay(pts, seg, budget=0)
     else:
         pmcdt.validate_segments(pts, seg)
+        try:
+            pmcdt.conforming_delaunay(pts, seg, budget=0)
+        except ValueError as e:
+            assert "collinear" in str(e)
 
 
 # --------------------------------------------------------------------------

@@ -258,6 +258,133 @@ class Conformer {
         : N_(i32(P.size())), S_(i32(seg.size() / 2)), seg_(seg), opt_(opt),
           clock_(), dt_(P, delaunay_mesh(P)) {}
 
+    // Segments per input point (CSR); the indices must have been checked.
+    void build_incidence() {
+        inc_off_.assign(std::size_t(N_) + 1, 0);
+        for (const i32 v : seg_) ++inc_off_[v + 1];
+        for (i32 i = 0; i < N_; ++i) inc_off_[i + 1] += inc_off_[i];
+        inc_seg_.resize(seg_.size());
+        std::vector<i32> fill(inc_off_.begin(), inc_off_.end() - 1);
+        for (i32 k = 0; k < i32(seg_.size()); ++k) inc_seg_[fill[seg_[k]]++] = k / 2;
+    }
+
+    // Validation of a graph whose points are triangulated (distinct, indices
+    // checked).  A segment that is an edge of the triangulation has no point
+    // on its interior and crosses no other edge.  Any other segment is
+    // walked through the triangulation from its first endpoint: a vertex met
+    // on the way lies on its interior, a crossed edge that is a segment
+    // crosses it.  Two segments that are both not edges can cross inside the
+    // triangles: those pairs are checked on a bucket grid.
+    void check_against_mesh(const std::vector<char>& safe) const {
+        std::vector<i32> unsafe;
+        for (i32 s = 0; s < S_; ++s)
+            if (!safe[s]) {
+                walk_check(s);
+                unsafe.push_back(s);
+            }
+        if (unsafe.size() < 2) return;
+        const std::vector<Pt>& P = dt_.P;
+        Grid g;
+        std::vector<Pt> ends;
+        for (const i32 s : unsafe) {
+            ends.push_back(P[seg_[2 * s]]);
+            ends.push_back(P[seg_[2 * s + 1]]);
+        }
+        g.init(ends, ends.size());
+        std::vector<i32> start(g.size() + 1, 0), item;
+        for (const i32 s : unsafe)
+            g.visit_strip(P[seg_[2 * s]], P[seg_[2 * s + 1]], 0.5, [&](std::size_t c) { ++start[c + 1]; });
+        for (std::size_t c = 0; c < g.size(); ++c) start[c + 1] += start[c];
+        item.resize(start.back());
+        {
+            std::vector<i32> fill(start.begin(), start.end() - 1);
+            for (const i32 s : unsafe)
+                g.visit_strip(P[seg_[2 * s]], P[seg_[2 * s + 1]], 0.5,
+                              [&](std::size_t c) { item[fill[c]++] = s; });
+        }
+        for (std::size_t c = 0; c < g.size(); ++c)
+            for (i32 x = start[c]; x < start[c + 1]; ++x)
+                for (i32 y = x + 1; y < start[c + 1]; ++y) {
+                    const i32 s = item[x], t = item[y];
+                    const i32 a = seg_[2 * s], b = seg_[2 * s + 1], cc = seg_[2 * t], d = seg_[2 * t + 1];
+                    // Common endpoints and overlaps were found by the walks.
+                    if (a == cc || a == d || b == cc || b == d) continue;
+                    if (segment_conflict(P[a], P[b], P[cc], P[d]))
+                        throw std::invalid_argument(
+                            "segments " + std::to_string(std::min(s, t)) + " and " +
+                            std::to_string(std::max(s, t)) + " cross (use node_segments to node them)");
+                }
+    }
+
+    void walk_check(i32 s) const {
+        const std::vector<Pt>& P = dt_.P;
+        const Mesh& m = dt_.m;
+        const i32 u = seg_[2 * s], v = seg_[2 * s + 1];
+        const Pt U = P[u], V = P[v];
+        auto on_interior_error = [&](i32 x) {
+            throw std::invalid_argument("point " + std::to_string(x) + " " + pt_str(P[x]) +
+                                        " lies on the interior of segment " + std::to_string(s) +
+                                        " (points " + std::to_string(u) + " and " +
+                                        std::to_string(v) + ")");
+        };
+        auto ahead = [&](i32 x) {  // x on the ray from u through v (then before v)
+            const Pt X = P[x];
+            return orient(U, V, X) == 0 &&
+                   (i64(X.x) - U.x) * (i64(V.x) - U.x) + (i64(X.y) - U.y) * (i64(V.y) - U.y) > 0;
+        };
+        auto wedge = [&](i32 h) {
+            const i32 x = m.tri[next_he(h)], y = m.tri[prev_he(h)];
+            if (ahead(x)) on_interior_error(x);
+            if (ahead(y)) on_interior_error(y);
+            return orient(U, P[x], V) > 0 && orient(U, P[y], V) < 0;
+        };
+        const i32 h0 = dt_.vhe[u];
+        i32 start = -1, h = h0;
+        for (;;) {  // counter-clockwise around u, then clockwise from the hull
+            if (wedge(h)) {
+                start = h;
+                break;
+            }
+            const i32 g = m.opp[prev_he(h)];
+            if (g < 0) break;
+            h = g;
+            if (h == h0) break;
+        }
+        if (start < 0)
+            for (h = h0;;) {
+                const i32 o = m.opp[h];
+                if (o < 0) break;
+                h = next_he(o);
+                if (h == h0) break;
+                if (wedge(h)) {
+                    start = h;
+                    break;
+                }
+            }
+        if (start < 0) throw std::logic_error("pmcdt: segment walk found no start");
+        i32 e = next_he(start);
+        for (i64 guard = 0; guard <= i64(m.tri.size()); ++guard) {
+            const i32 x = m.tri[e], y = m.tri[next_he(e)];
+            for (i32 j = inc_off_[x]; j < inc_off_[x + 1]; ++j) {
+                const i32 t = inc_seg_[j];
+                if (seg_[2 * t] + seg_[2 * t + 1] - x == y)
+                    throw std::invalid_argument(
+                        "segments " + std::to_string(std::min(s, t)) + " and " +
+                        std::to_string(std::max(s, t)) + " cross (use node_segments to node them)");
+            }
+            const i32 o = m.opp[e];
+            if (o < 0) throw std::logic_error("pmcdt: segment walk left the hull");
+            const i32 z = m.tri[prev_he(o)];
+            if (z == v) return;
+            const i64 side = orient(U, V, P[z]);
+            if (side == 0) on_interior_error(z);
+            e = side > 0 ? next_he(o) : prev_he(o);
+        }
+        throw std::logic_error("pmcdt: segment walk did not terminate");
+    }
+
+    bool has_triangles() const { return !dt_.m.tri.empty(); }
+
     // Per segment: is it an edge of the initial Delaunay triangulation?
     std::vector<char> initial_edges() const {
         std::vector<char> e(S_);
@@ -441,14 +568,7 @@ class Conformer {
         grid_.init(dt_.P, std::size_t(N_) + S_);
         reset_cells();
         for (i32 i = 0; i < N_; ++i) add_vertex_cell(i);
-        inc_off_.assign(std::size_t(N_) + 1, 0);
-        for (const i32 v : seg_) ++inc_off_[v + 1];
-        for (i32 i = 0; i < N_; ++i) inc_off_[i + 1] += inc_off_[i];
-        inc_seg_.resize(seg_.size());
-        {
-            std::vector<i32> fill(inc_off_.begin(), inc_off_.end() - 1);
-            for (i32 k = 0; k < i32(seg_.size()); ++k) inc_seg_[fill[seg_[k]]++] = k / 2;
-        }
+        if (inc_off_.empty()) build_incidence();
         if (opt_.small_angle > 0) mark_small_angles();
         for (i32 s = 0; s < S_; ++s) {
             const i32 a = seg_[2 * s], b = seg_[2 * s + 1];
@@ -1121,7 +1241,9 @@ ConformingResult conforming_mesh(const std::vector<Pt>& P, const std::vector<i32
         check_indices(P, seg);
         // Segments that already are Delaunay edges need no geometric check.
         const std::vector<char> safe = c.initial_edges();
-        check_geometry(P, seg, &safe);
+        c.build_incidence();
+        if (c.has_triangles()) c.check_against_mesh(safe);
+        else check_geometry(P, seg, nullptr);
         r = c.run();
     } catch (const Unconformable&) {
         if (!opt.project) throw;
