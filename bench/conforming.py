@@ -236,7 +236,7 @@ def main() -> None:
                 rm.append("")
                 continue
             rk.append(f"{r['steiner']:,}")
-            t = fmt_time(r["median"])
+            t = f"{fmt_time(r['median'])} (min {fmt_time(r['min'])})"
             if "build" in r:
                 t += f" ({fmt_time(r['conform'])} conform)"
             rt.append(t)
@@ -244,6 +244,23 @@ def main() -> None:
         rows_k.append(rk)
         rows_t.append(rt)
         rows_m.append(rm)
+
+    # pmcdt against Triangle -pD alternately in this process: under a varying
+    # load the alternation shares the disturbance, so the ratio of the minima
+    # is the steadiest comparison this machine allows.
+    rows_i = []
+    if "pmcdt" in methods and "triangle-pD" in methods:
+        for name in maps:
+            pts, seg = pslg.map_graph(name)
+            best = {"pmcdt": float("inf"), "triangle-pD": float("inf")}
+            for _ in range(max(15, args.repeat)):
+                for m in best:
+                    t = time.perf_counter()
+                    run_method(m, pts, seg)
+                    best[m] = min(best[m], time.perf_counter() - t)
+            rows_i.append([name, fmt_time(best["pmcdt"]), fmt_time(best["triangle-pD"]),
+                           f"{best['pmcdt'] / best['triangle-pD']:.2f}"])
+        peak_load = max(peak_load, *load_average())
 
     mins = (time.time() - started) / 60
     body = ["## Conforming Delaunay triangulation (issue 3)", "",
@@ -256,9 +273,10 @@ def main() -> None:
             "- Inputs: the maps of `../shared/data/real` as noded segment graphs (`tests/pslg.py`: "
             "TopoJSON arcs delta-decoded, shapefiles scaled to a 2^22 grid, noded with GEOS "
             "`union_all(..., grid_size=1)`).",
-            f"- Each figure: median of {args.repeat} calls in a fresh process, numpy arrays in, "
-            "result out (CGAL: building the triangulation from Python, then the conforming call "
-            "in parentheses). Peak memory: RSS increase of the first call.",
+            f"- Each time: median (and min) of {args.repeat} calls in a fresh process, numpy "
+            "arrays in, result out (CGAL: then the conforming call alone, the rest being the "
+            "build of its triangulation from Python). Peak memory: RSS increase of the first "
+            "call.",
             "- pmcdt conforms every segment (no budget), all its Steiner points are grid points, "
             "and its result satisfies the guarantees checked by `tests/test_conforming.py`; "
             "Triangle's and CGAL's points are doubles.", ""]
@@ -270,6 +288,11 @@ def main() -> None:
     body += ["### Steiner points", "", markdown_table(header, rows_k, "l" + align), "",
              "### Time", "", markdown_table(cols, rows_t, align), "",
              "### Peak memory", "", markdown_table(cols, rows_m, align), ""]
+    if rows_i:
+        body += ["### pmcdt and Triangle `-pD` alternately, one process", "",
+                 f"Minimum of {max(15, args.repeat)} alternating calls each (imports done before).",
+                 "", markdown_table(["map", "pmcdt", "Triangle `-pD`", "ratio"], rows_i, "lrrr"),
+                 ""]
     comb = results.get(("pmcdt-capped", "synthetic/comb"))
     if comb is not None:
         n, s = sizes["synthetic/comb"]
