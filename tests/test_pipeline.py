@@ -36,16 +36,26 @@ MAPS = [
     ("synthetic/voronoi.geojson", {}),
 ]
 
+# Thin corridors: conforming everything would take millions of Steiner points; with a budget
+# the expensive segments travel as explicit constraints (a constrained stream).
+BUDGET_MAPS = [
+    ("synthetic/comb.geojson", {}),
+    ("synthetic/sharp.geojson", {}),
+]
+BUDGET = 8
+
 pytestmark = pytest.mark.skipif(not DATA.is_dir(), reason=f"shared data not found at {DATA}")
 
 
-@pytest.fixture(scope="module", params=MAPS, ids=lambda m: Path(m[0]).stem)
+@pytest.fixture(scope="module", params=MAPS + BUDGET_MAPS, ids=lambda m: Path(m[0]).stem)
 def encoded(request):
     path, opts = request.param
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # collapsed features are reported, not lost silently
         pm = planar_map_of(DATA / path, on_error="warn", **opts)
-    cf = triangulate(pm)
+    cf = triangulate(pm, budget=BUDGET if (path, opts) in BUDGET_MAPS else None)
+    if (path, opts) in BUDGET_MAPS:
+        assert len(cf.constrained) > 0 and len(cf.points) - len(pm.points) < 5 * len(pm.points)
     tm = embed(pm, cf)
     streams = {p: encode(tm, profile=p) for p in ("compact", "paper")}
     return pm, cf, streams

@@ -20,7 +20,8 @@ EXIT_USER_ERROR = 2
 
 def _read_options(args: argparse.Namespace) -> dict:
     opts = {"layer": args.layer or args.object, "id_field": args.id_field,
-            "precision": args.precision, "bits": args.bits, "snap": args.snap}
+            "precision": args.precision, "bits": args.bits, "snap": args.snap,
+            "on_error": "warn" if args.allow_drops else None}
     return {k: v for k, v in opts.items() if v is not None}
 
 
@@ -32,6 +33,9 @@ def _add_read_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--precision", type=float, help="grid cell size in CRS units")
     g.add_argument("--bits", type=int, help="grid bits per axis (at most 30)")
     p.add_argument("--snap", type=float, help="snapping tolerance in grid cells")
+    p.add_argument("--allow-drops", action="store_true",
+                   help="drop features that cannot be kept (collapsed on the grid, not polygons) "
+                        "with a warning naming each, instead of stopping with an error")
 
 
 def cmd_encode(args: argparse.Namespace) -> int:
@@ -198,8 +202,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True)
     _add_read_options(p)
     p.add_argument("--profile", choices=["compact", "paper"], default="compact")
-    p.add_argument("--budget", type=float, default=None,
-                   help="Steiner points allowed per segment before it is sent explicitly")
+    p.add_argument("--budget", type=int, default=None,
+                   help="Steiner points allowed per segment; a segment that needs more is sent "
+                        "as an explicit constraint (thin corridors); default: conform all")
     p.set_defaults(func=cmd_encode)
 
     p = sub.add_parser("decode", help=".pmcdt stream -> GIS file")
