@@ -151,6 +151,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from .pipeline import planar_map_of, triangulate
     from .render import render
 
+    if not args.no_serve:
+        _check_port(args.host, args.port)  # before the work, not after it
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     src = demo_map_path()
@@ -179,7 +181,36 @@ def cmd_demo(args: argparse.Namespace) -> int:
     print(f"  read {t1 - t0:.2f} s, triangulate {t2 - t1:.2f} s, encode {t3 - t2:.2f} s, "
           f"decode {t4 - t3:.2f} s")
     print(f"  wrote {out / 'nl-compact.pmcdt'}, {out / 'nl-paper.pmcdt'} and {out / 'nl.png'}")
+    if not args.no_serve:
+        _serve_demo(src, args.host, args.port)
     return 0
+
+
+def _check_port(host: str, port: int) -> None:
+    """Raise OSError (reported by main()) when the demo server could not listen there."""
+    import socket
+
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with socket.socket(family) as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            s.bind((host, port))
+        except OSError as e:
+            raise OSError(f"cannot serve on {host}:{port} ({e.strerror}); "
+                          "pick another --port, or --no-serve") from None
+
+
+def _serve_demo(src: Path, host: str, port: int) -> None:
+    """Serve the demo map with the viewer until interrupted, after printing its URL."""
+    from .server import serve
+
+    shown = {"0.0.0.0": "127.0.0.1", "::": "[::1]"}.get(host, f"[{host}]" if ":" in host else host)
+    print(f"  map server: the viewer is at http://{shown}:{port}/#gm_features "
+          f"(OGC API at http://{shown}:{port}/collections); Ctrl-C stops it", flush=True)
+    try:
+        serve([src], host=host, port=port)
+    except KeyboardInterrupt:
+        pass
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -402,7 +402,9 @@ def serve(paths: Iterable[str | os.PathLike], host: str = "127.0.0.1", port: int
     import uvicorn
 
     logging.basicConfig(level=logging.INFO, format="%(levelname)s: %(name)s: %(message)s")
-    app = create_app([Path(p) for p in paths], **options)
+    from .viewer import viewer_options  # the viewer page at / for browsers, /static
+
+    app = create_app([Path(p) for p in paths], **{**viewer_options(), **options})
     for c in app.state.collections.values():
         log.info("collection %s: %d features (%s)", c.id, len(c), c.source)
     uvicorn.run(app, host=host, port=port, log_level="info", access_log=access_log)

@@ -1,0 +1,135 @@
+"""Benchmark of issue 5: the browser decoder's time per map next to delaunator's triangulation.
+
+Run from the repository root with the test environment (``make build``, then ``npm ci`` in
+``web/``, and Debian's chromium at /usr/bin/chromium)::
+
+    .venv/bin/python bench/browser.py               # every shared map, writes docs/benchmarks.md
+    .venv/bin/python bench/browser.py --runs 3 --no-write
+
+Every shared map that conforms without a budget (``tests/test_pipeline.py::MAPS``) goes through
+the pipeline and is encoded in both profiles.  A live server (the bundled Dutch map, serving
+``/static/pmcdt.js``) gives the page its origin; chromium, driven by Playwright exactly as
+``tests/test_viewer.py`` does, fetches each stream (answered from memory by a route handler, so
+no server time is measured) and times, with ``performance.now()``, ``decode(arrayBuffer)`` of
+the whole stream (container, range decoding, the canonical Delaunay triangulation with exact
+predicates, regions, attributes) and ``new Delaunator(coords)`` on the same nodes (a plain,
+non-canonical triangulation with floating-point predicates: the lower bound of what computing
+the triangulation costs in a browser).  Each figure is the median of ``--runs`` calls after the
+first, which warms the JIT.  The decoded triangles are checked against the Python decoder
+before a figure is kept.
+"""
+
+from __future__ import annotations
+
+import argparse
+import base64
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+from _common import (
+    ROOT,
+    command_line,
+    cores,
+    cpu_model,
+    git_revision,
+    load_average,
+    markdown_table,
+    package_version,
+    shared_machine_note,
+    utc_now,
+    write_doc_section,
+)
+
+sys.path.insert(0, str(ROOT / "tests"))
+import test_viewer as tv  # noqa: E402  (the browser harness of the viewer tests)
+
+from pmcdt.codec import decode  # noqa: E402
+
+SECTION = "browser"
+
+
+def chromium_version() -> str:
+    import subprocess
+
+    try:
+        return subprocess.run([tv.CHROMIUM, "--version"], capture_output=True, text=True,
+                              timeout=30).stdout.strip()
+    except OSError:
+        return "unknown"
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=7, help="timed calls per map (after a warm-up)")
+    ap.add_argument("--no-write", action="store_true", help="print only")
+    args = ap.parse_args()
+    from playwright.sync_api import sync_playwright
+
+    from pmcdt.cli import demo_map_path
+    from pmcdt.server import create_app
+    from pmcdt.server.viewer import viewer_options
+
+    t_start = time.monotonic()
+    load0 = load_average()
+    streams = tv.shared_map_streams()
+    app = create_app([demo_map_path()], precompute=False, **viewer_options())
+    with tv.running(app) as base, sync_playwright() as pw, \
+            tempfile.TemporaryDirectory() as profile:
+        ctx = tv.launch(pw, Path(profile))
+        try:
+            # runs + 1 calls: the first one warms the JIT and is dropped below.
+            results = tv.browser_decode(ctx, base, streams, runs=args.runs + 1, drop_first=True)
+        finally:
+            ctx.close()
+    load1 = load_average()
+    rows = []
+    for (name, data), got in zip(streams, results):
+        if "err" in got:
+            raise SystemExit(f"{name}: the browser decoder failed: {got['err']}")
+        ref = decode(data, _stream_order=True)
+        tri = np.frombuffer(base64.b64decode(got["triangles"]), dtype="<i4")
+        faces = np.frombuffer(base64.b64decode(got["faces"]), dtype="<i4")
+        if not np.array_equal(tv.canonical(tri, faces),
+                              tv.canonical(ref.triangles, ref.triangle_face)):
+            raise SystemExit(f"{name}: the browser decoder differs from the Python decoder")
+        rows.append([name, f"{got['bytes']:,}", f"{got['nodes']:,}",
+                     f"{len(ref.triangles):,}", f"{got['decodeMs']:.1f}",
+                     f"{got['delaunatorMs']:.1f}",
+                     f"{got['decodeMs'] / max(got['delaunatorMs'], 1e-3):.1f}"])
+        print(f"{name:28s} {got['bytes']:>9,} B {got['nodes']:>7,} nodes  decode "
+              f"{got['decodeMs']:7.1f} ms  delaunator {got['delaunatorMs']:6.1f} ms", flush=True)
+    peak = max(load0[0], load1[0])
+    table = markdown_table(
+        ["stream", "bytes", "nodes", "triangles", "decode ms", "delaunator ms",
+         "decode / delaunator"], rows, "lrrrrrr")
+    note = shared_machine_note(peak).replace(
+        "; *min s* is the least disturbed figure", "; medians damp that but do not remove it")
+    body = f"""## The browser decoder (issue 5)
+
+- Date: {utc_now()}; the run took {time.monotonic() - t_start:.0f} s.
+- Machine: {cpu_model()}, {cores()}.
+- Load average (1 min): {load0[0]:.2f} at the start, {load1[0]:.2f} at the end.
+- Browser: {chromium_version()}, headless, driven by Playwright {package_version('playwright')};
+  delaunator 5.1.0 (`web/node_modules`); pmcdt {package_version('pmcdt')} (git {git_revision()}).
+- Command: `{command_line()}` (median of {args.runs} calls per stream after a warm-up call).
+
+{note}
+
+*decode ms*: `decode(arrayBuffer)` of `web/pmcdt.js` in the page, the whole stream to the map
+with features (its exact canonical Delaunay triangulation included); *delaunator ms*:
+`new Delaunator(coords)` on the same nodes, the plain floating-point triangulation, in the same
+page. Each stream's triangles and faces were checked against the Python decoder.
+
+{table}
+"""
+    print(body)
+    if not args.no_write:
+        print(f"wrote {write_doc_section(SECTION, body)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

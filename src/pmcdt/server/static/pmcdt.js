@@ -1,0 +1,171 @@
+// Decoder of the .pmcdt planar-map stream, version 1.x, written from
+// docs/format.md (normative).  An ES module for browsers and Node >= 20:
+//
+//   import {decode} from './pmcdt.js';
+//   const map = await decode(await (await fetch(url)).arrayBuffer());
+//
+// The stream carries the nodes, one bit per edge of their canonical Delaunay
+// triangulation, what identifies each face and the attributes; the decoder
+// rebuilds the triangulation itself (exact predicates, src/delaunay.js), reads
+// the bits onto its edges and numbers the regions.  A stream that fails any
+// check is rejected with a StreamError naming the section; it is never decoded
+// into a wrong map.  Node ids are stream positions (the Python decoder's
+// `decode(data, _stream_order=True)`).
+
+import {unpack, inflate} from './src/container.js';
+import {StreamError, require} from './src/errors.js';
+import {decodeNodesCompact, decodeEdgeBitsCompact, decodeFacesCompact} from './src/compact.js';
+import {decodeNodesPaper, decodeEdgeBitsPaper, decodeFacesPaper} from './src/paper.js';
+import {delaunay} from './src/delaunay.js';
+import {sortedEdges, labelRegions} from './src/regions.js';
+
+export {StreamError};
+export {delaunay} from './src/delaunay.js';
+export {crc32} from './src/container.js';
+
+export const PROFILES = ['compact', 'paper'];
+export const MEDIA_TYPE = 'application/vnd.pmcdt';
+const GRID_LIMIT = 2 ** 30;
+const COUNT_KEYS = ['nodes', 'original', 'triangles', 'edges', 'map_edges', 'constraints', 'regions',
+    'features'];
+
+const utf8 = new TextDecoder('utf-8', {fatal: true});
+
+function parseHeader(payload) {
+    let h;
+    try {
+        h = JSON.parse(utf8.decode(payload));
+    } catch (e) {
+        throw new StreamError('HEAD', `not a valid header (${e.message})`);
+    }
+    const ok = h !== null && typeof h === 'object' && PROFILES.includes(h.profile) &&
+        h.counts !== null && typeof h.counts === 'object' &&
+        COUNT_KEYS.every((k) => Number.isSafeInteger(h.counts[k]) && h.counts[k] >= 0) &&
+        h.grid !== null && typeof h.grid === 'object' &&
+        Array.isArray(h.grid.origin) && h.grid.origin.length === 2 &&
+        Array.isArray(h.grid.scale) && h.grid.scale.length === 2 &&
+        [...h.grid.origin, ...h.grid.scale].every((v) => typeof v === 'number') &&
+        (h.grid.crs === null || typeof h.grid.crs === 'string');
+    require('HEAD', ok, 'missing or invalid field');
+    return h;
+}
+
+// ---------------------------------------------------------------- decode
+
+/**
+ * Decode a .pmcdt stream.
+ *
+ * @param {ArrayBuffer | ArrayBufferView} data  the whole stream
+ * @returns {Promise<{
+ *   header: object, profile: string, grid: {origin: number[], scale: number[], crs: (string|null)},
+ *   points: Int32Array, steiner: Uint8Array, nOriginal: number,
+ *   triangles: Int32Array, halfedges: Int32Array, triangleRegion: Int32Array, triangleFace: Int32Array,
+ *   edges: Int32Array, edgeIsMap: Uint8Array, faces: Int32Array,
+ *   features: {id: *, properties: object}[]}>}
+ *   `points`: grid coordinates x0, y0, x1, y1, ... (node ids are stream
+ *   positions); `steiner[k]` = 1 for Steiner points; `triangles`: 3 node ids
+ *   per triangle, counter-clockwise; `halfedges`: twin half-edge or -1 on the
+ *   hull; `triangleFace`: feature index per triangle or -1; `edges`: sorted
+ *   (from, to) pairs, from < to; `edgeIsMap`: 1 on map edges; `faces`: the
+ *   feature index of each region (-1: none); `features[f]`: id and properties.
+ * @throws {StreamError} naming the section when the stream is corrupt,
+ *   truncated, foreign, inconsistent, or constrained (not supported yet).
+ *
+ * @example
+ * const map = await decode(bytes);
+ * map.triangles.length / 3 === map.header.counts.triangles;  // true
+ */
+export async function decode(data) {
+    const bytes = data instanceof ArrayBuffer ? new Uint8Array(data)
+        : new Uint8Array(data.buffer, data.byteOffset, data.byteLength);
+    const s = unpack(bytes);
+    const header = parseHeader(s.HEAD);
+    const c = header.counts, profile = header.profile, n = c.nodes;
+
+    // Nodes.
+    const nodes = profile === 'compact' ? decodeNodesCompact(s.NODE, n)
+        : decodeNodesPaper(await inflate('NODE', s.NODE), n, c.original);
+    const {X, Y, steiner} = nodes;
+    let nOriginal = 0;
+    for (let k = 0; k < n; k++) nOriginal += steiner[k] ? 0 : 1;
+    require('NODE', nOriginal === c.original, `${nOriginal} original nodes, the header says ${c.original}`);
+
+    // Constraints.
+    const cons = await inflate('CONS', s.CONS);
+    require('CONS', cons.length === 8 * c.constraints, 'constraint count differs from the header');
+    const cv = new DataView(cons.buffer, cons.byteOffset, cons.byteLength);
+    for (let i = 0; i < 2 * c.constraints; i++) {
+        require('CONS', cv.getUint32(4 * i, true) < n, 'constraint refers to a node that does not exist');
+    }
+    require('CONS', c.constraints === 0, 'constrained streams not supported by this decoder yet');
+
+    // The canonical triangulation.
+    for (let k = 0; k < n; k++) {
+        const x = X[k], y = Y[k];
+        if (!(x >= 0 && x < GRID_LIMIT && y >= 0 && y < GRID_LIMIT)) {
+            throw new StreamError('NODE', `the nodes do not triangulate: coordinates outside [0, 2**30) ` +
+                `at node ${k} (${x}, ${y})`);
+        }
+    }
+    let mesh;
+    try {
+        mesh = delaunay(X, Y);
+    } catch (e) {
+        throw new StreamError('NODE', `the nodes do not triangulate: ${e.message}`);
+    }
+    const {triangles, halfedges} = mesh;
+    const M = triangles.length / 3;
+    require('NODE', M === c.triangles, `the triangulation has ${M} triangles, the header says ${c.triangles}`);
+    const {edges, heEdge} = sortedEdges(triangles, halfedges, n);
+    const E = edges.length / 2;
+    require('EDGE', E === c.edges, `the triangulation has ${E} edges, the header says ${c.edges}`);
+
+    // Edge bits and regions.
+    const bits = profile === 'compact' ? decodeEdgeBitsCompact(s.EDGE, edges, steiner, n)
+        : decodeEdgeBitsPaper(await inflate('EDGE', s.EDGE), E);
+    let K = 0;
+    for (let e = 0; e < E; e++) K += bits[e];
+    require('EDGE', K === c.map_edges, `${K} map edges, the header says ${c.map_edges}`);
+    const {region, count: R} = labelRegions(triangles, halfedges, heEdge, bits, n);
+    require('FACE', R === c.regions, `${R} regions, the header says ${c.regions}`);
+
+    // Faces.
+    const faces = profile === 'compact' ? decodeFacesCompact(s.FACE, R)
+        : decodeFacesPaper(await inflate('FACE', s.FACE), X, Y, triangles, region, R);
+    let maxFeature = -1;
+    for (let r = 0; r < R; r++) if (faces[r] > maxFeature) maxFeature = faces[r];
+    require('FACE', maxFeature < c.features, 'a face refers to a feature that does not exist');
+    const triangleFace = new Int32Array(M);
+    for (let t = 0; t < M; t++) triangleFace[t] = faces[region[t]];
+
+    // Attributes.
+    let features;
+    try {
+        const attrs = JSON.parse(utf8.decode(await inflate('ATTR', s.ATTR)));
+        features = attrs.features;
+        if (!Array.isArray(features)) throw new Error('"features" is not a list');
+    } catch (e) {
+        if (e instanceof StreamError) throw e;
+        throw new StreamError('ATTR', `not a valid attribute table (${e.message})`);
+    }
+    require('ATTR', features.length === c.features,
+        `${features.length} features, the header says ${c.features}`);
+
+    const points = new Int32Array(2 * n);
+    for (let k = 0; k < n; k++) {
+        points[2 * k] = X[k];
+        points[2 * k + 1] = Y[k];
+    }
+    return {
+        header, profile, grid: header.grid, points, steiner, nOriginal, triangles, halfedges,
+        triangleRegion: region, triangleFace, edges, edgeIsMap: bits, faces, features,
+    };
+}
+
+/**
+ * CRS coordinates of grid point (i, j) under a header's grid.
+ * @returns {[number, number]}
+ */
+export function gridToCrs(grid, i, j) {
+    return [grid.origin[0] + i * grid.scale[0], grid.origin[1] + j * grid.scale[1]];
+}

@@ -1,0 +1,90 @@
+// The compact profile's sections (docs/format.md sections 5.1-5.3): three
+// independent range-coded payloads with context models.
+
+import {require} from './errors.js';
+import {RangeDecoder, models, UINT_SLOTS, SINT_SLOTS} from './rangecoder.js';
+
+const MAG_CLASSES = 16;
+
+function magClass(v) {
+    const a = Math.abs(v);
+    if (a === 0) return 0;
+    const bits = a >= 2 ** 31 ? 32 : 32 - Math.clz32(a); // |v| < 2^34; classes cap at 15 anyway
+    return bits < 15 ? bits : 15;
+}
+
+const sign3 = (v) => (v > 0 ? 2 : v < 0 ? 0 : 1);
+
+/** Section 5.1: nodes as delta-coded coordinates and a Steiner flag each. */
+export function decodeNodesCompact(payload, n) {
+    const rc = new RangeDecoder(payload, 'NODE');
+    const FX = models(UINT_SLOTS), FY = models(UINT_SLOTS), ST = models(2);
+    const DX = models(3 * MAG_CLASSES * SINT_SLOTS), DY = models(3 * MAG_CLASSES * SINT_SLOTS);
+    const X = new Float64Array(n), Y = new Float64Array(n), steiner = new Uint8Array(n);
+    let px = 0, py = 0, pdx = 0, pdy = 0, pst = 0;
+    for (let k = 0; k < n; k++) {
+        const st = rc.bit(ST, pst);
+        let x, y;
+        if (k === 0) {
+            x = rc.uint(FX, 0);
+            y = rc.uint(FY, 0);
+        } else {
+            const dx = rc.sint(DX, (3 * magClass(pdx) + sign3(pdx)) * SINT_SLOTS);
+            const dy = rc.sint(DY, (3 * magClass(dx) + sign3(pdy)) * SINT_SLOTS);
+            x = px + dx;
+            y = py + dy;
+            pdx = dx;
+            pdy = dy;
+        }
+        X[k] = x;
+        Y[k] = y;
+        steiner[k] = st;
+        px = x;
+        py = y;
+        pst = st;
+    }
+    rc.finish('nodes');
+    return {X, Y, steiner};
+}
+
+/** Section 5.2: one bit per sorted edge, in the context of the degrees so far. */
+export function decodeEdgeBitsCompact(payload, edges, steiner, n) {
+    const rc = new RangeDecoder(payload, 'EDGE');
+    const EB = models(96);
+    const E = edges.length / 2, deg = new Uint8Array(n), bits = new Uint8Array(E);
+    for (let e = 0; e < E; e++) {
+        const a = edges[2 * e], b = edges[2 * e + 1];
+        const da = deg[a] < 3 ? deg[a] : 3, db = deg[b] < 2 ? deg[b] : 2;
+        const ctx = ((((a + 1 === b ? 1 : 0) * 4 + da) * 3 + db) * 2 + steiner[a]) * 2 + steiner[b];
+        const bit = rc.bit(EB, ctx);
+        bits[e] = bit;
+        if (bit) {
+            if (deg[a] < 255) deg[a]++;
+            if (deg[b] < 255) deg[b]++;
+        }
+    }
+    rc.finish('edge bits');
+    return bits;
+}
+
+/** Section 5.3: the feature of every region, -1 for none. */
+export function decodeFacesCompact(payload, nRegions) {
+    const rc = new RangeDecoder(payload, 'FACE');
+    const NEW = models(3), NONE = models(3), IDX = models(UINT_SLOTS);
+    const out = new Int32Array(nRegions);
+    let seen = 0, prev = 0;
+    for (let r = 0; r < nRegions; r++) {
+        let kind = 0;
+        if (!rc.bit(NEW, prev)) kind = rc.bit(NONE, prev) ? 1 : 2;
+        let f = kind === 0 ? seen++ : -1;
+        if (kind === 2) {
+            f = rc.uint(IDX, 0);
+            require('FACE', f < seen, `regions: region ${r} refers to feature ${f} before it appeared`);
+        }
+        out[r] = f;
+        prev = kind;
+    }
+    rc.finish('regions');
+    return out;
+}
+

@@ -1,0 +1,96 @@
+// The .pmcdt container (docs/format.md section 1): magic, version, then the
+// checksummed sections HEAD NODE EDGE CONS FACE ATTR END, each exactly once,
+// in that order, nothing after END.
+
+import {StreamError, require} from './errors.js';
+
+export const MAGIC = Uint8Array.of(0x89, 0x50, 0x4d, 0x43, 0x0d, 0x0a, 0x1a, 0x0a);
+export const VERSION_MAJOR = 1;
+export const SECTIONS = ['HEAD', 'NODE', 'EDGE', 'CONS', 'FACE', 'ATTR', 'END '];
+
+// CRC-32/ISO-HDLC (zlib's crc32): reflected polynomial 0xEDB88320.
+const CRC_TABLE = (() => {
+    const t = new Uint32Array(256);
+    for (let n = 0; n < 256; n++) {
+        let c = n;
+        for (let k = 0; k < 8; k++) c = c & 1 ? 0xedb88320 ^ (c >>> 1) : c >>> 1;
+        t[n] = c >>> 0;
+    }
+    return t;
+})();
+
+/**
+ * CRC-32 of `bytes`, continuing from `crc` (0 to start), as zlib.crc32.
+ * @param {Uint8Array} bytes
+ * @param {number} [crc]
+ * @returns {number} unsigned 32-bit
+ */
+export function crc32(bytes, crc = 0) {
+    let c = ~crc >>> 0;
+    for (let i = 0; i < bytes.length; i++) c = CRC_TABLE[(c ^ bytes[i]) & 0xff] ^ (c >>> 8);
+    return ~c >>> 0;
+}
+
+function tagAt(bytes, pos) {
+    return String.fromCharCode(bytes[pos], bytes[pos + 1], bytes[pos + 2], bytes[pos + 3]);
+}
+
+/**
+ * Split a stream into its section payloads, checking magic, version, tag
+ * order, lengths, the CRC of every section and the whole-stream CRC in END.
+ * @param {Uint8Array} bytes
+ * @returns {Record<string, Uint8Array>} payload per tag (views into `bytes`)
+ */
+export function unpack(bytes) {
+    const n = bytes.length;
+    if (n < MAGIC.length + 4) {
+        throw new StreamError('container', `${n} bytes is too short for a pmcdt stream`);
+    }
+    for (let i = 0; i < MAGIC.length; i++) {
+        require('container', bytes[i] === MAGIC[i], 'not a pmcdt stream (bad magic bytes)');
+    }
+    const view = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
+    const major = view.getUint16(8, true), minor = view.getUint16(10, true);
+    require('container', major === VERSION_MAJOR,
+        `format version ${major}.${minor} is not supported (this decoder reads ${VERSION_MAJOR}.x)`);
+    let pos = MAGIC.length + 4;
+    const sections = {};
+    let whole = 0;
+    for (const tag of SECTIONS) {
+        if (tag === 'END ') whole = crc32(bytes.subarray(0, pos));
+        if (pos + 8 > n) throw new StreamError(tag, `truncated: the stream ends at byte ${n} before it`);
+        const found = tagAt(bytes, pos);
+        require(tag, found === tag, `expected at byte ${pos}, found tag ${JSON.stringify(found)}`);
+        const length = view.getUint32(pos + 4, true);
+        const end = pos + 8 + length;
+        require(tag, end + 4 <= n, `truncated: declares ${length} bytes, the stream ends first`);
+        const crc = view.getUint32(end, true);
+        // The CRC covers the tag bytes followed by the payload.
+        require(tag, crc === crc32(bytes.subarray(pos + 8, end), crc32(bytes.subarray(pos, pos + 4))),
+            'checksum mismatch (corrupt data)');
+        sections[tag] = bytes.subarray(pos + 8, end);
+        pos = end + 4;
+    }
+    require('END', pos === n, `${n - pos} unexpected bytes after the end`);
+    const endPayload = sections['END '];
+    require('END', endPayload.length === 4 &&
+        new DataView(endPayload.buffer, endPayload.byteOffset, 4).getUint32(0, true) === whole,
+    'whole-stream checksum mismatch (corrupt container)');
+    return sections;
+}
+
+/**
+ * zlib (RFC 1950) decompression with the platform's DecompressionStream,
+ * available in browsers and in Node >= 18.
+ * @param {string} section  named in the error on bad data
+ * @param {Uint8Array} payload
+ * @returns {Promise<Uint8Array>}
+ */
+export async function inflate(section, payload) {
+    try {
+        const stream = new Blob([payload]).stream().pipeThrough(new DecompressionStream('deflate'));
+        return new Uint8Array(await new Response(stream).arrayBuffer());
+    } catch (e) {
+        throw new StreamError(section, `bad deflate data (${e && e.message ? e.message : e})`);
+    }
+}

@@ -1,0 +1,81 @@
+// Exact predicates on grid points and the canonical in-circle test
+// (docs/format.md section 3).
+//
+// Coordinates are integers in [0, 2^30), held exactly in doubles.  The signs
+// come from Shewchuk's adaptive predicates (robust-predicates), which are
+// exact for any double input that does not overflow or underflow: integers
+// below 2^30 are far inside that range.  robust-predicates' orient2d has the
+// opposite sign to the format's orient (it is written for a y-down screen),
+// its incircle the same sign as the format's determinant.
+
+import {orient2d} from '../vendor/robust-predicates/orient2d.js';
+import {incircle} from '../vendor/robust-predicates/incircle.js';
+
+/**
+ * Sign of orient(p, q, r) = (qx-px)(ry-py) - (qy-py)(rx-px): > 0 when p, q, r
+ * turn counter-clockwise.  Only the sign is meaningful.
+ */
+export function orient(px, py, qx, qy, rx, ry) {
+    return 0 - orient2d(px, py, qx, qy, rx, ry); // 0 - x: never -0
+}
+
+/**
+ * Sign of the in-circle determinant of section 3: for a counter-clockwise
+ * (a, b, c), > 0 when d is strictly inside the circumcircle, 0 when cocircular.
+ */
+export function incircleSign(ax, ay, bx, by, cx, cy, dx, dy) {
+    return incircle(ax, ay, bx, by, cx, cy, dx, dy);
+}
+
+function lexGreater(ax, ay, bx, by) {
+    return ax > bx || (ax === bx && ay > by);
+}
+
+/**
+ * The canonical in-circle test: is d inside the circumcircle of the
+ * counter-clockwise triangle (a, b, c)?  Cocircular ties are broken by the
+ * symbolic perturbation of section 3 (the lexicographically largest point is
+ * lifted, then the next one).
+ */
+export function inCirclePerturbed(ax, ay, bx, by, cx, cy, dx, dy) {
+    const s = incircle(ax, ay, bx, by, cx, cy, dx, dy);
+    if (s > 0) return true;
+    if (s < 0) return false;
+    // Points 0..3 = a, b, c, d, ordered from the lexicographically largest down.
+    const X = [ax, bx, cx, dx], Y = [ay, by, cy, dy], idx = [0, 1, 2, 3];
+    for (let i = 1; i < 4; i++) {
+        for (let j = i; j > 0 && lexGreater(X[idx[j]], Y[idx[j]], X[idx[j - 1]], Y[idx[j - 1]]); j--) {
+            const t = idx[j];
+            idx[j] = idx[j - 1];
+            idx[j - 1] = t;
+        }
+    }
+    for (let k = 0; k < 4; k++) {
+        let o;
+        switch (idx[k]) {
+            case 3: return false; // d itself is lifted: outside
+            case 2: o = orient(ax, ay, bx, by, dx, dy); break;
+            case 1: o = orient(ax, ay, dx, dy, cx, cy); break;
+            default: o = orient(dx, dy, bx, by, cx, cy); break;
+        }
+        if (o !== 0) return o > 0;
+        // Zero cannot happen for four distinct cocircular points; the rule loops on.
+    }
+    return false;
+}
+
+// ----- BigInt references (tests, and the rare exact paths of the decoder) -----
+
+/** Exact orient(p, q, r) as a BigInt. */
+export function orientBig(px, py, qx, qy, rx, ry) {
+    const [PX, PY, QX, QY, RX, RY] = [px, py, qx, qy, rx, ry].map(BigInt);
+    return (QX - PX) * (RY - PY) - (QY - PY) * (RX - PX);
+}
+
+/** Exact in-circle determinant of section 3 as a BigInt. */
+export function incircleBig(ax, ay, bx, by, cx, cy, dx, dy) {
+    const [AX, AY, BX, BY, CX, CY, DX, DY] = [ax, ay, bx, by, cx, cy, dx, dy].map(BigInt);
+    const adx = AX - DX, ady = AY - DY, bdx = BX - DX, bdy = BY - DY, cdx = CX - DX, cdy = CY - DY;
+    const al = adx * adx + ady * ady, bl = bdx * bdx + bdy * bdy, cl = cdx * cdx + cdy * cdy;
+    return al * (bdx * cdy - cdx * bdy) + bl * (cdx * ady - adx * cdy) + cl * (adx * bdy - bdx * ady);
+}

@@ -1,0 +1,660 @@
+// The pmcdt map viewer: lists the server's collections, asks for the map of
+// the current view as a pmcdt stream (/collections/{id}/map?bbox=...),
+// decodes it in the page with pmcdt.js and draws it on a canvas: faces filled
+// (one colour per feature), map edges bold, the other Delaunay edges thin,
+// Steiner points marked.  Hovering locates the triangle under the cursor and
+// shows its feature's attributes; dragging pans, the wheel zooms, and each
+// settled view is a new bbox request.
+//
+// Coordinates: the stream's nodes are integers on the collection's grid
+// (every clipped map of a collection shares the whole map's grid); the
+// header's grid maps them to the collection's CRS, where the view lives.
+// For drawing, each stream's nodes are shifted to "local" coordinates (minus
+// the stream's lowest node, scaled down only for huge grids) so that canvas
+// paths, which browsers keep in single precision, stay exact at any zoom.
+
+import {decode, StreamError, MEDIA_TYPE} from './pmcdt.js';
+
+const CRS84_URIS = new Set(['http://www.opengis.net/def/crs/OGC/1.3/CRS84',
+    'http://www.opengis.net/def/crs/EPSG/0/4326']);
+const DEBOUNCE_MS = 250;  // a new bbox request this long after the view settles
+const MIN_PPU_FACTOR = 0.05;  // zoom-out limit, relative to the whole-map fit
+
+const $ = (id) => document.getElementById(id);
+const canvas = $('map');
+const ctx = canvas.getContext('2d');
+const stage = $('stage');
+
+const state = {
+    collections: [],
+    collection: null,      // the collection document being shown
+    mode: 'lonlat',        // 'lonlat' | 'planar' (bbox in source units) | 'projected'
+    toCrs84: null,         // projected collections: linear CRS -> CRS84 estimate
+    view: null,            // {cx, cy, ppu, kx}: CRS point at the centre, pixels per CRS unit
+    fitPpu: 0,
+    map: null,             // the last stream, prepared for drawing (see prepare())
+    overview: null,        // the whole map, drawn beneath clipped streams for context
+    seq: 0,                // request sequence: only the latest answer is drawn
+    controller: null,
+    timer: 0,
+    streams: 0,            // streams decoded and drawn
+    frames: 0,
+    requests: [],          // every map request: {url, bbox, status}
+    last: null,            // the last stream: {url, bbox, bytes, decodeMs, fetchMs, ...}
+    errors: [],            // messages shown to the user
+    hover: null,
+};
+
+// ----------------------------------------------------------------- helpers
+
+const fmtInt = (v) => v.toLocaleString('en-US');
+
+function featureColour(id) {
+    // FNV-1a of the feature id: a feature keeps its colour in every stream
+    // (feature indices are per stream, ids are not).
+    let h = 0x811c9dc5;
+    const s = String(id);
+    for (let i = 0; i < s.length; i++) {
+        h ^= s.charCodeAt(i);
+        h = Math.imul(h, 0x01000193) >>> 0;
+    }
+    const hue = h % 360, sat = 42 + ((h >>> 9) % 24), light = 68 + ((h >>> 17) % 14);
+    return `hsl(${hue} ${sat}% ${light}%)`;
+}
+
+function el(tag, text, cls) {
+    const e = document.createElement(tag);
+    if (text !== undefined) e.textContent = text;
+    if (cls) e.className = cls;
+    return e;
+}
+
+function propertiesTable(feature) {
+    const table = el('table');
+    const rows = [['id', feature.id], ...Object.entries(feature.properties ?? {})];
+    for (const [k, v] of rows) {
+        const tr = el('tr');
+        tr.append(el('th', k), el('td', v === null ? 'null' : typeof v === 'object' ? JSON.stringify(v) : String(v)));
+        table.append(tr);
+    }
+    return table;
+}
+
+function showMessage(text, kind = 'info') {
+    const m = $('message');
+    m.textContent = text;
+    m.className = kind;
+    m.hidden = false;
+    if (kind === 'error') {
+        state.errors.push(text);
+        console.error(`pmcdt viewer: ${text}`);
+    }
+}
+
+function clearMessage() {
+    $('message').hidden = true;
+}
+
+class HttpError extends Error {
+    constructor(status, description) {
+        super(`HTTP ${status}: ${description}`);
+        this.name = 'HttpError';
+        this.status = status;
+    }
+}
+
+async function errorDescription(response) {
+    // The server answers errors with {"code", "description"}; anything else is shown raw.
+    const text = await response.text();
+    try {
+        const body = JSON.parse(text);
+        if (body && typeof body.description === 'string') return `${body.code ?? 'error'}: ${body.description}`;
+    } catch { /* not JSON */ }
+    return text.slice(0, 300) || response.statusText;
+}
+
+function describeError(e) {
+    if (e instanceof StreamError) {
+        return `The decoder rejected the stream (section ${e.section}):\n${e.message}`;
+    }
+    if (e instanceof HttpError) return `The server refused the request: ${e.message}`;
+    return `Request failed: ${e.message ?? e}`;
+}
+
+// ----------------------------------------------------------------- the view
+
+function size() {
+    return [stage.clientWidth || 1, stage.clientHeight || 1];
+}
+
+function crsToScreen(x, y) {
+    const v = state.view, [w, h] = size();
+    return [w / 2 + (x - v.cx) * v.ppu * v.kx, h / 2 - (y - v.cy) * v.ppu];
+}
+
+function screenToCrs(sx, sy) {
+    const v = state.view, [w, h] = size();
+    return [v.cx + (sx - w / 2) / (v.ppu * v.kx), v.cy - (sy - h / 2) / v.ppu];
+}
+
+function viewBbox() {
+    const [w, h] = size();
+    const [x0, y1] = screenToCrs(0, 0), [x1, y0] = screenToCrs(w, h);
+    return [x0, y0, x1, y1];
+}
+
+function fit(bounds) {
+    const [x0, y0, x1, y1] = bounds, [w, h] = size();
+    const kx = state.mode === 'lonlat' ? Math.max(0.05, Math.cos(((y0 + y1) / 2) * Math.PI / 180)) : 1;
+    const dx = Math.max(x1 - x0, 1e-12), dy = Math.max(y1 - y0, 1e-12);
+    const ppu = 0.94 * Math.min(w / (dx * kx), h / dy);
+    state.view = {cx: (x0 + x1) / 2, cy: (y0 + y1) / 2, ppu, kx};
+    state.fitPpu = ppu;
+}
+
+function extentOf(collection) {
+    const b = collection?.extent?.spatial?.bbox?.[0];
+    return Array.isArray(b) && b.length >= 4 ? [b[0], b[1], b[2], b[3]] : null;
+}
+
+/** The bbox parameter of the current view (CRS84, or source units), or null: outside the data. */
+function requestBbox() {
+    const ext = extentOf(state.collection);
+    let [x0, y0, x1, y1] = viewBbox();
+    if (state.mode === 'projected') {
+        if (!state.toCrs84) return undefined;  // no whole map yet: ask for it without bbox
+        // A linear estimate of CRS -> CRS84 (from the whole map's two corners),
+        // padded so that the reprojected box still covers the view.
+        const t = state.toCrs84, pad = 0.08;
+        const dx = (x1 - x0) * pad, dy = (y1 - y0) * pad;
+        [x0, y0, x1, y1] = [t.x(x0 - dx), t.y(y0 - dy), t.x(x1 + dx), t.y(y1 + dy)];
+    }
+    if (ext) {
+        x0 = Math.max(x0, ext[0]); y0 = Math.max(y0, ext[1]);
+        x1 = Math.min(x1, ext[2]); y1 = Math.min(y1, ext[3]);
+        if (!(x0 < x1 && y0 < y1)) return null;
+    }
+    if (state.mode !== 'planar') {
+        y0 = Math.max(y0, -90); y1 = Math.min(y1, 90);
+    }
+    return [x0, y0, x1, y1];
+}
+
+// ----------------------------------------------------------------- streams
+
+/** Everything drawing and hovering need from a decoded stream, computed once. */
+function prepare(d) {
+    const P = d.points, n = P.length / 2, T = d.triangles, M = T.length / 3;
+    let gx = Infinity, gy = Infinity, hx = -Infinity, hy = -Infinity;
+    for (let k = 0; k < n; k++) {
+        const x = P[2 * k], y = P[2 * k + 1];
+        if (x < gx) gx = x; if (x > hx) hx = x;
+        if (y < gy) gy = y; if (y > hy) hy = y;
+    }
+    const range = Math.max(hx - gx, hy - gy, 1);
+    const k = range > 2 ** 22 ? 2 ** 22 / range : 1;
+    const L = new Float64Array(2 * n);
+    for (let i = 0; i < n; i++) {
+        L[2 * i] = (P[2 * i] - gx) * k;
+        L[2 * i + 1] = (P[2 * i + 1] - gy) * k;
+    }
+    const fills = new Map();  // feature index -> Path2D of its triangles
+    for (let t = 0; t < M; t++) {
+        const f = d.triangleFace[t];
+        if (f < 0) continue;
+        let p = fills.get(f);
+        if (!p) fills.set(f, p = new Path2D());
+        const a = 2 * T[3 * t], b = 2 * T[3 * t + 1], c = 2 * T[3 * t + 2];
+        p.moveTo(L[a], L[a + 1]); p.lineTo(L[b], L[b + 1]); p.lineTo(L[c], L[c + 1]); p.closePath();
+    }
+    const thin = new Path2D(), bold = new Path2D();
+    const E = d.edges.length / 2;
+    let lengthSum = 0;
+    for (let e = 0; e < E; e++) {
+        const a = 2 * d.edges[2 * e], b = 2 * d.edges[2 * e + 1];
+        const p = d.edgeIsMap[e] ? bold : thin;
+        p.moveTo(L[a], L[a + 1]); p.lineTo(L[b], L[b + 1]);
+        lengthSum += Math.hypot(L[b] - L[a], L[b + 1] - L[a + 1]);
+    }
+    const steiner = [];
+    for (let i = 0; i < n; i++) if (d.steiner[i]) steiner.push(i);
+    const g = d.header.grid;
+    return {
+        d, L, k, gx, gy, fills, thin, bold, steiner, meanEdge: E ? lengthSum / E : 0,
+        colours: d.features.map((f) => featureColour(f.id)),
+        // local -> CRS: X = ox + (gx + Lx / k) * sx
+        ox: g.origin[0] + gx * g.scale[0], oy: g.origin[1] + gy * g.scale[1],
+        sx: g.scale[0] / k, sy: g.scale[1] / k,
+        index: buildIndex(L, T, hx - gx, hy - gy, k),
+        crsBounds: [g.origin[0] + gx * g.scale[0], g.origin[1] + gy * g.scale[1],
+            g.origin[0] + hx * g.scale[0], g.origin[1] + hy * g.scale[1]],
+    };
+}
+
+/** A uniform bucket grid over the triangles' bounding boxes (local coordinates). */
+function buildIndex(L, T, wx, wy, k) {
+    const M = T.length / 3;
+    const side = Math.max(1, Math.ceil(Math.sqrt(M / 2)));
+    const w = Math.max(wx * k, 1), h = Math.max(wy * k, 1);
+    const cw = w / side, ch = h / side;
+    const cellOf = (v, c) => Math.min(side - 1, Math.max(0, Math.floor(v / c)));
+    const box = new Int32Array(4 * M);
+    const count = new Int32Array(side * side + 1);
+    for (let t = 0; t < M; t++) {
+        const a = 2 * T[3 * t], b = 2 * T[3 * t + 1], c = 2 * T[3 * t + 2];
+        const i0 = cellOf(Math.min(L[a], L[b], L[c]), cw), i1 = cellOf(Math.max(L[a], L[b], L[c]), cw);
+        const j0 = cellOf(Math.min(L[a + 1], L[b + 1], L[c + 1]), ch);
+        const j1 = cellOf(Math.max(L[a + 1], L[b + 1], L[c + 1]), ch);
+        box.set([i0, j0, i1, j1], 4 * t);
+        for (let j = j0; j <= j1; j++) for (let i = i0; i <= i1; i++) count[j * side + i + 1]++;
+    }
+    for (let c = 1; c <= side * side; c++) count[c] += count[c - 1];
+    const items = new Int32Array(count[side * side]);
+    const fill = count.slice(0, side * side);
+    for (let t = 0; t < M; t++) {
+        for (let j = box[4 * t + 1]; j <= box[4 * t + 3]; j++) {
+            for (let i = box[4 * t]; i <= box[4 * t + 2]; i++) items[fill[j * side + i]++] = t;
+        }
+    }
+    return {side, cw, ch, start: count, items};
+}
+
+/** The triangle containing local point (x, y), or -1: barycentric signs (triangles are CCW). */
+function locate(m, x, y) {
+    const {side, cw, ch, start, items} = m.index, L = m.L, T = m.d.triangles;
+    if (!(x >= 0 && y >= 0 && x <= side * cw && y <= side * ch)) return -1;
+    // Points on the far border belong to the last row / column.
+    const i = Math.min(side - 1, Math.floor(x / cw)), j = Math.min(side - 1, Math.floor(y / ch));
+    const c = j * side + i;
+    for (let s = start[c]; s < start[c + 1]; s++) {
+        const t = items[s];
+        const a = 2 * T[3 * t], b = 2 * T[3 * t + 1], cc = 2 * T[3 * t + 2];
+        const ax = L[a], ay = L[a + 1], bx = L[b], by = L[b + 1], cx = L[cc], cy = L[cc + 1];
+        if ((bx - ax) * (y - ay) - (by - ay) * (x - ax) >= 0 &&
+            (cx - bx) * (y - by) - (cy - by) * (x - bx) >= 0 &&
+            (ax - cx) * (y - cy) - (ay - cy) * (x - cx) >= 0) return t;
+    }
+    return -1;
+}
+
+// ----------------------------------------------------------------- drawing
+
+function layerTransform(m) {
+    // local -> CSS pixels: sx = a * Lx + e, sy = dd * Ly + f
+    const v = state.view, [w, h] = size();
+    const a = m.sx * v.ppu * v.kx, dd = -m.sy * v.ppu;
+    const e = w / 2 + (m.ox - v.cx) * v.ppu * v.kx, f = h / 2 - (m.oy - v.cy) * v.ppu;
+    return {a, dd, e, f};
+}
+
+function drawLayer(m, dpr, {faceAlpha = 1, edges = true}) {
+    const {a, dd, e, f} = layerTransform(m);
+    ctx.setTransform(a * dpr, 0, 0, dd * dpr, e * dpr, f * dpr);
+    ctx.globalAlpha = faceAlpha;
+    for (const [face, path] of m.fills) {
+        ctx.fillStyle = m.colours[face];
+        ctx.fill(path);
+    }
+    ctx.globalAlpha = 1;
+    if (!edges) return;
+    const px = 1 / Math.sqrt(Math.abs(a * dd));  // one CSS pixel in local units
+    ctx.lineJoin = 'round';
+    ctx.lineCap = 'round';
+    if ($('show-edges').checked) {
+        // Fade the thin edges when they crowd together (mean edge under ~12 px).
+        const meanPx = m.meanEdge / px;
+        ctx.strokeStyle = `rgba(70, 70, 70, ${Math.min(0.7, Math.max(0.12, meanPx / 18))})`;
+        ctx.lineWidth = 0.7 * px;
+        ctx.stroke(m.thin);
+    }
+    ctx.strokeStyle = '#1b1b1b';
+    ctx.lineWidth = 1.6 * px;
+    ctx.stroke(m.bold);
+    if ($('show-steiner').checked && m.steiner.length) {
+        ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
+        const [w, h] = size(), r = 2.2;
+        const dots = new Path2D();
+        for (const i of m.steiner) {
+            const x = a * m.L[2 * i] + e, y = dd * m.L[2 * i + 1] + f;
+            if (x < -r || y < -r || x > w + r || y > h + r) continue;
+            dots.moveTo(x + r, y);
+            dots.arc(x, y, r, 0, 2 * Math.PI);
+        }
+        ctx.fillStyle = '#d81b60';
+        ctx.fill(dots);
+    }
+}
+
+function draw() {
+    const dpr = window.devicePixelRatio || 1, [w, h] = size();
+    if (canvas.width !== Math.round(w * dpr) || canvas.height !== Math.round(h * dpr)) {
+        canvas.width = Math.round(w * dpr);
+        canvas.height = Math.round(h * dpr);
+    }
+    ctx.setTransform(1, 0, 0, 1, 0, 0);
+    ctx.clearRect(0, 0, canvas.width, canvas.height);
+    if (!state.view) return;
+    if (state.overview && state.overview !== state.map) {
+        drawLayer(state.overview, dpr, {faceAlpha: 0.35, edges: false});
+    }
+    if (state.map) drawLayer(state.map, dpr, {});
+    ctx.setTransform(1, 0, 0, 1, 0, 0);
+    state.frames++;
+}
+
+let frameQueued = false;
+function redraw() {
+    if (frameQueued) return;
+    frameQueued = true;
+    requestAnimationFrame(() => {
+        frameQueued = false;
+        draw();
+    });
+}
+
+// ----------------------------------------------------------------- requests
+
+function scheduleRequest() {
+    clearTimeout(state.timer);
+    state.timer = setTimeout(requestMap, DEBOUNCE_MS);
+}
+
+function fmtCoord(v) {
+    return Number(v.toPrecision(10)).toString();
+}
+
+async function requestMap() {
+    clearTimeout(state.timer);
+    const c = state.collection;
+    if (!c || !state.view) return;
+    const seq = ++state.seq;
+    state.controller?.abort();
+    const controller = state.controller = new AbortController();
+    const bbox = requestBbox();
+    if (bbox === null) {
+        showMessage('This view lies outside the collection\'s extent: nothing to request.');
+        return;
+    }
+    const url = new URL(`collections/${encodeURIComponent(c.id)}/map`, document.baseURI);
+    if (bbox) url.searchParams.set('bbox', bbox.map(fmtCoord).join(','));
+    const record = {url: url.pathname + url.search, bbox: bbox ?? null, status: 'pending'};
+    state.requests.push(record);
+    $('busy').hidden = false;
+    try {
+        const t0 = performance.now();
+        const response = await fetch(url, {headers: {Accept: MEDIA_TYPE}, signal: controller.signal});
+        record.status = response.status;
+        if (response.status === 204) {
+            if (seq !== state.seq) return;
+            state.map = null;
+            state.last = {...record, bytes: 0, decodeMs: 0, fetchMs: performance.now() - t0};
+            showMessage('No feature lies in this view.');
+            updateStats();
+            redraw();
+            return;
+        }
+        if (!response.ok) throw new HttpError(response.status, await errorDescription(response));
+        const buffer = await response.arrayBuffer();
+        const fetchMs = performance.now() - t0;
+        if (seq !== state.seq) return;
+        const t1 = performance.now();
+        const d = await decode(buffer);
+        const decodeMs = performance.now() - t1;
+        if (seq !== state.seq) return;
+        const m = prepare(d);
+        m.prepareMs = performance.now() - t1 - decodeMs;
+        state.map = m;
+        if (!bbox || isWholeMap(bbox)) {
+            state.overview = m;
+            if (state.mode === 'projected' && !state.toCrs84) setProjectedEstimate(m);
+        }
+        if (!state.view.ready) {
+            state.view.ready = true;
+            if (state.mode === 'projected') fit(m.crsBounds);
+        }
+        state.last = {...record, bytes: buffer.byteLength, fetchMs, decodeMs, prepareMs: m.prepareMs,
+            etag: response.headers.get('ETag')};
+        state.streams++;
+        clearMessage();
+        draw();
+        updateStats();
+        document.body.dataset.streams = String(state.streams);
+    } catch (e) {
+        if (e.name === 'AbortError') return;
+        record.status = record.status === 'pending' ? 'failed' : record.status;
+        if (seq === state.seq) showMessage(describeError(e), 'error');
+        updateStats();
+    } finally {
+        if (seq === state.seq) $('busy').hidden = true;
+    }
+}
+
+function isWholeMap(bbox) {
+    const ext = extentOf(state.collection);
+    return ext && bbox[0] <= ext[0] && bbox[1] <= ext[1] && bbox[2] >= ext[2] && bbox[3] >= ext[3];
+}
+
+function setProjectedEstimate(m) {
+    const ext = extentOf(state.collection), b = m.crsBounds;
+    if (!ext) return;
+    const lin = (u0, u1, v0, v1) => (u) => v0 + (u - u0) * (v1 - v0) / ((u1 - u0) || 1);
+    state.toCrs84 = {x: lin(b[0], b[2], ext[0], ext[2]), y: lin(b[1], b[3], ext[1], ext[3])};
+}
+
+// ----------------------------------------------------------------- panel
+
+function updateStats() {
+    const dl = $('stats');
+    dl.replaceChildren();
+    const row = (k, v) => dl.append(el('dt', k), el('dd', v));
+    const c = state.collection;
+    if (c) row('collection', c.id);
+    const last = state.last;
+    if (!last) {
+        row('status', state.requests.length ? 'waiting for the first stream' : 'no request yet');
+        return;
+    }
+    const req = el('dd', last.bbox ? `bbox ${last.bbox.map((v) => Number(v.toPrecision(7))).join(', ')}`
+        : 'whole map');
+    req.title = decodeURIComponent(last.url);
+    dl.append(el('dt', 'request'), req);
+    row('bytes', `${fmtInt(last.bytes)} B`);
+    row('decode', `${last.decodeMs.toFixed(1)} ms`);
+    row('fetch', `${last.fetchMs.toFixed(1)} ms`);
+    const m = state.map;
+    if (m) {
+        const h = m.d.header.counts;
+        row('nodes', `${fmtInt(h.nodes)} (${fmtInt(h.nodes - h.original)} Steiner)`);
+        row('triangles', fmtInt(h.triangles));
+        row('map edges', `${fmtInt(h.map_edges)} of ${fmtInt(h.edges)}`);
+        row('features', fmtInt(h.features));
+        row('profile', m.d.profile);
+        row('crs', String(m.d.grid.crs));
+    }
+    if (state.errors.length) row('errors', String(state.errors.length));
+}
+
+/** The triangle and face (feature index, -1: none) of the stream at CRS point (X, Y). */
+function hitTest(m, X, Y) {
+    const t = locate(m, (X - m.ox) / m.sx, (Y - m.oy) / m.sy);
+    return {triangle: t, face: t >= 0 ? m.d.triangleFace[t] : -1};
+}
+
+function showFeature(clientX, clientY) {
+    const tip = $('tooltip'), panel = $('feature');
+    const m = state.map;
+    if (!m || !state.view) {
+        tip.hidden = true;
+        return;
+    }
+    const rect = canvas.getBoundingClientRect();
+    const sx = clientX - rect.left, sy = clientY - rect.top;
+    const [X, Y] = screenToCrs(sx, sy);
+    $('cursor').textContent = `${X.toFixed(6)}, ${Y.toFixed(6)}${m.d.grid.crs ? ` (${m.d.grid.crs})` : ''}`;
+    const {triangle: t, face} = hitTest(m, X, Y);
+    state.hover = {triangle: t, face};
+    if (face < 0) {
+        tip.hidden = true;
+        panel.replaceChildren(el('p', t >= 0 ? `triangle ${t}: outside every feature` : 'no triangle here', 'hint'));
+        return;
+    }
+    const feature = m.d.features[face];
+    tip.replaceChildren(el('div', `feature ${feature.id}`, 'title'), propertiesTable(feature));
+    tip.hidden = false;
+    const tw = tip.offsetWidth, th = tip.offsetHeight, [w, h] = size();
+    tip.style.left = `${Math.min(sx + 14, w - tw - 4)}px`;
+    tip.style.top = `${sy + 16 + th > h ? sy - th - 10 : sy + 16}px`;
+    panel.replaceChildren(propertiesTable(feature),
+        el('p', `triangle ${t}, feature index ${face} of this stream`, 'hint'));
+}
+
+// ----------------------------------------------------------------- events
+
+let drag = null;
+canvas.addEventListener('pointerdown', (ev) => {
+    if (!state.view || ev.button !== 0) return;
+    drag = {x: ev.clientX, y: ev.clientY, cx: state.view.cx, cy: state.view.cy};
+    canvas.setPointerCapture(ev.pointerId);
+    canvas.classList.add('dragging');
+});
+canvas.addEventListener('pointermove', (ev) => {
+    if (drag) {
+        const v = state.view;
+        v.cx = drag.cx - (ev.clientX - drag.x) / (v.ppu * v.kx);
+        v.cy = drag.cy + (ev.clientY - drag.y) / v.ppu;
+        $('tooltip').hidden = true;
+        redraw();
+        scheduleRequest();
+        return;
+    }
+    showFeature(ev.clientX, ev.clientY);
+});
+const endDrag = () => {
+    drag = null;
+    canvas.classList.remove('dragging');
+};
+canvas.addEventListener('pointerup', endDrag);
+canvas.addEventListener('pointercancel', endDrag);
+canvas.addEventListener('pointerleave', () => { if (!drag) $('tooltip').hidden = true; });
+canvas.addEventListener('wheel', (ev) => {
+    if (!state.view) return;
+    ev.preventDefault();
+    const rect = canvas.getBoundingClientRect();
+    const sx = ev.clientX - rect.left, sy = ev.clientY - rect.top;
+    const [X, Y] = screenToCrs(sx, sy);
+    const v = state.view;
+    const unit = ev.deltaMode === 1 ? 33 : ev.deltaMode === 2 ? 400 : 1;
+    const factor = Math.exp(-ev.deltaY * unit * 0.0015);
+    v.ppu = Math.max(state.fitPpu * MIN_PPU_FACTOR, v.ppu * factor);
+    // Keep the CRS point under the cursor where it is.
+    const [X2, Y2] = screenToCrs(sx, sy);
+    v.cx += X - X2;
+    v.cy += Y - Y2;
+    redraw();
+    scheduleRequest();
+}, {passive: false});
+new ResizeObserver(() => {
+    draw();
+    if (state.view) scheduleRequest();
+}).observe(stage);
+$('show-edges').addEventListener('change', redraw);
+$('show-steiner').addEventListener('change', redraw);
+$('reset').addEventListener('click', () => {
+    resetView();
+    requestMap();
+});
+window.addEventListener('hashchange', () => {
+    const id = decodeURIComponent(location.hash.slice(1));
+    if (state.collections.length && id && id !== state.collection?.id) {
+        $('collection').value = id;
+        selectCollection(id);
+    }
+});
+$('collection').addEventListener('change', (ev) => {
+    selectCollection(ev.target.value);
+    history.replaceState(null, '', `#${encodeURIComponent(ev.target.value)}`);
+});
+
+// ----------------------------------------------------------------- start
+
+function resetView() {
+    const c = state.collection, ext = extentOf(c);
+    if (state.mode === 'projected') {
+        if (state.overview) fit(state.overview.crsBounds);
+        else state.view = {cx: 0, cy: 0, ppu: 1, kx: 1};
+    } else if (ext) {
+        fit(ext);
+        state.view.ready = true;
+    }
+}
+
+function selectCollection(id) {
+    const c = state.collections.find((x) => x.id === id);
+    if (!c) {
+        showMessage(`No collection ${JSON.stringify(id)} on this server; pick one of ` +
+            `${state.collections.map((x) => x.id).join(', ')}.`, 'error');
+        $('collection').selectedIndex = -1;
+        return;
+    }
+    state.collection = c;
+    const extentCrs = c.extent?.spatial?.crs;
+    state.mode = extentCrs && !CRS84_URIS.has(extentCrs) ? 'planar'
+        : c.storageCrs && !CRS84_URIS.has(c.storageCrs) ? 'projected' : 'lonlat';
+    state.map = state.overview = state.toCrs84 = state.last = null;
+    resetView();
+    updateStats();
+    draw();
+    requestMap();
+}
+
+async function start() {
+    try {
+        const r = await fetch(new URL('collections', document.baseURI), {headers: {Accept: 'application/json'}});
+        if (!r.ok) throw new HttpError(r.status, await errorDescription(r));
+        state.collections = (await r.json()).collections ?? [];
+    } catch (e) {
+        showMessage(`Cannot list the collections: ${describeError(e)}`, 'error');
+        return;
+    }
+    const select = $('collection');
+    select.replaceChildren(...state.collections.map((c) => {
+        const o = el('option', c.title && c.title !== c.id ? `${c.id} — ${c.title}` : c.id);
+        o.value = c.id;
+        return o;
+    }));
+    if (!state.collections.length) {
+        showMessage('This server has no collections.', 'error');
+        return;
+    }
+    select.disabled = false;
+    // The page's hash names the collection (#gm_features); an unknown one is
+    // reported, not silently replaced.
+    const wanted = decodeURIComponent(location.hash.slice(1)) || state.collections[0].id;
+    select.value = wanted;
+    selectCollection(wanted);
+}
+
+// For tests and the console: the state and the view's coordinate maps.
+window.pmcdtViewer = {
+    state,
+    crsToClient(x, y) {
+        const rect = canvas.getBoundingClientRect(), [sx, sy] = crsToScreen(x, y);
+        return [rect.left + sx, rect.top + sy];
+    },
+    clientToCrs(x, y) {
+        const rect = canvas.getBoundingClientRect();
+        return screenToCrs(x - rect.left, y - rect.top);
+    },
+    /** What hovering client point (x, y) finds: {triangle, face, id} (id null: no feature). */
+    featureAt(x, y) {
+        const m = state.map;
+        if (!m) return null;
+        const [X, Y] = this.clientToCrs(x, y), hit = hitTest(m, X, Y);
+        return {...hit, id: hit.face >= 0 ? m.d.features[hit.face].id : null};
+    },
+    viewBbox,
+    requestMap,
+    decode,
+};
+
+start();
