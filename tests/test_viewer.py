@@ -141,6 +141,10 @@ class Page:
         self.page.wait_for_function(f"window.pmcdtViewer && pmcdtViewer.state.streams >= {n}",
                                     timeout=timeout)
 
+    def wait_idle(self, timeout: float = 30_000) -> None:
+        """Until no request waits for its debounce or is in flight."""
+        self.page.wait_for_function("pmcdtViewer.idle()", timeout=timeout)
+
     def state(self, expr: str):
         return self.page.evaluate(f"pmcdtViewer.state.{expr}")
 
@@ -350,6 +354,7 @@ def test_zoom_and_pan_request_new_maps(page):
     for _ in range(3):
         p.mouse.wheel(0, -300)
     page.wait_streams(n0 + 1)
+    page.wait_idle()
     assert len(page.map_requests) > r0 and "bbox=" in page.map_requests[-1]
     zoomed = page.state("last.bbox")
     assert zoomed[2] - zoomed[0] < 0.5 * (whole[2] - whole[0]), (whole, zoomed)
@@ -363,6 +368,7 @@ def test_zoom_and_pan_request_new_maps(page):
         p.mouse.move(cx - 20 * k, cy + 10 * k)
     p.mouse.up()
     page.wait_streams(n1 + 1)
+    page.wait_idle()
     panned = page.state("last.bbox")
     assert panned[0] > zoomed[0] and panned[2] > zoomed[2], (zoomed, panned)
     assert panned[1] > zoomed[1] and panned[3] > zoomed[3], (zoomed, panned)
@@ -411,6 +417,68 @@ def test_errors_are_shown(browser_context, live):
     page.wait_streams(1)
     assert p.is_hidden("#message")
     p.close()
+
+
+@pytest.fixture(scope="module")
+def live_utm(tmp_path_factory):
+    """A projected source: the Virginia counties reprojected to UTM 17N (GeoPackage)."""
+    if not (DATA / "real" / "virginia").is_dir():
+        pytest.skip(f"shared data not found at {DATA}")
+    import geopandas as gpd
+
+    from pmcdt.server import create_app
+    from pmcdt.server.viewer import viewer_options
+
+    path = tmp_path_factory.mktemp("utm") / "virginia_utm.gpkg"
+    gdf = gpd.read_file(DATA / "real" / "virginia" / "virginia.shp").to_crs(32617)
+    gdf.to_file(path, layer="virginia_utm", driver="GPKG")
+    app = create_app([path], precompute=False, **viewer_options())
+    with running(app) as url:
+        yield url, app
+
+
+def test_projected_collection(browser_context, live_utm):
+    """Stream in UTM metres, bbox requests in CRS84: hover and zoomed views still cover."""
+    page = Page(browser_context, live_utm[0])
+    p = page.page
+    try:
+        page.open("virginia_utm")
+        assert page.state("mode") == "projected"
+        c = live_utm[1].state.collections["virginia_utm"]
+        o, sc = np.asarray(c.grid_origin), np.asarray(c.grid_scale)
+        names = c.columns["NAME"]
+        for k in range(0, len(c), 17):
+            utm = shapely.transform(c.geoms_grid[k], lambda xy: xy * sc + o)
+            x, y, r = _interior_point(utm)
+            cx, cy = p.evaluate(f"pmcdtViewer.crsToClient({x}, {y})")
+            if abs(p.evaluate(f"pmcdtViewer.crsToClient({x}, {y + r})")[1] - cy) < 3:
+                continue
+            p.mouse.move(cx, cy)
+            assert str(names[k]) in p.inner_text("#tooltip"), (k, names[k])
+        land = shapely.union_all(shapely.transform(c.geoms_grid, lambda xy: xy * sc + o))
+        # Zoom in deep at the middle of the state: every answer covers the view
+        # (the bbox is sent in CRS84, estimated from the view in UTM).
+        x, y, _r = _interior_point(shapely.transform(c.geoms_grid[len(c) // 2],
+                                                     lambda xy: xy * sc + o))
+        cx, cy = p.evaluate(f"pmcdtViewer.crsToClient({x}, {y})")
+        p.mouse.move(cx, cy)
+        for step in range(4):
+            n = page.streams()
+            for _ in range(3):
+                p.mouse.wheel(0, -250)
+            page.wait_streams(n + 1)
+            page.wait_idle()
+            # The bounds of the land in the view: the stream must reach them.
+            view = shapely.box(*p.evaluate("pmcdtViewer.viewBbox()")).intersection(land).bounds
+            got = page.state("map.crsBounds")
+            assert "bbox=" in page.state("last.url")
+            tol = 2 * float(sc.max())  # rounding to the grid
+            assert got[0] <= view[0] + tol and got[1] <= view[1] + tol, (step, view, got)
+            assert got[2] >= view[2] - tol and got[3] >= view[3] - tol, (step, view, got)
+        assert page.state("map.d.header.counts.features") < len(c)
+        assert page.console_errors == []
+    finally:
+        p.close()
 
 
 # ------------------------------------------------------------------ the decoder

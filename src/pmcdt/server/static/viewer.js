@@ -163,10 +163,15 @@ function requestBbox() {
     let [x0, y0, x1, y1] = viewBbox();
     if (state.mode === 'projected') {
         if (!state.toCrs84) return undefined;  // no whole map yet: ask for it without bbox
-        // A linear estimate of CRS -> CRS84 (from the whole map's two corners),
-        // padded so that the reprojected box still covers the view.
-        const t = state.toCrs84, pad = 0.08;
-        const dx = (x1 - x0) * pad, dy = (y1 - y0) * pad;
+        // A linear estimate of CRS -> CRS84 (from the whole map's two corners:
+        // the page has no projection library), padded by a part of the view and
+        // of the whole map so that the box the server reprojects still covers
+        // the view where the projection bends away from the estimate (grid
+        // convergence: far from a UTM zone's meridian, lines of constant y
+        // cross latitudes).  The cost is a larger area encoded at deep zoom.
+        const t = state.toCrs84, w = state.overview.crsBounds;
+        const margin = 0.06 * Math.max(w[2] - w[0], w[3] - w[1]);
+        const dx = (x1 - x0) * 0.08 + margin, dy = (y1 - y0) * 0.08 + margin;
         [x0, y0, x1, y1] = [t.x(x0 - dx), t.y(y0 - dy), t.x(x1 + dx), t.y(y1 + dy)];
     }
     if (ext) {
@@ -365,6 +370,7 @@ function fmtCoord(v) {
 
 async function requestMap() {
     clearTimeout(state.timer);
+    state.timer = 0;
     const c = state.collection;
     if (!c || !state.view) return;
     const seq = ++state.seq;
@@ -377,7 +383,7 @@ async function requestMap() {
     }
     const url = new URL(`collections/${encodeURIComponent(c.id)}/map`, document.baseURI);
     if (bbox) url.searchParams.set('bbox', bbox.map(fmtCoord).join(','));
-    const record = {url: url.pathname + url.search, bbox: bbox ?? null, status: 'pending'};
+    const record = {url: url.pathname + url.search, bbox: bbox ?? null, view: viewBbox(), status: 'pending'};
     state.requests.push(record);
     $('busy').hidden = false;
     try {
@@ -404,13 +410,21 @@ async function requestMap() {
         const m = prepare(d);
         m.prepareMs = performance.now() - t1 - decodeMs;
         state.map = m;
+        if (state.mode === 'lonlat' && !overlaps(m.crsBounds, extentOf(c))) {
+            // The stream is not in lon/lat after all (a server that names the
+            // source CRS elsewhere): its coordinates are projected.
+            state.mode = 'projected';
+            state.view.ready = false;
+        }
         if (!bbox || isWholeMap(bbox)) {
             state.overview = m;
             if (state.mode === 'projected' && !state.toCrs84) setProjectedEstimate(m);
         }
         if (!state.view.ready) {
-            state.view.ready = true;
+            // A projected collection's first (whole) map sets the view; fit()
+            // makes a new view object, so mark it ready afterwards.
             if (state.mode === 'projected') fit(m.crsBounds);
+            state.view.ready = true;
         }
         state.last = {...record, bytes: buffer.byteLength, fetchMs, decodeMs, prepareMs: m.prepareMs,
             etag: response.headers.get('ETag')};
@@ -420,13 +434,20 @@ async function requestMap() {
         updateStats();
         document.body.dataset.streams = String(state.streams);
     } catch (e) {
-        if (e.name === 'AbortError') return;
+        if (e.name === 'AbortError') {
+            record.status = 'aborted';
+            return;
+        }
         record.status = record.status === 'pending' ? 'failed' : record.status;
         if (seq === state.seq) showMessage(describeError(e), 'error');
         updateStats();
     } finally {
         if (seq === state.seq) $('busy').hidden = true;
     }
+}
+
+function overlaps(a, b) {
+    return !b || (a[0] <= b[2] && b[0] <= a[2] && a[1] <= b[3] && b[1] <= a[3]);
 }
 
 function isWholeMap(bbox) {
@@ -597,9 +618,12 @@ function selectCollection(id) {
         return;
     }
     state.collection = c;
+    // The stream is in the source CRS: lon/lat, projected (the bbox parameter
+    // is CRS84 all the same), or unknown planar units (the bbox is in them).
     const extentCrs = c.extent?.spatial?.crs;
+    const sourceCrs = c['pmcdt:sourceCrs'] ?? c.storageCrs;
     state.mode = extentCrs && !CRS84_URIS.has(extentCrs) ? 'planar'
-        : c.storageCrs && !CRS84_URIS.has(c.storageCrs) ? 'projected' : 'lonlat';
+        : sourceCrs && !CRS84_URIS.has(sourceCrs) ? 'projected' : 'lonlat';
     state.map = state.overview = state.toCrs84 = state.last = null;
     resetView();
     updateStats();
@@ -653,7 +677,10 @@ window.pmcdtViewer = {
         return {...hit, id: hit.face >= 0 ? m.d.features[hit.face].id : null};
     },
     viewBbox,
+    requestBbox,
     requestMap,
+    /** No request waiting for its debounce or in flight. */
+    idle: () => state.timer === 0 && state.requests.every((r) => r.status !== 'pending'),
     decode,
 };
 
