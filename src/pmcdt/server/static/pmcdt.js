@@ -141,9 +141,7 @@ export async function decode(data) {
     // Attributes.
     let features;
     try {
-        const attrs = JSON.parse(utf8.decode(await inflate('ATTR', s.ATTR)));
-        features = attrs.features;
-        if (!Array.isArray(features)) throw new Error('"features" is not a list');
+        features = readAttributeTable(JSON.parse(utf8.decode(await inflate('ATTR', s.ATTR))));
     } catch (e) {
         if (e instanceof StreamError) throw e;
         throw new StreamError('ATTR', `not a valid attribute table (${e.message})`);
@@ -160,6 +158,36 @@ export async function decode(data) {
         header, profile, grid: header.grid, points, steiner, nOriginal, triangles, halfedges,
         triangleRegion: region, triangleFace, edges, edgeIsMap: bits, faces, features,
     };
+}
+
+/** Section 7: the attribute table, by rows (`features`) or by columns. */
+function readAttributeTable(attrs) {
+    if (attrs === null || typeof attrs !== 'object' || Array.isArray(attrs)) {
+        throw new Error('the table is not an object');
+    }
+    const isObject = (v) => v !== null && typeof v === 'object' && !Array.isArray(v);
+    if ('features' in attrs) {
+        const features = attrs.features;
+        if (!Array.isArray(features) || !features.every((f) => isObject(f) && 'id' in f
+            && (f.properties === undefined || isObject(f.properties)))) {
+            throw new Error('features must be a list of {id, properties} objects');
+        }
+        return features;
+    }
+    const {names, id_column: idColumn, ids, columns} = attrs;
+    const keys = isObject(columns) ? Object.keys(columns) : [];
+    const wanted = new Set(keys);
+    if (idColumn !== null && idColumn !== undefined) wanted.add(idColumn);
+    const ok = Array.isArray(names) && Array.isArray(ids) && isObject(columns)
+        && names.length === wanted.size && names.every((c) => wanted.has(c))
+        && !(idColumn !== null && keys.includes(idColumn))
+        && keys.every((c) => Array.isArray(columns[c]) && columns[c].length === ids.length);
+    if (!ok) throw new Error('inconsistent columns');
+    return ids.map((id, k) => {
+        const properties = {};
+        for (const c of names) properties[c] = c === idColumn ? id : columns[c][k];
+        return {id, properties};
+    });
 }
 
 /**

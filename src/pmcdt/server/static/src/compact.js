@@ -15,33 +15,82 @@ function magClass(v) {
 
 const sign3 = (v) => (v > 0 ? 2 : v < 0 ? 0 : 1);
 
-/** Section 5.1: nodes as delta-coded coordinates and a Steiner flag each. */
+/** round(p / q) = floor((2p + q) / (2q)) for q > 0, exactly (p may need 62 bits). */
+function roundDiv(p, q) {
+    const num = 2n * p + q, den = 2n * q;
+    return num >= 0n ? num / den : -((-num + den - 1n) / den);
+}
+
+/** Section 5.1: original vertices as deltas from the last original; Steiner points on the
+ * segment of the last two originals or as deltas from the previous node. */
 export function decodeNodesCompact(payload, n) {
     const rc = new RangeDecoder(payload, 'NODE');
-    const FX = models(UINT_SLOTS), FY = models(UINT_SLOTS), ST = models(2);
+    const FX = models(UINT_SLOTS), FY = models(UINT_SLOTS), ST = models(3 * MAG_CLASSES), ON = models(3);
     const DX = models(3 * MAG_CLASSES * SINT_SLOTS), DY = models(3 * MAG_CLASSES * SINT_SLOTS);
+    const SX = models(3 * MAG_CLASSES * SINT_SLOTS), SY = models(3 * MAG_CLASSES * SINT_SLOTS);
+    const AL = models(MAG_CLASSES * SINT_SLOTS), AC = models(SINT_SLOTS);
     const X = new Float64Array(n), Y = new Float64Array(n), steiner = new Uint8Array(n);
-    let px = 0, py = 0, pdx = 0, pdy = 0, pst = 0;
+    let qx = 0, qy = 0, ax = 0, ay = 0, bx = 0, by = 0, originals = 0;
+    let pdx = 0, pdy = 0, sdx = 0, sdy = 0, tprev = 0, since = 0;
     for (let k = 0; k < n; k++) {
-        const st = rc.bit(ST, pst);
+        const st = rc.bit(ST, (since < 2 ? since : 2) * MAG_CLASSES + Math.max(magClass(pdx), magClass(pdy)));
         let x, y;
         if (k === 0) {
             x = rc.uint(FX, 0);
             y = rc.uint(FY, 0);
-        } else {
+            bx = x;
+            by = y;
+        } else if (!st) {
             const dx = rc.sint(DX, (3 * magClass(pdx) + sign3(pdx)) * SINT_SLOTS);
             const dy = rc.sint(DY, (3 * magClass(dx) + sign3(pdy)) * SINT_SLOTS);
-            x = px + dx;
-            y = py + dy;
+            x = bx + dx;
+            y = by + dy;
             pdx = dx;
             pdy = dy;
+        } else {
+            const on = originals >= 2 ? rc.bit(ON, since < 2 ? since : 2) : 0;
+            if (on) {
+                const Dx = bx - ax, Dy = by - ay;
+                const major = Math.abs(Dx) >= Math.abs(Dy) ? 0 : 1;
+                const dm = major === 0 ? Dx : Dy, dn = major === 0 ? Dy : Dx;
+                const len = Math.abs(dm), step = dm >= 0 ? 1 : -1;
+                require('NODE', len > 0, `nodes: node ${k} refers to an empty segment`);
+                const t = rc.sint(AL, magClass(len) * SINT_SLOTS) + Math.floor((tprev + len) / 2);
+                require('NODE', t >= 0 && t <= len, `nodes: node ${k} lies off its segment`);
+                const across = rc.sint(AC, 0);
+                const am = major === 0 ? ax : ay, an = major === 0 ? ay : ax;
+                const pm = am + step * t;
+                const pn = an + Number(roundDiv(BigInt(t) * BigInt(dn), BigInt(len))) + across;
+                x = major === 0 ? pm : pn;
+                y = major === 0 ? pn : pm;
+                tprev = t;
+            } else {
+                const dx = rc.sint(SX, (3 * magClass(sdx) + sign3(sdx)) * SINT_SLOTS);
+                const dy = rc.sint(SY, (3 * magClass(dx) + sign3(sdy)) * SINT_SLOTS);
+                x = qx + dx;
+                y = qy + dy;
+                sdx = dx;
+                sdy = dy;
+            }
         }
+        require('NODE', x >= 0 && y >= 0 && x < 2 ** 30 && y < 2 ** 30,
+            `nodes: node ${k} (${x}, ${y}) lies outside the grid`);
         X[k] = x;
         Y[k] = y;
         steiner[k] = st;
-        px = x;
-        py = y;
-        pst = st;
+        qx = x;
+        qy = y;
+        if (st) {
+            since++;
+        } else {
+            ax = bx;
+            ay = by;
+            bx = x;
+            by = y;
+            originals++;
+            since = 0;
+            tprev = 0;
+        }
     }
     rc.finish('nodes');
     return {X, Y, steiner};
