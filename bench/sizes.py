@@ -141,11 +141,15 @@ def stream_rows(pm, tm, cf, info: dict) -> list[Row]:
 # The anchors.
 
 
+def fmt_is_topojson(spec: MapSpec) -> bool:
+    return Path(spec.path).suffix in (".json", ".topojson")
+
+
 def topology_rows(spec: MapSpec, pm, polygons, features, info: dict) -> tuple[list[Row], list]:
     """TopoJSON rows and the object's arcs (absolute grid coordinates) for the arc anchors."""
     path = DATA / spec.path
     note = ""
-    if path.suffix in (".json", ".topojson"):
+    if fmt_is_topojson(spec):
         topo = json.loads(path.read_text(encoding="utf-8"))
         name = spec.layer or next(iter(topo["objects"]))
         geo, kept = fmt.extract_object(topo, name, attributes=False)
@@ -232,13 +236,15 @@ def draco_rows(pm, cf, info: dict) -> list[Row]:
     return rows
 
 
-def arc_rows(arcs) -> list[Row]:
+def arc_rows(arcs, whose: str) -> list[Row]:
     f = fmt.arc_figures([np.asarray(a, np.int64) for a in arcs])
     raw, gz, br = fmt.compressed_sizes(f["varint_stream"])
     return [
-        Row("arc deltas as varints + brotli (no topology)", (raw, gz, br), None,
-            note=f"{f['points']:,} arc points"),
-        Row("static order-0 entropy of the arc deltas and starts", (f["entropy"],) * 3, None,
+        Row(f"arc deltas as varints + brotli, {whose}", (raw, gz, br), None,
+            note=f"{len(arcs):,} arcs, {f['points']:,} arc points, "
+                 f"{f['distinct']:,} distinct; no topology"),
+        Row(f"static order-0 entropy of the arc deltas and starts, {whose}",
+            (f["entropy"],) * 3, None,
             note=f"a bound, not a format: no topology, and the {f['symbols']:,} distinct "
                  f"symbols of its 4 models (for {f['values']:,} coded values) are not charged"),
     ]
@@ -269,7 +275,14 @@ def measure(spec: MapSpec) -> Result:
     res.rows += topo
     res.rows += feature_rows(polygons, tm.features)
     res.rows += draco_rows(pm, cf, info)
-    res.rows += arc_rows(arcs)
+    if fmt_is_topojson(spec):
+        res.rows += arc_rows(arcs, "the file's arcs")
+        # The map after noding, the overlap rule and dissolving borders inside one feature can
+        # have fewer vertices than the file's arcs: its own arcs are the like-for-like bound.
+        _, own = fmt.topology_from_map(pm, polygons)
+        res.rows += arc_rows(own, "the planar map's arcs")
+    else:
+        res.rows += arc_rows(arcs, "the planar map's arcs")
     info["arc_vertices"] = len(np.unique(np.concatenate(arcs), axis=0))
     info["seconds"] = time.perf_counter() - t0
     return res
@@ -413,9 +426,14 @@ same integer grid:
   face ids and no map-edge flags. The constrained triangulation is the canonical CDT of the
   map's segments (no Steiner points); the conforming one is the triangulation the stream
   implies (with its Steiner points).
-- *arc deltas as varints*: the TopoJSON arcs above in grid coordinates; per arc its point
-  count, its start as the zigzag delta from the previous arc's last point, then its zigzag
-  deltas, x and y interleaved, LEB128 varints; the *raw* column is the varint stream itself.
+- *arc deltas as varints*: arcs in grid coordinates; per arc its point count, its start as the
+  zigzag delta from the previous arc's last point, then its zigzag deltas, x and y
+  interleaved, LEB128 varints; the *raw* column is the varint stream itself. *the file's
+  arcs*: those of the TopoJSON row. *the planar map's arcs*: the arcs of the map the stream
+  carries, built as for the shapefiles' TopoJSON. On TopoJSON files the two differ where
+  reading the map noded crossings, resolved overlaps, dissolved borders inside one feature
+  (countries-50m: 2,949 such segments) or dropped a collapsed feature; the second is the
+  like-for-like bound.
 - *static order-0 entropy*: the entropy of the zigzag deltas inside the arcs (one model per
   axis) plus that of the arc starts coded as deltas from the previous arc's end (one model per
   axis), counts not charged; this reproduces the issue's 81,913 (counties-10m) and 149,296
