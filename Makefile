@@ -44,9 +44,16 @@ build: $(BIN)/python
 	$(BIN)/pip install --quiet scikit-build-core nanobind numpy
 	$(BIN)/pip install --quiet --no-build-isolation -e ".[test]"
 
-bench: $(VENV)/.installed-test
+# Every benchmark, one after another (about 25 minutes); each rewrites its own section of
+# docs/benchmarks.md.  Run on a quiet machine: other load inflates the timings.
+bench: $(VENV)/.installed-test web/node_modules/.installed chromium
+	$(BIN)/pip install --quiet ".[test,bench]"
 	cd bench/js && npm ci --silent
 	$(BIN)/python bench/delaunay.py
+	$(BIN)/python bench/conforming.py
+	$(BIN)/python bench/sizes.py
+	$(BIN)/python bench/load.py
+	$(BIN)/python bench/browser.py
 
 clean:
 	rm -rf $(VENV) build
