@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from .geometry import _name_indices, as_grid_points
+from .geometry import as_grid_points, as_index_pairs
 
 __all__ = ["Conforming", "conforming_delaunay", "node_segments", "validate_segments",
            "verify_conforming"]
@@ -67,18 +67,7 @@ class Conforming:
 
 
 def _as_segments(segments: ArrayLike, n_points: int) -> NDArray[np.int32]:
-    s = np.asarray(segments)
-    if s.size == 0:
-        return np.empty((0, 2), dtype=np.int32)
-    if s.ndim != 2 or s.shape[1] != 2:
-        raise ValueError(f"segments: expected an (S, 2) array, got shape {s.shape}")
-    if s.dtype == np.bool_ or not np.issubdtype(s.dtype, np.integer):
-        raise ValueError(f"segments: expected integer point indices, got dtype {s.dtype}")
-    bad = np.flatnonzero(((s < 0) | (s >= n_points)).any(axis=1))
-    if len(bad):
-        raise ValueError(f"segments: point index outside [0, {n_points}) at segments "
-                         f"{_name_indices(bad)} (first: {s[bad[0]].tolist()})")
-    return np.ascontiguousarray(s, dtype=np.int32)
+    return as_index_pairs(segments, n_points, "segments", row="segments")
 
 
 def validate_segments(points: ArrayLike, segments: ArrayLike) -> None:

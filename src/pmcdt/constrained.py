@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from .geometry import _name_indices, as_grid_points
+from .geometry import _name_indices, as_grid_points, as_index_pairs
 
 __all__ = ["as_constraints", "constrained_delaunay", "constrained_delaunay_edges"]
 
@@ -48,17 +48,9 @@ def as_constraints(constraints: ArrayLike, n_points: int,
     ...
     ValueError: constraints: rows 0 and 1 are duplicates (both join points 0 and 1)
     """
-    c = np.asarray(constraints)
-    if c.size == 0:
-        return np.empty((0, 2), dtype=np.int32)
-    if c.ndim != 2 or c.shape[1] != 2:
-        raise ValueError(f"{name}: expected an (S, 2) array, got shape {c.shape}")
-    if c.dtype == np.bool_ or not np.issubdtype(c.dtype, np.integer):
-        raise ValueError(f"{name}: expected integer point indices, got dtype {c.dtype}")
-    bad = np.flatnonzero(((c < 0) | (c >= n_points)).any(axis=1))
-    if len(bad):
-        raise ValueError(f"{name}: point index outside [0, {n_points}) at rows "
-                         f"{_name_indices(bad)} (first: {c[bad[0]].tolist()})")
+    c = as_index_pairs(constraints, n_points, name)
+    if len(c) == 0:
+        return c
     bad = np.flatnonzero(c[:, 0] == c[:, 1])
     if len(bad):
         raise ValueError(f"{name}: zero-length edges (both ends the same point) at rows "

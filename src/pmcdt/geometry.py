@@ -13,8 +13,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 
-__all__ = ["GRID_LIMIT", "as_grid_points", "canonicalize", "delaunay", "delaunay_edges",
-           "triangle_edges"]
+__all__ = ["GRID_LIMIT", "as_grid_points", "as_index_pairs", "canonicalize", "delaunay",
+           "delaunay_edges", "triangle_edges"]
 
 #: Exclusive upper bound of a grid coordinate (30 bits per axis).
 GRID_LIMIT = 1 << 30
@@ -73,6 +73,36 @@ def as_grid_points(points: ArrayLike, name: str = "points") -> NDArray[np.int32]
         raise ValueError(
             f"{name}: coordinates outside [0, 2**30) at rows {_name_indices(bad)} "
             f"(first: {a[bad[0]].tolist()})")
+    return np.ascontiguousarray(a, dtype=np.int32)
+
+
+def as_index_pairs(pairs: ArrayLike, n_points: int, name: str = "segments",
+                   row: str = "rows") -> NDArray[np.int32]:
+    r"""Validate ``(S, 2)`` point-index pairs (segments, constraints) as C-contiguous int32.
+
+    Raises `ValueError` on a wrong shape, a non-integer dtype or an index outside
+    ``[0, n_points)``, naming the offending `row`\ s.
+
+    Examples
+    --------
+    >>> as_index_pairs([[0, 1], [1, 2]], 3).tolist()
+    [[0, 1], [1, 2]]
+    >>> as_index_pairs([[0, 3]], 3)
+    Traceback (most recent call last):
+    ...
+    ValueError: segments: point index outside [0, 3) at rows 0 (first: [0, 3])
+    """
+    a = np.asarray(pairs)
+    if a.size == 0:
+        return np.empty((0, 2), dtype=np.int32)
+    if a.ndim != 2 or a.shape[1] != 2:
+        raise ValueError(f"{name}: expected an (S, 2) array, got shape {a.shape}")
+    if a.dtype == np.bool_ or not np.issubdtype(a.dtype, np.integer):
+        raise ValueError(f"{name}: expected integer point indices, got dtype {a.dtype}")
+    bad = np.flatnonzero(((a < 0) | (a >= n_points)).any(axis=1))
+    if len(bad):
+        raise ValueError(f"{name}: point index outside [0, {n_points}) at {row} "
+                         f"{_name_indices(bad)} (first: {a[bad[0]].tolist()})")
     return np.ascontiguousarray(a, dtype=np.int32)
 
 
