@@ -95,9 +95,10 @@ def stream_info(data: bytes) -> dict:
     """Counts, grid and bytes per section of a stream (decoding it fully to check it)."""
     sizes = section_sizes(data)
     dm = decode(data)
+    from .codec import read_header
     from .codec.container import unpack
 
-    header = json.loads(unpack(data)["HEAD"])
+    header = read_header(unpack(data)["HEAD"])
     return {"bytes": len(data), "profile": header["profile"], "grid": header["grid"],
             "bbox": header["bbox"], "counts": header["counts"] | {
                 "steiner": int(dm.is_steiner.sum())}, "sections": sizes}

@@ -21,7 +21,7 @@ test('crc32 matches CRC-32/ISO-HDLC check values', () => {
 test('the container of a reference stream splits into its sections', {skip}, () => {
     const s = unpack(fx.read('small.pmcdt'));
     assert.deepEqual(Object.keys(s), ['HEAD', 'NODE', 'EDGE', 'CONS', 'FACE', 'ATTR', 'END ']);
-    assert.equal(JSON.parse(new TextDecoder().decode(s.HEAD)).profile, 'compact');
+    assert.equal(s.HEAD[0], 0);  // the compact profile
 });
 
 async function rejects(bytes, section, pattern) {

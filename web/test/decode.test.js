@@ -1,9 +1,9 @@
 import {test} from 'node:test';
 import assert from 'node:assert/strict';
-import {decode, StreamError} from '../pmcdt.js';
+import {decode, StreamError, parseHeader} from '../pmcdt.js';
 import {inflate} from '../src/container.js';
 import {fixtures} from '../testlib/fixtures.js';
-import {split, pack, deflate} from '../testlib/helpers.js';
+import {split, pack, deflate, writeHeader} from '../testlib/helpers.js';
 
 const fx = fixtures();
 const skip = fx.skip;
@@ -29,14 +29,14 @@ for (const name of ['small', 'compact', 'paper', 'grid']) {
 }
 
 async function header(s) {
-    return JSON.parse(new TextDecoder().decode(s.HEAD));
+    return parseHeader(s.HEAD);
 }
 
 async function withHeader(bytes, edit) {
     const s = split(bytes);
     const h = await header(s);
     edit(h);
-    s.HEAD = new TextEncoder().encode(JSON.stringify(h));
+    s.HEAD = writeHeader(h);
     return pack(s);
 }
 
@@ -59,12 +59,15 @@ test('header counts that disagree with the data are rejected naming the section'
     await rejects(await withHeader(good, (h) => { h.counts.features += 1; }), 'ATTR', /features/);
     await rejects(await withHeader(good, (h) => { h.counts.nodes += 1; }), 'NODE', /ends early|original/);
     await rejects(await withHeader(good, (h) => { h.profile = 'paper'; }), 'NODE', /deflate|bytes/);
-    await rejects(await withHeader(good, (h) => { h.profile = 'zip'; }), 'HEAD', /invalid/);
-    await rejects(await withHeader(good, (h) => { delete h.grid; }), 'HEAD', /invalid/);
-    await rejects(await withHeader(good, (h) => { h.counts.edges = -1; }), 'HEAD', /invalid/);
+    await rejects(await withHeader(good, (h) => { h.profile = 7; }), 'HEAD', /unknown profile/);
+    await rejects(await withHeader(good, (h) => { h.counts.original = h.counts.nodes + 1; }),
+        'HEAD', /more original nodes/);
+    await rejects(await withHeader(good, (h) => { h.counts.edges = 2 ** 41; }), 'HEAD', /too large/);
     const s = split(good);
-    s.HEAD = new TextEncoder().encode('{"profile": ');
-    await rejects(pack(s), 'HEAD', /not a valid header/);
+    s.HEAD = s.HEAD.subarray(0, 20);
+    await rejects(pack(s), 'HEAD', /truncated/);
+    s.HEAD = new Uint8Array([...split(good).HEAD, 0]);
+    await rejects(pack(s), 'HEAD', /after the last field/);
 });
 
 test('paper streams: duplicate and out-of-grid nodes, bad seeds, bad bitmap', {skip}, async () => {
@@ -94,7 +97,7 @@ test('constrained streams are rejected with a clear error', {skip}, async () => 
     const s = split(good);
     const h = await header(s);
     h.counts.constraints = 1;
-    s.HEAD = new TextEncoder().encode(JSON.stringify(h));
+    s.HEAD = writeHeader(h);
     s.CONS = await deflate(new Uint8Array(new Uint32Array([0, 1]).buffer));
     await rejects(pack(s), 'CONS', /constrained streams not supported by this decoder yet/);
     s.CONS = await deflate(new Uint8Array(new Uint32Array([0, 1e6]).buffer));

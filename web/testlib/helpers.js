@@ -3,6 +3,31 @@
 import {crc32, SECTIONS, MAGIC} from '../src/container.js';
 import {orientBig} from '../src/predicates.js';
 
+/** A HEAD payload (docs/format.md section 2) from a header object; `profile` may be a raw
+ * byte (to craft unknown profiles). */
+export function writeHeader(h) {
+    const out = [];
+    const varint = (v) => {
+        do {
+            let b = v % 128;
+            v = Math.floor(v / 128);
+            if (v > 0) b |= 0x80;
+            out.push(b);
+        } while (v > 0);
+    };
+    out.push(typeof h.profile === 'number' ? h.profile : ['compact', 'paper'].indexOf(h.profile));
+    const f = new DataView(new ArrayBuffer(32));
+    [...h.grid.origin, ...h.grid.scale].forEach((v, k) => f.setFloat64(8 * k, v, true));
+    out.push(...new Uint8Array(f.buffer));
+    const crs = h.grid.crs === null ? null : new TextEncoder().encode(h.grid.crs);
+    varint(crs === null ? 0 : crs.length + 1);
+    if (crs) out.push(...crs);
+    for (const k of ['nodes', 'original', 'triangles', 'edges', 'map_edges', 'constraints',
+        'regions', 'features']) varint(h.counts[k]);
+    for (const v of h.bbox) varint(v);
+    return new Uint8Array(out);
+}
+
 /** Sections of a stream (copies), for repacking. */
 export function split(bytes) {
     const v = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);

@@ -5,7 +5,7 @@ The codec knows triangulated maps and bytes; it knows nothing of GIS files or HT
 
 from .container import MEDIA_TYPE, StreamError, section_sizes
 from .decoded import DecodedMap, Grid
-from .stream import PROFILES, TriangulatedMap, decode, encode
+from .stream import PROFILES, TriangulatedMap, decode, encode, read_header
 
 __all__ = ["MEDIA_TYPE", "PROFILES", "DecodedMap", "Grid", "StreamError", "TriangulatedMap",
-           "decode", "encode", "section_sizes"]
+           "decode", "encode", "read_header", "section_sizes"]

@@ -152,7 +152,7 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
                    "features": len(features)},
     }
     sections = {
-        "HEAD": json.dumps(header, separators=(",", ":")).encode("utf-8"),
+        "HEAD": _write_header(header),
         "CONS": deflate(cons_pairs.astype("<u4").tobytes()),
         "ATTR": deflate(json.dumps(_attribute_table(features), separators=(",", ":"),
                                    ensure_ascii=False).encode("utf-8")),
@@ -262,7 +262,7 @@ def decode(data: bytes, _stream_order: bool = False) -> DecodedMap:
         wrong map.
     """
     s = container.unpack(data)
-    header = _read_header(s["HEAD"])
+    header = read_header(s["HEAD"])
     c = header["counts"]
     profile = header["profile"]
     n = c["nodes"]
@@ -348,26 +348,74 @@ def _triangulate(P: NDArray, cons: NDArray) -> NDArray[np.int32]:
 
 _COUNTS = ("nodes", "original", "triangles", "edges", "map_edges", "constraints", "regions",
            "features")
+_VARINT_LIMIT = 1 << 40
 
 
-def _read_header(payload: bytes) -> dict:
+def _varint(v: int) -> bytes:
+    out = bytearray()
+    while True:
+        b = v & 0x7F
+        v >>= 7
+        out.append(b | (0x80 if v else 0))
+        if not v:
+            return bytes(out)
+
+
+def _write_header(h: dict) -> bytes:
+    """HEAD (docs/format.md section 2): fixed binary fields, varint counts."""
+    g = h["grid"]
+    crs = None if g["crs"] is None else g["crs"].encode("utf-8")
+    out = [bytes([PROFILES.index(h["profile"])]),
+           struct.pack("<4d", *g["origin"], *g["scale"]),
+           _varint(0 if crs is None else len(crs) + 1), crs or b""]
+    out += [_varint(int(h["counts"][k])) for k in _COUNTS]
+    out += [_varint(int(v)) for v in h["bbox"]]
+    return b"".join(out)
+
+
+class _Reader:
+    def __init__(self, data: bytes):
+        self.data, self.pos = data, 0
+
+    def take(self, n: int) -> bytes:
+        if self.pos + n > len(self.data):
+            raise ValueError("truncated")
+        self.pos += n
+        return self.data[self.pos - n: self.pos]
+
+    def varint(self) -> int:
+        v, shift = 0, 0
+        while True:
+            b = self.take(1)[0]
+            v |= (b & 0x7F) << shift
+            shift += 7
+            if not b & 0x80:
+                break
+        if v >= _VARINT_LIMIT:
+            raise ValueError("a count is too large")
+        return v
+
+
+def read_header(payload: bytes) -> dict:
+    """The HEAD section as ``{"profile", "grid": {"origin", "scale", "crs"}, "bbox", "counts"}``."""
     try:
-        h = json.loads(payload.decode("utf-8"))
-        c, g = h["counts"], h["grid"]
-        ok = (isinstance(h, dict) and h["profile"] in PROFILES
-              and all(type(c[k]) is int and c[k] >= 0 for k in _COUNTS)
-              and c["original"] <= c["nodes"]
-              and _numbers(g["origin"], 2) and _numbers(g["scale"], 2)
-              and (g["crs"] is None or isinstance(g["crs"], str)))
-    except (ValueError, KeyError, TypeError) as e:
+        r = _Reader(payload)
+        profile = r.take(1)[0]
+        if profile >= len(PROFILES):
+            raise ValueError(f"unknown profile {profile}")
+        origin_x, origin_y, scale_x, scale_y = struct.unpack("<4d", r.take(32))
+        n_crs = r.varint()
+        crs = None if n_crs == 0 else r.take(n_crs - 1).decode("utf-8")
+        counts = {k: r.varint() for k in _COUNTS}
+        bbox = [r.varint() for _ in range(4)]
+        if r.pos != len(payload):
+            raise ValueError(f"{len(payload) - r.pos} bytes after the last field")
+    except (ValueError, IndexError, struct.error, UnicodeDecodeError) as e:
         raise StreamError("HEAD", f"not a valid header ({e})") from None
-    require("HEAD", ok, "missing or invalid field")
-    return h
-
-
-def _numbers(v, n: int) -> bool:
-    return (isinstance(v, list) and len(v) == n
-            and all(type(x) in (int, float) for x in v))
+    require("HEAD", counts["original"] <= counts["nodes"], "more original nodes than nodes")
+    return {"profile": PROFILES[profile],
+            "grid": {"origin": [origin_x, origin_y], "scale": [scale_x, scale_y], "crs": crs},
+            "bbox": bbox, "counts": counts}
 
 
 def _read_seeds(raw: bytes, P: NDArray, tri: NDArray, region: NDArray, n_regions: int):

@@ -31,22 +31,49 @@ const COUNT_KEYS = ['nodes', 'original', 'triangles', 'edges', 'map_edges', 'con
 
 const utf8 = new TextDecoder('utf-8', {fatal: true});
 
-function parseHeader(payload) {
+/** Section 2: the HEAD payload as {profile, grid: {origin, scale, crs}, bbox, counts}. */
+export function parseHeader(payload) {
+    // Section 2: u8 profile, 4 x f64 grid, varint CRS length + 1 and UTF-8 bytes, 8 varint
+    // counts, 4 varint bbox values; nothing after.
+    const bytes = payload instanceof Uint8Array ? payload : new Uint8Array(payload);
+    const view = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
+    let pos = 0;
+    const take = (n) => {
+        if (pos + n > bytes.length) throw new Error('truncated');
+        pos += n;
+        return pos - n;
+    };
+    const varint = () => {
+        let v = 0, scale = 1, b;
+        do {
+            b = bytes[take(1)];
+            v += (b & 0x7f) * scale;
+            scale *= 128;
+            if (v >= 2 ** 40) throw new Error('a count is too large');
+        } while (b & 0x80);
+        return v;
+    };
     let h;
     try {
-        h = JSON.parse(utf8.decode(payload));
+        const p = bytes[take(1)];
+        if (p >= PROFILES.length) throw new Error(`unknown profile ${p}`);
+        const at = take(32);
+        const f = (k) => view.getFloat64(at + 8 * k, true);
+        const nCrs = varint();
+        let crs = null;
+        if (nCrs > 0) {
+            const start = take(nCrs - 1);
+            crs = utf8.decode(bytes.subarray(start, start + nCrs - 1));
+        }
+        const counts = {};
+        for (const k of COUNT_KEYS) counts[k] = varint();
+        const bbox = [varint(), varint(), varint(), varint()];
+        if (pos !== bytes.length) throw new Error(`${bytes.length - pos} bytes after the last field`);
+        h = {profile: PROFILES[p], grid: {origin: [f(0), f(1)], scale: [f(2), f(3)], crs}, bbox, counts};
     } catch (e) {
         throw new StreamError('HEAD', `not a valid header (${e.message})`);
     }
-    const ok = h !== null && typeof h === 'object' && PROFILES.includes(h.profile) &&
-        h.counts !== null && typeof h.counts === 'object' &&
-        COUNT_KEYS.every((k) => Number.isSafeInteger(h.counts[k]) && h.counts[k] >= 0) &&
-        h.grid !== null && typeof h.grid === 'object' &&
-        Array.isArray(h.grid.origin) && h.grid.origin.length === 2 &&
-        Array.isArray(h.grid.scale) && h.grid.scale.length === 2 &&
-        [...h.grid.origin, ...h.grid.scale].every((v) => typeof v === 'number') &&
-        (h.grid.crs === null || typeof h.grid.crs === 'string');
-    require('HEAD', ok, 'missing or invalid field');
+    require('HEAD', h.counts.original <= h.counts.nodes, 'more original nodes than nodes');
     return h;
 }
 
