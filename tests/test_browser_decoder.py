@@ -83,10 +83,11 @@ def streams(web, tmp_path_factory) -> list[tuple[str, bytes, Path]]:
 
 @pytest.fixture(scope="module")
 def map_streams(web, tmp_path_factory) -> list[tuple[str, bytes, Path]]:
-    """Streams of every shared map that conforms without a budget, both profiles."""
+    """Streams of every shared map, both profiles (the thin-corridor ones with a budget, so
+    with explicit constraints)."""
     import warnings
 
-    from test_pipeline import DATA, MAPS
+    from test_pipeline import BUDGET, BUDGET_MAPS, DATA, MAPS
 
     from pmcdt.embed import embed
     from pmcdt.pipeline import planar_map_of, triangulate
@@ -95,11 +96,12 @@ def map_streams(web, tmp_path_factory) -> list[tuple[str, bytes, Path]]:
         pytest.skip(f"shared data not found at {DATA}")
     out = tmp_path_factory.mktemp("map-streams")
     cases = []
-    for path, opts in MAPS:
+    for path, opts in MAPS + BUDGET_MAPS:  # thin corridors: constrained streams
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             pm = planar_map_of(DATA / path, on_error="warn", **opts)
-        tm = embed(pm, triangulate(pm))
+        budget = BUDGET if (path, opts) in BUDGET_MAPS else None
+        tm = embed(pm, triangulate(pm, budget=budget))
         for profile in ("compact", "paper"):
             data = encode(tm, profile)
             p = out / f"{Path(path).stem}-{profile}.pmcdt"

@@ -14,6 +14,7 @@
 
 import {unpack, inflate} from './src/container.js';
 import {StreamError, require} from './src/errors.js';
+import {constrain} from './src/constrained.js';
 import {decodeNodesCompact, decodeEdgeBitsCompact, decodeFacesCompact} from './src/compact.js';
 import {decodeNodesPaper, decodeEdgeBitsPaper, decodeFacesPaper} from './src/paper.js';
 import {delaunay} from './src/delaunay.js';
@@ -96,7 +97,7 @@ export function parseHeader(payload) {
  *   (from, to) pairs, from < to; `edgeIsMap`: 1 on map edges; `faces`: the
  *   feature index of each region (-1: none); `features[f]`: id and properties.
  * @throws {StreamError} naming the section when the stream is corrupt,
- *   truncated, foreign, inconsistent, or constrained (not supported yet).
+ *   truncated, foreign or inconsistent.
  *
  * @example
  * const map = await decode(bytes);
@@ -124,7 +125,6 @@ export async function decode(data) {
     for (let i = 0; i < 2 * c.constraints; i++) {
         require('CONS', cv.getUint32(4 * i, true) < n, 'constraint refers to a node that does not exist');
     }
-    require('CONS', c.constraints === 0, 'constrained streams not supported by this decoder yet');
 
     // The canonical triangulation.
     for (let k = 0; k < n; k++) {
@@ -141,6 +141,15 @@ export async function decode(data) {
         throw new StreamError('NODE', `the nodes do not triangulate: ${e.message}`);
     }
     const {triangles, halfedges} = mesh;
+    if (c.constraints > 0) {
+        const pairs = new Uint32Array(2 * c.constraints);
+        for (let i = 0; i < pairs.length; i++) pairs[i] = cv.getUint32(4 * i, true);
+        try {
+            constrain(X, Y, triangles, halfedges, pairs);
+        } catch (e) {
+            throw new StreamError('CONS', `the constraints do not fit the nodes: ${e.message}`);
+        }
+    }
     const M = triangles.length / 3;
     require('NODE', M === c.triangles, `the triangulation has ${M} triangles, the header says ${c.triangles}`);
     const {edges, heEdge} = sortedEdges(triangles, halfedges, n);
@@ -153,6 +162,18 @@ export async function decode(data) {
     let K = 0;
     for (let e = 0; e < E; e++) K += bits[e];
     require('EDGE', K === c.map_edges, `${K} map edges, the header says ${c.map_edges}`);
+    for (let i = 0; i < c.constraints; i++) { // an explicit constraint is a map edge
+        const a = Math.min(cv.getUint32(8 * i, true), cv.getUint32(8 * i + 4, true));
+        const b = Math.max(cv.getUint32(8 * i, true), cv.getUint32(8 * i + 4, true));
+        let lo = 0, hi = E;
+        while (lo < hi) {
+            const mid = (lo + hi) >> 1;
+            if (edges[2 * mid] < a || (edges[2 * mid] === a && edges[2 * mid + 1] < b)) lo = mid + 1;
+            else hi = mid;
+        }
+        require('CONS', lo < E && edges[2 * lo] === a && edges[2 * lo + 1] === b && bits[lo] === 1,
+            'an explicit constraint is not marked as a map edge');
+    }
     const {region, count: R} = labelRegions(triangles, halfedges, heEdge, bits, n);
     require('FACE', R === c.regions, `${R} regions, the header says ${c.regions}`);
 

@@ -92,14 +92,19 @@ test('paper streams: duplicate and out-of-grid nodes, bad seeds, bad bitmap', {s
         /attribute table/);
 });
 
-test('constrained streams are rejected with a clear error', {skip}, async () => {
+test('a constraint the stream does not carry as a map edge is rejected', {skip}, async () => {
     const good = fx.read('compact.pmcdt');
     const s = split(good);
     const h = await header(s);
     h.counts.constraints = 1;
     s.HEAD = writeHeader(h);
-    s.CONS = await deflate(new Uint8Array(new Uint32Array([0, 1]).buffer));
-    await rejects(pack(s), 'CONS', /constrained streams not supported by this decoder yet/);
+    // An edge of the triangulation that is not a map edge: the triangulation stays the same,
+    // but a constraint must be a map edge.
+    const d = await decode(good);
+    let e = 0;
+    while (d.edgeIsMap[e]) e++;
+    s.CONS = await deflate(new Uint8Array(new Uint32Array([d.edges[2 * e], d.edges[2 * e + 1]]).buffer));
+    await rejects(pack(s), 'CONS', /not marked as a map edge/);
     s.CONS = await deflate(new Uint8Array(new Uint32Array([0, 1e6]).buffer));
     await rejects(pack(s), 'CONS', /does not exist/);
 });

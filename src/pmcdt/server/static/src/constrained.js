@@ -1,0 +1,150 @@
+// The canonical constrained Delaunay triangulation (docs/format.md section 3):
+// the canonical Delaunay triangulation with the stream's constraint edges
+// forced in, every other edge locally Delaunay under the perturbed test.
+//
+// Each constraint a-b is inserted by Sloan's flips: walk from a to b collecting
+// the edges the open segment crosses, then flip any crossed edge whose
+// quadrilateral is strictly convex until none crosses (valid for any
+// triangulation, no polygon retriangulation).  A final Lawson pass over every
+// edge, never flipping a constraint, reaches the unique constrained Delaunay
+// triangulation, whatever the insertion order.
+
+import {orient, inCirclePerturbed} from './predicates.js';
+import {nextHe, prevHe} from './delaunay.js';
+
+/**
+ * Force the constraints into a canonical Delaunay triangulation, in place.
+ *
+ * @param {ArrayLike<number>} X  node x coordinates
+ * @param {ArrayLike<number>} Y  node y coordinates
+ * @param {Int32Array} tri  triangles (3 per triangle), modified
+ * @param {Int32Array} opp  twin half-edges (-1 on the hull), modified
+ * @param {Uint32Array|number[]} cons  constraint node pairs, flattened
+ * @throws {Error} naming the constraint when it passes through a node or crosses another
+ */
+export function constrain(X, Y, tri, opp, cons) {
+    const m = tri.length;
+    const isCons = new Uint8Array(m);
+    const qpos = new Int32Array(m).fill(-1);
+    const vhe = new Int32Array(X.length).fill(-1);
+    for (let e = 0; e < m; e++) vhe[tri[e]] = e;
+    let queue = [];
+
+    const o3 = (p, q, r) => orient(X[p], Y[p], X[q], Y[q], X[r], Y[r]);
+    const link = (a, b) => {
+        opp[a] = b;
+        if (b >= 0) opp[b] = a;
+    };
+    const mark = (e) => {
+        isCons[e] = 1;
+        if (opp[e] >= 0) isCons[opp[e]] = 1;
+    };
+    // Flip the edge of e0 (a -> b in (a, b, c)) with f0 (b -> a in (b, a, d)): the slots
+    // then hold (d, b, c) and (c, a, d); d -> b moves to e0, c -> a to f0 (with their marks).
+    const flip = (e0) => {
+        const f0 = opp[e0], e2 = prevHe(e0), f2 = prevHe(f0);
+        const a = tri[e0], b = tri[f0], c = tri[e2], d = tri[f2];
+        const oe2 = opp[e2], of2 = opp[f2];
+        const ce2 = isCons[e2], cf2 = isCons[f2], qe2 = qpos[e2], qf2 = qpos[f2];
+        tri[e0] = d;
+        tri[f0] = c;
+        link(e0, of2);
+        link(f0, oe2);
+        link(e2, f2);
+        isCons[e0] = cf2;
+        isCons[f0] = ce2;
+        isCons[e2] = isCons[f2] = 0;
+        qpos[e2] = qpos[f2] = -1;
+        qpos[e0] = qf2;
+        qpos[f0] = qe2;
+        if (qf2 >= 0) queue[qf2] = e0;
+        if (qe2 >= 0) queue[qe2] = f0;
+        vhe[a] = nextHe(f0);
+        vhe[b] = nextHe(e0);
+    };
+    // The half-edges leaving v, one per triangle around it.
+    const fan = (v) => {
+        const out = [], start = vhe[v];
+        let e = start;
+        do {
+            out.push(e);
+            const n = opp[prevHe(e)];
+            if (n < 0) break;
+            e = n;
+        } while (e !== start);
+        if (e !== start) { // on the hull: also go clockwise from the start
+            let o = opp[start];
+            while (o >= 0) {
+                e = nextHe(o);
+                out.push(e);
+                o = opp[e];
+            }
+        }
+        return out;
+    };
+    const through = (k, v) => new Error(`constraint ${k} passes through node ${v}`);
+
+    for (let k = 0; k < cons.length / 2; k++) {
+        const a = cons[2 * k], b = cons[2 * k + 1];
+        let h = -1, done = false;
+        for (const e of fan(a)) { // the triangle at a that the segment a -> b leaves through
+            const u = tri[nextHe(e)], w = tri[prevHe(e)];
+            if (u === b) { mark(e); done = true; break; }
+            if (w === b) { mark(prevHe(e)); done = true; break; }
+            const ou = o3(a, u, b), ow = o3(a, w, b);
+            const ahead = (p) => (X[p] - X[a]) * (X[b] - X[a]) + (Y[p] - Y[a]) * (Y[b] - Y[a]) > 0;
+            if (ou === 0 && ahead(u)) throw through(k, u);
+            if (ow === 0 && ahead(w)) throw through(k, w);
+            if (ou > 0 && ow < 0) { h = nextHe(e); break; }
+        }
+        if (done) continue;
+        if (h < 0) throw new Error(`constraint ${k}: no triangle at node ${a} leads to node ${b}`);
+        queue = [];
+        for (;;) { // crossed edges, each oriented from the right of a -> b to its left
+            if (isCons[h]) throw new Error(`constraint ${k} crosses another constraint`);
+            qpos[h] = queue.length;
+            queue.push(h);
+            const o = opp[h];
+            if (o < 0) throw new Error(`constraint ${k} leaves the convex hull`);
+            const v = tri[prevHe(o)];
+            if (v === b) break;
+            const s = o3(a, b, v);
+            if (s === 0) throw through(k, v);
+            h = s > 0 ? nextHe(o) : prevHe(o);
+        }
+        for (let head = 0; head < queue.length; head++) { // Sloan: flip convex crossings
+            const x = queue[head];
+            qpos[x] = -1;
+            const f = opp[x];
+            const c = tri[prevHe(x)], d = tri[prevHe(f)];
+            if (o3(c, d, tri[x]) * o3(c, d, tri[f]) < 0) {
+                flip(x); // the new diagonal c -> d sits at prevHe(x)
+                if (o3(a, b, c) * o3(a, b, d) < 0) {
+                    qpos[prevHe(x)] = queue.length;
+                    queue.push(prevHe(x));
+                }
+            } else {
+                qpos[x] = queue.length;
+                queue.push(x);
+            }
+            if (head > 100000 + 50 * queue.length) throw new Error(`constraint ${k}: no progress`);
+        }
+        let found = false;
+        for (const e of fan(a)) {
+            if (tri[nextHe(e)] === b) { mark(e); found = true; break; }
+        }
+        if (!found) throw new Error(`constraint ${k} could not be inserted`);
+    }
+    // Lawson, never flipping a constraint.
+    const stack = [];
+    for (let e = 0; e < m; e++) if (opp[e] > e) stack.push(e);
+    while (stack.length) {
+        const e = stack.pop();
+        const o = opp[e];
+        if (o < 0 || isCons[e]) continue;
+        const a = tri[e], b = tri[nextHe(e)], c = tri[prevHe(e)], d = tri[prevHe(o)];
+        if (!inCirclePerturbed(X[a], Y[a], X[b], Y[b], X[c], Y[c], X[d], Y[d])) continue;
+        flip(e);
+        stack.push(e, nextHe(e), o, nextHe(o));
+    }
+}
