@@ -235,9 +235,15 @@ def test_client_items_and_collections(client, reference):
 
 
 def test_concurrent_requests_share_one_build(live):
+    import time
     from concurrent.futures import ThreadPoolExecutor
 
     maps = live[1].state.maps
+    # The whole maps are encoded in the background at startup: let those builds finish first,
+    # or they count here (a flaky failure seen under load).
+    deadline = time.monotonic() + 120
+    while maps._pending and time.monotonic() < deadline:
+        time.sleep(0.05)
     b0 = maps.builds
     url = f"{live[0]}/collections/counties/map"
     params = {"bbox": "-104.5,41.5,-101.5,44.5"}
