@@ -32,10 +32,10 @@ const COUNT_KEYS = ['nodes', 'original', 'triangles', 'edges', 'map_edges', 'con
 
 const utf8 = new TextDecoder('utf-8', {fatal: true});
 
-/** Section 2: the HEAD payload as {profile, grid: {origin, scale, crs}, bbox, counts}. */
+/** Section 2: the HEAD payload as {profile, grid: {origin, scale, crs}, counts}. */
 export function parseHeader(payload) {
     // Section 2: u8 profile, 4 x f64 grid, varint CRS length + 1 and UTF-8 bytes, 8 varint
-    // counts, 4 varint bbox values; nothing after.
+    // counts; nothing after.
     const bytes = payload instanceof Uint8Array ? payload : new Uint8Array(payload);
     const view = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
     let pos = 0;
@@ -68,9 +68,8 @@ export function parseHeader(payload) {
         }
         const counts = {};
         for (const k of COUNT_KEYS) counts[k] = varint();
-        const bbox = [varint(), varint(), varint(), varint()];
         if (pos !== bytes.length) throw new Error(`${bytes.length - pos} bytes after the last field`);
-        h = {profile: PROFILES[p], grid: {origin: [f(0), f(1)], scale: [f(2), f(3)], crs}, bbox, counts};
+        h = {profile: PROFILES[p], grid: {origin: [f(0), f(1)], scale: [f(2), f(3)], crs}, counts};
     } catch (e) {
         throw new StreamError('HEAD', `not a valid header (${e.message})`);
     }
@@ -119,7 +118,8 @@ export async function decode(data) {
     require('NODE', nOriginal === c.original, `${nOriginal} original nodes, the header says ${c.original}`);
 
     // Constraints.
-    const cons = await inflate('CONS', s.CONS);
+    if (c.constraints === 0) require('CONS', s.CONS.length === 0, 'no constraints, yet the payload is not empty');
+    const cons = c.constraints === 0 ? new Uint8Array(0) : await inflate('CONS', s.CONS);
     require('CONS', cons.length === 8 * c.constraints, 'constraint count differs from the header');
     const cv = new DataView(cons.buffer, cons.byteOffset, cons.byteLength);
     for (let i = 0; i < 2 * c.constraints; i++) {

@@ -99,8 +99,10 @@ def stream_info(data: bytes) -> dict:
     from .codec.container import unpack
 
     header = read_header(unpack(data)["HEAD"])
+    bbox = (dm.points.min(axis=0).tolist() + dm.points.max(axis=0).tolist()
+            if len(dm.points) else None)
     return {"bytes": len(data), "profile": header["profile"], "grid": header["grid"],
-            "bbox": header["bbox"], "counts": header["counts"] | {
+            "bbox": bbox, "counts": header["counts"] | {
                 "steiner": int(dm.is_steiner.sum())}, "sections": sizes}
 
 

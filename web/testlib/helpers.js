@@ -24,7 +24,6 @@ export function writeHeader(h) {
     if (crs) out.push(...crs);
     for (const k of ['nodes', 'original', 'triangles', 'edges', 'map_edges', 'constraints',
         'regions', 'features']) varint(h.counts[k]);
-    for (const v of h.bbox) varint(v);
     return new Uint8Array(out);
 }
 

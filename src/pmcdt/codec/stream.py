@@ -145,7 +145,6 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         "profile": profile,
         "grid": {"origin": list(map(float, tm.grid.origin)),
                  "scale": list(map(float, tm.grid.scale)), "crs": tm.grid.crs},
-        "bbox": (P.min(axis=0).tolist() + P.max(axis=0).tolist()) if n else [0, 0, 0, 0],
         "counts": {"nodes": n, "original": int(tm.n_original), "triangles": len(tri),
                    "edges": len(edges), "map_edges": int(bits.sum()),
                    "constraints": len(cons_pairs), "regions": int(n_regions),
@@ -153,7 +152,8 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
     }
     sections = {
         "HEAD": _write_header(header),
-        "CONS": deflate(cons_pairs.astype("<u4").tobytes()),
+        # No constraints (the usual case): an empty payload.
+        "CONS": deflate(cons_pairs.astype("<u4").tobytes()) if len(cons_pairs) else b"",
         "ATTR": deflate(json.dumps(_attribute_table(features), separators=(",", ":"),
                                    ensure_ascii=False).encode("utf-8")),
     }
@@ -280,7 +280,11 @@ def decode(data: bytes, _stream_order: bool = False) -> DecodedMap:
     require("NODE", int((steiner == 0).sum()) == c["original"],
             f"{int((steiner == 0).sum())} original nodes, the header says {c['original']}")
 
-    raw = inflate("CONS", s["CONS"])
+    if c["constraints"] == 0:
+        require("CONS", s["CONS"] == b"", "no constraints, yet the payload is not empty")
+        raw = b""
+    else:
+        raw = inflate("CONS", s["CONS"])
     require("CONS", len(raw) == 8 * c["constraints"], "constraint count differs from the header")
     cons = np.frombuffer(raw, dtype="<u4").reshape(-1, 2).astype(np.int64)
     require("CONS", bool(np.all(cons < n)), "constraint refers to a node that does not exist")
@@ -369,7 +373,6 @@ def _write_header(h: dict) -> bytes:
            struct.pack("<4d", *g["origin"], *g["scale"]),
            _varint(0 if crs is None else len(crs) + 1), crs or b""]
     out += [_varint(int(h["counts"][k])) for k in _COUNTS]
-    out += [_varint(int(v)) for v in h["bbox"]]
     return b"".join(out)
 
 
@@ -397,7 +400,7 @@ class _Reader:
 
 
 def read_header(payload: bytes) -> dict:
-    """The HEAD section as ``{"profile", "grid": {"origin", "scale", "crs"}, "bbox", "counts"}``."""
+    """The HEAD section as ``{"profile", "grid": {"origin", "scale", "crs"}, "counts"}``."""
     try:
         r = _Reader(payload)
         profile = r.take(1)[0]
@@ -407,7 +410,6 @@ def read_header(payload: bytes) -> dict:
         n_crs = r.varint()
         crs = None if n_crs == 0 else r.take(n_crs - 1).decode("utf-8")
         counts = {k: r.varint() for k in _COUNTS}
-        bbox = [r.varint() for _ in range(4)]
         if r.pos != len(payload):
             raise ValueError(f"{len(payload) - r.pos} bytes after the last field")
     except (ValueError, IndexError, struct.error, UnicodeDecodeError) as e:
@@ -415,7 +417,7 @@ def read_header(payload: bytes) -> dict:
     require("HEAD", counts["original"] <= counts["nodes"], "more original nodes than nodes")
     return {"profile": PROFILES[profile],
             "grid": {"origin": [origin_x, origin_y], "scale": [scale_x, scale_y], "crs": crs},
-            "bbox": bbox, "counts": counts}
+            "counts": counts}
 
 
 def _read_seeds(raw: bytes, P: NDArray, tri: NDArray, region: NDArray, n_regions: int):
