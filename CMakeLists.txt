@@ -18,3 +18,9 @@ file(GLOB CORE_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/pmcdt/
 nanobind_add_module(_core NB_STATIC ${CORE_SOURCES})
 target_compile_options(_core PRIVATE -O3 -Wall -Wextra)
 install(TARGETS _core LIBRARY DESTINATION pmcdt)
+
+# The viewer page and the browser decoder (web/, with its vendored
+# robust-predicates) ship inside the package and are served at /static.
+install(FILES web/index.html web/viewer.js web/viewer.css web/pmcdt.js
+        DESTINATION pmcdt/server/static)
+install(DIRECTORY web/src web/vendor DESTINATION pmcdt/server/static)

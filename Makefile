@@ -4,7 +4,8 @@ PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 # Everything the installed package is built from: a change reinstalls it.
-SOURCES := pyproject.toml CMakeLists.txt $(shell find src -type f -not -path '*/__pycache__/*')
+SOURCES := pyproject.toml CMakeLists.txt $(shell find src -type f -not -path '*/__pycache__/*') \
+           $(wildcard web/*.js web/*.html web/*.css web/src/*.js)
 
 .PHONY: demo test build lint bench clean chromium
 

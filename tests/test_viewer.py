@@ -162,7 +162,7 @@ def page(browser_context, live):
 # ------------------------------------------------------------------ serving
 
 def test_static_copy_is_current():
-    """The served static files are web/'s page and decoder (``npm run static`` in web/)."""
+    """The served static files are web/'s page and decoder (installed by the build)."""
     from pmcdt.server.viewer import STATIC_DIR
 
     assert STATIC_DIR.is_dir(), STATIC_DIR
@@ -170,7 +170,7 @@ def test_static_copy_is_current():
              *(f"src/{p.name}" for p in sorted((WEB / "src").glob("*.js")))]
     for name in names:
         assert (STATIC_DIR / name).read_bytes() == (WEB / name).read_bytes(), \
-            f"{STATIC_DIR / name} is stale: run npm run static in web/ (and reinstall)"
+            f"{STATIC_DIR / name} is stale: reinstall the package"
     vendored = WEB / "vendor" / "robust-predicates"
     for name in ("orient2d.js", "incircle.js", "util.js", "LICENSE"):
         shipped = STATIC_DIR / "vendor" / "robust-predicates" / name

@@ -73,7 +73,7 @@ def cmd_decode(args: argparse.Namespace) -> int:
         import geopandas as gpd
         import shapely
 
-        xy = dm.grid.to_crs(dm.points)
+        xy = dm.grid.to_crs_coords(dm.points)
         tris = shapely.polygons(xy[dm.triangles])
         gpd.GeoDataFrame({"face": dm.triangle_face}, geometry=tris, crs=dm.grid.crs).to_file(
             args.tin, driver=_driver(Path(args.tin)))

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import _core
-from .codec import Grid, TriangulatedMap
+from .codec import TriangulatedMap
 from .geometry import triangle_edges
 
 
@@ -99,7 +99,6 @@ def embed(planar_map, conforming) -> TriangulatedMap:
     features = [{"id": json_value(feats.ids[k]),
                  "properties": {c: json_value(feats.columns[c][k]) for c in names}}
                 for k in range(len(feats))]
-    g = pm.grid
     return TriangulatedMap(np.asarray(cf.points, dtype=np.int64), len(pm.points), pairs,
                            np.asarray(cf.triangles, dtype=np.int32), tri_feature, features,
-                           Grid(tuple(g.origin), tuple(g.scale), g.crs), cons)
+                           pm.grid, cons)

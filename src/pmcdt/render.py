@@ -42,7 +42,7 @@ def render(dm: DecodedMap, path: str | Path, bbox: tuple[float, float, float, fl
     path = Path(path)
     if path.suffix.lower() not in (".png", ".svg"):
         raise ValueError(f"render: output must be .png or .svg, got {path.name!r}")
-    xy = dm.grid.to_crs(dm.points)
+    xy = dm.grid.to_crs_coords(dm.points)
     tri = np.asarray(dm.triangles)
     face = np.asarray(dm.triangle_face)
     keep = np.ones(len(tri), dtype=bool)

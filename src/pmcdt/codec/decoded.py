@@ -17,19 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..geometry import triangle_edges
-
-
-@dataclass(frozen=True)
-class Grid:
-    """The integer grid of DESIGN.md section 4: ``x = origin[0] + i * scale[0]``."""
-
-    origin: tuple[float, float]
-    scale: tuple[float, float]
-    crs: str | None = None
-
-    def to_crs(self, ij: NDArray) -> NDArray[np.float64]:
-        ij = np.asarray(ij, dtype=np.float64)
-        return np.asarray(self.origin) + ij * np.asarray(self.scale)
+from ..planarmap.model import Grid
 
 
 @dataclass
@@ -151,7 +139,7 @@ class DecodedMap:
         return gpd.GeoDataFrame(rows, geometry="geometry", crs=self.grid.crs)
 
     def _ring_coords(self, ring: list[int]) -> list[list[float]]:
-        xy = self.grid.to_crs(self.points[ring + ring[:1]])
+        xy = self.grid.to_crs_coords(self.points[ring + ring[:1]])
         return xy.tolist()
 
 

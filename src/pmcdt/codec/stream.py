@@ -19,9 +19,10 @@ from numpy.typing import NDArray
 
 from .. import _core
 from ..geometry import delaunay, triangle_edges
+from ..planarmap.model import Grid
 from . import container
 from .container import StreamError, deflate, inflate, require
-from .decoded import DecodedMap, Grid
+from .decoded import DecodedMap
 from .order import stream_order
 
 PROFILES = ("compact", "paper")
@@ -336,7 +337,7 @@ def decode(data: bytes, _stream_order: bool = False) -> DecodedMap:
             f"{len(features)} features, the header says {c['features']}")
 
     grid = Grid(tuple(header["grid"]["origin"]), tuple(header["grid"]["scale"]),
-                header["grid"]["crs"])
+                header["grid"]["crs"], method="stream")
     dm = DecodedMap.from_stream(P, steiner.astype(bool), tri, rfeat[region], edges,
                                 bits.astype(bool), cons, features, grid, profile)
     return dm if _stream_order else dm.originals_first()

@@ -33,7 +33,8 @@ class Grid:
         How the grid was chosen: ``"topojson"`` (the topology's own transform),
         ``"integer"``, ``"decimal"``, ``"binary"`` (a lossless common step found
         in the input), ``"precision"``, ``"bits"``, or ``"finest"`` (the
-        default for inputs on no usable common step).
+        default for inputs on no usable common step); ``"stream"`` for the grid
+        of a decoded stream.
     max_error : float
         Largest distance an input coordinate moved, per axis, in CRS units.
     """

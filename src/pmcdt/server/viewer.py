@@ -6,9 +6,9 @@ decodes the pmcdt stream in the browser with the ES-module decoder
 (``static/pmcdt.js``, its ``src/`` modules and the vendored
 ``robust-predicates``) and draws it on a canvas.
 
-The files are copies of ``web/`` made by ``web/tools/build_static.js`` (npm's
-postinstall in ``web/``) and checked in, so an installed package serves the
-viewer without node; ``tests/test_viewer.py`` fails when the copy is stale.
+The files are ``web/``: the build installs them into the package (CMakeLists.txt),
+so an installed package serves the viewer without node; a source checkout or an
+editable install serves ``web/`` itself.
 API clients keep the JSON landing page: the page is only the answer for
 clients that prefer ``text/html`` (or ask ``f=html``), through the server's
 landing-page hook: :func:`viewer_options`.
@@ -23,8 +23,9 @@ from typing import Any
 from starlette.requests import Request
 from starlette.responses import Response
 
-#: The directory served at ``/static``.
-STATIC_DIR = Path(__file__).resolve().parent / "static"
+#: The directory served at ``/static``: the installed copy, else the source tree's web/.
+_INSTALLED = Path(__file__).resolve().parent / "static"
+STATIC_DIR = _INSTALLED if _INSTALLED.is_dir() else Path(__file__).resolve().parents[3] / "web"
 
 # Browsers run a module script only when it comes with a JavaScript media
 # type; the system's MIME table (which Starlette's static files consult) may
