@@ -469,7 +469,10 @@ def fans(draw):
 @st.composite
 def concentric(draw):
     k = draw(st.integers(3, 12))
-    radii = sorted(draw(st.sets(st.integers(3, 400), min_size=1, max_size=4)))
+    # Rings at least 4 cells apart: closer rings are snap-rounded by the noding into
+    # hair-thin wedges (see test_rings_one_cell_apart_snap_into_an_unconformable_wedge).
+    radii = sorted(draw(st.sets(st.integers(1, 100), min_size=1, max_size=4)))
+    radii = [3 + 4 * r for r in radii]
     phase = draw(st.floats(0, 1))
     c = 500
     rings = []
@@ -551,6 +554,28 @@ def test_fans_of_thin_wedges(g):
 @given(concentric())
 def test_concentric_polygons(g):
     run_graph(*g, allow_unconformable=False)
+
+
+def test_rings_one_cell_apart_snap_into_an_unconformable_wedge():
+    # Found by test_concentric_polygons in CI: hexagons of radii 122, 167 and 168. The noding
+    # snap-rounds one ring's edge through the other's vertex (373, 381), leaving a 0.34 degree
+    # wedge whose open end is one cell wide: no grid point within one cell of either segment
+    # keeps the topology. Without a budget that is a clear error naming both segments; with a
+    # budget the call succeeds and keeps a constraint.
+    k = 6
+    pts = np.array([[589, 584], [472, 620], [382, 535], [411, 416], [528, 380], [618, 465],
+                    [627, 619], [460, 669], [333, 550], [373, 381], [540, 331], [667, 450],
+                    [627, 620], [460, 670], [332, 550], [373, 380], [540, 330], [668, 450]])
+    seg = np.array([(j * k + i, j * k + (i + 1) % k) for j in range(3) for i in range(k)])
+    p, s = pmcdt.node_segments(pts, seg)
+    wedge = [i for i in range(len(s)) if sorted(p[s[i]].tolist()) in
+             ([[332, 550], [373, 381]], [[333, 550], [373, 381]])]
+    assert len(wedge) == 2
+    with pytest.raises(RuntimeError, match=r"segments? .*cannot be conformed") as e:
+        pmcdt.conforming_delaunay(p, s)
+    assert all(str(i) in str(e.value) for i in wedge)
+    r = conform_and_check(p, s, budget=100)
+    assert len(r.constrained) >= 1 and set(r.constrained.tolist()) <= set(wedge)
 
 
 @settings(max_examples=40)
