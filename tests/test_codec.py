@@ -293,11 +293,13 @@ def test_random_payloads_never_crash_the_decoders():
     tri = pmcdt.delaunay(pts)
     edges = pmcdt.triangle_edges(tri, len(pts))
     steiner = rng.integers(0, 2, len(pts)).astype(np.uint8)
+    known = rng.integers(0, 2, len(edges)).astype(np.uint8)
     for _ in range(2000):
         data = b"\0" + rng.integers(0, 256, int(rng.integers(4, 300)), dtype=np.uint8).tobytes()
         n = int(rng.integers(1, 100))
         for fn, args in ((_core.decode_nodes, (data, n)), (_core.decode_regions, (data, n)),
-                         (_core.decode_edge_bits, (data, edges, steiner))):
+                         (_core.decode_edge_bits, (data, edges, steiner, known)),
+                         (_core.decode_constraints, (data, n % 40, edges, len(pts)))):
             try:
                 fn(*args)
             except ValueError:

@@ -41,12 +41,12 @@ def _add_read_options(p: argparse.ArgumentParser) -> None:
 def cmd_encode(args: argparse.Namespace) -> int:
     from .codec import encode as encode_stream
     from .embed import embed
-    from .pipeline import planar_map_of, triangulate
+    from .pipeline import planar_map_of, resolve_budget, triangulate
 
     t0 = time.perf_counter()
     pm = planar_map_of(args.input, **_read_options(args))
     t1 = time.perf_counter()
-    cf = triangulate(pm, budget=args.budget)
+    cf = triangulate(pm, budget=resolve_budget(args.budget, args.profile))
     t2 = time.perf_counter()
     data = encode_stream(embed(pm, cf), profile=args.profile)
     t3 = time.perf_counter()
@@ -227,6 +227,18 @@ def _serve_demo(src: Path, host: str, port: int) -> None:
         pass
 
 
+def _budget(text: str):
+    if text in ("auto", "none"):
+        return None if text == "none" else "auto"
+    try:
+        v = int(text)
+    except ValueError:
+        v = -1
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"expected 'auto', 'none' or a count >= 0, got {text!r}")
+    return v
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pmcdt", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -236,9 +248,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True)
     _add_read_options(p)
     p.add_argument("--profile", choices=["compact", "paper"], default="compact")
-    p.add_argument("--budget", type=int, default=None,
+    p.add_argument("--budget", type=_budget, default="auto",
                    help="Steiner points allowed per segment; a segment that needs more is sent "
-                        "as an explicit constraint (thin corridors); default: conform all")
+                        "as an explicit constraint; 'none' conforms every segment; default "
+                        "'auto': 0 in the compact profile (a constraint costs less than a "
+                        "Steiner point there), none in the paper profile")
     p.set_defaults(func=cmd_encode)
 
     p = sub.add_parser("decode", help=".pmcdt stream -> GIS file")

@@ -22,6 +22,23 @@ def planar_map_of(source: Any, **read_options: Any):
     return read(source, **read_options)
 
 
+def resolve_budget(budget: Any, profile: str) -> int | None:
+    """The conforming budget an encoding uses: ``"auto"`` chooses by the stream's cost model.
+
+    In the compact profile an explicit constraint between two consecutive nodes
+    of the boundary walk costs a fraction of a bit (docs/format.md, section 4)
+    while a Steiner point costs a node's bytes (about 1.4 bytes on the real
+    maps), so every segment that is not already a Delaunay edge is sent as a
+    constraint: budget 0.  The paper profile sends constraints as plain index
+    pairs, so there every segment is conformed (no budget), as in the paper.
+    """
+    if isinstance(budget, str):
+        if budget != "auto":
+            raise ValueError(f"budget must be 'auto', None or a non-negative integer, got {budget!r}")
+        return 0 if profile == "compact" else None
+    return budget
+
+
 def triangulate(planar_map, budget: Any = None, progress: bool = False):
     """The conforming Delaunay triangulation of a planar map's segments."""
     from .conforming import conforming_delaunay
@@ -29,7 +46,7 @@ def triangulate(planar_map, budget: Any = None, progress: bool = False):
     return conforming_delaunay(planar_map.points, planar_map.segments, budget=budget)
 
 
-def encode(source: Any, profile: str = "compact", budget: Any = None, verify: bool = True,
+def encode(source: Any, profile: str = "compact", budget: Any = "auto", verify: bool = True,
            progress: bool = False, **read_options: Any) -> bytes:
     """Encode a planar map (or a GIS file / GeoDataFrame) as a .pmcdt stream.
 
@@ -37,9 +54,11 @@ def encode(source: Any, profile: str = "compact", budget: Any = None, verify: bo
     ----------
     source : PlanarMap, str, Path or GeoDataFrame
     profile : {"compact", "paper"}
-    budget : optional
-        Passed to `pmcdt.conforming_delaunay`: segments whose conforming
-        would cost more are sent as explicit constraints.
+    budget : "auto", None or int
+        Passed to `pmcdt.conforming_delaunay` (Steiner points allowed per
+        segment; a segment that needs more is sent as an explicit constraint).
+        ``"auto"`` (the default) lets the profile's cost model choose (see
+        `resolve_budget`); None conforms every segment.
     verify : bool
         Decode the stream again and check that it gives back the same map.
     **read_options
@@ -50,8 +69,8 @@ def encode(source: Any, profile: str = "compact", budget: Any = None, verify: bo
     bytes
     """
     pm = planar_map_of(source, **read_options)
-    cf = triangulate(pm, budget=budget, progress=progress)
+    cf = triangulate(pm, budget=resolve_budget(budget, profile), progress=progress)
     return encode_stream(embed(pm, cf), profile=profile, verify=verify)
 
 
-__all__ = ["DecodedMap", "decode", "encode", "planar_map_of", "triangulate"]
+__all__ = ["DecodedMap", "decode", "encode", "planar_map_of", "resolve_budget", "triangulate"]

@@ -28,6 +28,18 @@ void need(bool ok, const char* what) {
     if (!ok) throw std::invalid_argument(what);
 }
 
+// Edges must be sorted (from, to) pairs with from < to < n.
+void check_edges(const In2<i32>& edges, std::size_t n, const char* what) {
+    const i32* e = edges.data();
+    for (std::size_t i = 0; i < edges.shape(0); ++i) {
+        const bool ok = e[2 * i] >= 0 && e[2 * i] < e[2 * i + 1] && std::size_t(e[2 * i + 1]) < n &&
+                        (i == 0 || e[2 * i - 2] < e[2 * i] ||
+                         (e[2 * i - 2] == e[2 * i] && e[2 * i - 1] < e[2 * i + 1]));
+        if (!ok) throw std::invalid_argument(std::string(what) + ": edges must be sorted (from, to) "
+                                             "pairs, from < to < n");
+    }
+}
+
 }  // namespace
 
 void bind_entropy(nb::module_& m) {
@@ -49,30 +61,53 @@ void bind_entropy(nb::module_& m) {
         }
         return nb::make_tuple(to_numpy(std::move(xy), 2), to_numpy(std::move(steiner)));
     });
-    m.def("encode_edge_bits", [](In2<i32> edges, In1<u8> bits, In1<u8> steiner) {
-        need(edges.shape(1) == 2 && bits.shape(0) == edges.shape(0), "encode_edge_bits: shape mismatch");
+    m.def("encode_edge_bits", [](In2<i32> edges, In1<u8> bits, In1<u8> steiner, In1<u8> known) {
+        need(edges.shape(1) == 2 && bits.shape(0) == edges.shape(0) &&
+                 known.shape(0) == edges.shape(0), "encode_edge_bits: shape mismatch");
         const std::size_t n = steiner.shape(0);
-        for (std::size_t i = 0; i < 2 * edges.shape(0); ++i)
-            need(edges.data()[i] >= 0 && std::size_t(edges.data()[i]) < n, "encode_edge_bits: node index out of range");
+        check_edges(edges, n, "encode_edge_bits");
         std::vector<u8> out;
         {
             nb::gil_scoped_release r;
-            out = encode_edge_bits(edges.data(), bits.data(), edges.shape(0), steiner.data(), n);
+            out = encode_edge_bits(edges.data(), bits.data(), edges.shape(0), steiner.data(), n,
+                                   known.data());
         }
         return as_bytes(out);
     });
-    m.def("decode_edge_bits", [](nb::bytes data, In2<i32> edges, In1<u8> steiner) {
-        need(edges.shape(1) == 2, "decode_edge_bits: edges must be (E, 2)");
+    m.def("decode_edge_bits", [](nb::bytes data, In2<i32> edges, In1<u8> steiner, In1<u8> known) {
+        need(edges.shape(1) == 2 && known.shape(0) == edges.shape(0),
+             "decode_edge_bits: edges must be (E, 2), one known flag each");
         const std::size_t n = steiner.shape(0);
-        for (std::size_t i = 0; i < 2 * edges.shape(0); ++i)
-            need(edges.data()[i] >= 0 && std::size_t(edges.data()[i]) < n, "decode_edge_bits: node index out of range");
+        check_edges(edges, n, "decode_edge_bits");
         std::vector<u8> bits;
         {
             nb::gil_scoped_release r;
             bits = decode_edge_bits(bytes_data(data), data.size(), edges.data(), edges.shape(0),
-                                    steiner.data(), n);
+                                    steiner.data(), n, known.data());
         }
         return to_numpy(std::move(bits));
+    });
+    m.def("encode_constraints", [](In2<i32> cons, In2<i32> edges, std::size_t n) {
+        need(cons.shape(1) == 2 && edges.shape(1) == 2, "encode_constraints: shape mismatch");
+        check_edges(edges, n, "encode_constraints");
+        std::vector<u8> out;
+        {
+            nb::gil_scoped_release r;
+            out = encode_constraints(cons.data(), cons.shape(0), edges.data(), edges.shape(0), n);
+        }
+        return as_bytes(out);
+    });
+    m.def("decode_constraints", [](nb::bytes data, std::size_t n_cons, In2<i32> edges,
+                                   std::size_t n) {
+        need(edges.shape(1) == 2, "decode_constraints: edges must be (E, 2)");
+        check_edges(edges, n, "decode_constraints");
+        std::vector<i32> out;
+        {
+            nb::gil_scoped_release r;
+            out = decode_constraints(bytes_data(data), data.size(), n_cons, edges.data(),
+                                     edges.shape(0), n);
+        }
+        return to_numpy(std::move(out), 2);
     });
     m.def("encode_regions", [](In1<std::int64_t> feature) {
         return as_bytes(encode_regions(feature.data(), feature.shape(0)));

@@ -22,26 +22,48 @@ inline int mag_class(std::int64_t v) {
 }
 inline int sign3(std::int64_t v) { return (v > 0) - (v < 0) + 1; }
 
-constexpr int kDxContexts = 16 * 3, kDyContexts = 16 * 3;
-inline int dx_context(std::int64_t pdx) { return mag_class(pdx) * 3 + sign3(pdx); }
-inline int dy_context(std::int64_t dx, std::int64_t pdy) { return mag_class(dx) * 3 + sign3(pdy); }
-
 // Node model.  Original vertices are coded as deltas from the previous
 // original: consecutive vertices of a boundary run in nearly the same direction
 // with nearly the same step, so dx is coded in the context of the previous dx
 // (size class and sign), dy in the context of this dx's size class and the
-// previous dy's sign.  A Steiner point lies within a cell of a segment, and the
-// encoder places the Steiner points of the segment between the last two
-// originals right after them: such a point is coded by its position along that
-// segment (predicted at the middle of what is left of it) and a small offset
-// across it.  Other Steiner points are deltas from the previous node.
+// previous dy's sign.  The zero and sign flags use those contexts in full, the
+// size class (the Elias-gamma prefix) only the size class halved: finer
+// contexts lose more in learning than they gain (measured on the real maps),
+// and every integer of the section shares one suffix table.  A Steiner point
+// lies within a cell of a segment, and the encoder places the Steiner points of
+// the segment between the last two originals right after them: such a point is
+// coded by its position along that segment (predicted at the middle of what is
+// left of it) and a small offset across it.  Other Steiner points are deltas
+// from the previous node.
+constexpr int kSignContexts = 16 * 3, kSizeContexts = 8;
+inline int dx_sign_context(std::int64_t pdx) { return mag_class(pdx) * 3 + sign3(pdx); }
+inline int dy_sign_context(std::int64_t dx, std::int64_t pdy) { return mag_class(dx) * 3 + sign3(pdy); }
+
+struct DeltaModels {
+    SignModel zx[kSignContexts], zy[kSignContexts];
+    PrefixModel px[kSizeContexts], py[kSizeContexts];
+
+    template <class Coder>
+    void encode(Coder& rc, SuffixModel& sm, std::int64_t dx, std::int64_t dy, std::int64_t pdx,
+                std::int64_t pdy) {
+        encode_sint(rc, zx[dx_sign_context(pdx)], px[mag_class(pdx) >> 1], sm, dx);
+        encode_sint(rc, zy[dy_sign_context(dx, pdy)], py[mag_class(dx) >> 1], sm, dy);
+    }
+    void decode(RangeDecoder& rc, SuffixModel& sm, std::int64_t pdx, std::int64_t pdy,
+                std::int64_t& dx, std::int64_t& dy) {
+        dx = decode_sint(rc, zx[dx_sign_context(pdx)], px[mag_class(pdx) >> 1], sm);
+        dy = decode_sint(rc, zy[dy_sign_context(dx, pdy)], py[mag_class(dx) >> 1], sm);
+    }
+};
+
 struct NodeModels {
-    UIntModel first_x, first_y;
-    BitModel steiner[3 * 16];  // context: steiner_context()
-    BitModel on_segment[3];   // context: Steiner points since the last original (capped)
-    SIntModel dx[kDxContexts], dy[kDyContexts];      // originals
-    SIntModel sdx[kDxContexts], sdy[kDyContexts];    // Steiner points off the segment
-    SIntModel along[16], across;                     // Steiner points on the segment
+    SuffixModel suffix;          // shared by every integer below
+    PrefixModel first_x, first_y;
+    BitModel steiner[3 * 16];    // context: steiner_context()
+    BitModel on_segment[3];      // context: Steiner points since the last original (capped)
+    DeltaModels original, off_segment;
+    SignModel along_sign[16], across_sign;  // Steiner points on the segment
+    PrefixModel along_size[16], across_size;
 };
 
 struct NodeState {
@@ -121,12 +143,11 @@ std::vector<u8> encode_nodes(const std::int64_t* xy, const u8* steiner, std::siz
         const int st = steiner[i] ? 1 : 0;
         rc.encode(m->steiner[steiner_context(s)], st);
         if (i == 0) {
-            encode_uint(rc, m->first_x, std::uint64_t(x));
-            encode_uint(rc, m->first_y, std::uint64_t(y));
+            encode_uint(rc, m->first_x, m->suffix, std::uint64_t(x));
+            encode_uint(rc, m->first_y, m->suffix, std::uint64_t(y));
         } else if (!st) {
             const std::int64_t dx = x - s.bx, dy = y - s.by;
-            encode_sint(rc, m->dx[dx_context(s.pdx)], dx);
-            encode_sint(rc, m->dy[dy_context(dx, s.pdy)], dy);
+            m->original.encode(rc, m->suffix, dx, dy, s.pdx, s.pdy);
             s.pdx = dx;
             s.pdy = dy;
         } else {
@@ -145,15 +166,16 @@ std::vector<u8> encode_nodes(const std::int64_t* xy, const u8* steiner, std::siz
                 }
                 rc.encode(m->on_segment[std::min(s.since, 2)], on);
                 if (on) {
-                    encode_sint(rc, m->along[mag_class(f.len)], t - (s.t_prev + f.len) / 2);
-                    encode_sint(rc, m->across, across);
+                    const int c = mag_class(f.len);
+                    encode_sint(rc, m->along_sign[c], m->along_size[c], m->suffix,
+                                t - (s.t_prev + f.len) / 2);
+                    encode_sint(rc, m->across_sign, m->across_size, m->suffix, across);
                     s.t_prev = t;
                 }
             }
             if (!on) {
                 const std::int64_t dx = x - s.qx, dy = y - s.qy;
-                encode_sint(rc, m->sdx[dx_context(s.sdx)], dx);
-                encode_sint(rc, m->sdy[dy_context(dx, s.sdy)], dy);
+                m->off_segment.encode(rc, m->suffix, dx, dy, s.sdx, s.sdy);
                 s.sdx = dx;
                 s.sdy = dy;
             }
@@ -172,11 +194,11 @@ void decode_nodes(const u8* data, std::size_t size, std::size_t n, std::int64_t*
         const int st = rc.decode(m->steiner[steiner_context(s)]);
         std::int64_t x, y;
         if (i == 0) {
-            x = std::int64_t(decode_uint(rc, m->first_x));
-            y = std::int64_t(decode_uint(rc, m->first_y));
+            x = std::int64_t(decode_uint(rc, m->first_x, m->suffix));
+            y = std::int64_t(decode_uint(rc, m->first_y, m->suffix));
         } else if (!st) {
-            const std::int64_t dx = decode_sint(rc, m->dx[dx_context(s.pdx)]);
-            const std::int64_t dy = decode_sint(rc, m->dy[dy_context(dx, s.pdy)]);
+            std::int64_t dx, dy;
+            m->original.decode(rc, m->suffix, s.pdx, s.pdy, dx, dy);
             x = s.bx + dx;
             y = s.by + dy;
             s.pdx = dx;
@@ -190,9 +212,12 @@ void decode_nodes(const u8* data, std::size_t size, std::size_t n, std::int64_t*
                     if (f.len == 0)  // two equal originals in a row: no segment to be on
                         throw std::invalid_argument("nodes: node " + std::to_string(i) +
                                                     " refers to an empty segment");
+                    const int c = mag_class(f.len);
                     const std::int64_t t =
-                        decode_sint(rc, m->along[mag_class(f.len)]) + (s.t_prev + f.len) / 2;
-                    const std::int64_t across = decode_sint(rc, m->across);
+                        decode_sint(rc, m->along_sign[c], m->along_size[c], m->suffix) +
+                        (s.t_prev + f.len) / 2;
+                    const std::int64_t across =
+                        decode_sint(rc, m->across_sign, m->across_size, m->suffix);
                     if (t < 0 || t > f.len)
                         throw std::invalid_argument("nodes: node " + std::to_string(i) +
                                                     " lies off its segment");
@@ -201,8 +226,8 @@ void decode_nodes(const u8* data, std::size_t size, std::size_t n, std::int64_t*
                 }
             }
             if (!on) {
-                const std::int64_t dx = decode_sint(rc, m->sdx[dx_context(s.sdx)]);
-                const std::int64_t dy = decode_sint(rc, m->sdy[dy_context(dx, s.sdy)]);
+                std::int64_t dx, dy;
+                m->off_segment.decode(rc, m->suffix, s.sdx, s.sdy, dx, dy);
                 x = s.qx + dx;
                 y = s.qy + dy;
                 s.sdx = dx;
@@ -239,14 +264,18 @@ constexpr int kEdgeContexts = 2 * 4 * 3 * 2 * 2;
 }  // namespace
 
 std::vector<u8> encode_edge_bits(const i32* edges, const u8* bits, std::size_t n_edges,
-                                 const u8* steiner, std::size_t n_nodes) {
+                                 const u8* steiner, std::size_t n_nodes, const u8* known) {
     RangeEncoder rc;
     std::array<BitModel, kEdgeContexts> m{};
     std::vector<u8> deg(n_nodes, 0);
     for (std::size_t e = 0; e < n_edges; ++e) {
         const i32 a = edges[2 * e], b = edges[2 * e + 1];
         const int bit = bits[e] ? 1 : 0;
-        rc.encode(m[edge_context(a, b, deg, steiner)], bit);
+        if (known[e]) {
+            if (!bit) throw std::invalid_argument("edge bits: a constraint edge must be a map edge");
+        } else {
+            rc.encode(m[edge_context(a, b, deg, steiner)], bit);
+        }
         if (bit) {
             deg[a] = u8(std::min(deg[a] + 1, 255));
             deg[b] = u8(std::min(deg[b] + 1, 255));
@@ -256,13 +285,14 @@ std::vector<u8> encode_edge_bits(const i32* edges, const u8* bits, std::size_t n
 }
 
 std::vector<u8> decode_edge_bits(const u8* data, std::size_t size, const i32* edges,
-                                 std::size_t n_edges, const u8* steiner, std::size_t n_nodes) {
+                                 std::size_t n_edges, const u8* steiner, std::size_t n_nodes,
+                                 const u8* known) {
     RangeDecoder rc(data, size);
     std::array<BitModel, kEdgeContexts> m{};
     std::vector<u8> deg(n_nodes, 0), bits(n_edges);
     for (std::size_t e = 0; e < n_edges; ++e) {
         const i32 a = edges[2 * e], b = edges[2 * e + 1];
-        const int bit = rc.decode(m[edge_context(a, b, deg, steiner)]);
+        const int bit = known[e] ? 1 : rc.decode(m[edge_context(a, b, deg, steiner)]);
         bits[e] = u8(bit);
         if (bit) {
             deg[a] = u8(std::min(deg[a] + 1, 255));
@@ -271,6 +301,128 @@ std::vector<u8> decode_edge_bits(const u8* data, std::size_t size, const i32* ed
     }
     check_payload_end(rc, "edge bits");
     return bits;
+}
+
+namespace {
+
+// Constraint models.  A constraint joins two nodes that the Delaunay
+// triangulation does not join (else it would not be needed), and the encoder
+// walks the nodes along the boundaries, so nearly every constraint joins
+// consecutive nodes: one bit per consecutive pair that is not a Delaunay edge
+// says whether it is a constraint (in the context of the previous such bit);
+// the few others follow as gaps.
+struct ConstraintModels {
+    BitModel consecutive[2];
+    UIntModel from_gap, span;
+};
+
+// Is (i, i + 1) an edge?  `start[i]` is the first edge from i in the sorted list.
+inline bool joins_next(const i32* edges, const std::vector<std::size_t>& start, i32 i) {
+    return start[i] < start[i + 1] && edges[2 * start[i] + 1] == i + 1;
+}
+
+std::vector<std::size_t> edge_starts(const i32* edges, std::size_t n_edges, std::size_t n_nodes) {
+    std::vector<std::size_t> start(n_nodes + 1, 0);
+    for (std::size_t e = 0; e < n_edges; ++e) ++start[std::size_t(edges[2 * e]) + 1];
+    for (std::size_t v = 0; v < n_nodes; ++v) start[v + 1] += start[v];
+    return start;
+}
+
+bool has_edge(const i32* edges, const std::vector<std::size_t>& start, i32 a, i32 b) {
+    const i32* lo = edges + 2 * start[a];
+    std::size_t count = start[a + 1] - start[a];
+    while (count > 0) {  // binary search over the `to` of a's edges (sorted)
+        const std::size_t half = count / 2;
+        if (lo[2 * half + 1] < b) {
+            lo += 2 * (half + 1);
+            count -= half + 1;
+        } else {
+            count = half;
+        }
+    }
+    return lo < edges + 2 * start[a + 1] && lo[1] == b;
+}
+
+}  // namespace
+
+std::vector<u8> encode_constraints(const i32* cons, std::size_t n_cons, const i32* edges,
+                                   std::size_t n_edges, std::size_t n_nodes) {
+    const auto start = edge_starts(edges, n_edges, n_nodes);
+    std::vector<u8> is_next(n_nodes, 0);
+    std::vector<std::pair<i32, i32>> others;
+    for (std::size_t c = 0; c < n_cons; ++c) {
+        const i32 a = cons[2 * c], b = cons[2 * c + 1];
+        if (c > 0 && std::make_pair(cons[2 * c - 2], cons[2 * c - 1]) >= std::make_pair(a, b))
+            throw std::invalid_argument("constraints: not sorted and distinct");
+        if (a < 0 || b <= a || std::size_t(b) >= n_nodes)
+            throw std::invalid_argument("constraints: bad pair (" + std::to_string(a) + ", " +
+                                        std::to_string(b) + ")");
+        if (has_edge(edges, start, a, b))
+            throw std::invalid_argument("constraints: (" + std::to_string(a) + ", " +
+                                        std::to_string(b) + ") is a Delaunay edge");
+        if (b == a + 1)
+            is_next[std::size_t(a)] = 1;
+        else
+            others.emplace_back(a, b);
+    }
+    RangeEncoder rc;
+    auto m = std::make_unique<ConstraintModels>();
+    int prev = 0;
+    for (i32 i = 0; i + 1 < i32(n_nodes); ++i) {
+        if (joins_next(edges, start, i)) continue;
+        rc.encode(m->consecutive[prev], is_next[std::size_t(i)]);
+        prev = is_next[std::size_t(i)];
+    }
+    i32 last = 0;
+    for (const auto& [a, b] : others) {
+        encode_uint(rc, m->from_gap, std::uint64_t(a - last));
+        encode_uint(rc, m->span, std::uint64_t(b - a - 2));
+        last = a;
+    }
+    return rc.finish();
+}
+
+std::vector<i32> decode_constraints(const u8* data, std::size_t size, std::size_t n_cons,
+                                    const i32* edges, std::size_t n_edges, std::size_t n_nodes) {
+    const auto start = edge_starts(edges, n_edges, n_nodes);
+    RangeDecoder rc(data, size);
+    auto m = std::make_unique<ConstraintModels>();
+    std::vector<i32> out;
+    int prev = 0;
+    for (i32 i = 0; i + 1 < i32(n_nodes); ++i) {
+        if (joins_next(edges, start, i)) continue;
+        prev = rc.decode(m->consecutive[prev]);
+        if (prev) {
+            if (out.size() / 2 == n_cons)
+                throw std::invalid_argument("constraints: more than the header's " +
+                                            std::to_string(n_cons));
+            out.push_back(i);
+            out.push_back(i + 1);
+        }
+    }
+    std::vector<std::pair<i32, i32>> pairs;
+    std::int64_t last = 0, last_b = -1;
+    for (std::size_t c = out.size() / 2; c < n_cons; ++c) {
+        const std::int64_t a = last + std::int64_t(decode_uint(rc, m->from_gap));
+        const std::int64_t b = a + 2 + std::int64_t(decode_uint(rc, m->span));
+        if (b >= std::int64_t(n_nodes))
+            throw std::invalid_argument("constraints: (" + std::to_string(a) + ", " +
+                                        std::to_string(b) + ") refers to a node that does not exist");
+        if (a == last && b <= last_b)
+            throw std::invalid_argument("constraints: not sorted and distinct");
+        if (has_edge(edges, start, i32(a), i32(b)))
+            throw std::invalid_argument("constraints: (" + std::to_string(a) + ", " +
+                                        std::to_string(b) + ") is a Delaunay edge");
+        pairs.emplace_back(i32(a), i32(b));
+        last = a;
+        last_b = b;
+    }
+    check_payload_end(rc, "constraints");
+    for (const auto& [a, b] : pairs) {
+        out.push_back(a);
+        out.push_back(b);
+    }
+    return out;
 }
 
 namespace {

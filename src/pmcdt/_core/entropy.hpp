@@ -19,10 +19,21 @@ std::vector<u8> encode_nodes(const std::int64_t* xy, const u8* steiner, std::siz
 void decode_nodes(const u8* data, std::size_t size, std::size_t n, std::int64_t* xy, u8* steiner);
 
 // One bit per canonical edge (sorted by (from, to), from < to): is it a map edge?
+// `known` flags the constraint edges, whose bit is 1 and not coded.
 std::vector<u8> encode_edge_bits(const i32* edges, const u8* bits, std::size_t n_edges,
-                                 const u8* steiner, std::size_t n_nodes);
+                                 const u8* steiner, std::size_t n_nodes, const u8* known);
 std::vector<u8> decode_edge_bits(const u8* data, std::size_t size, const i32* edges,
-                                 std::size_t n_edges, const u8* steiner, std::size_t n_nodes);
+                                 std::size_t n_edges, const u8* steiner, std::size_t n_nodes,
+                                 const u8* known);
+
+// Constraint edges (sorted (from, to) pairs, from < to, none of them an edge of
+// the Delaunay triangulation `edges` of the nodes, sorted as from sorted_edges).
+std::vector<u8> encode_constraints(const i32* cons, std::size_t n_cons, const i32* edges,
+                                   std::size_t n_edges, std::size_t n_nodes);
+// Returns the n_cons pairs flat: the consecutive ones (i, i + 1) first, in
+// order, then the others in order.
+std::vector<i32> decode_constraints(const u8* data, std::size_t size, std::size_t n_cons,
+                                    const i32* edges, std::size_t n_edges, std::size_t n_nodes);
 
 // Feature index per region (-1: no feature), in canonical region order.
 std::vector<u8> encode_regions(const std::int64_t* feature, std::size_t n_regions);

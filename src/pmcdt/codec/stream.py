@@ -114,6 +114,13 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
     tri = new[np.asarray(tm.triangles, dtype=np.int64)].astype(np.int32)
     cons_new = _edge_keys(np.stack([new[cons >> 32], new[cons & 0xFFFFFFFF]], axis=1))
     cons_new.sort()
+    dt_edges = None
+    if len(cons_new):
+        # A constraint that is a Delaunay edge changes nothing (the constrained
+        # triangulation keeps every Delaunay edge that crosses no constraint),
+        # and the compact profile never sends one.
+        dt_edges = triangle_edges(delaunay(P), n)
+        cons_new = cons_new[~np.isin(cons_new, _edge_keys(dt_edges))]
     cons_pairs = np.stack([cons_new >> 32, cons_new & 0xFFFFFFFF], axis=1)
     # The decoder rebuilds the canonical triangulation: the map must live on exactly it.
     if not _same_triangles(tri, _triangulate(P, cons_pairs)):
@@ -129,6 +136,7 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         raise ValueError(f"map edge ({order[missing >> 32]}, {order[missing & 0xFFFFFFFF]}) is "
                          "not an edge of the triangulation")
     bits_u8 = np.ascontiguousarray(bits.astype(np.uint8))
+    known = np.ascontiguousarray(np.isin(ekeys, cons_new).astype(np.uint8))
     region, n_regions = _core.label_regions(np.ascontiguousarray(tri), edges, bits_u8, n)
     rfeat = _region_features(region, n_regions, np.asarray(tm.triangle_feature, np.int64))
 
@@ -153,14 +161,16 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
     }
     sections = {
         "HEAD": _write_header(header),
-        # No constraints (the usual case): an empty payload.
-        "CONS": deflate(cons_pairs.astype("<u4").tobytes()) if len(cons_pairs) else b"",
+        # No constraints: an empty payload.
+        "CONS": b"" if len(cons_pairs) == 0 else (
+            _core.encode_constraints(cons_pairs.astype(np.int32), dt_edges, n)
+            if profile == "compact" else deflate(cons_pairs.astype("<u4").tobytes())),
         "ATTR": deflate(json.dumps(_attribute_table(features), separators=(",", ":"),
                                    ensure_ascii=False).encode("utf-8")),
     }
     if profile == "compact":
         sections["NODE"] = _core.encode_nodes(P, steiner)
-        sections["EDGE"] = _core.encode_edge_bits(edges, bits_u8, steiner)
+        sections["EDGE"] = _core.encode_edge_bits(edges, bits_u8, steiner, known)
         sections["FACE"] = _core.encode_regions(np.ascontiguousarray(rfeat_new))
     else:
         sections["NODE"] = deflate(P.astype("<u4").tobytes())
@@ -281,18 +291,12 @@ def decode(data: bytes, _stream_order: bool = False) -> DecodedMap:
     require("NODE", int((steiner == 0).sum()) == c["original"],
             f"{int((steiner == 0).sum())} original nodes, the header says {c['original']}")
 
-    if c["constraints"] == 0:
-        require("CONS", s["CONS"] == b"", "no constraints, yet the payload is not empty")
-        raw = b""
-    else:
-        raw = inflate("CONS", s["CONS"])
-    require("CONS", len(raw) == 8 * c["constraints"], "constraint count differs from the header")
-    cons = np.frombuffer(raw, dtype="<u4").reshape(-1, 2).astype(np.int64)
-    require("CONS", bool(np.all(cons < n)), "constraint refers to a node that does not exist")
+    cons = _read_constraints(s["CONS"], c["constraints"], P, profile)
     try:
         tri = _triangulate(P, cons)
     except ValueError as e:
-        raise StreamError("NODE", f"the nodes do not triangulate: {e}") from None
+        section = "CONS" if len(cons) else "NODE"
+        raise StreamError(section, f"the nodes do not triangulate: {e}") from None
     require("NODE", len(tri) == c["triangles"],
             f"the triangulation has {len(tri)} triangles, the header says {c['triangles']}")
     edges = triangle_edges(tri, n)
@@ -301,7 +305,8 @@ def decode(data: bytes, _stream_order: bool = False) -> DecodedMap:
 
     if profile == "compact":
         try:
-            bits = _core.decode_edge_bits(s["EDGE"], edges, np.ascontiguousarray(steiner))
+            known = np.isin(_edge_keys(edges), _edge_keys(cons)).astype(np.uint8)
+            bits = _core.decode_edge_bits(s["EDGE"], edges, np.ascontiguousarray(steiner), known)
         except ValueError as e:
             raise StreamError("EDGE", str(e)) from None
     else:
@@ -341,6 +346,29 @@ def decode(data: bytes, _stream_order: bool = False) -> DecodedMap:
     dm = DecodedMap.from_stream(P, steiner.astype(bool), tri, rfeat[region], edges,
                                 bits.astype(bool), cons, features, grid, profile)
     return dm if _stream_order else dm.originals_first()
+
+
+def _read_constraints(payload: bytes, count: int, P: NDArray, profile: str) -> NDArray[np.int64]:
+    """The CONS section: sorted (from, to) pairs (section 4 of docs/format.md)."""
+    n = len(P)
+    if count == 0:
+        require("CONS", payload == b"", "no constraints, yet the payload is not empty")
+        return np.empty((0, 2), dtype=np.int64)
+    if profile == "compact":
+        try:
+            dt_edges = triangle_edges(delaunay(P), n)
+        except ValueError as e:
+            raise StreamError("NODE", f"the nodes do not triangulate: {e}") from None
+        try:
+            cons = _core.decode_constraints(payload, count, dt_edges, n).astype(np.int64)
+        except ValueError as e:
+            raise StreamError("CONS", str(e)) from None
+        return cons[np.lexsort((cons[:, 1], cons[:, 0]))]
+    raw = inflate("CONS", payload)
+    require("CONS", len(raw) == 8 * count, "constraint count differs from the header")
+    cons = np.frombuffer(raw, dtype="<u4").reshape(-1, 2).astype(np.int64)
+    require("CONS", bool(np.all(cons < n)), "constraint refers to a node that does not exist")
+    return cons
 
 
 def _triangulate(P: NDArray, cons: NDArray) -> NDArray[np.int32]:

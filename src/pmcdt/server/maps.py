@@ -189,7 +189,7 @@ def build_map(c: Collection, key: MapKey, verify: bool = True) -> MapResult:
     from ..codec import encode as encode_stream
     from ..embed import embed
     from ..io import Layer, TopoGrid
-    from ..pipeline import triangulate
+    from ..pipeline import resolve_budget, triangulate
     from ..planarmap import build
 
     t0 = time.perf_counter()
@@ -212,7 +212,7 @@ def build_map(c: Collection, key: MapKey, verify: bool = True) -> MapResult:
         except ValueError as e:
             raise ApiError(422, f"cannot build the map of {c.id!r} in this bbox: {e}",
                            "MapNotBuildable") from None
-    cf = triangulate(pm)
+    cf = triangulate(pm, budget=resolve_budget("auto", key.profile))
     data = encode_stream(embed(pm, cf), profile=key.profile, verify=verify)
     dt = time.perf_counter() - t0
     log.info("encoded %s region %s (%s): %d features, %d bytes in %.3f s", c.id,
