@@ -8,6 +8,8 @@ coordinates, so they hold whatever node order a profile chose.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -16,6 +18,9 @@ from hypothesis import strategies as st
 import pmcdt
 from pmcdt import _core
 from pmcdt.codec import Grid, StreamError, TriangulatedMap, decode, encode, section_sizes
+from pmcdt.codec.container import unpack
+
+DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 
 
 def make_map(seed: int, n: int = 300, span: int = 200, density: float = 0.3,
@@ -304,3 +309,49 @@ def test_random_payloads_never_crash_the_decoders():
                 fn(*args)
             except ValueError:
                 pass
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_constraints_round_trip_against_the_delaunay_edges(seed):
+    """CONS (compact): consecutive pairs cost a bit each, the others are gap-coded; any set
+    of non-Delaunay pairs comes back exactly, in order (consecutive ones first)."""
+    rng = np.random.default_rng(seed)
+    pts = np.unique(rng.integers(0, 60, (80, 2)), axis=0)
+    rng.shuffle(pts)
+    n = len(pts)
+    edges = pmcdt.triangle_edges(pmcdt.delaunay(pts), n)
+    dt = {tuple(e) for e in edges.tolist()}
+    reach = [1, 3, 40][seed % 3]
+    candidates = [(a, b) for a in range(n) for b in range(a + 1, min(n, a + 1 + reach))
+                  if (a, b) not in dt]
+    pick = sorted(c for c in candidates if rng.random() < 0.4)
+    cons = np.array(pick, dtype=np.int32).reshape(-1, 2)
+    data = _core.encode_constraints(cons, edges, n)
+    got = _core.decode_constraints(data, len(cons), edges, n)
+    consecutive = cons[cons[:, 1] == cons[:, 0] + 1]
+    others = cons[cons[:, 1] != cons[:, 0] + 1]
+    assert np.array_equal(got, np.concatenate([consecutive, others]))
+
+
+def test_constraint_coder_rejects_delaunay_edges_and_unsorted_pairs():
+    pts = np.array([[0, 2], [10, 2], [5, 3], [5, 1]])
+    edges = pmcdt.triangle_edges(pmcdt.delaunay(pts), 4)
+    assert [0, 1] not in edges.tolist()  # the short diagonal (2, 3) wins
+    _core.encode_constraints(np.array([[0, 1]], np.int32), edges, 4)
+    with pytest.raises(ValueError, match=r"\(2, 3\) is a Delaunay edge"):
+        _core.encode_constraints(np.array([[2, 3]], np.int32), edges, 4)
+    with pytest.raises(ValueError, match="sorted"):
+        _core.encode_constraints(np.array([[0, 1], [0, 1]], np.int32), edges, 4)
+
+
+@pytest.mark.skipif(not DATA.is_dir(), reason=f"shared data not found at {DATA}")
+def test_hybrid_stream_sends_no_steiner_point_and_few_constraint_bytes():
+    """The default encoding ("auto" budget): no Steiner point, and the CONS section costs
+    well under a byte per constraint (they join consecutive nodes of the walk)."""
+    pm = pmcdt.read(DATA / "real/nl-gemeenten.topo.json", layer="gm_features")
+    data = pmcdt.encode(pm)
+    d = pmcdt.decode(data)
+    assert d.n_original == len(d.points) and len(d.constraints) > 50
+    assert len(unpack(data)["CONS"]) < len(d.constraints)
+    paper = pmcdt.decode(pmcdt.encode(pm, profile="paper"))
+    assert len(paper.constraints) == 0 and len(paper.points) > paper.n_original

@@ -12,7 +12,7 @@ import shapely
 
 from pmcdt.codec import decode, encode
 from pmcdt.embed import embed
-from pmcdt.pipeline import planar_map_of, triangulate
+from pmcdt.pipeline import planar_map_of, resolve_budget, triangulate
 from pmcdt.verify import verify
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
@@ -58,6 +58,11 @@ def encoded(request):
         assert len(cf.constrained) > 0 and len(cf.points) - len(pm.points) < 5 * len(pm.points)
     tm = embed(pm, cf)
     streams = {p: encode(tm, profile=p) for p in ("compact", "paper")}
+    # What `pmcdt.encode` sends by default (budget "auto"): no Steiner point, every
+    # segment that is not a Delaunay edge an explicit constraint.
+    hybrid = triangulate(pm, budget=resolve_budget("auto", "compact"))
+    assert len(hybrid.points) == len(pm.points)
+    streams["hybrid"] = encode(embed(pm, hybrid), profile="compact")
     return pm, cf, streams
 
 
@@ -87,7 +92,11 @@ def test_profiles_decode_to_the_same_map(encoded):
 
 def test_feature_polygons_are_valid_and_tile_the_faces(encoded):
     pm, _, streams = encoded
-    d = decode(streams["compact"])
+    for profile in ("compact", "hybrid"):
+        _check_polygons(decode(streams[profile]))
+
+
+def _check_polygons(d) -> None:
     pts = d.points
     t = pts[d.triangles]
     twice = ((t[:, 1, 0] - t[:, 0, 0]) * (t[:, 2, 1] - t[:, 0, 1])
@@ -112,7 +121,12 @@ def test_adjacency_is_kept(encoded):
     pm, _, streams = encoded
     want = {frozenset((pm.features.ids[a], pm.features.ids[b]))
             for a, b in np.asarray(pm.segment_faces).tolist() if a >= 0 and b >= 0}
-    d = decode(streams["compact"])
+    for profile in ("compact", "hybrid"):
+        assert _adjacent_pairs(decode(streams[profile])) == \
+            {frozenset(map(_json_id, p)) for p in want}
+
+
+def _adjacent_pairs(d) -> set:
     # Two features are adjacent when a map edge has one on each side.
     tri = d.triangles
     face = d.triangle_face
@@ -125,7 +139,7 @@ def test_adjacency_is_kept(encoded):
     ids = [x["id"] for x in d.features]
     got = {frozenset((ids[a], ids[b])) for a, b in zip(f[pair], f[pair + 1])
            if a >= 0 and b >= 0 and a != b}
-    assert got == {frozenset(map(_json_id, p)) for p in want}
+    return got
 
 
 def _json_id(v):

@@ -15,7 +15,8 @@
 import {unpack, inflate} from './src/container.js';
 import {StreamError, require} from './src/errors.js';
 import {constrain} from './src/constrained.js';
-import {decodeNodesCompact, decodeEdgeBitsCompact, decodeFacesCompact} from './src/compact.js';
+import {decodeNodesCompact, decodeEdgeBitsCompact, decodeFacesCompact, decodeConstraintsCompact,
+    findEdge} from './src/compact.js';
 import {decodeNodesPaper, decodeEdgeBitsPaper, decodeFacesPaper} from './src/paper.js';
 import {delaunay} from './src/delaunay.js';
 import {sortedEdges, labelRegions} from './src/regions.js';
@@ -117,16 +118,7 @@ export async function decode(data) {
     for (let k = 0; k < n; k++) nOriginal += steiner[k] ? 0 : 1;
     require('NODE', nOriginal === c.original, `${nOriginal} original nodes, the header says ${c.original}`);
 
-    // Constraints.
-    if (c.constraints === 0) require('CONS', s.CONS.length === 0, 'no constraints, yet the payload is not empty');
-    const cons = c.constraints === 0 ? new Uint8Array(0) : await inflate('CONS', s.CONS);
-    require('CONS', cons.length === 8 * c.constraints, 'constraint count differs from the header');
-    const cv = new DataView(cons.buffer, cons.byteOffset, cons.byteLength);
-    for (let i = 0; i < 2 * c.constraints; i++) {
-        require('CONS', cv.getUint32(4 * i, true) < n, 'constraint refers to a node that does not exist');
-    }
-
-    // The canonical triangulation.
+    // The canonical triangulation: Delaunay, then the constraints (section 4) put in.
     for (let k = 0; k < n; k++) {
         const x = X[k], y = Y[k];
         if (!(x >= 0 && x < GRID_LIMIT && y >= 0 && y < GRID_LIMIT)) {
@@ -141,9 +133,22 @@ export async function decode(data) {
         throw new StreamError('NODE', `the nodes do not triangulate: ${e.message}`);
     }
     const {triangles, halfedges} = mesh;
-    if (c.constraints > 0) {
-        const pairs = new Uint32Array(2 * c.constraints);
-        for (let i = 0; i < pairs.length; i++) pairs[i] = cv.getUint32(4 * i, true);
+    let pairs = new Uint32Array(0);
+    if (c.constraints === 0) {
+        require('CONS', s.CONS.length === 0, 'no constraints, yet the payload is not empty');
+    } else if (profile === 'compact') {
+        pairs = decodeConstraintsCompact(s.CONS, c.constraints, sortedEdges(triangles, halfedges, n).edges, n);
+    } else {
+        const raw = await inflate('CONS', s.CONS);
+        require('CONS', raw.length === 8 * c.constraints, 'constraint count differs from the header');
+        const cv = new DataView(raw.buffer, raw.byteOffset, raw.byteLength);
+        pairs = new Uint32Array(2 * c.constraints);
+        for (let i = 0; i < pairs.length; i++) {
+            pairs[i] = cv.getUint32(4 * i, true);
+            require('CONS', pairs[i] < n, 'constraint refers to a node that does not exist');
+        }
+    }
+    if (pairs.length) {
         try {
             constrain(X, Y, triangles, halfedges, pairs);
         } catch (e) {
@@ -157,23 +162,24 @@ export async function decode(data) {
     require('EDGE', E === c.edges, `the triangulation has ${E} edges, the header says ${c.edges}`);
 
     // Edge bits and regions.
-    const bits = profile === 'compact' ? decodeEdgeBitsCompact(s.EDGE, edges, steiner, n)
-        : decodeEdgeBitsPaper(await inflate('EDGE', s.EDGE), E);
+    const consEdge = new Int32Array(pairs.length / 2);
+    for (let i = 0; i < consEdge.length; i++) {
+        const a = Math.min(pairs[2 * i], pairs[2 * i + 1]), b = Math.max(pairs[2 * i], pairs[2 * i + 1]);
+        consEdge[i] = findEdge(edges, a, b);
+        require('CONS', consEdge[i] >= 0, 'an explicit constraint is not an edge of the triangulation');
+    }
+    let bits;
+    if (profile === 'compact') {
+        const known = new Uint8Array(E);
+        for (const e of consEdge) known[e] = 1;
+        bits = decodeEdgeBitsCompact(s.EDGE, edges, steiner, n, known);
+    } else {
+        bits = decodeEdgeBitsPaper(await inflate('EDGE', s.EDGE), E);
+    }
     let K = 0;
     for (let e = 0; e < E; e++) K += bits[e];
     require('EDGE', K === c.map_edges, `${K} map edges, the header says ${c.map_edges}`);
-    for (let i = 0; i < c.constraints; i++) { // an explicit constraint is a map edge
-        const a = Math.min(cv.getUint32(8 * i, true), cv.getUint32(8 * i + 4, true));
-        const b = Math.max(cv.getUint32(8 * i, true), cv.getUint32(8 * i + 4, true));
-        let lo = 0, hi = E;
-        while (lo < hi) {
-            const mid = (lo + hi) >> 1;
-            if (edges[2 * mid] < a || (edges[2 * mid] === a && edges[2 * mid + 1] < b)) lo = mid + 1;
-            else hi = mid;
-        }
-        require('CONS', lo < E && edges[2 * lo] === a && edges[2 * lo + 1] === b && bits[lo] === 1,
-            'an explicit constraint is not marked as a map edge');
-    }
+    for (const e of consEdge) require('CONS', bits[e] === 1, 'an explicit constraint is not marked as a map edge');
     const {region, count: R} = labelRegions(triangles, halfedges, heEdge, bits, n);
     require('FACE', R === c.regions, `${R} regions, the header says ${c.regions}`);
 

@@ -34,7 +34,7 @@ def resolve_budget(budget: Any, profile: str) -> int | None:
     """
     if isinstance(budget, str):
         if budget != "auto":
-            raise ValueError(f"budget must be 'auto', None or a non-negative integer, got {budget!r}")
+            raise ValueError(f"budget must be 'auto', None or an integer >= 0, got {budget!r}")
         return 0 if profile == "compact" else None
     return budget
 

@@ -1,8 +1,8 @@
-// The compact profile's sections (docs/format.md sections 5.1-5.3): three
+// The compact profile's sections (docs/format.md sections 4 and 5.1-5.3): four
 // independent range-coded payloads with context models.
 
 import {require} from './errors.js';
-import {RangeDecoder, models, UINT_SLOTS, SINT_SLOTS} from './rangecoder.js';
+import {RangeDecoder, models, PREFIX_SLOTS, SUFFIX_SLOTS, UINT_SLOTS, SIGN_SLOTS} from './rangecoder.js';
 
 const MAG_CLASSES = 16;
 
@@ -21,14 +21,30 @@ function roundDiv(p, q) {
     return num >= 0n ? num / den : -((-num + den - 1n) / den);
 }
 
+/** The models of one kind of delta (section 5.1): sign models by size class and sign, prefix
+ * models by halved size class; `S` is the section's shared suffix table. */
+function deltaModels() {
+    return {ZX: models(3 * MAG_CLASSES * SIGN_SLOTS), ZY: models(3 * MAG_CLASSES * SIGN_SLOTS),
+        PX: models(8 * PREFIX_SLOTS), PY: models(8 * PREFIX_SLOTS)};
+}
+
+function decodeDelta(rc, m, S, px, py) {
+    const cx = magClass(px), dx = rc.sintWith(m.ZX, (3 * cx + sign3(px)) * SIGN_SLOTS,
+        m.PX, (cx >> 1) * PREFIX_SLOTS, S, 0);
+    const cy = magClass(dx), dy = rc.sintWith(m.ZY, (3 * cy + sign3(py)) * SIGN_SLOTS,
+        m.PY, (cy >> 1) * PREFIX_SLOTS, S, 0);
+    return [dx, dy];
+}
+
 /** Section 5.1: original vertices as deltas from the last original; Steiner points on the
  * segment of the last two originals or as deltas from the previous node. */
 export function decodeNodesCompact(payload, n) {
     const rc = new RangeDecoder(payload, 'NODE');
-    const FX = models(UINT_SLOTS), FY = models(UINT_SLOTS), ST = models(3 * MAG_CLASSES), ON = models(3);
-    const DX = models(3 * MAG_CLASSES * SINT_SLOTS), DY = models(3 * MAG_CLASSES * SINT_SLOTS);
-    const SX = models(3 * MAG_CLASSES * SINT_SLOTS), SY = models(3 * MAG_CLASSES * SINT_SLOTS);
-    const AL = models(MAG_CLASSES * SINT_SLOTS), AC = models(SINT_SLOTS);
+    const S = models(SUFFIX_SLOTS), FX = models(PREFIX_SLOTS), FY = models(PREFIX_SLOTS);
+    const ST = models(3 * MAG_CLASSES), ON = models(3);
+    const orig = deltaModels(), off = deltaModels();
+    const ZA = models(MAG_CLASSES * SIGN_SLOTS), PA = models(MAG_CLASSES * PREFIX_SLOTS);
+    const ZC = models(SIGN_SLOTS), PC = models(PREFIX_SLOTS);
     const X = new Float64Array(n), Y = new Float64Array(n), steiner = new Uint8Array(n);
     let qx = 0, qy = 0, ax = 0, ay = 0, bx = 0, by = 0, originals = 0;
     let pdx = 0, pdy = 0, sdx = 0, sdy = 0, tprev = 0, since = 0;
@@ -36,13 +52,12 @@ export function decodeNodesCompact(payload, n) {
         const st = rc.bit(ST, (since < 2 ? since : 2) * MAG_CLASSES + Math.max(magClass(pdx), magClass(pdy)));
         let x, y;
         if (k === 0) {
-            x = rc.uint(FX, 0);
-            y = rc.uint(FY, 0);
+            x = rc.uintWith(FX, 0, S, 0);
+            y = rc.uintWith(FY, 0, S, 0);
             bx = x;
             by = y;
         } else if (!st) {
-            const dx = rc.sint(DX, (3 * magClass(pdx) + sign3(pdx)) * SINT_SLOTS);
-            const dy = rc.sint(DY, (3 * magClass(dx) + sign3(pdy)) * SINT_SLOTS);
+            const [dx, dy] = decodeDelta(rc, orig, S, pdx, pdy);
             x = bx + dx;
             y = by + dy;
             pdx = dx;
@@ -55,9 +70,11 @@ export function decodeNodesCompact(payload, n) {
                 const dm = major === 0 ? Dx : Dy, dn = major === 0 ? Dy : Dx;
                 const len = Math.abs(dm), step = dm >= 0 ? 1 : -1;
                 require('NODE', len > 0, `nodes: node ${k} refers to an empty segment`);
-                const t = rc.sint(AL, magClass(len) * SINT_SLOTS) + Math.floor((tprev + len) / 2);
+                const c = magClass(len);
+                const t = rc.sintWith(ZA, c * SIGN_SLOTS, PA, c * PREFIX_SLOTS, S, 0) +
+                    Math.floor((tprev + len) / 2);
                 require('NODE', t >= 0 && t <= len, `nodes: node ${k} lies off its segment`);
-                const across = rc.sint(AC, 0);
+                const across = rc.sintWith(ZC, 0, PC, 0, S, 0);
                 const am = major === 0 ? ax : ay, an = major === 0 ? ay : ax;
                 const pm = am + step * t;
                 const pn = an + Number(roundDiv(BigInt(t) * BigInt(dn), BigInt(len))) + across;
@@ -65,8 +82,7 @@ export function decodeNodesCompact(payload, n) {
                 y = major === 0 ? pn : pm;
                 tprev = t;
             } else {
-                const dx = rc.sint(SX, (3 * magClass(sdx) + sign3(sdx)) * SINT_SLOTS);
-                const dy = rc.sint(SY, (3 * magClass(dx) + sign3(sdy)) * SINT_SLOTS);
+                const [dx, dy] = decodeDelta(rc, off, S, sdx, sdy);
                 x = qx + dx;
                 y = qy + dy;
                 sdx = dx;
@@ -96,8 +112,9 @@ export function decodeNodesCompact(payload, n) {
     return {X, Y, steiner};
 }
 
-/** Section 5.2: one bit per sorted edge, in the context of the degrees so far. */
-export function decodeEdgeBitsCompact(payload, edges, steiner, n) {
+/** Section 5.2: one bit per sorted edge, in the context of the degrees so far; `known[e]` is 1
+ * for a constraint edge, whose bit (1) is not sent. */
+export function decodeEdgeBitsCompact(payload, edges, steiner, n, known) {
     const rc = new RangeDecoder(payload, 'EDGE');
     const EB = models(96);
     const E = edges.length / 2, deg = new Uint8Array(n), bits = new Uint8Array(E);
@@ -105,7 +122,7 @@ export function decodeEdgeBitsCompact(payload, edges, steiner, n) {
         const a = edges[2 * e], b = edges[2 * e + 1];
         const da = deg[a] < 3 ? deg[a] : 3, db = deg[b] < 2 ? deg[b] : 2;
         const ctx = ((((a + 1 === b ? 1 : 0) * 4 + da) * 3 + db) * 2 + steiner[a]) * 2 + steiner[b];
-        const bit = rc.bit(EB, ctx);
+        const bit = known[e] ? 1 : rc.bit(EB, ctx);
         bits[e] = bit;
         if (bit) {
             if (deg[a] < 255) deg[a]++;
@@ -114,6 +131,53 @@ export function decodeEdgeBitsCompact(payload, edges, steiner, n) {
     }
     rc.finish('edge bits');
     return bits;
+}
+
+/** Index of edge (a, b), a < b, in the sorted edge list, or -1. */
+export function findEdge(edges, a, b) {
+    let lo = 0, hi = edges.length / 2;
+    while (lo < hi) {
+        const mid = (lo + hi) >> 1;
+        if (edges[2 * mid] < a || (edges[2 * mid] === a && edges[2 * mid + 1] < b)) lo = mid + 1;
+        else hi = mid;
+    }
+    return lo < edges.length / 2 && edges[2 * lo] === a && edges[2 * lo + 1] === b ? lo : -1;
+}
+
+/** Section 4 (compact): the `count` constraints, read against the sorted edges `dt` of the
+ * unconstrained Delaunay triangulation; flat pairs, the consecutive ones first. */
+export function decodeConstraintsCompact(payload, count, dt, n) {
+    const rc = new RangeDecoder(payload, 'CONS');
+    const CB = models(2), CA = models(UINT_SLOTS), CS = models(UINT_SLOTS);
+    const out = new Uint32Array(2 * count);
+    let c = 0, prev = 0;
+    // start[i]: the first edge from i (edges are sorted by from).
+    const start = new Uint32Array(n + 1);
+    for (let e = 0; e < dt.length / 2; e++) start[dt[2 * e] + 1]++;
+    for (let v = 0; v < n; v++) start[v + 1] += start[v];
+    for (let i = 0; i + 1 < n; i++) {
+        if (start[i] < start[i + 1] && dt[2 * start[i] + 1] === i + 1) continue;
+        prev = rc.bit(CB, prev);
+        if (prev) {
+            require('CONS', c < count, `constraints: more than the header's ${count}`);
+            out[2 * c] = i;
+            out[2 * c + 1] = i + 1;
+            c++;
+        }
+    }
+    let last = 0, lastTo = -1;
+    for (; c < count; c++) {
+        const a = last + rc.uint(CA, 0), b = a + 2 + rc.uint(CS, 0);
+        require('CONS', b < n, `constraints: (${a}, ${b}) refers to a node that does not exist`);
+        require('CONS', a !== last || b > lastTo, 'constraints: not sorted and distinct');
+        require('CONS', findEdge(dt, a, b) < 0, `constraints: (${a}, ${b}) is a Delaunay edge`);
+        out[2 * c] = a;
+        out[2 * c + 1] = b;
+        last = a;
+        lastTo = b;
+    }
+    rc.finish('constraints');
+    return out;
 }
 
 /** Section 5.3: the feature of every region, -1 for none. */

@@ -65,14 +65,19 @@ export function constrain(X, Y, tri, opp, cons) {
     // The half-edges leaving v, one per triangle around it.
     const fan = (v) => {
         const out = [], start = vhe[v];
-        let e = start;
+        let e = start, hull = false;
         do {
             out.push(e);
             const n = opp[prevHe(e)];
-            if (n < 0) break;
+            if (n < 0) {
+                hull = true;
+                break;
+            }
             e = n;
         } while (e !== start);
-        if (e !== start) { // on the hull: also go clockwise from the start
+        // On the hull: also go clockwise from the start.  (Testing e !== start here missed
+        // the triangles clockwise of the start when the first step already hit the hull.)
+        if (hull) {
             let o = opp[start];
             while (o >= 0) {
                 e = nextHe(o);

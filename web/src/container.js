@@ -5,7 +5,7 @@
 import {StreamError, require} from './errors.js';
 
 export const MAGIC = Uint8Array.of(0x89, 0x50, 0x4d, 0x43, 0x0d, 0x0a, 0x1a, 0x0a);
-export const VERSION_MAJOR = 1;
+export const VERSION_MAJOR = 2;
 export const SECTIONS = ['HEAD', 'NODE', 'EDGE', 'CONS', 'FACE', 'ATTR', 'END '];
 
 // CRC-32/ISO-HDLC (zlib's crc32): reflected polynomial 0xEDB88320.

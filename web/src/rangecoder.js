@@ -2,26 +2,28 @@
 // section 5.0) and the integer binarisations built on it.  All state is kept
 // as unsigned 32-bit values in plain numbers (`>>> 0` after every shift).
 //
-// Bit models are slots of a Uint16Array holding P(bit = 0) in units of 2^-12;
-// an "integer model" is a block of 33 prefix slots followed by 33 x 32 suffix
-// slots (suffix[k][j] at 33 + 32k + j), a "signed model" is zero, sign, then
-// an integer model.
+// Bit models are slots of a Uint32Array: P(bit = 0) in units of 2^-16 in the
+// low 16 bits, the model's count above them.  A "prefix model" is 33 slots, a
+// "suffix table" 33 x 32 slots (S[k][j] at 32k + j), an "integer model" a
+// prefix model followed by its own suffix table, a "sign model" 2 slots (zero
+// flag, sign).
 
 import {StreamError} from './errors.js';
 
-const PROB_BITS = 12;
-const PROB_INIT = 1 << (PROB_BITS - 1);
-const ADAPT_SHIFT = 5;
+const PROB_BITS = 16;
+const PROB_ONE = 1 << PROB_BITS;
+const MAX_DIVISOR = 128;
 const TOP = 1 << 24;
 
-/** Slots of one integer model. */
-export const UINT_SLOTS = 33 + 33 * 32;
-/** Slots of one signed model. */
-export const SINT_SLOTS = 2 + UINT_SLOTS;
+/** Slots of one prefix model, one suffix table, one integer model, one sign model. */
+export const PREFIX_SLOTS = 33;
+export const SUFFIX_SLOTS = 33 * 32;
+export const UINT_SLOTS = PREFIX_SLOTS + SUFFIX_SLOTS;
+export const SIGN_SLOTS = 2;
 
 /** A block of `n` fresh bit models. */
 export function models(n) {
-    return new Uint16Array(n).fill(PROB_INIT);
+    return new Uint32Array(n).fill(PROB_ONE / 2);
 }
 
 export class RangeDecoder {
@@ -50,19 +52,20 @@ export class RangeDecoder {
 
     /** Decode one bit with the model in slot `i` of `m`. */
     bit(m, i) {
-        const p = m[i];
+        const v = m[i], p = v & 0xffff, count = v >>> 16;
         const bound = (this.range >>> PROB_BITS) * p; // < 2^32, exact
         let bit;
         if (this.code < bound) {
             this.range = bound;
-            m[i] = p + (((1 << PROB_BITS) - p) >> ADAPT_SHIFT);
             bit = 0;
         } else {
             this.code -= bound;
             this.range -= bound;
-            m[i] = p - (p >> ADAPT_SHIFT);
             bit = 1;
         }
+        const d = Math.min(2 * count + 3, MAX_DIVISOR);
+        const q = bit ? p - Math.floor(2 * p / d) : p + Math.floor(2 * (PROB_ONE - p) / d);
+        m[i] = q + (count < 63 ? count + 1 : 63) * PROB_ONE;
         while (this.range < TOP) {
             this.range = (this.range << 8) >>> 0;
             this.code = ((this.code << 8) | this.nextByte()) >>> 0;
@@ -70,23 +73,29 @@ export class RangeDecoder {
         return bit;
     }
 
-    /** Unsigned integer with the integer model starting at slot `o` of `m`. */
-    uint(m, o) {
+    /** Unsigned integer with the prefix model at slot `po` of `pm` and the suffix table at
+     * slot `so` of `sm`. */
+    uintWith(pm, po, sm, so) {
         let k = 0;
-        while (this.bit(m, o + k) === 1) {
+        while (this.bit(pm, po + k) === 1) {
             if (++k > 32) throw new StreamError(this.section, 'corrupt integer prefix');
         }
         let w = 1; // up to 2^33 - 1: exact in a double
-        const s = o + 33 + 32 * k;
-        for (let j = 0; j < k; j++) w = 2 * w + this.bit(m, s + j);
+        const s = so + 32 * k;
+        for (let j = 0; j < k; j++) w = 2 * w + this.bit(sm, s + j);
         return w - 1;
     }
 
-    /** Signed integer with the signed model starting at slot `o` of `m`. */
-    sint(m, o) {
-        if (this.bit(m, o) === 0) return 0;
-        const neg = this.bit(m, o + 1);
-        const v = this.uint(m, o + 2) + 1;
+    /** Unsigned integer with the integer model starting at slot `o` of `m`. */
+    uint(m, o) {
+        return this.uintWith(m, o, m, o + PREFIX_SLOTS);
+    }
+
+    /** Signed integer: sign model at slot `zo` of `zm`, then the magnitude as `uintWith`. */
+    sintWith(zm, zo, pm, po, sm, so) {
+        if (this.bit(zm, zo) === 0) return 0;
+        const neg = this.bit(zm, zo + 1);
+        const v = this.uintWith(pm, po, sm, so) + 1;
         return neg ? -v : v;
     }
 

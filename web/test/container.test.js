@@ -37,9 +37,9 @@ test('foreign, future and damaged containers are rejected naming the section', {
     const good = fx.read('small.pmcdt');
     await rejects(new TextEncoder().encode('{"type": "FeatureCollection"}'), 'container', /magic/);
     await rejects(good.subarray(0, 5), 'container', /too short/);
-    const v2 = good.slice();
-    v2[8] = 2;
-    await rejects(v2, 'container', /version 2\.0/);
+    const v3 = good.slice();
+    v3[8] = 3;
+    await rejects(v3, 'container', /version 3\.0/);
     await rejects(new Uint8Array([...good, 0]), 'END', /unexpected bytes/);
     // A flipped byte inside a payload is caught by that section's CRC.
     const s = split(good);
@@ -55,7 +55,7 @@ test('foreign, future and damaged containers are rejected naming the section', {
     const minor = good.slice();
     minor[10] = 7;
     await rejects(minor, 'END', /whole-stream/);
-    const repacked = pack(s, 1, 7);
+    const repacked = pack(s, 2, 7);
     assert.equal((await decode(repacked)).triangles.length, (await decode(good)).triangles.length);
 });
 

@@ -10,7 +10,7 @@ const skip = fx.skip;
 
 const key = (tri, t) => [tri[3 * t], tri[3 * t + 1], tri[3 * t + 2]].sort((a, b) => a - b).join(',');
 
-for (const name of ['small', 'compact', 'paper', 'grid']) {
+for (const name of ['small', 'compact', 'paper', 'grid', 'hybrid']) {
     test(`${name}: same map as the Python decoder`, {skip}, async () => {
         const ref = fx.json(`${name}.json`);
         const d = await decode(fx.read(`${name}.pmcdt`));
@@ -92,8 +92,8 @@ test('paper streams: duplicate and out-of-grid nodes, bad seeds, bad bitmap', {s
         /attribute table/);
 });
 
-test('a constraint the stream does not carry as a map edge is rejected', {skip}, async () => {
-    const good = fx.read('compact.pmcdt');
+test('a constraint the stream does not carry as a map edge is rejected (paper CONS)', {skip}, async () => {
+    const good = fx.read('paper.pmcdt');
     const s = split(good);
     const h = await header(s);
     h.counts.constraints = 1;

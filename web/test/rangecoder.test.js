@@ -1,7 +1,8 @@
 import {test} from 'node:test';
 import assert from 'node:assert/strict';
-import {RangeDecoder, models, UINT_SLOTS, SINT_SLOTS} from '../src/rangecoder.js';
-import {decodeNodesCompact, decodeEdgeBitsCompact, decodeFacesCompact} from '../src/compact.js';
+import {RangeDecoder, models, UINT_SLOTS, PREFIX_SLOTS, SUFFIX_SLOTS} from '../src/rangecoder.js';
+import {decodeNodesCompact, decodeEdgeBitsCompact, decodeFacesCompact, decodeConstraintsCompact}
+    from '../src/compact.js';
 import {StreamError} from '../src/errors.js';
 import {fixtures, hexBytes} from '../testlib/fixtures.js';
 
@@ -12,9 +13,11 @@ const fx = fixtures();
 class RangeEncoder {
     constructor() { this.low = 0; this.range = 0xffffffff; this.cache = 0; this.pending = 1; this.out = []; }
     bit(m, i, bit) {
-        const p = m[i], bound = (this.range >>> 12) * p;
-        if (bit === 0) { this.range = bound; m[i] = p + ((4096 - p) >> 5); }
-        else { this.low += bound; this.range -= bound; m[i] = p - (p >> 5); }
+        const p = m[i] & 0xffff, n = m[i] >>> 16, bound = (this.range >>> 16) * p;
+        if (bit === 0) this.range = bound;
+        else { this.low += bound; this.range -= bound; }
+        const d = Math.min(2 * n + 3, 128);
+        m[i] = (bit ? p - Math.floor(2 * p / d) : p + Math.floor(2 * (65536 - p) / d)) + Math.min(n + 1, 63) * 65536;
         while (this.range < 2 ** 24) { this.range = (this.range << 8) >>> 0; this.shift(); }
     }
     shift() {
@@ -27,17 +30,21 @@ class RangeEncoder {
         this.pending++;
         this.low = (this.low % 2 ** 24) * 256;
     }
-    uint(m, o, v) {
-        const w = v + 1, k = Math.floor(Math.log2(w));
-        for (let i = 0; i < k; i++) this.bit(m, o + i, 1);
-        this.bit(m, o + k, 0);
-        for (let j = 0; j < k; j++) this.bit(m, o + 33 + 32 * k + j, Math.floor(w / 2 ** (k - 1 - j)) & 1);
+    uintWith(pm, po, sm, so, v) {
+        const w = v + 1;
+        let k = 0;
+        while (2 ** (k + 1) <= w) k++;
+        for (let i = 0; i < k; i++) this.bit(pm, po + i, 1);
+        this.bit(pm, po + k, 0);
+        for (let j = 0; j < k; j++) this.bit(sm, so + 32 * k + j, Math.floor(w / 2 ** (k - 1 - j)) & 1);
     }
-    sint(m, o, v) {
-        this.bit(m, o, v !== 0 ? 1 : 0);
+    uint(m, o, v) { this.uintWith(m, o, m, o + 33, v); }
+    // A signed integer whose prefix model and suffix table live apart (as in NODE).
+    sint(zm, pm, sm, v) {
+        this.bit(zm, 0, v !== 0 ? 1 : 0);
         if (v === 0) return;
-        this.bit(m, o + 1, v < 0 ? 1 : 0);
-        this.uint(m, o + 2, Math.abs(v) - 1);
+        this.bit(zm, 1, v < 0 ? 1 : 0);
+        this.uintWith(pm, 0, sm, 0, Math.abs(v) - 1);
     }
     finish() { for (let i = 0; i < 5; i++) this.shift(); return Uint8Array.from(this.out); }
 }
@@ -57,27 +64,30 @@ test('the range decoder inverts the specified encoder (skewed bits, integers)', 
             else if (r < 0.8) ops.push(['uint', 0, Math.floor(rnd() ** 4 * 2 ** (rnd() < 0.02 ? 33 : 20))]);
             else ops.push(['sint', 0, Math.round((rnd() - 0.5) * 2 ** (1 + Math.floor(rnd() * 31))) || 0]);
         }
+        const fresh = () => [models(4), models(UINT_SLOTS), models(2), models(PREFIX_SLOTS), models(SUFFIX_SLOTS)];
         const enc = new RangeEncoder();
-        let mb = models(4), mu = models(UINT_SLOTS), ms = models(SINT_SLOTS);
+        let [mb, mu, mz, mp, msf] = fresh();
         for (const [op, slot, v] of ops) {
             if (op === 'bit') enc.bit(mb, slot, v);
             else if (op === 'uint') enc.uint(mu, 0, v);
-            else enc.sint(ms, 0, v);
+            else enc.sint(mz, mp, msf, v);
         }
         const bytes = enc.finish();
         assert.equal(bytes[0], 0);
         const dec = new RangeDecoder(bytes, 'TEST');
-        mb = models(4); mu = models(UINT_SLOTS); ms = models(SINT_SLOTS);
+        [mb, mu, mz, mp, msf] = fresh();
         for (const [op, slot, v] of ops) {
-            const got = op === 'bit' ? dec.bit(mb, slot) : op === 'uint' ? dec.uint(mu, 0) : dec.sint(ms, 0);
+            const got = op === 'bit' ? dec.bit(mb, slot) : op === 'uint' ? dec.uint(mu, 0)
+                : dec.sintWith(mz, 0, mp, 0, msf, 0);
             assert.equal(got, v);
         }
         dec.finish('test');
         // Cutting the flush short makes the decoder read past the end.
         const cut = new RangeDecoder(bytes.subarray(0, bytes.length - 3), 'TEST');
-        mb = models(4); mu = models(UINT_SLOTS); ms = models(SINT_SLOTS);
+        [mb, mu, mz, mp, msf] = fresh();
         for (const [op, slot] of ops) {
-            if (op === 'bit') cut.bit(mb, slot); else if (op === 'uint') cut.uint(mu, 0); else cut.sint(ms, 0);
+            if (op === 'bit') cut.bit(mb, slot); else if (op === 'uint') cut.uint(mu, 0);
+            else cut.sintWith(mz, 0, mp, 0, msf, 0);
         }
         assert.throws(() => cut.finish('test'), StreamError);
     }
@@ -103,8 +113,13 @@ test('payloads of the compiled core decode to their values', {skip: fx.skip}, ()
     assert.deepEqual(Array.from(nodes.Y), p.nodes.xy.map((q) => q[1]));
     assert.deepEqual(Array.from(nodes.steiner), p.nodes.steiner);
     const edges = Int32Array.from(p.edges.edges.flat());
-    const bits = decodeEdgeBitsCompact(hexBytes(p.edges.hex), edges, Uint8Array.from(p.edges.steiner), 200);
+    const bits = decodeEdgeBitsCompact(hexBytes(p.edges.hex), edges, Uint8Array.from(p.edges.steiner), 200,
+        Uint8Array.from(p.edges.known));
     assert.deepEqual(Array.from(bits), p.edges.bits);
+    const c = p.constraints;
+    const pairs = decodeConstraintsCompact(hexBytes(c.hex), c.pairs.length, Int32Array.from(c.dt.flat()), c.n);
+    assert.deepEqual(Array.from(pairs), c.pairs.flat());
+    assert.ok(c.pairs.some(([a, b]) => b !== a + 1) && c.pairs.some(([a, b]) => b === a + 1));
     assert.deepEqual(Array.from(decodeFacesCompact(hexBytes(p.faces.hex), p.faces.features.length)),
         p.faces.features);
     // One region too many reads past the end of the payload.

@@ -13,11 +13,31 @@ from pathlib import Path
 
 import numpy as np
 
+import pmcdt
 from pmcdt import _core
 from pmcdt.codec import decode, encode
+from pmcdt.pipeline import encode as encode_map
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tests"))
 from test_codec import make_map  # noqa: E402
+
+
+def hybrid_frame():
+    """Thin strips side by side, their long sides with vertices at random heights: many
+    segments are not Delaunay edges, so the default encoding sends them as constraints."""
+    import geopandas as gpd
+    import shapely
+
+    rng = np.random.default_rng(5)
+    polys = []
+    for i in range(10):
+        for j in range(3):
+            x0, y0 = i * 2.0, j * 30.0
+            left = [(x0, y0 + t) for t in sorted(rng.uniform(1, 29, 3))]
+            right = [(x0 + 2, y0 + t) for t in sorted(rng.uniform(1, 29, 3))]
+            polys.append(shapely.Polygon([(x0, y0), (x0 + 2, y0), *right, (x0 + 2, y0 + 30),
+                                          (x0, y0 + 30), *left[::-1]]))
+    return gpd.GeoDataFrame({"name": [f"strip {k}" for k in range(len(polys))]}, geometry=polys)
 
 
 def main(out: Path) -> None:
@@ -36,6 +56,17 @@ def main(out: Path) -> None:
             "edgeIsMap": d.edge_is_map.astype(int).tolist(), "features": d.features,
             "nOriginal": d.n_original}))
 
+    # The default encoding of a real-looking map: explicit constraints, no Steiner point.
+    data = encode_map(hybrid_frame(), precision=0.01)
+    (out / "hybrid.pmcdt").write_bytes(data)
+    d = decode(data, _stream_order=True)
+    assert len(d.constraints) > 0 and d.n_original == len(d.points)
+    (out / "hybrid.json").write_text(json.dumps({
+        "points": d.points.tolist(), "triangles": d.triangles.tolist(),
+        "triangleFace": d.triangle_face.tolist(), "edges": d.edges.tolist(),
+        "edgeIsMap": d.edge_is_map.astype(int).tolist(), "features": d.features,
+        "nOriginal": d.n_original}))
+
     rng = np.random.default_rng(0)
     xy = np.cumsum(rng.integers(-3000, 3000, (500, 2)), axis=0)
     xy -= xy.min(axis=0)
@@ -45,6 +76,14 @@ def main(out: Path) -> None:
     edges = np.unique(edges[edges[:, 0] < edges[:, 1]], axis=0).astype(np.int32)
     bits = (rng.random(len(edges)) < 0.3).astype(np.uint8)
     st200 = (rng.random(200) < 0.5).astype(np.uint8)
+    known = (bits.astype(bool) & (rng.random(len(edges)) < 0.5)).astype(np.uint8)
+    cpts = np.unique(rng.integers(0, 80, (150, 2)), axis=0)
+    rng.shuffle(cpts)
+    dt = pmcdt.triangle_edges(pmcdt.delaunay(cpts), len(cpts))
+    dts = {tuple(e) for e in dt.tolist()}
+    cons = np.array(sorted((a, b) for a in range(len(cpts)) for b in (a + 1, a + 2, a + 17)
+                           if b < len(cpts) and (a, b) not in dts and rng.random() < 0.3),
+                    dtype=np.int32)
     feats = []
     seen = 0
     for _ in range(300):  # first-appearance order, with gaps and repeats
@@ -59,8 +98,13 @@ def main(out: Path) -> None:
     payloads = {
         "nodes": {"hex": _core.encode_nodes(np.ascontiguousarray(xy, np.int64), steiner).hex(),
                   "xy": xy.tolist(), "steiner": steiner.tolist()},
-        "edges": {"hex": _core.encode_edge_bits(edges, bits, st200).hex(),
-                  "edges": edges.tolist(), "bits": bits.tolist(), "steiner": st200.tolist()},
+        "edges": {"hex": _core.encode_edge_bits(edges, bits, st200, known).hex(),
+                  "edges": edges.tolist(), "bits": bits.tolist(), "steiner": st200.tolist(),
+                  "known": known.tolist()},
+        "constraints": {"hex": _core.encode_constraints(cons, dt, len(cpts)).hex(),
+                        "n": len(cpts), "dt": dt.tolist(),
+                        "pairs": np.concatenate([cons[cons[:, 1] == cons[:, 0] + 1],
+                                                 cons[cons[:, 1] != cons[:, 0] + 1]]).tolist()},
         "faces": {"hex": _core.encode_regions(np.asarray(feats, np.int64)).hex(),
                   "features": feats},
     }
