@@ -113,6 +113,12 @@ def order0_entropy_bytes(values: NDArray[np.integer]) -> float:
     return float(-(counts * np.log2(counts / v.size)).sum() / 8)
 
 
+def _gamma_bits(v: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Bits of the Elias-gamma codes of positive integers: 2 floor(log2 v) + 1."""
+    v = np.asarray(v, dtype=np.int64)
+    return 2 * (np.floor(np.log2(np.maximum(v, 1))).astype(np.int64)) + 1
+
+
 def arc_figures(arcs: list[NDArray[np.int64]]) -> dict[str, float]:
     """The two "bare arcs" anchors of issue 4 for arcs given in absolute grid coordinates.
 
@@ -126,7 +132,7 @@ def arc_figures(arcs: list[NDArray[np.int64]]) -> dict[str, float]:
     """
     if not arcs:
         return {"entropy": 0.0, "varint_stream": b"", "symbols": 0, "values": 0, "points": 0,
-                "distinct": 0}
+                "distinct": 0, "table": 0.0}
     starts = np.array([a[0] for a in arcs], dtype=np.int64)
     ends = np.array([a[-1] for a in arcs], dtype=np.int64)
     prev_end = np.vstack([np.zeros((1, 2), np.int64), ends[:-1]])
@@ -138,6 +144,13 @@ def arc_figures(arcs: list[NDArray[np.int64]]) -> dict[str, float]:
     # The size of the four alphabets, which the static bound does not charge: when it nears
     # the number of coded values, the bound says little (most symbols occur once).
     symbols = sum(len(np.unique(m)) for m in models)
+    # What a real static order-0 coder would add: its tables, here each model's sorted
+    # distinct symbols as Elias-gamma gaps and their counts as Elias-gamma.
+    table_bits = 0
+    for m in models:
+        values, counts = np.unique(m, return_counts=True)
+        gaps = np.diff(np.concatenate([[-1], values])).astype(np.int64)
+        table_bits += int(_gamma_bits(gaps).sum() + _gamma_bits(counts).sum())
     parts = []
     for a, s, d in zip(arcs, start_d, inner):
         parts.append(np.array([len(a)], np.int64))
@@ -146,6 +159,7 @@ def arc_figures(arcs: list[NDArray[np.int64]]) -> dict[str, float]:
     stream = varints(np.concatenate(parts))
     distinct = len(np.unique(np.concatenate(arcs), axis=0))
     return {"entropy": entropy, "varint_stream": stream, "symbols": symbols,
+            "table": table_bits / 8,
             "values": int(sum(m.size for m in models)),
             "points": int(sum(len(a) for a in arcs)), "distinct": distinct}
 

@@ -107,11 +107,24 @@ def without_section(data: bytes, tag: str) -> bytes:
     return b"".join(out)
 
 
-def stream_rows(pm, tm, cf, info: dict) -> list[Row]:
+def stream_rows(pm, info: dict):
+    """Our streams: each profile as `pmcdt.encode` makes it (budget "auto": the compact
+    profile sends non-Delaunay segments as constraints, the paper profile conforms them),
+    and the compact profile with every segment conformed, for comparison.  Returns the rows,
+    the conforming triangulation and its embedding (for the anchors that need them)."""
     from pmcdt.codec import decode, encode, section_sizes
+    from pmcdt.embed import embed
+    from pmcdt.pipeline import resolve_budget, triangulate
 
     rows = []
-    for profile in ("compact", "paper"):
+    conformed = None
+    for label, profile, budget in (("**pmcdt compact**", "compact", "auto"),
+                                   ("**pmcdt paper**", "paper", "auto"),
+                                   ("pmcdt compact, every segment conformed", "compact", None)):
+        cf = triangulate(pm, budget=resolve_budget(budget, profile))
+        tm = embed(pm, cf)
+        if cf.n_steiner and len(cf.constrained) == 0:
+            conformed = (cf, tm)
         t = time.perf_counter()
         data = encode(tm, profile=profile)
         info[f"encode_{profile}_s"] = time.perf_counter() - t
@@ -128,13 +141,18 @@ def stream_rows(pm, tm, cf, info: dict) -> list[Row]:
         geom = without_section(data, "ATTR")
         if len(geom) != len(data) - sizes["ATTR"]:
             raise RuntimeError("ATTR section size mismatch")
-        info[f"{profile}_sections"] = sizes
-        rows.append(Row(f"**pmcdt {profile}**", fmt.compressed_sizes(geom),
-                        fmt.compressed_sizes(data), anchor=False,
-                        note="decodes, features " + f"{len(decoded.features):,} ok"))
-        if profile == "compact":
+        what = (f"{len(decoded.constraints):,} constraints, {cf.n_steiner:,} Steiner points; "
+                "decodes, features " + f"{len(decoded.features):,} ok")
+        rows.append(Row(label, fmt.compressed_sizes(geom), fmt.compressed_sizes(data),
+                        anchor=False, note=what))
+        if label == "**pmcdt compact**":
+            info["compact_sections"] = sizes
             info["compact_geometry"] = len(geom)
-    return rows
+            info["constrained"] = len(decoded.constraints)
+    if conformed is None:  # no segment needed a Steiner point
+        cf = triangulate(pm)
+        conformed = (cf, embed(pm, cf))
+    return rows, conformed
 
 
 # ---------------------------------------------------------------------------------------------
@@ -247,6 +265,11 @@ def arc_rows(arcs, whose: str) -> list[Row]:
             (f["entropy"],) * 3, None,
             note=f"a bound, not a format: no topology, and the {f['symbols']:,} distinct "
                  f"symbols of its 4 models (for {f['values']:,} coded values) are not charged"),
+        Row(f"the same with its symbol tables, {whose}",
+            (round(f["entropy"] + f["table"]),) * 3, None,
+            note=f"what a real static order-0 coder of the bare arcs sends: the bound plus "
+                 f"{round(f['table']):,} bytes of tables (each model's distinct symbols as "
+                 f"Elias-gamma gaps, their counts as Elias-gamma); still no topology"),
     ]
 
 
@@ -255,7 +278,6 @@ def arc_rows(arcs, whose: str) -> list[Row]:
 
 def measure(spec: MapSpec) -> Result:
     from pmcdt import pipeline
-    from pmcdt.embed import embed
 
     res = Result(spec)
     info = res.info
@@ -264,12 +286,10 @@ def measure(spec: MapSpec) -> Result:
         warnings.simplefilter("always")
         pm = pipeline.planar_map_of(DATA / spec.path, layer=spec.layer, on_error="warn")
     info["warnings"] = [str(w.message) for w in caught]
-    cf = pipeline.triangulate(pm)
-    tm = embed(pm, cf)
-    info.update(V=len(pm.points), K=cf.n_steiner, features=pm.n_features,
-                constrained=len(cf.constrained), grid=str(pm.grid),
+    rows, (cf, tm) = stream_rows(pm, info)
+    res.rows += rows
+    info.update(V=len(pm.points), K=cf.n_steiner, features=pm.n_features, grid=str(pm.grid),
                 lossless=pm.grid.lossless, faces=len(pm.face_feature))
-    res.rows += stream_rows(pm, tm, cf, info)
     polygons = pm.feature_polygons()
     topo, arcs = topology_rows(spec, pm, polygons, tm.features, info)
     res.rows += topo
@@ -334,7 +354,9 @@ def render(results: list[Result], started: str, elapsed: float, loads: tuple) ->
         "**Target** (issue 4): the compact profile's geometry (everything but the ATTR section: "
         "nodes, Steiner points, edge bits, constraints, faces, header, framing) smaller than "
         "the smallest exact anchor, raw or compressed, on every real map. V = distinct "
-        "vertices of the map, K = Steiner points of the conforming triangulation.",
+        "vertices of the map, K = Steiner points of the conforming triangulation (the paper "
+        "profile; the compact profile sends the segments that are not Delaunay edges as "
+        "constraints instead, see `pmcdt.pipeline.resolve_budget`).",
         "",
     ]
     summary = []
@@ -371,7 +393,8 @@ def render(results: list[Result], started: str, elapsed: float, loads: tuple) ->
         lines.append(
             f"{i['features']:,} features, V = {V:,} distinct vertices "
             f"({i['arc_vertices']:,} in the TopoJSON arcs, {i['arcs']:,} arcs), "
-            f"K = {i['K']:,} Steiner points, {i['constrained']} constraints, "
+            f"K = {i['K']:,} Steiner points when every segment is conformed (the paper "
+            f"profile), {i['constrained']:,} constraints in the compact stream, "
             f"{i['faces']:,} faces; {i['grid']}."
             + (f" Dropped on reading: {'; '.join(drop)}." if drop else ""))
         cs = i["compact_sections"]
@@ -393,8 +416,10 @@ def render(results: list[Result], started: str, elapsed: float, loads: tuple) ->
 
 
 METHOD = """\
-**Method.** Bytes per distinct vertex V in brackets. *pmcdt compact* / *paper*: the stream of
-`pmcdt.codec.encode(embed(pm, conforming_delaunay(pm)), profile=...)`, each decoded again with
+**Method.** Bytes per distinct vertex V in brackets. *pmcdt compact* / *paper*: the stream
+`pmcdt.encode(pm, profile=...)` makes (budget "auto": in the compact profile every segment that
+is not a Delaunay edge is an explicit constraint, the paper profile conforms every segment;
+*every segment conformed* is the compact profile on the paper's triangulation), each decoded again with
 `pmcdt.codec.decode` (feature count, vertex and Steiner counts checked) before its row is
 written; *geometry* is the stream minus its ATTR section (12 bytes of framing included), and
 its gzip/brotli figures compress those bytes; *with attributes* is the whole stream (ATTR holds

@@ -157,8 +157,12 @@ def test_profiles(client):
     a = client.map("counties", bbox=bbox)
     b = client.map("counties", bbox=bbox, profile="paper")
     assert a.profile == "compact" and b.profile == "paper"
-    # The profiles order the nodes differently: compare triangles by coordinates.
-    assert triangle_set(a) == triangle_set(b)
+    # The compact stream sends constraints where the paper one has Steiner points, so the
+    # triangulations differ; the maps are the same, exactly.
+    assert len(a.points) == a.n_original and len(b.points) > b.n_original
+    ga, gb = (dm.to_geodataframe().set_index("id").geometry for dm in (a, b))
+    assert sorted(ga.index) == sorted(gb.index)
+    assert all(ga[k].equals(gb[k]) for k in ga.index)
 
 
 def triangle_set(dm) -> set:

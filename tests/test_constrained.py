@@ -262,6 +262,14 @@ def test_random_constraints_are_canonical_cdt(pts, seed, k):
     rng = random.Random(seed)
     cons = greedy_constraints(pts, random_pairs(len(pts), k, rng))
     p, c = as_arrays(pts, cons)
+    if len(c) and len(pmcdt.delaunay(p)) == 0:
+        # Found by hypothesis: constraints on three collinear points came back as an empty
+        # triangulation, the constraints silently lost.
+        with pytest.raises(ValueError, match="collinear"):
+            constrained_delaunay(p, c)
+        with pytest.raises(ValueError, match="collinear"):
+            constrained_delaunay_edges(p, c)
+        return
     tris = constrained_delaunay(p, c)
     check_cdt(p, c, tris)
     edges, flag = constrained_delaunay_edges(p, c)
@@ -356,6 +364,10 @@ def test_validation_matches_independent_check(pts, seed, k):
              and not any(_conflict(pts, s, t) for s, t in itertools.combinations(cons, 2)))
     event("valid" if valid else "invalid")
     p, c = as_arrays(pts, cons)
+    if valid and len(pmcdt.delaunay(p)) == 0:  # collinear: no triangulation to hold them
+        with pytest.raises(ValueError, match="collinear"):
+            constrained_delaunay(p, c)
+        return
     if valid:
         check_cdt(p, c, constrained_delaunay(p, c))
         return
@@ -408,7 +420,11 @@ def test_collinear_points():
     rng.shuffle(pts)
     order = sorted(range(6), key=lambda i: pts[i])
     chain = [(order[i], order[i + 1]) for i in range(5)]
-    assert constrained_delaunay(pts, chain).shape == (0, 3)
+    assert constrained_delaunay(pts, []).shape == (0, 3)
+    # Constraints on collinear points have no triangulation to live in: an error, not an
+    # empty result that loses them.
+    with pytest.raises(ValueError, match="all collinear"):
+        constrained_delaunay(pts, chain)
     with pytest.raises(ValueError, match=rf"passes through point {order[1]} at \(3, 2\)"):
         constrained_delaunay(pts, [(order[0], order[2])])
     # One point off the line: a fan; the chain edges are hull edges.

@@ -94,7 +94,8 @@ def constrained_delaunay(points: ArrayLike, constraints: ArrayLike) -> NDArray[n
     ndarray of int32, shape (M, 3)
         Counter-clockwise triangles as indices into `points`,
         ``M = 2N - h - 2`` with ``h`` the number of points on the hull; empty
-        when fewer than three points or all are collinear.
+        when fewer than three points or all are collinear (and there are no
+        constraints: with constraints that is an error).
 
     Raises
     ------
@@ -102,7 +103,8 @@ def constrained_delaunay(points: ArrayLike, constraints: ArrayLike) -> NDArray[n
         For invalid coordinates or duplicate points (as `pmcdt.delaunay`); for
         constraints with a bad shape, an index out of range, zero length or a
         duplicate (the rows are named); for two constraints that cross (both
-        named) or a constraint passing through a point (both named).
+        named) or a constraint passing through a point (both named); for
+        constraints on points that are all collinear (no triangulation).
 
     See Also
     --------
@@ -127,7 +129,17 @@ def constrained_delaunay(points: ArrayLike, constraints: ArrayLike) -> NDArray[n
     """
     p = as_grid_points(points)
     c = as_constraints(constraints, len(p))
-    return _core.constrained_delaunay(p, c)
+    tri = _core.constrained_delaunay(p, c)
+    _no_triangles_for(c, len(tri))
+    return tri
+
+
+def _no_triangles_for(c: NDArray, n_triangles: int) -> None:
+    # Collinear points (or fewer than three) have no triangulation: the constraints would be
+    # lost silently.
+    if n_triangles == 0 and len(c):
+        raise ValueError(f"the points are all collinear (or fewer than 3): there is no "
+                         f"triangulation to hold the {len(c)} constraints")
 
 
 def constrained_delaunay_edges(
@@ -159,4 +171,5 @@ def constrained_delaunay_edges(
     p = as_grid_points(points)
     c = as_constraints(constraints, len(p))
     edges, flags = _core.constrained_delaunay_edges(p, c)
+    _no_triangles_for(c, len(edges))
     return edges, flags
