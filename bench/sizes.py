@@ -419,12 +419,12 @@ METHOD = """\
 **Method.** Bytes per distinct vertex V in brackets. *pmcdt compact* / *paper*: the stream
 `pmcdt.encode(pm, profile=...)` makes (budget "auto": in the compact profile every segment that
 is not a Delaunay edge is an explicit constraint, the paper profile conforms every segment;
-*every segment conformed* is the compact profile on the paper's triangulation), each decoded again with
-`pmcdt.codec.decode` (feature count, vertex and Steiner counts checked) before its row is
-written; *geometry* is the stream minus its ATTR section (12 bytes of framing included), and
-its gzip/brotli figures compress those bytes; *with attributes* is the whole stream (ATTR holds
-the ids and every attribute column, zlib-compressed JSON). All anchors carry the same map on the
-same integer grid:
+*every segment conformed* is the compact profile on the paper's triangulation), each decoded
+again with `pmcdt.codec.decode` (feature count, vertex and Steiner counts checked) before its
+row is written; *geometry* is the stream minus its ATTR section (12 bytes of framing included),
+and its gzip/brotli figures compress those bytes; *with attributes* is the whole stream (ATTR
+holds the ids and every attribute column, zlib-compressed JSON). All anchors carry the same map
+on the same integer grid:
 
 - *TopoJSON*: for the quantized TopoJSON files, the object alone with only the arcs it uses,
   re-indexed in file order, the file's transform, minified JSON; geometry only drops every
