@@ -237,7 +237,8 @@ def test_stream_order_is_a_permutation_of_any_graph(n_original, n_steiner, raw_e
     n = n_original + n_steiner
     edges = np.array([(a % n, b % n) for a, b in raw_edges if a % n != b % n],
                      dtype=np.int64).reshape(-1, 2)
-    order = stream_order(n, n_original, edges)
+    pts = np.random.default_rng(n).permutation(4 * n * n)[:n]
+    order = stream_order(np.stack([pts % (2 * n), pts // (2 * n)], axis=1), n_original, edges)
     assert sorted(order.tolist()) == list(range(n))
 
 

@@ -104,7 +104,7 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
 
     if profile == "compact":
         pairs = np.stack([map_keys >> 32, map_keys & 0xFFFFFFFF], axis=1)
-        order = stream_order(n, tm.n_original, pairs)
+        order = stream_order(pts, tm.n_original, pairs)
     else:
         order = np.arange(n, dtype=np.int64)
     new = np.empty(n, dtype=np.int64)
