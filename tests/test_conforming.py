@@ -529,6 +529,25 @@ def test_random_noded_graphs(g):
     run_graph(*g, allow_unconformable=True)
 
 
+def test_failed_piece_is_retried_after_resetting_only_its_neighbours():
+    # Found by test_random_noded_graphs: a piece of segment 5, already split
+    # without projection, found no grid point; resetting the segments around
+    # it re-queued only their own pieces, so the piece was dropped and the
+    # result returned silently with a chain edge missing from the triangles.
+    # Near (19, 34) segments 3 and 5 meet at about 4 degrees with (18, 35) and
+    # (19, 35) in the way: this wedge cannot be conformed on the grid, which
+    # must be said (or, with a budget, kept as a constraint), never returned.
+    pts = np.array([[0, 54], [33, 18], [0, 55], [15, 33], [5, 0], [19, 35], [10, 45], [39, 7]])
+    seg = np.array([[0, 1], [2, 3], [4, 5], [6, 7]])
+    p, s = pmcdt.node_segments(pts, seg)
+    try:
+        conform_and_check(p, s)
+    except RuntimeError as e:
+        assert "cannot be conformed" in str(e)
+    r = conform_and_check(p, s, budget=50)
+    assert r.constrained.size >= 1
+
+
 @settings(max_examples=60)
 @given(st.one_of(random_noded(), fans(), short_segments()), st.integers(0, 3))
 def test_budget_never_fails(g, budget):

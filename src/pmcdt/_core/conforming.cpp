@@ -426,13 +426,19 @@ class Conformer {
                     "use a budget");
             const i32 p = split(w.s, w.u, v);
             if (p < 0) {
-                if (!reset_around(w.s, w.u, v)) {
-                    if (opt_.budget >= 0) {
-                        make_constraint(w.s);
-                        continue;
-                    }
-                    stuck.push_back(w);
+                if (reset_around(w.s, w.u, v)) {
+                    // Retry the piece once its neighbourhood is conformed again.
+                    // When only other segments were reset (this one already
+                    // splits without projection) nothing else re-queues it, and
+                    // dropping it here left a chain piece that is no edge.
+                    work_.push_back(w);
+                    continue;
                 }
+                if (opt_.budget >= 0) {
+                    make_constraint(w.s);
+                    continue;
+                }
+                stuck.push_back(w);
                 continue;
             }
             ++inserted;
@@ -1225,6 +1231,39 @@ void apply_constraints(ConformingResult& r, const std::vector<i32>& seg, i32 n_i
     }
 }
 
+// The cheap half of verify_conforming, always run before a result is
+// returned: every pair of consecutive chain nodes is an edge of the output
+// triangles.  Linear: the triangle edges are bucketed by their smaller vertex
+// (CSR; each vertex has about three such entries, each twice).
+void check_chain_edges(const ConformingResult& r) {
+    const i32 n = i32(r.points.size()), S = i32(r.chain_offsets.size()) - 1;
+    const std::vector<i32>& T = r.triangles;
+    std::vector<i32> start(std::size_t(n) + 1, 0), other(T.size());
+    for (std::size_t e = 0; e < T.size(); ++e) {
+        const i32 a = T[e], b = T[e % 3 == 2 ? e - 2 : e + 1];
+        ++start[std::min(a, b) + 1];
+    }
+    for (i32 v = 0; v < n; ++v) start[v + 1] += start[v];
+    {
+        std::vector<i32> fill(start.begin(), start.end() - 1);
+        for (std::size_t e = 0; e < T.size(); ++e) {
+            const i32 a = T[e], b = T[e % 3 == 2 ? e - 2 : e + 1];
+            other[fill[std::min(a, b)]++] = std::max(a, b);
+        }
+    }
+    for (i32 s = 0; s < S; ++s)
+        for (i32 i = r.chain_offsets[s]; i + 1 < r.chain_offsets[s + 1]; ++i) {
+            const i32 x = std::min(r.chain_nodes[i], r.chain_nodes[i + 1]);
+            const i32 y = std::max(r.chain_nodes[i], r.chain_nodes[i + 1]);
+            if (std::find(other.begin() + start[x], other.begin() + start[x + 1], y) ==
+                other.begin() + start[x + 1])
+                throw std::runtime_error(
+                    "conforming: internal error, segment " + std::to_string(s) + ": chain nodes " +
+                    std::to_string(r.chain_nodes[i]) + " and " + std::to_string(r.chain_nodes[i + 1]) +
+                    " are not joined by a triangle edge (please report this input)");
+        }
+}
+
 }  // namespace
 
 void validate_pslg(const std::vector<Pt>& P, const std::vector<i32>& seg,
@@ -1254,6 +1293,9 @@ ConformingResult conforming_mesh(const std::vector<Pt>& P, const std::vector<i32
         r = Conformer(P, seg, plain).run();
     }
     if (!r.constrained.empty()) apply_constraints(r, seg, i32(P.size()));
+    // Never return a wrong result silently: the chain edges are always checked
+    // (linear, well under a millisecond on counties); the rest with `verify`.
+    check_chain_edges(r);
     if (opt.verify) verify_conforming(r, seg, i32(P.size()));
     return r;
 }
