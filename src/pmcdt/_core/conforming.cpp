@@ -49,7 +49,7 @@
 
 #include <algorithm>
 #include <array>
-#include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -70,16 +70,21 @@ namespace {
 
 using u64 = std::uint64_t;
 
-// Phase timings on stderr when PMCDT_DEBUG is set (development aid).
+// Phase timings on stderr when PMCDT_DEBUG is set (development aid): thread
+// CPU time, steadier than wall time on a shared machine.
 struct PhaseClock {
     bool on = std::getenv("PMCDT_DEBUG") != nullptr;
-    std::chrono::steady_clock::time_point t = std::chrono::steady_clock::now();
+    double t = now();
+    static double now() {
+        timespec ts;
+        clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+        return double(ts.tv_sec) * 1e3 + double(ts.tv_nsec) * 1e-6;
+    }
     void lap(const char* what) {
         if (!on) return;
-        const auto now = std::chrono::steady_clock::now();
-        std::fprintf(stderr, "  %-12s %8.2f ms\n", what,
-                     std::chrono::duration<double, std::milli>(now - t).count());
-        t = now;
+        const double n = now();
+        std::fprintf(stderr, "  %-12s %8.2f ms\n", what, n - t);
+        t = n;
     }
 };
 using u32 = std::uint32_t;
@@ -256,7 +261,10 @@ class Conformer {
    public:
     Conformer(const std::vector<Pt>& P, const std::vector<i32>& seg, const ConformingOptions& opt)
         : N_(i32(P.size())), S_(i32(seg.size() / 2)), seg_(seg), opt_(opt),
-          clock_(), dt_(P, delaunay_mesh(P)) {}
+          clock_(), dt_(P, delaunay_mesh(P)) {
+        clock_.lap("delaunay");
+    }
+    void lap(const char* what) { clock_.lap(what); }
 
     // Segments per input point (CSR); the indices must have been checked.
     void build_incidence() {
@@ -386,15 +394,16 @@ class Conformer {
     bool has_triangles() const { return !dt_.m.tri.empty(); }
 
     // Per segment: is it an edge of the initial Delaunay triangulation?
-    std::vector<char> initial_edges() const {
-        std::vector<char> e(S_);
-        for (i32 s = 0; s < S_; ++s) e[s] = dt_.vhe[seg_[2 * s]] >= 0 &&
-                                           dt_.has_edge(seg_[2 * s], seg_[2 * s + 1]);
-        return e;
+    // Remembered: run() skips these segments unless a flip removed them.
+    const std::vector<char>& initial_edges() {
+        initial_.resize(S_);
+        for (i32 s = 0; s < S_; ++s) initial_[s] = dt_.vhe[seg_[2 * s]] >= 0 &&
+                                                  dt_.has_edge(seg_[2 * s], seg_[2 * s + 1]);
+        return initial_;
     }
 
     ConformingResult run() {
-        clock_.lap("delaunay");
+        clock_.lap("validate");
         setup();
         clock_.lap("setup");
         if (dt_.m.tri.empty() && S_ > 0)
@@ -404,10 +413,21 @@ class Conformer {
         const i64 bound = opt_.max_steiner >= 0 ? opt_.max_steiner : 16 * (i64(N_) + S_) + 4096;
         i64 inserted = 0;
         std::vector<PieceRef> stuck;
-        for (i32 s = 0; s < S_; ++s) work_.push_back({s, seg_[2 * s]});
-        while (!work_.empty()) {
-            const PieceRef w = work_.front();
-            work_.pop_front();
+        // The queue starts with every segment, in order; those found to be
+        // Delaunay edges by initial_edges() and not flipped away since are
+        // skipped without a look at the mesh (the order of the rest is kept).
+        for (i32 next_initial = 0;;) {
+            PieceRef w;
+            if (next_initial < S_) {
+                const i32 s = next_initial++;
+                if (!initial_.empty() && initial_[s] && !flipped_[s]) continue;
+                w = {s, seg_[2 * s]};
+            } else if (!work_.empty()) {
+                w = work_.front();
+                work_.pop_front();
+            } else {
+                break;
+            }
             if (w.u >= N_ && !alive_[w.u - N_]) continue;  // dropped by a reset
             if (constrained_[w.s]) continue;
             const i32 v = next(w.s, w.u);
@@ -486,6 +506,9 @@ class Conformer {
     std::vector<char> constrained_;                 // per segment: kept as a constraint
     std::vector<i64> used_;                         // per segment: Steiner points inserted
     std::vector<i32> inc_off_, inc_seg_;            // CSR: segments at each input point
+    std::vector<char> initial_;                     // per segment: an initial Delaunay edge
+                                                    // (empty: not computed)
+    std::vector<char> flipped_;                     // per segment: a piece of it was flipped away
     Grid grid_;
     // Bucket lists as linked lists in flat arrays (cheap to build and grow):
     // vertices per cell, and piece references whose quad may touch the cell.
@@ -540,25 +563,46 @@ class Conformer {
 
     // Segments meeting another at an angle below opt_.small_angle (radians)
     // are split with concentric shells and midpoints only (plain_): near a
-    // small angle the shells of the two segments must line up.
+    // small angle the shells of the two segments must line up.  The
+    // directions at a vertex are sorted by angle exactly (half-plane, then
+    // cross product: no two are equal, segments do not overlap); a gap from
+    // x counter-clockwise to y is small when cross(x, y) > 0, dot(x, y) > 0
+    // and cross < tan(small_angle) dot (cross and dot exact in 64 bits).
     void mark_small_angles() {
-        std::vector<std::pair<double, i32>> dirs;
+        if (opt_.small_angle >= M_PI / 2) {
+            // Not a threshold this test can express (it needs dot > 0); the
+            // option is a development knob, never set this high.
+            throw std::invalid_argument("conforming: small_angle must be below pi / 2");
+        }
+        const double tan_small = std::tan(opt_.small_angle);
+        struct Dir {
+            i64 x, y;
+            i32 s;
+        };
+        auto half = [](const Dir& d) { return d.y < 0 || (d.y == 0 && d.x < 0); };
+        auto small_gap = [&](const Dir& a, const Dir& b) {  // from a counter-clockwise to b
+            const i64 cross = a.x * b.y - a.y * b.x, dot = a.x * b.x + a.y * b.y;
+            return cross > 0 && dot > 0 && double(cross) < tan_small * double(dot);
+        };
+        std::vector<Dir> dirs;
         for (i32 v = 0; v < N_; ++v) {
-            if (inc_off_[v + 1] - inc_off_[v] < 2) continue;
+            const i32 d = inc_off_[v + 1] - inc_off_[v];
+            if (d < 2) continue;
             dirs.clear();
             for (i32 j = inc_off_[v]; j < inc_off_[v + 1]; ++j) {
                 const i32 s = inc_seg_[j], w = seg_[2 * s] == v ? seg_[2 * s + 1] : seg_[2 * s];
-                dirs.push_back({std::atan2(double(dt_.P[w].y) - dt_.P[v].y,
-                                           double(dt_.P[w].x) - dt_.P[v].x), s});
+                dirs.push_back({i64(dt_.P[w].x) - dt_.P[v].x, i64(dt_.P[w].y) - dt_.P[v].y, s});
             }
-            std::sort(dirs.begin(), dirs.end());
-            const std::size_t d = dirs.size();
-            for (std::size_t i = 0; i < d; ++i) {
-                const auto& x = dirs[i];
-                const auto& y = dirs[(i + 1) % d];
-                double gap = y.first - x.first;
-                if (i + 1 == d) gap += 2 * M_PI;
-                if (gap < opt_.small_angle) plain_[x.second] = plain_[y.second] = 1;
+            if (d > 2)
+                std::sort(dirs.begin(), dirs.end(), [&](const Dir& a, const Dir& b) {
+                    const bool ha = half(a), hb = half(b);
+                    if (ha != hb) return hb;
+                    return a.x * b.y - a.y * b.x > 0;
+                });
+            for (i32 i = 0; i < d; ++i) {
+                const Dir& x = dirs[i];
+                const Dir& y = dirs[(i + 1) % d];
+                if (small_gap(x, y)) plain_[x.s] = plain_[y.s] = 1;
             }
         }
     }
@@ -569,13 +613,16 @@ class Conformer {
         plain_.assign(S_, 0);
         constrained_.assign(S_, 0);
         used_.assign(S_, 0);
+        flipped_.assign(S_, 0);
         head_.resize(S_);
         tail_.resize(S_);
         grid_.init(dt_.P, std::size_t(N_) + S_);
         reset_cells();
         for (i32 i = 0; i < N_; ++i) add_vertex_cell(i);
+        clock_.lap(" s:grid");
         if (inc_off_.empty()) build_incidence();
         if (opt_.small_angle > 0) mark_small_angles();
+        clock_.lap(" s:angles");
         for (i32 s = 0; s < S_; ++s) {
             const i32 a = seg_[2 * s], b = seg_[2 * s + 1];
             const Pt A = dt_.P[a], B = dt_.P[b];
@@ -640,6 +687,8 @@ class Conformer {
             const i32 s = inc_seg_[j];
             if (seg_[2 * s] == a && head_[s] == b) work_.push_back({s, a});
             else if (seg_[2 * s + 1] == a && tail_[s] == b) work_.push_back({s, b});
+            else continue;
+            flipped_[s] = 1;
         }
     }
 
@@ -1233,33 +1282,42 @@ void apply_constraints(ConformingResult& r, const std::vector<i32>& seg, i32 n_i
 
 // The cheap half of verify_conforming, always run before a result is
 // returned: every pair of consecutive chain nodes is an edge of the output
-// triangles.  Linear: the triangle edges are bucketed by their smaller vertex
-// (CSR; each vertex has about three such entries, each twice).
+// triangles.  Linear, and light: the triangles are normalized (each starts at
+// its smallest vertex, sorted), so the edges (a, b) and (a, c) of a triangle
+// (a, b, c) are found among the triangles starting at a, a contiguous run;
+// only the third edges (b, c) are bucketed by their smaller vertex (CSR).
 void check_chain_edges(const ConformingResult& r) {
     const i32 n = i32(r.points.size()), S = i32(r.chain_offsets.size()) - 1;
     const std::vector<i32>& T = r.triangles;
-    std::vector<i32> start(std::size_t(n) + 1, 0), other(T.size());
-    for (std::size_t e = 0; e < T.size(); ++e) {
-        const i32 a = T[e], b = T[e % 3 == 2 ? e - 2 : e + 1];
-        ++start[std::min(a, b) + 1];
+    const i32 m = i32(T.size() / 3);
+    std::vector<i32> first(std::size_t(n) + 1, 0), start(std::size_t(n) + 1, 0), other(m);
+    for (i32 t = 0; t < m; ++t) {
+        ++first[T[3 * t] + 1];
+        ++start[std::min(T[3 * t + 1], T[3 * t + 2]) + 1];
     }
-    for (i32 v = 0; v < n; ++v) start[v + 1] += start[v];
-    {
-        std::vector<i32> fill(start.begin(), start.end() - 1);
-        for (std::size_t e = 0; e < T.size(); ++e) {
-            const i32 a = T[e], b = T[e % 3 == 2 ? e - 2 : e + 1];
-            other[fill[std::min(a, b)]++] = std::max(a, b);
-        }
+    for (i32 v = 0; v < n; ++v) {
+        first[v + 1] += first[v];
+        start[v + 1] += start[v];
     }
+    for (i32 t = 0; t < m; ++t) {
+        const i32 b = T[3 * t + 1], c = T[3 * t + 2];
+        other[start[std::min(b, c)]++] = std::max(b, c);
+    }
+    // start[v] now ends v's bucket, which begins at start[v - 1].
+    auto joined = [&](i32 x, i32 y) {  // x < y
+        for (i32 t = first[x]; t < first[x + 1]; ++t)
+            if (T[3 * t + 1] == y || T[3 * t + 2] == y) return true;
+        for (i32 k = x > 0 ? start[x - 1] : 0; k < start[x]; ++k)
+            if (other[k] == y) return true;
+        return false;
+    };
     for (i32 s = 0; s < S; ++s)
         for (i32 i = r.chain_offsets[s]; i + 1 < r.chain_offsets[s + 1]; ++i) {
-            const i32 x = std::min(r.chain_nodes[i], r.chain_nodes[i + 1]);
-            const i32 y = std::max(r.chain_nodes[i], r.chain_nodes[i + 1]);
-            if (std::find(other.begin() + start[x], other.begin() + start[x + 1], y) ==
-                other.begin() + start[x + 1])
+            const i32 x = r.chain_nodes[i], y = r.chain_nodes[i + 1];
+            if (!joined(std::min(x, y), std::max(x, y)))
                 throw std::runtime_error(
                     "conforming: internal error, segment " + std::to_string(s) + ": chain nodes " +
-                    std::to_string(r.chain_nodes[i]) + " and " + std::to_string(r.chain_nodes[i + 1]) +
+                    std::to_string(x) + " and " + std::to_string(y) +
                     " are not joined by a triangle edge (please report this input)");
         }
 }
@@ -1278,9 +1336,12 @@ ConformingResult conforming_mesh(const std::vector<Pt>& P, const std::vector<i32
     try {
         Conformer c(P, seg, opt);  // the Delaunay triangulation names duplicate points
         check_indices(P, seg);
+        c.lap(" v:indices");
         // Segments that already are Delaunay edges need no geometric check.
-        const std::vector<char> safe = c.initial_edges();
+        const std::vector<char>& safe = c.initial_edges();
+        c.lap(" v:initial");
         c.build_incidence();
+        c.lap(" v:incid");
         if (c.has_triangles()) c.check_against_mesh(safe);
         else check_geometry(P, seg, nullptr);
         r = c.run();
@@ -1294,8 +1355,12 @@ ConformingResult conforming_mesh(const std::vector<Pt>& P, const std::vector<i32
     }
     if (!r.constrained.empty()) apply_constraints(r, seg, i32(P.size()));
     // Never return a wrong result silently: the chain edges are always checked
-    // (linear, well under a millisecond on counties); the rest with `verify`.
-    check_chain_edges(r);
+    // (linear: about 1 ms of 40 on counties-10m); the rest with `verify`.
+    {
+        PhaseClock c;
+        check_chain_edges(r);
+        c.lap("chaincheck");
+    }
     if (opt.verify) verify_conforming(r, seg, i32(P.size()));
     return r;
 }
