@@ -215,35 +215,46 @@ bool on_interior(Pt a, Pt b, Pt p) {
 }
 
 // Each triangle rotated to start at its smallest index, the triangles sorted:
-// a counting sort on the first index, then a small sort within each bucket.
+// a counting sort on the first index, then an insertion sort within each
+// bucket (a vertex starts a few triangles) on the second index alone: two
+// counter-clockwise triangles of one triangulation never share a directed
+// edge a -> b.  (For a set that is not a triangulation, ties fall back to
+// the third index, so the order stays a total one.)
 std::vector<i32> normalized_triangles(const std::vector<i32>& tri) {
     const std::size_t m = tri.size() / 3;
     i32 n = 0;
     for (const i32 v : tri) n = std::max(n, v + 1);
     std::vector<i32> start(std::size_t(n) + 1, 0);
-    std::vector<std::array<i32, 3>> T(m);
-    for (std::size_t t = 0; t < m; ++t) {
-        i32 a = tri[3 * t], b = tri[3 * t + 1], c = tri[3 * t + 2];
-        while (a > b || a > c) {
-            const i32 x = a;
-            a = b;
-            b = c;
-            c = x;
-        }
-        T[t] = {a, b, c};
-        ++start[a + 1];
-    }
+    auto rotated = [&](std::size_t t) {
+        const i32 a = tri[3 * t], b = tri[3 * t + 1], c = tri[3 * t + 2];
+        if (a < b && a < c) return std::array<i32, 3>{a, b, c};
+        if (b < c) return std::array<i32, 3>{b, c, a};
+        return std::array<i32, 3>{c, a, b};
+    };
+    for (std::size_t t = 0; t < m; ++t) ++start[rotated(t)[0] + 1];
     for (i32 v = 0; v < n; ++v) start[v + 1] += start[v];
-    std::vector<std::array<i32, 3>> S(m);
-    {
-        std::vector<i32> fill(start.begin(), start.end() - 1);
-        for (const auto& t : T) S[fill[t[0]]++] = t;
-    }
     std::vector<i32> out(3 * m);
-    for (i32 v = 0; v < n; ++v) {
-        std::sort(S.begin() + start[v], S.begin() + start[v + 1]);
-        for (i32 t = start[v]; t < start[v + 1]; ++t)
-            for (int k = 0; k < 3; ++k) out[3 * std::size_t(t) + k] = S[t][k];
+    for (std::size_t t = 0; t < m; ++t) {
+        const std::array<i32, 3> r = rotated(t);
+        i32* o = &out[3 * std::size_t(start[r[0]]++)];
+        o[0] = r[0];
+        o[1] = r[1];
+        o[2] = r[2];
+    }
+    // start[v] now ends v's bucket, which begins at start[v - 1].
+    for (i32 v = 0, lo = 0; v < n; lo = start[v++]) {
+        for (i32 i = lo + 1; i < start[v]; ++i) {
+            const i32 b = out[3 * std::size_t(i) + 1], c = out[3 * std::size_t(i) + 2];
+            i32 j = i;
+            for (; j > lo; --j) {
+                const i32 pb = out[3 * std::size_t(j) - 2], pc = out[3 * std::size_t(j) - 1];
+                if (pb < b || (pb == b && pc <= c)) break;
+                out[3 * std::size_t(j) + 1] = pb;
+                out[3 * std::size_t(j) + 2] = pc;
+            }
+            out[3 * std::size_t(j) + 1] = b;
+            out[3 * std::size_t(j) + 2] = c;
+        }
     }
     return out;
 }
