@@ -521,12 +521,26 @@ class Conformer {
                                                     // (empty: not computed)
     std::vector<char> flipped_;                     // per segment: a piece of it was flipped away
     Grid grid_;
-    // Bucket lists as linked lists in flat arrays (cheap to build and grow):
-    // vertices per cell, and piece references whose quad may touch the cell.
+    // Vertices per cell: the input points (never deleted) in a CSR with their
+    // coordinates inline, scanned sequentially; the Steiner points in linked
+    // lists in flat arrays (cheap to grow and shrink).
+    struct CellPt {
+        Pt p;
+        i32 id;
+    };
+    std::vector<i32> istart_;
+    std::vector<CellPt> ipts_;
     std::vector<i32> vhead_, vlink_;
+    // Piece references whose quad may touch each cell, linked lists, each with
+    // a box that holds every quad its piece can have (a piece only shrinks
+    // under its reference: a merged piece gets a new one), so most are
+    // rejected without a look at the chain.
+    struct PieceBox {
+        i32 s, u, link;
+        i32 x0, y0, x1, y1;
+    };
     std::vector<i32> phead_;
-    std::vector<PieceRef> pref_;
-    std::vector<i32> plink_;
+    std::vector<PieceBox> pref_;
     std::deque<PieceRef> work_;
     std::vector<i32> ring_;
     bool notify_ = true;
@@ -543,20 +557,39 @@ class Conformer {
             if (i < N_ || alive_[i - N_]) live.push_back(dt_.P[i]);
         grid_.init(live, live.size() + S_);
         reset_cells();
-        for (i32 i = 0; i < i32(dt_.P.size()); ++i)
-            if (i < N_ || alive_[i - N_]) add_vertex_cell(i);
+        for (i32 i = N_; i < i32(dt_.P.size()); ++i)
+            if (alive_[i - N_]) add_vertex_cell(i);
         for (i32 s = 0; s < S_; ++s)
             for (i32 y = seg_[2 * s]; y != seg_[2 * s + 1]; y = next(s, y)) register_piece(s, y, next(s, y));
     }
 
+    // Empty cells, then the input points bucketed (counting sort).
     void reset_cells() {
         vhead_.assign(grid_.size(), -1);
         vlink_.assign(dt_.P.size(), -1);
         phead_.assign(grid_.size(), -1);
         pref_.clear();
-        plink_.clear();
+        pref_.reserve(4 * std::size_t(S_) + 1024);  // a segment touches a few cells
+        istart_.assign(grid_.size() + 1, 0);
+        std::vector<i32> cell(N_);
+        for (i32 i = 0; i < N_; ++i) ++istart_[(cell[i] = i32(grid_.cell(dt_.P[i]))) + 1];
+        for (std::size_t c = 0; c < grid_.size(); ++c) istart_[c + 1] += istart_[c];
+        ipts_.resize(N_);
+        for (i32 i = 0; i < N_; ++i) ipts_[istart_[cell[i]]++] = {dt_.P[i], i};
+        for (std::size_t c = grid_.size(); c > 0; --c) istart_[c] = istart_[c - 1];
+        istart_[0] = 0;
     }
-    void add_vertex_cell(i32 v) {
+    // Calls f(id, point) for the vertices in cell c until f returns true;
+    // returns whether it did.
+    template <class F>
+    bool any_vertex(std::size_t c, F&& f) const {
+        for (i32 k = istart_[c]; k < istart_[c + 1]; ++k)
+            if (f(ipts_[k].id, ipts_[k].p)) return true;
+        for (i32 w = vhead_[c]; w >= 0; w = vlink_[w])
+            if (f(w, dt_.P[w])) return true;
+        return false;
+    }
+    void add_vertex_cell(i32 v) {  // a Steiner point
         if (i32(vlink_.size()) <= v) vlink_.resize(std::size_t(v) + 1, -1);
         const std::size_t c = grid_.cell(dt_.P[v]);
         vlink_[v] = vhead_[c];
@@ -566,10 +599,6 @@ class Conformer {
         i32* x = &vhead_[grid_.cell(dt_.P[v])];
         while (*x != v) x = &vlink_[*x];
         *x = vlink_[v];
-    }
-    template <class F>
-    void for_vertices(std::size_t c, F&& f) const {
-        for (i32 w = vhead_[c]; w >= 0; w = vlink_[w]) f(w);
     }
 
     // Segments meeting another at an angle below opt_.small_angle (radians)
@@ -629,7 +658,6 @@ class Conformer {
         tail_.resize(S_);
         grid_.init(dt_.P, std::size_t(N_) + S_);
         reset_cells();
-        for (i32 i = 0; i < N_; ++i) add_vertex_cell(i);
         clock_.lap(" s:grid");
         if (inc_off_.empty()) build_incidence();
         if (opt_.small_angle > 0) mark_small_angles();
@@ -647,10 +675,22 @@ class Conformer {
     i32 next(i32 s, i32 u) const { return u < N_ ? head_[s] : nxt_[u - N_]; }
     i32 prev(i32 s, i32 v) const { return v < N_ ? tail_[s] : prv_[v - N_]; }
 
+    // A box around every quad of piece (u, v) and of the pieces it splits
+    // into: their nodes lie within one cell of the segment, between the
+    // perpendiculars through u and v, so within 2 of the box of u and v.
+    struct Box {
+        i32 x0, y0, x1, y1;
+        bool holds(Pt q) const { return q.x >= x0 && q.x <= x1 && q.y >= y0 && q.y <= y1; }
+    };
+    static Box box_of(Pt u, Pt v) {
+        return {std::min(u.x, v.x) - 2, std::min(u.y, v.y) - 2, std::max(u.x, v.x) + 2,
+                std::max(u.y, v.y) + 2};
+    }
+
     void register_piece(i32 s, i32 u, i32 v) {
+        const Box b = box_of(dt_.P[u], dt_.P[v]);
         grid_.visit_strip(dt_.P[u], dt_.P[v], 2.0, [&](std::size_t c) {
-            pref_.push_back({s, u});
-            plink_.push_back(phead_[c]);
+            pref_.push_back({s, u, phead_[c], b.x0, b.y0, b.x1, b.y1});
             phead_[c] = i32(pref_.size()) - 1;
         });
     }
@@ -659,23 +699,22 @@ class Conformer {
     bool quad_empty(i32 s, i32 u, i32 v, i32 skip) const {
         const Frame& f = frame_[s];
         const Pt U = dt_.P[u], V = dt_.P[v];
+        const Box b = box_of(U, V);
         bool empty = true;
         grid_.visit_strip(U, V, 2.0, [&](std::size_t c) {
-            if (!empty) return;
-            for (i32 w = vhead_[c]; w >= 0; w = vlink_[w])
-                if (w != u && w != v && w != skip && in_quad(f, U, V, dt_.P[w])) {
-                    empty = false;
-                    return;
-                }
+            if (empty && any_vertex(c, [&](i32 w, Pt W) {
+                    return b.holds(W) && w != u && w != v && w != skip && in_quad(f, U, V, W);
+                }))
+                empty = false;
         });
         return empty;
     }
 
     // Does q lie in the quad of a current piece of a segment other than s?
     bool in_other_quad(Pt q, i32 s) const {
-        for (i32 k = phead_[grid_.cell(q)]; k >= 0; k = plink_[k]) {
-            const PieceRef& r = pref_[k];
-            if (r.s == s) continue;
+        for (i32 k = phead_[grid_.cell(q)]; k >= 0; k = pref_[k].link) {
+            const PieceBox& r = pref_[k];
+            if (q.x < r.x0 || q.x > r.x1 || q.y < r.y0 || q.y > r.y1 || r.s == s) continue;
             if (r.u >= N_ && !alive_[r.u - N_]) continue;
             const i32 v = next(r.s, r.u);
             if (in_quad(frame_[r.s], dt_.P[r.u], dt_.P[v], q)) return true;
@@ -852,13 +891,12 @@ class Conformer {
         const Pt U = dt_.P[u], V = dt_.P[v];
         bool ok = true;
         for (const auto& [x, y] : {std::pair<Pt, Pt>{U, c}, std::pair<Pt, Pt>{c, V}}) {
+            const Box b = box_of(x, y);
             grid_.visit_strip(x, y, 2.0, [&](std::size_t cell) {
-                if (!ok) return;
-                for (i32 w = vhead_[cell]; w >= 0; w = vlink_[w])
-                    if (w != u && w != v && in_quad(f, x, y, dt_.P[w])) {
-                        ok = false;
-                        return;
-                    }
+                if (ok && any_vertex(cell, [&](i32 w, Pt W) {
+                        return b.holds(W) && w != u && w != v && in_quad(f, x, y, W);
+                    }))
+                    ok = false;
             });
             if (!ok) return -1;
         }
