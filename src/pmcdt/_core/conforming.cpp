@@ -541,6 +541,10 @@ class Conformer {
     };
     std::vector<i32> phead_;
     std::vector<PieceBox> pref_;
+    // The pieces present when the grid was built, in a CSR per cell (scanned
+    // sequentially; most pieces are there): the same references, static.
+    std::vector<i32> pstart_;
+    std::vector<PieceBox> pstatic_;
     std::deque<PieceRef> work_;
     std::vector<i32> ring_;
     bool notify_ = true;
@@ -559,8 +563,28 @@ class Conformer {
         reset_cells();
         for (i32 i = N_; i < i32(dt_.P.size()); ++i)
             if (alive_[i - N_]) add_vertex_cell(i);
+        build_static_pieces();
+    }
+
+    // Every current piece referenced in the cells its quad may touch (CSR).
+    void build_static_pieces() {
+        std::vector<std::pair<i32, PieceBox>> refs;
+        refs.reserve(4 * std::size_t(S_) + 1024);
         for (i32 s = 0; s < S_; ++s)
-            for (i32 y = seg_[2 * s]; y != seg_[2 * s + 1]; y = next(s, y)) register_piece(s, y, next(s, y));
+            for (i32 y = seg_[2 * s]; y != seg_[2 * s + 1]; y = next(s, y)) {
+                const i32 z = next(s, y);
+                const Box b = box_of(dt_.P[y], dt_.P[z]);
+                grid_.visit_strip(dt_.P[y], dt_.P[z], 2.0, [&](std::size_t c) {
+                    refs.push_back({i32(c), {s, y, -1, b.x0, b.y0, b.x1, b.y1}});
+                });
+            }
+        pstart_.assign(grid_.size() + 1, 0);
+        for (const auto& r : refs) ++pstart_[r.first + 1];
+        for (std::size_t c = 0; c < grid_.size(); ++c) pstart_[c + 1] += pstart_[c];
+        pstatic_.resize(refs.size());
+        for (const auto& r : refs) pstatic_[pstart_[r.first]++] = r.second;
+        for (std::size_t c = grid_.size(); c > 0; --c) pstart_[c] = pstart_[c - 1];
+        pstart_[0] = 0;
     }
 
     // Empty cells, then the input points bucketed (counting sort).
@@ -569,7 +593,6 @@ class Conformer {
         vlink_.assign(dt_.P.size(), -1);
         phead_.assign(grid_.size(), -1);
         pref_.clear();
-        pref_.reserve(4 * std::size_t(S_) + 1024);  // a segment touches a few cells
         istart_.assign(grid_.size() + 1, 0);
         std::vector<i32> cell(N_);
         for (i32 i = 0; i < N_; ++i) ++istart_[(cell[i] = i32(grid_.cell(dt_.P[i]))) + 1];
@@ -668,8 +691,8 @@ class Conformer {
             frame_[s] = {A, i64(B.x) - A.x, i64(B.y) - A.y};
             head_[s] = b;
             tail_[s] = a;
-            register_piece(s, a, b);
         }
+        build_static_pieces();
     }
 
     i32 next(i32 s, i32 u) const { return u < N_ ? head_[s] : nxt_[u - N_]; }
@@ -712,13 +735,16 @@ class Conformer {
 
     // Does q lie in the quad of a current piece of a segment other than s?
     bool in_other_quad(Pt q, i32 s) const {
-        for (i32 k = phead_[grid_.cell(q)]; k >= 0; k = pref_[k].link) {
-            const PieceBox& r = pref_[k];
-            if (q.x < r.x0 || q.x > r.x1 || q.y < r.y0 || q.y > r.y1 || r.s == s) continue;
-            if (r.u >= N_ && !alive_[r.u - N_]) continue;
-            const i32 v = next(r.s, r.u);
-            if (in_quad(frame_[r.s], dt_.P[r.u], dt_.P[v], q)) return true;
-        }
+        auto hit = [&](const PieceBox& r) {
+            if (q.x < r.x0 || q.x > r.x1 || q.y < r.y0 || q.y > r.y1 || r.s == s) return false;
+            if (r.u >= N_ && !alive_[r.u - N_]) return false;
+            return in_quad(frame_[r.s], dt_.P[r.u], dt_.P[next(r.s, r.u)], q);
+        };
+        const std::size_t c = grid_.cell(q);
+        for (i32 k = pstart_[c]; k < pstart_[c + 1]; ++k)
+            if (hit(pstatic_[k])) return true;
+        for (i32 k = phead_[c]; k >= 0; k = pref_[k].link)
+            if (hit(pref_[k])) return true;
         return false;
     }
 
