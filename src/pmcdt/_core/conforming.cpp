@@ -1049,12 +1049,20 @@ class Conformer {
     void removal_pass() {
         notify_ = false;
         const i32 K = i32(nxt_.size());
+        // removable(p) depends only on the star of p (and its chain
+        // neighbours, which are in it); a deletion changes the stars of the
+        // deleted point's link vertices only.  So a point that failed that test
+        // is not tested again until a neighbour goes: the same answers, once.
+        std::vector<char> settled(K, 0);
         for (int pass = 0; pass < 3; ++pass) {
             i32 removed = 0;
             for (i32 k = 0; k < K; ++k) {
-                if (!alive_[k]) continue;
+                if (!alive_[k] || settled[k]) continue;
                 const i32 p = N_ + k, s = sseg_[k], u = prv_[k], v = nxt_[k];
-                if (!removable(p, u, v)) continue;
+                if (!removable(p, u, v)) {
+                    settled[k] = 1;
+                    continue;
+                }
                 if (!quad_empty(s, u, v, p)) continue;
                 if (!dt_.remove(p)) continue;
                 if (!dt_.has_edge(u, v)) {
@@ -1065,6 +1073,8 @@ class Conformer {
                 }
                 alive_[k] = 0;
                 ++removed;
+                for (const i32 x : ring_)  // p's link, from removable(p)
+                    if (x >= N_) settled[x - N_] = 0;
                 if (u < N_) head_[s] = v;
                 else nxt_[u - N_] = v;
                 if (v < N_) tail_[s] = u;
