@@ -139,7 +139,9 @@ def conforming_delaunay(points: ArrayLike, segments: ArrayLike, budget: int | No
         corridors need this.  Default: every segment is conformed.
     verify : bool
         Check every guarantee exactly before returning (about doubles the
-        time) and raise ``RuntimeError`` if one fails.
+        time) and raise ``RuntimeError`` if one fails.  The cheap one, that
+        consecutive chain nodes are joined by triangle edges, is always
+        checked (linear, about 1 ms on counties-10m).
     max_steiner : int, optional
         Bound on the Steiner points inserted; default ``16 (N + S) + 4096``.
         Thin corridors (two segments running one cell apart for a long way)
