@@ -49,7 +49,7 @@
 
 #include <algorithm>
 #include <array>
-#include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -70,16 +70,21 @@ namespace {
 
 using u64 = std::uint64_t;
 
-// Phase timings on stderr when PMCDT_DEBUG is set (development aid).
+// Phase timings on stderr when PMCDT_DEBUG is set (development aid): thread
+// CPU time, steadier than wall time on a shared machine.
 struct PhaseClock {
     bool on = std::getenv("PMCDT_DEBUG") != nullptr;
-    std::chrono::steady_clock::time_point t = std::chrono::steady_clock::now();
+    double t = now();
+    static double now() {
+        timespec ts;
+        clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+        return double(ts.tv_sec) * 1e3 + double(ts.tv_nsec) * 1e-6;
+    }
     void lap(const char* what) {
         if (!on) return;
-        const auto now = std::chrono::steady_clock::now();
-        std::fprintf(stderr, "  %-12s %8.2f ms\n", what,
-                     std::chrono::duration<double, std::milli>(now - t).count());
-        t = now;
+        const double n = now();
+        std::fprintf(stderr, "  %-12s %8.2f ms\n", what, n - t);
+        t = n;
     }
 };
 using u32 = std::uint32_t;
@@ -210,35 +215,46 @@ bool on_interior(Pt a, Pt b, Pt p) {
 }
 
 // Each triangle rotated to start at its smallest index, the triangles sorted:
-// a counting sort on the first index, then a small sort within each bucket.
+// a counting sort on the first index, then an insertion sort within each
+// bucket (a vertex starts a few triangles) on the second index alone: two
+// counter-clockwise triangles of one triangulation never share a directed
+// edge a -> b.  (For a set that is not a triangulation, ties fall back to
+// the third index, so the order stays a total one.)
 std::vector<i32> normalized_triangles(const std::vector<i32>& tri) {
     const std::size_t m = tri.size() / 3;
     i32 n = 0;
     for (const i32 v : tri) n = std::max(n, v + 1);
     std::vector<i32> start(std::size_t(n) + 1, 0);
-    std::vector<std::array<i32, 3>> T(m);
-    for (std::size_t t = 0; t < m; ++t) {
-        i32 a = tri[3 * t], b = tri[3 * t + 1], c = tri[3 * t + 2];
-        while (a > b || a > c) {
-            const i32 x = a;
-            a = b;
-            b = c;
-            c = x;
-        }
-        T[t] = {a, b, c};
-        ++start[a + 1];
-    }
+    auto rotated = [&](std::size_t t) {
+        const i32 a = tri[3 * t], b = tri[3 * t + 1], c = tri[3 * t + 2];
+        if (a < b && a < c) return std::array<i32, 3>{a, b, c};
+        if (b < c) return std::array<i32, 3>{b, c, a};
+        return std::array<i32, 3>{c, a, b};
+    };
+    for (std::size_t t = 0; t < m; ++t) ++start[rotated(t)[0] + 1];
     for (i32 v = 0; v < n; ++v) start[v + 1] += start[v];
-    std::vector<std::array<i32, 3>> S(m);
-    {
-        std::vector<i32> fill(start.begin(), start.end() - 1);
-        for (const auto& t : T) S[fill[t[0]]++] = t;
-    }
     std::vector<i32> out(3 * m);
-    for (i32 v = 0; v < n; ++v) {
-        std::sort(S.begin() + start[v], S.begin() + start[v + 1]);
-        for (i32 t = start[v]; t < start[v + 1]; ++t)
-            for (int k = 0; k < 3; ++k) out[3 * std::size_t(t) + k] = S[t][k];
+    for (std::size_t t = 0; t < m; ++t) {
+        const std::array<i32, 3> r = rotated(t);
+        i32* o = &out[3 * std::size_t(start[r[0]]++)];
+        o[0] = r[0];
+        o[1] = r[1];
+        o[2] = r[2];
+    }
+    // start[v] now ends v's bucket, which begins at start[v - 1].
+    for (i32 v = 0, lo = 0; v < n; lo = start[v++]) {
+        for (i32 i = lo + 1; i < start[v]; ++i) {
+            const i32 b = out[3 * std::size_t(i) + 1], c = out[3 * std::size_t(i) + 2];
+            i32 j = i;
+            for (; j > lo; --j) {
+                const i32 pb = out[3 * std::size_t(j) - 2], pc = out[3 * std::size_t(j) - 1];
+                if (pb < b || (pb == b && pc <= c)) break;
+                out[3 * std::size_t(j) + 1] = pb;
+                out[3 * std::size_t(j) + 2] = pc;
+            }
+            out[3 * std::size_t(j) + 1] = b;
+            out[3 * std::size_t(j) + 2] = c;
+        }
     }
     return out;
 }
@@ -256,7 +272,10 @@ class Conformer {
    public:
     Conformer(const std::vector<Pt>& P, const std::vector<i32>& seg, const ConformingOptions& opt)
         : N_(i32(P.size())), S_(i32(seg.size() / 2)), seg_(seg), opt_(opt),
-          clock_(), dt_(P, delaunay_mesh(P)) {}
+          clock_(), dt_(P, delaunay_mesh(P)) {
+        clock_.lap("delaunay");
+    }
+    void lap(const char* what) { clock_.lap(what); }
 
     // Segments per input point (CSR); the indices must have been checked.
     void build_incidence() {
@@ -386,15 +405,16 @@ class Conformer {
     bool has_triangles() const { return !dt_.m.tri.empty(); }
 
     // Per segment: is it an edge of the initial Delaunay triangulation?
-    std::vector<char> initial_edges() const {
-        std::vector<char> e(S_);
-        for (i32 s = 0; s < S_; ++s) e[s] = dt_.vhe[seg_[2 * s]] >= 0 &&
-                                           dt_.has_edge(seg_[2 * s], seg_[2 * s + 1]);
-        return e;
+    // Remembered: run() skips these segments unless a flip removed them.
+    const std::vector<char>& initial_edges() {
+        initial_.resize(S_);
+        for (i32 s = 0; s < S_; ++s) initial_[s] = dt_.vhe[seg_[2 * s]] >= 0 &&
+                                                  dt_.has_edge(seg_[2 * s], seg_[2 * s + 1]);
+        return initial_;
     }
 
     ConformingResult run() {
-        clock_.lap("delaunay");
+        clock_.lap("validate");
         setup();
         clock_.lap("setup");
         if (dt_.m.tri.empty() && S_ > 0)
@@ -404,10 +424,21 @@ class Conformer {
         const i64 bound = opt_.max_steiner >= 0 ? opt_.max_steiner : 16 * (i64(N_) + S_) + 4096;
         i64 inserted = 0;
         std::vector<PieceRef> stuck;
-        for (i32 s = 0; s < S_; ++s) work_.push_back({s, seg_[2 * s]});
-        while (!work_.empty()) {
-            const PieceRef w = work_.front();
-            work_.pop_front();
+        // The queue starts with every segment, in order; those found to be
+        // Delaunay edges by initial_edges() and not flipped away since are
+        // skipped without a look at the mesh (the order of the rest is kept).
+        for (i32 next_initial = 0;;) {
+            PieceRef w;
+            if (next_initial < S_) {
+                const i32 s = next_initial++;
+                if (!initial_.empty() && initial_[s] && !flipped_[s]) continue;
+                w = {s, seg_[2 * s]};
+            } else if (!work_.empty()) {
+                w = work_.front();
+                work_.pop_front();
+            } else {
+                break;
+            }
             if (w.u >= N_ && !alive_[w.u - N_]) continue;  // dropped by a reset
             if (constrained_[w.s]) continue;
             const i32 v = next(w.s, w.u);
@@ -426,13 +457,19 @@ class Conformer {
                     "use a budget");
             const i32 p = split(w.s, w.u, v);
             if (p < 0) {
-                if (!reset_around(w.s, w.u, v)) {
-                    if (opt_.budget >= 0) {
-                        make_constraint(w.s);
-                        continue;
-                    }
-                    stuck.push_back(w);
+                if (reset_around(w.s, w.u, v)) {
+                    // Retry the piece once its neighbourhood is conformed again.
+                    // When only other segments were reset (this one already
+                    // splits without projection) nothing else re-queues it, and
+                    // dropping it here left a chain piece that is no edge.
+                    work_.push_back(w);
+                    continue;
                 }
+                if (opt_.budget >= 0) {
+                    make_constraint(w.s);
+                    continue;
+                }
+                stuck.push_back(w);
                 continue;
             }
             ++inserted;
@@ -480,13 +517,34 @@ class Conformer {
     std::vector<char> constrained_;                 // per segment: kept as a constraint
     std::vector<i64> used_;                         // per segment: Steiner points inserted
     std::vector<i32> inc_off_, inc_seg_;            // CSR: segments at each input point
+    std::vector<char> initial_;                     // per segment: an initial Delaunay edge
+                                                    // (empty: not computed)
+    std::vector<char> flipped_;                     // per segment: a piece of it was flipped away
     Grid grid_;
-    // Bucket lists as linked lists in flat arrays (cheap to build and grow):
-    // vertices per cell, and piece references whose quad may touch the cell.
+    // Vertices per cell: the input points (never deleted) in a CSR with their
+    // coordinates inline, scanned sequentially; the Steiner points in linked
+    // lists in flat arrays (cheap to grow and shrink).
+    struct CellPt {
+        Pt p;
+        i32 id;
+    };
+    std::vector<i32> istart_;
+    std::vector<CellPt> ipts_;
     std::vector<i32> vhead_, vlink_;
+    // Piece references whose quad may touch each cell, linked lists, each with
+    // a box that holds every quad its piece can have (a piece only shrinks
+    // under its reference: a merged piece gets a new one), so most are
+    // rejected without a look at the chain.
+    struct PieceBox {
+        i32 s, u, link;
+        i32 x0, y0, x1, y1;
+    };
     std::vector<i32> phead_;
-    std::vector<PieceRef> pref_;
-    std::vector<i32> plink_;
+    std::vector<PieceBox> pref_;
+    // The pieces present when the grid was built, in a CSR per cell (scanned
+    // sequentially; most pieces are there): the same references, static.
+    std::vector<i32> pstart_;
+    std::vector<PieceBox> pstatic_;
     std::deque<PieceRef> work_;
     std::vector<i32> ring_;
     bool notify_ = true;
@@ -503,20 +561,58 @@ class Conformer {
             if (i < N_ || alive_[i - N_]) live.push_back(dt_.P[i]);
         grid_.init(live, live.size() + S_);
         reset_cells();
-        for (i32 i = 0; i < i32(dt_.P.size()); ++i)
-            if (i < N_ || alive_[i - N_]) add_vertex_cell(i);
-        for (i32 s = 0; s < S_; ++s)
-            for (i32 y = seg_[2 * s]; y != seg_[2 * s + 1]; y = next(s, y)) register_piece(s, y, next(s, y));
+        for (i32 i = N_; i < i32(dt_.P.size()); ++i)
+            if (alive_[i - N_]) add_vertex_cell(i);
+        build_static_pieces();
     }
 
+    // Every current piece referenced in the cells its quad may touch (CSR).
+    void build_static_pieces() {
+        std::vector<std::pair<i32, PieceBox>> refs;
+        refs.reserve(4 * std::size_t(S_) + 1024);
+        for (i32 s = 0; s < S_; ++s)
+            for (i32 y = seg_[2 * s]; y != seg_[2 * s + 1]; y = next(s, y)) {
+                const i32 z = next(s, y);
+                const Box b = box_of(dt_.P[y], dt_.P[z]);
+                grid_.visit_strip(dt_.P[y], dt_.P[z], 2.0, [&](std::size_t c) {
+                    refs.push_back({i32(c), {s, y, -1, b.x0, b.y0, b.x1, b.y1}});
+                });
+            }
+        pstart_.assign(grid_.size() + 1, 0);
+        for (const auto& r : refs) ++pstart_[r.first + 1];
+        for (std::size_t c = 0; c < grid_.size(); ++c) pstart_[c + 1] += pstart_[c];
+        pstatic_.resize(refs.size());
+        for (const auto& r : refs) pstatic_[pstart_[r.first]++] = r.second;
+        for (std::size_t c = grid_.size(); c > 0; --c) pstart_[c] = pstart_[c - 1];
+        pstart_[0] = 0;
+    }
+
+    // Empty cells, then the input points bucketed (counting sort).
     void reset_cells() {
         vhead_.assign(grid_.size(), -1);
         vlink_.assign(dt_.P.size(), -1);
         phead_.assign(grid_.size(), -1);
         pref_.clear();
-        plink_.clear();
+        istart_.assign(grid_.size() + 1, 0);
+        std::vector<i32> cell(N_);
+        for (i32 i = 0; i < N_; ++i) ++istart_[(cell[i] = i32(grid_.cell(dt_.P[i]))) + 1];
+        for (std::size_t c = 0; c < grid_.size(); ++c) istart_[c + 1] += istart_[c];
+        ipts_.resize(N_);
+        for (i32 i = 0; i < N_; ++i) ipts_[istart_[cell[i]]++] = {dt_.P[i], i};
+        for (std::size_t c = grid_.size(); c > 0; --c) istart_[c] = istart_[c - 1];
+        istart_[0] = 0;
     }
-    void add_vertex_cell(i32 v) {
+    // Calls f(id, point) for the vertices in cell c until f returns true;
+    // returns whether it did.
+    template <class F>
+    bool any_vertex(std::size_t c, F&& f) const {
+        for (i32 k = istart_[c]; k < istart_[c + 1]; ++k)
+            if (f(ipts_[k].id, ipts_[k].p)) return true;
+        for (i32 w = vhead_[c]; w >= 0; w = vlink_[w])
+            if (f(w, dt_.P[w])) return true;
+        return false;
+    }
+    void add_vertex_cell(i32 v) {  // a Steiner point
         if (i32(vlink_.size()) <= v) vlink_.resize(std::size_t(v) + 1, -1);
         const std::size_t c = grid_.cell(dt_.P[v]);
         vlink_[v] = vhead_[c];
@@ -527,32 +623,49 @@ class Conformer {
         while (*x != v) x = &vlink_[*x];
         *x = vlink_[v];
     }
-    template <class F>
-    void for_vertices(std::size_t c, F&& f) const {
-        for (i32 w = vhead_[c]; w >= 0; w = vlink_[w]) f(w);
-    }
 
     // Segments meeting another at an angle below opt_.small_angle (radians)
     // are split with concentric shells and midpoints only (plain_): near a
-    // small angle the shells of the two segments must line up.
+    // small angle the shells of the two segments must line up.  The
+    // directions at a vertex are sorted by angle exactly (half-plane, then
+    // cross product: no two are equal, segments do not overlap); a gap from
+    // x counter-clockwise to y is small when cross(x, y) > 0, dot(x, y) > 0
+    // and cross < tan(small_angle) dot (cross and dot exact in 64 bits).
     void mark_small_angles() {
-        std::vector<std::pair<double, i32>> dirs;
+        if (opt_.small_angle >= M_PI / 2) {
+            // Not a threshold this test can express (it needs dot > 0); the
+            // option is a development knob, never set this high.
+            throw std::invalid_argument("conforming: small_angle must be below pi / 2");
+        }
+        const double tan_small = std::tan(opt_.small_angle);
+        struct Dir {
+            i64 x, y;
+            i32 s;
+        };
+        auto half = [](const Dir& d) { return d.y < 0 || (d.y == 0 && d.x < 0); };
+        auto small_gap = [&](const Dir& a, const Dir& b) {  // from a counter-clockwise to b
+            const i64 cross = a.x * b.y - a.y * b.x, dot = a.x * b.x + a.y * b.y;
+            return cross > 0 && dot > 0 && double(cross) < tan_small * double(dot);
+        };
+        std::vector<Dir> dirs;
         for (i32 v = 0; v < N_; ++v) {
-            if (inc_off_[v + 1] - inc_off_[v] < 2) continue;
+            const i32 d = inc_off_[v + 1] - inc_off_[v];
+            if (d < 2) continue;
             dirs.clear();
             for (i32 j = inc_off_[v]; j < inc_off_[v + 1]; ++j) {
                 const i32 s = inc_seg_[j], w = seg_[2 * s] == v ? seg_[2 * s + 1] : seg_[2 * s];
-                dirs.push_back({std::atan2(double(dt_.P[w].y) - dt_.P[v].y,
-                                           double(dt_.P[w].x) - dt_.P[v].x), s});
+                dirs.push_back({i64(dt_.P[w].x) - dt_.P[v].x, i64(dt_.P[w].y) - dt_.P[v].y, s});
             }
-            std::sort(dirs.begin(), dirs.end());
-            const std::size_t d = dirs.size();
-            for (std::size_t i = 0; i < d; ++i) {
-                const auto& x = dirs[i];
-                const auto& y = dirs[(i + 1) % d];
-                double gap = y.first - x.first;
-                if (i + 1 == d) gap += 2 * M_PI;
-                if (gap < opt_.small_angle) plain_[x.second] = plain_[y.second] = 1;
+            if (d > 2)
+                std::sort(dirs.begin(), dirs.end(), [&](const Dir& a, const Dir& b) {
+                    const bool ha = half(a), hb = half(b);
+                    if (ha != hb) return hb;
+                    return a.x * b.y - a.y * b.x > 0;
+                });
+            for (i32 i = 0; i < d; ++i) {
+                const Dir& x = dirs[i];
+                const Dir& y = dirs[(i + 1) % d];
+                if (small_gap(x, y)) plain_[x.s] = plain_[y.s] = 1;
             }
         }
     }
@@ -563,30 +676,44 @@ class Conformer {
         plain_.assign(S_, 0);
         constrained_.assign(S_, 0);
         used_.assign(S_, 0);
+        flipped_.assign(S_, 0);
         head_.resize(S_);
         tail_.resize(S_);
         grid_.init(dt_.P, std::size_t(N_) + S_);
         reset_cells();
-        for (i32 i = 0; i < N_; ++i) add_vertex_cell(i);
+        clock_.lap(" s:grid");
         if (inc_off_.empty()) build_incidence();
         if (opt_.small_angle > 0) mark_small_angles();
+        clock_.lap(" s:angles");
         for (i32 s = 0; s < S_; ++s) {
             const i32 a = seg_[2 * s], b = seg_[2 * s + 1];
             const Pt A = dt_.P[a], B = dt_.P[b];
             frame_[s] = {A, i64(B.x) - A.x, i64(B.y) - A.y};
             head_[s] = b;
             tail_[s] = a;
-            register_piece(s, a, b);
         }
+        build_static_pieces();
     }
 
     i32 next(i32 s, i32 u) const { return u < N_ ? head_[s] : nxt_[u - N_]; }
     i32 prev(i32 s, i32 v) const { return v < N_ ? tail_[s] : prv_[v - N_]; }
 
+    // A box around every quad of piece (u, v) and of the pieces it splits
+    // into: their nodes lie within one cell of the segment, between the
+    // perpendiculars through u and v, so within 2 of the box of u and v.
+    struct Box {
+        i32 x0, y0, x1, y1;
+        bool holds(Pt q) const { return q.x >= x0 && q.x <= x1 && q.y >= y0 && q.y <= y1; }
+    };
+    static Box box_of(Pt u, Pt v) {
+        return {std::min(u.x, v.x) - 2, std::min(u.y, v.y) - 2, std::max(u.x, v.x) + 2,
+                std::max(u.y, v.y) + 2};
+    }
+
     void register_piece(i32 s, i32 u, i32 v) {
+        const Box b = box_of(dt_.P[u], dt_.P[v]);
         grid_.visit_strip(dt_.P[u], dt_.P[v], 2.0, [&](std::size_t c) {
-            pref_.push_back({s, u});
-            plink_.push_back(phead_[c]);
+            pref_.push_back({s, u, phead_[c], b.x0, b.y0, b.x1, b.y1});
             phead_[c] = i32(pref_.size()) - 1;
         });
     }
@@ -595,27 +722,29 @@ class Conformer {
     bool quad_empty(i32 s, i32 u, i32 v, i32 skip) const {
         const Frame& f = frame_[s];
         const Pt U = dt_.P[u], V = dt_.P[v];
+        const Box b = box_of(U, V);
         bool empty = true;
         grid_.visit_strip(U, V, 2.0, [&](std::size_t c) {
-            if (!empty) return;
-            for (i32 w = vhead_[c]; w >= 0; w = vlink_[w])
-                if (w != u && w != v && w != skip && in_quad(f, U, V, dt_.P[w])) {
-                    empty = false;
-                    return;
-                }
+            if (empty && any_vertex(c, [&](i32 w, Pt W) {
+                    return b.holds(W) && w != u && w != v && w != skip && in_quad(f, U, V, W);
+                }))
+                empty = false;
         });
         return empty;
     }
 
     // Does q lie in the quad of a current piece of a segment other than s?
     bool in_other_quad(Pt q, i32 s) const {
-        for (i32 k = phead_[grid_.cell(q)]; k >= 0; k = plink_[k]) {
-            const PieceRef& r = pref_[k];
-            if (r.s == s) continue;
-            if (r.u >= N_ && !alive_[r.u - N_]) continue;
-            const i32 v = next(r.s, r.u);
-            if (in_quad(frame_[r.s], dt_.P[r.u], dt_.P[v], q)) return true;
-        }
+        auto hit = [&](const PieceBox& r) {
+            if (q.x < r.x0 || q.x > r.x1 || q.y < r.y0 || q.y > r.y1 || r.s == s) return false;
+            if (r.u >= N_ && !alive_[r.u - N_]) return false;
+            return in_quad(frame_[r.s], dt_.P[r.u], dt_.P[next(r.s, r.u)], q);
+        };
+        const std::size_t c = grid_.cell(q);
+        for (i32 k = pstart_[c]; k < pstart_[c + 1]; ++k)
+            if (hit(pstatic_[k])) return true;
+        for (i32 k = phead_[c]; k >= 0; k = pref_[k].link)
+            if (hit(pref_[k])) return true;
         return false;
     }
 
@@ -634,6 +763,8 @@ class Conformer {
             const i32 s = inc_seg_[j];
             if (seg_[2 * s] == a && head_[s] == b) work_.push_back({s, a});
             else if (seg_[2 * s + 1] == a && tail_[s] == b) work_.push_back({s, b});
+            else continue;
+            flipped_[s] = 1;
         }
     }
 
@@ -786,13 +917,12 @@ class Conformer {
         const Pt U = dt_.P[u], V = dt_.P[v];
         bool ok = true;
         for (const auto& [x, y] : {std::pair<Pt, Pt>{U, c}, std::pair<Pt, Pt>{c, V}}) {
+            const Box b = box_of(x, y);
             grid_.visit_strip(x, y, 2.0, [&](std::size_t cell) {
-                if (!ok) return;
-                for (i32 w = vhead_[cell]; w >= 0; w = vlink_[w])
-                    if (w != u && w != v && in_quad(f, x, y, dt_.P[w])) {
-                        ok = false;
-                        return;
-                    }
+                if (ok && any_vertex(cell, [&](i32 w, Pt W) {
+                        return b.holds(W) && w != u && w != v && in_quad(f, x, y, W);
+                    }))
+                    ok = false;
             });
             if (!ok) return -1;
         }
@@ -919,12 +1049,20 @@ class Conformer {
     void removal_pass() {
         notify_ = false;
         const i32 K = i32(nxt_.size());
+        // removable(p) depends only on the star of p (and its chain
+        // neighbours, which are in it); a deletion changes the stars of the
+        // deleted point's link vertices only.  So a point that failed that test
+        // is not tested again until a neighbour goes: the same answers, once.
+        std::vector<char> settled(K, 0);
         for (int pass = 0; pass < 3; ++pass) {
             i32 removed = 0;
             for (i32 k = 0; k < K; ++k) {
-                if (!alive_[k]) continue;
+                if (!alive_[k] || settled[k]) continue;
                 const i32 p = N_ + k, s = sseg_[k], u = prv_[k], v = nxt_[k];
-                if (!removable(p, u, v)) continue;
+                if (!removable(p, u, v)) {
+                    settled[k] = 1;
+                    continue;
+                }
                 if (!quad_empty(s, u, v, p)) continue;
                 if (!dt_.remove(p)) continue;
                 if (!dt_.has_edge(u, v)) {
@@ -935,6 +1073,8 @@ class Conformer {
                 }
                 alive_[k] = 0;
                 ++removed;
+                for (const i32 x : ring_)  // p's link, from removable(p)
+                    if (x >= N_) settled[x - N_] = 0;
                 if (u < N_) head_[s] = v;
                 else nxt_[u - N_] = v;
                 if (v < N_) tail_[s] = u;
@@ -1225,6 +1365,48 @@ void apply_constraints(ConformingResult& r, const std::vector<i32>& seg, i32 n_i
     }
 }
 
+// The cheap half of verify_conforming, always run before a result is
+// returned: every pair of consecutive chain nodes is an edge of the output
+// triangles.  Linear, and light: the triangles are normalized (each starts at
+// its smallest vertex, sorted), so the edges (a, b) and (a, c) of a triangle
+// (a, b, c) are found among the triangles starting at a, a contiguous run;
+// only the third edges (b, c) are bucketed by their smaller vertex (CSR).
+void check_chain_edges(const ConformingResult& r) {
+    const i32 n = i32(r.points.size()), S = i32(r.chain_offsets.size()) - 1;
+    const std::vector<i32>& T = r.triangles;
+    const i32 m = i32(T.size() / 3);
+    std::vector<i32> first(std::size_t(n) + 1, 0), start(std::size_t(n) + 1, 0), other(m);
+    for (i32 t = 0; t < m; ++t) {
+        ++first[T[3 * t] + 1];
+        ++start[std::min(T[3 * t + 1], T[3 * t + 2]) + 1];
+    }
+    for (i32 v = 0; v < n; ++v) {
+        first[v + 1] += first[v];
+        start[v + 1] += start[v];
+    }
+    for (i32 t = 0; t < m; ++t) {
+        const i32 b = T[3 * t + 1], c = T[3 * t + 2];
+        other[start[std::min(b, c)]++] = std::max(b, c);
+    }
+    // start[v] now ends v's bucket, which begins at start[v - 1].
+    auto joined = [&](i32 x, i32 y) {  // x < y
+        for (i32 t = first[x]; t < first[x + 1]; ++t)
+            if (T[3 * t + 1] == y || T[3 * t + 2] == y) return true;
+        for (i32 k = x > 0 ? start[x - 1] : 0; k < start[x]; ++k)
+            if (other[k] == y) return true;
+        return false;
+    };
+    for (i32 s = 0; s < S; ++s)
+        for (i32 i = r.chain_offsets[s]; i + 1 < r.chain_offsets[s + 1]; ++i) {
+            const i32 x = r.chain_nodes[i], y = r.chain_nodes[i + 1];
+            if (!joined(std::min(x, y), std::max(x, y)))
+                throw std::runtime_error(
+                    "conforming: internal error, segment " + std::to_string(s) + ": chain nodes " +
+                    std::to_string(x) + " and " + std::to_string(y) +
+                    " are not joined by a triangle edge (please report this input)");
+        }
+}
+
 }  // namespace
 
 void validate_pslg(const std::vector<Pt>& P, const std::vector<i32>& seg,
@@ -1239,9 +1421,12 @@ ConformingResult conforming_mesh(const std::vector<Pt>& P, const std::vector<i32
     try {
         Conformer c(P, seg, opt);  // the Delaunay triangulation names duplicate points
         check_indices(P, seg);
+        c.lap(" v:indices");
         // Segments that already are Delaunay edges need no geometric check.
-        const std::vector<char> safe = c.initial_edges();
+        const std::vector<char>& safe = c.initial_edges();
+        c.lap(" v:initial");
         c.build_incidence();
+        c.lap(" v:incid");
         if (c.has_triangles()) c.check_against_mesh(safe);
         else check_geometry(P, seg, nullptr);
         r = c.run();
@@ -1254,6 +1439,13 @@ ConformingResult conforming_mesh(const std::vector<Pt>& P, const std::vector<i32
         r = Conformer(P, seg, plain).run();
     }
     if (!r.constrained.empty()) apply_constraints(r, seg, i32(P.size()));
+    // Never return a wrong result silently: the chain edges are always checked
+    // (linear: about 1 ms of 40 on counties-10m); the rest with `verify`.
+    {
+        PhaseClock c;
+        check_chain_edges(r);
+        c.lap("chaincheck");
+    }
     if (opt.verify) verify_conforming(r, seg, i32(P.size()));
     return r;
 }
