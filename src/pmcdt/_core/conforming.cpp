@@ -981,7 +981,9 @@ class Conformer {
         i32 x = head_[t], last = a;
         while (x != b) {
             const i32 k = x - N_, nx = nxt_[k];
-            if (dt_.remove(x)) {
+            // Keep x when the piece last -> nx would hold a vertex between it and the
+            // segment (as every other deletion checks), or when x is on the hull.
+            if (quad_empty(t, last, nx, x) && dt_.remove(x)) {
                 alive_[k] = 0;
                 remove_vertex_cell(x);
                 // relink last -> nx
@@ -989,7 +991,7 @@ class Conformer {
                 else nxt_[last - N_] = nx;
                 if (nx < N_) tail_[t] = last;
                 else prv_[nx - N_] = last;
-            } else {  // on the hull: keep it
+            } else {
                 last = x;
             }
             x = nx;
