@@ -116,12 +116,16 @@ export function decodeNodesCompact(payload, n) {
  * for a constraint edge, whose bit (1) is not sent. */
 export function decodeEdgeBitsCompact(payload, edges, steiner, n, known) {
     const rc = new RangeDecoder(payload, 'EDGE');
-    const EB = models(96);
+    const EB = models(192);
     const E = edges.length / 2, deg = new Uint8Array(n), bits = new Uint8Array(E);
+    // jump[v]: (v - 1, v) or (v, v + 1) is no edge (or does not exist).
+    const joins = new Uint8Array(n + 1), jump = new Uint8Array(n);
+    for (let e = 0; e < E; e++) if (edges[2 * e + 1] === edges[2 * e] + 1) joins[edges[2 * e + 1]] = 1;
+    for (let v = 0; v < n; v++) jump[v] = !joins[v] || v + 1 === n || !joins[v + 1] ? 1 : 0;
     for (let e = 0; e < E; e++) {
         const a = edges[2 * e], b = edges[2 * e + 1];
         const da = deg[a] < 3 ? deg[a] : 3, db = deg[b] < 2 ? deg[b] : 2;
-        const ctx = ((((a + 1 === b ? 1 : 0) * 4 + da) * 3 + db) * 2 + steiner[a]) * 2 + steiner[b];
+        const ctx = (((((a + 1 === b ? 1 : 0) * 4 + da) * 3 + db) * 2 + steiner[a]) * 2 + steiner[b]) * 2 + jump[b];
         const bit = known[e] ? 1 : rc.bit(EB, ctx);
         bits[e] = bit;
         if (bit) {

@@ -251,15 +251,32 @@ namespace {
 
 // Edge-bit context: is `to` the node right after `from` in stream order (the
 // encoder orders nodes along the boundaries), how many map edges `from` and
-// `to` already have among the edges decoded so far, and whether each end is a
-// Steiner point (a Steiner point has exactly two map edges).
-inline int edge_context(i32 from, i32 to, const std::vector<u8>& deg, const u8* steiner) {
+// `to` already have among the edges decoded so far, whether each end is a
+// Steiner point (a Steiner point has exactly two map edges), and whether the
+// walk jumps at `to` (a consecutive pair at `to` that is no edge of the
+// triangulation cannot be a map edge, so `to` ends or starts a run of the walk
+// and its other map edges go to nodes far away in the order: the edges that
+// close rings and start branches; the context halved the section on the real
+// maps).
+inline int edge_context(i32 from, i32 to, const std::vector<u8>& deg, const u8* steiner,
+                        const std::vector<u8>& jump) {
     const int consecutive = to == from + 1;
     const int df = std::min<int>(deg[from], 3), dt = std::min<int>(deg[to], 2);
-    return (((consecutive * 4 + df) * 3 + dt) * 2 + (steiner[from] ? 1 : 0)) * 2 +
-           (steiner[to] ? 1 : 0);
+    return ((((consecutive * 4 + df) * 3 + dt) * 2 + (steiner[from] ? 1 : 0)) * 2 +
+            (steiner[to] ? 1 : 0)) * 2 + jump[std::size_t(to)];
 }
-constexpr int kEdgeContexts = 2 * 4 * 3 * 2 * 2;
+constexpr int kEdgeContexts = 2 * 4 * 3 * 2 * 2 * 2;
+
+// jump[v] = 1 when (v - 1, v) or (v, v + 1) is not an edge (or does not exist).
+std::vector<u8> walk_jumps(const i32* edges, std::size_t n_edges, std::size_t n_nodes) {
+    std::vector<u8> joins(n_nodes + 1, 0);  // joins[v]: (v - 1, v) is an edge
+    for (std::size_t e = 0; e < n_edges; ++e)
+        if (edges[2 * e + 1] == edges[2 * e] + 1) joins[std::size_t(edges[2 * e + 1])] = 1;
+    std::vector<u8> jump(n_nodes);
+    for (std::size_t v = 0; v < n_nodes; ++v)
+        jump[v] = !joins[v] || v + 1 == n_nodes || !joins[v + 1];
+    return jump;
+}
 
 }  // namespace
 
@@ -268,13 +285,14 @@ std::vector<u8> encode_edge_bits(const i32* edges, const u8* bits, std::size_t n
     RangeEncoder rc;
     std::array<BitModel, kEdgeContexts> m{};
     std::vector<u8> deg(n_nodes, 0);
+    const std::vector<u8> jump = walk_jumps(edges, n_edges, n_nodes);
     for (std::size_t e = 0; e < n_edges; ++e) {
         const i32 a = edges[2 * e], b = edges[2 * e + 1];
         const int bit = bits[e] ? 1 : 0;
         if (known[e]) {
             if (!bit) throw std::invalid_argument("edge bits: a constraint edge must be a map edge");
         } else {
-            rc.encode(m[edge_context(a, b, deg, steiner)], bit);
+            rc.encode(m[edge_context(a, b, deg, steiner, jump)], bit);
         }
         if (bit) {
             deg[a] = u8(std::min(deg[a] + 1, 255));
@@ -290,9 +308,10 @@ std::vector<u8> decode_edge_bits(const u8* data, std::size_t size, const i32* ed
     RangeDecoder rc(data, size);
     std::array<BitModel, kEdgeContexts> m{};
     std::vector<u8> deg(n_nodes, 0), bits(n_edges);
+    const std::vector<u8> jump = walk_jumps(edges, n_edges, n_nodes);
     for (std::size_t e = 0; e < n_edges; ++e) {
         const i32 a = edges[2 * e], b = edges[2 * e + 1];
-        const int bit = known[e] ? 1 : rc.decode(m[edge_context(a, b, deg, steiner)]);
+        const int bit = known[e] ? 1 : rc.decode(m[edge_context(a, b, deg, steiner, jump)]);
         bits[e] = u8(bit);
         if (bit) {
             deg[a] = u8(std::min(deg[a] + 1, 255));
