@@ -190,14 +190,18 @@ export function decodeFacesCompact(payload, nRegions) {
     const NEW = models(3), NONE = models(3), IDX = models(UINT_SLOTS);
     const out = new Int32Array(nRegions);
     let seen = 0, prev = 0;
+    const recent = []; // features by last use, most recent last
     for (let r = 0; r < nRegions; r++) {
         let kind = 0;
         if (!rc.bit(NEW, prev)) kind = rc.bit(NONE, prev) ? 1 : 2;
         let f = kind === 0 ? seen++ : -1;
         if (kind === 2) {
-            f = rc.uint(IDX, 0);
-            require('FACE', f < seen, `regions: region ${r} refers to feature ${f} before it appeared`);
+            const rank = rc.uint(IDX, 0);
+            require('FACE', rank < recent.length, `regions: region ${r} refers to feature rank ${rank}, ` +
+                `only ${recent.length} features have appeared`);
+            f = recent.splice(recent.length - 1 - rank, 1)[0];
         }
+        if (kind !== 1) recent.push(f);
         out[r] = f;
         prev = kind;
     }

@@ -448,7 +448,11 @@ namespace {
 
 // Region symbols: the encoder numbers features in order of first appearance,
 // so a region is usually the next new feature.  Kind 0 = next new feature,
-// 1 = no feature (outside or a gap), 2 = a feature seen before (index follows).
+// 1 = no feature (outside or a gap), 2 = a feature seen before: its rank in
+// the list of features by last use follows.  The walk visits neighbouring
+// components one after the other, so the islands of one country come in a
+// row: the rank is usually 0 (on countries-50m it made the section 2.5 times
+// smaller than the feature's index).
 struct RegionModels {
     BitModel is_new[3], is_none[3];
     UIntModel index;
@@ -461,6 +465,7 @@ std::vector<u8> encode_regions(const std::int64_t* feature, std::size_t n_region
     auto m = std::make_unique<RegionModels>();
     std::int64_t seen = 0;
     int prev = 0;
+    std::vector<std::int64_t> recent;  // features by last use, most recent last
     for (std::size_t r = 0; r < n_regions; ++r) {
         const std::int64_t f = feature[r];
         if (f > seen || f < -1)
@@ -470,9 +475,14 @@ std::vector<u8> encode_regions(const std::int64_t* feature, std::size_t n_region
         rc.encode(m->is_new[prev], kind == 0);
         if (kind != 0) {
             rc.encode(m->is_none[prev], kind == 1);
-            if (kind == 2) encode_uint(rc, m->index, std::uint64_t(f));
+            if (kind == 2) {
+                const auto it = std::find(recent.rbegin(), recent.rend(), f);
+                encode_uint(rc, m->index, std::uint64_t(it - recent.rbegin()));
+                recent.erase(std::next(it).base());
+            }
         }
         if (kind == 0) ++seen;
+        if (kind != 1) recent.push_back(f);
         prev = kind;
     }
     return rc.finish();
@@ -484,17 +494,23 @@ std::vector<std::int64_t> decode_regions(const u8* data, std::size_t size, std::
     std::vector<std::int64_t> out(n_regions);
     std::int64_t seen = 0;
     int prev = 0;
+    std::vector<std::int64_t> recent;  // features by last use, most recent last
     for (std::size_t r = 0; r < n_regions; ++r) {
         int kind = 0;
         if (!rc.decode(m->is_new[prev])) kind = rc.decode(m->is_none[prev]) ? 1 : 2;
         std::int64_t f = kind == 0 ? seen++ : -1;
         if (kind == 2) {
-            f = std::int64_t(decode_uint(rc, m->index));
-            if (f >= seen)
+            const std::uint64_t rank = decode_uint(rc, m->index);
+            if (rank >= recent.size())
                 throw std::invalid_argument("regions: region " + std::to_string(r) +
-                                            " refers to feature " + std::to_string(f) +
-                                            " before it appeared");
+                                            " refers to feature rank " + std::to_string(rank) +
+                                            ", only " + std::to_string(recent.size()) +
+                                            " features have appeared");
+            const auto it = recent.end() - 1 - std::ptrdiff_t(rank);
+            f = *it;
+            recent.erase(it);
         }
+        if (kind != 1) recent.push_back(f);
         out[r] = f;
         prev = kind;
     }
