@@ -11,15 +11,19 @@ from hypothesis import HealthCheck, settings
 # "ci" (the default): enough examples to hit the degenerate families hard while
 # the whole suite stays within a couple of minutes on one core.  No deadline:
 # the exact reference checker is slow by design and timing is not asserted.
+# Derandomized: the gate runs the same examples every time, so a rare example
+# found by chance cannot fail one run and not the next; new examples come from
+# the "thorough" profile (HYPOTHESIS_PROFILE=thorough: random examples, 2000 per
+# test where a test does not set its own count), run before a change lands.
 settings.register_profile(
     "ci",
     max_examples=200,
     deadline=None,
-    derandomize=False,
+    derandomize=True,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
 )
-# "thorough": for a long local run, HYPOTHESIS_PROFILE=thorough.
-settings.register_profile("thorough", parent=settings.get_profile("ci"), max_examples=2000)
+settings.register_profile("thorough", parent=settings.get_profile("ci"), max_examples=2000,
+                          derandomize=False)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 #: ../shared/data relative to the repository root (DESIGN.md, common layout).
