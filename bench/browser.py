@@ -6,8 +6,10 @@ Run from the repository root with the test environment (``make build``, then ``n
     .venv/bin/python bench/browser.py               # every shared map, writes docs/benchmarks.md
     .venv/bin/python bench/browser.py --runs 3 --no-write
 
-Every shared map that conforms without a budget (``tests/test_pipeline.py::MAPS``) goes through
-the pipeline and is encoded in both profiles.  A live server (the bundled Dutch map, serving
+Every shared map of ``tests/test_pipeline.py::MAPS`` goes through the pipeline and is encoded
+as `pmcdt.encode` makes it in both profiles (the compact stream with explicit constraints, no
+Steiner point; the paper stream conformed), and in the compact profile on the conforming
+triangulation (``-compact-conformed``).  A live server (the bundled Dutch map, serving
 ``/static/pmcdt.js``) gives the page its origin; chromium, driven by Playwright exactly as
 ``tests/test_viewer.py`` does, fetches each stream (answered from memory by a route handler, so
 no server time is measured) and times, with ``performance.now()``, ``decode(arrayBuffer)`` of
@@ -119,9 +121,11 @@ def main() -> int:
 {note}
 
 *decode ms*: `decode(arrayBuffer)` of `web/pmcdt.js` in the page, the whole stream to the map
-with features (its exact canonical Delaunay triangulation included); *delaunator ms*:
-`new Delaunator(coords)` on the same nodes, the plain floating-point triangulation, in the same
-page. Each stream's triangles and faces were checked against the Python decoder.
+with features (its exact canonical Delaunay triangulation included, and for the `-compact`
+streams, which `pmcdt.encode` makes by default, the constraints forced into it); *delaunator
+ms*: `new Delaunator(coords)` on the same nodes, the plain floating-point triangulation, in the
+same page. `-compact-conformed`: the compact profile on the paper's conforming triangulation.
+Each stream's triangles and faces were checked against the Python decoder.
 
 {table}
 """

@@ -90,7 +90,7 @@ def map_streams(web, tmp_path_factory) -> list[tuple[str, bytes, Path]]:
     from test_pipeline import BUDGET, BUDGET_MAPS, DATA, MAPS
 
     from pmcdt.embed import embed
-    from pmcdt.pipeline import planar_map_of, triangulate
+    from pmcdt.pipeline import planar_map_of, resolve_budget, triangulate
 
     if not DATA.is_dir():
         pytest.skip(f"shared data not found at {DATA}")
@@ -102,11 +102,14 @@ def map_streams(web, tmp_path_factory) -> list[tuple[str, bytes, Path]]:
             pm = planar_map_of(DATA / path, on_error="warn", **opts)
         budget = BUDGET if (path, opts) in BUDGET_MAPS else None
         tm = embed(pm, triangulate(pm, budget=budget))
-        for profile in ("compact", "paper"):
-            data = encode(tm, profile)
-            p = out / f"{Path(path).stem}-{profile}.pmcdt"
+        # The default compact stream: every non-Delaunay segment a constraint.
+        hybrid = embed(pm, triangulate(pm, budget=resolve_budget("auto", "compact")))
+        for name, t, profile in (("compact", tm, "compact"), ("paper", tm, "paper"),
+                                 ("hybrid", hybrid, "compact")):
+            data = encode(t, profile)
+            p = out / f"{Path(path).stem}-{name}.pmcdt"
             p.write_bytes(data)
-            cases.append((f"{path} {profile}", data, p))
+            cases.append((f"{path} {name}", data, p))
     return cases
 
 

@@ -483,26 +483,30 @@ def test_projected_collection(browser_context, live_utm):
 
 # ------------------------------------------------------------------ the decoder
 
-def shared_map_streams(profiles=("compact", "paper")) -> list[tuple[str, bytes]]:
-    """(name, stream) of every shared map that conforms without a budget (test_pipeline.MAPS).
+def shared_map_streams(variants=("compact", "paper", "compact-conformed")
+                       ) -> list[tuple[str, bytes]]:
+    """(name, stream) of every shared map of test_pipeline.MAPS.
 
-    The others (comb, sharp) need explicit constraint edges, which the browser
-    decoder does not read yet.
+    ``compact`` and ``paper`` are what `pmcdt.encode` makes (budget "auto": the
+    compact stream sends non-Delaunay segments as constraints, the paper one conforms
+    them); ``compact-conformed`` is the compact profile on the conforming triangulation.
     """
     from test_pipeline import MAPS
 
     from pmcdt.codec import encode
     from pmcdt.embed import embed
-    from pmcdt.pipeline import planar_map_of, triangulate
+    from pmcdt.pipeline import planar_map_of, resolve_budget, triangulate
 
     out = []
     for path, opts in MAPS:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             pm = planar_map_of(DATA / path, on_error="warn", **opts)
-        tm = embed(pm, triangulate(pm))
-        for profile in profiles:
-            out.append((f"{Path(path).stem}-{profile}", encode(tm, profile)))
+        for variant in variants:
+            profile = variant.split("-")[0]
+            budget = None if variant.endswith("conformed") else resolve_budget("auto", profile)
+            tm = embed(pm, triangulate(pm, budget=budget))
+            out.append((f"{Path(path).stem}-{variant}", encode(tm, profile)))
     return out
 
 

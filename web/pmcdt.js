@@ -137,7 +137,7 @@ export async function decode(data) {
     if (c.constraints === 0) {
         require('CONS', s.CONS.length === 0, 'no constraints, yet the payload is not empty');
     } else if (profile === 'compact') {
-        pairs = decodeConstraintsCompact(s.CONS, c.constraints, sortedEdges(triangles, halfedges, n).edges, n);
+        pairs = decodeConstraintsCompact(s.CONS, c.constraints, triangles, halfedges, n);
     } else {
         const raw = await inflate('CONS', s.CONS);
         require('CONS', raw.length === 8 * c.constraints, 'constraint count differs from the header');

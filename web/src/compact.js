@@ -148,19 +148,33 @@ export function findEdge(edges, a, b) {
     return lo < edges.length / 2 && edges[2 * lo] === a && edges[2 * lo + 1] === b ? lo : -1;
 }
 
-/** Section 4 (compact): the `count` constraints, read against the sorted edges `dt` of the
- * unconstrained Delaunay triangulation; flat pairs, the consecutive ones first. */
-export function decodeConstraintsCompact(payload, count, dt, n) {
+/** Section 4 (compact): the `count` constraints, read against the unconstrained Delaunay
+ * triangulation (`tri`, `opp`: triangles and twin half-edges); flat pairs, the consecutive ones
+ * first. */
+export function decodeConstraintsCompact(payload, count, tri, opp, n) {
     const rc = new RangeDecoder(payload, 'CONS');
     const CB = models(2), CA = models(UINT_SLOTS), CS = models(UINT_SLOTS);
     const out = new Uint32Array(2 * count);
-    let c = 0, prev = 0;
-    // start[i]: the first edge from i (edges are sorted by from).
-    const start = new Uint32Array(n + 1);
-    for (let e = 0; e < dt.length / 2; e++) start[dt[2 * e] + 1]++;
+    const m = tri.length, nextHe = (e) => (e % 3 === 2 ? e - 2 : e + 1);
+    // joins[i]: (i, i + 1) is an edge; adjacency (CSR over half-edges) for the other pairs.
+    const joins = new Uint8Array(n), start = new Int32Array(n + 1), nbr = new Int32Array(m);
+    for (let e = 0; e < m; e++) {
+        const a = tri[e], b = tri[nextHe(e)];
+        if (b === a + 1) joins[a] = 1;
+        else if (a === b + 1) joins[b] = 1;
+        start[a + 1]++;
+    }
     for (let v = 0; v < n; v++) start[v + 1] += start[v];
+    const fill = start.slice(0, n);
+    for (let e = 0; e < m; e++) nbr[fill[tri[e]]++] = tri[nextHe(e)];
+    const isEdge = (a, b) => {
+        for (let j = start[a]; j < start[a + 1]; j++) if (nbr[j] === b) return true;
+        for (let j = start[b]; j < start[b + 1]; j++) if (nbr[j] === a) return true; // hull
+        return false;
+    };
+    let c = 0, prev = 0;
     for (let i = 0; i + 1 < n; i++) {
-        if (start[i] < start[i + 1] && dt[2 * start[i] + 1] === i + 1) continue;
+        if (joins[i]) continue;
         prev = rc.bit(CB, prev);
         if (prev) {
             require('CONS', c < count, `constraints: more than the header's ${count}`);
@@ -174,7 +188,7 @@ export function decodeConstraintsCompact(payload, count, dt, n) {
         const a = last + rc.uint(CA, 0), b = a + 2 + rc.uint(CS, 0);
         require('CONS', b < n, `constraints: (${a}, ${b}) refers to a node that does not exist`);
         require('CONS', a !== last || b > lastTo, 'constraints: not sorted and distinct');
-        require('CONS', findEdge(dt, a, b) < 0, `constraints: (${a}, ${b}) is a Delaunay edge`);
+        require('CONS', !isEdge(a, b), `constraints: (${a}, ${b}) is a Delaunay edge`);
         out[2 * c] = a;
         out[2 * c + 1] = b;
         last = a;

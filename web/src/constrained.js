@@ -5,9 +5,11 @@
 // Each constraint a-b is inserted by Sloan's flips: walk from a to b collecting
 // the edges the open segment crosses, then flip any crossed edge whose
 // quadrilateral is strictly convex until none crosses (valid for any
-// triangulation, no polygon retriangulation).  A final Lawson pass over every
-// edge, never flipping a constraint, reaches the unique constrained Delaunay
-// triangulation, whatever the insertion order.
+// triangulation, no polygon retriangulation).  A final Lawson pass, never
+// flipping a constraint, reaches the unique constrained Delaunay
+// triangulation, whatever the insertion order.  It starts from the edges of the
+// triangles the insertions changed: an edge between two unchanged triangles is
+// still locally Delaunay, as it was in the Delaunay triangulation.
 
 import {orient, inCirclePerturbed} from './predicates.js';
 import {nextHe, prevHe} from './delaunay.js';
@@ -26,6 +28,14 @@ export function constrain(X, Y, tri, opp, cons) {
     const m = tri.length;
     const isCons = new Uint8Array(m);
     const qpos = new Int32Array(m).fill(-1);
+    const changed = new Uint8Array(m / 3), changedList = [];
+    const touch = (e) => {
+        const t = (e / 3) | 0;
+        if (!changed[t]) {
+            changed[t] = 1;
+            changedList.push(t);
+        }
+    };
     const vhe = new Int32Array(X.length).fill(-1);
     for (let e = 0; e < m; e++) vhe[tri[e]] = e;
     let queue = [];
@@ -46,6 +56,8 @@ export function constrain(X, Y, tri, opp, cons) {
         const a = tri[e0], b = tri[f0], c = tri[e2], d = tri[f2];
         const oe2 = opp[e2], of2 = opp[f2];
         const ce2 = isCons[e2], cf2 = isCons[f2], qe2 = qpos[e2], qf2 = qpos[f2];
+        touch(e0);
+        touch(f0);
         tri[e0] = d;
         tri[f0] = c;
         link(e0, of2);
@@ -140,9 +152,10 @@ export function constrain(X, Y, tri, opp, cons) {
         }
         if (!found) throw new Error(`constraint ${k} could not be inserted`);
     }
-    // Lawson, never flipping a constraint.
+    // Lawson, never flipping a constraint, from the edges of the changed triangles (its own
+    // flips push their neighbours).
     const stack = [];
-    for (let e = 0; e < m; e++) if (opp[e] > e) stack.push(e);
+    for (const t of changedList) stack.push(3 * t, 3 * t + 1, 3 * t + 2);
     while (stack.length) {
         const e = stack.pop();
         const o = opp[e];

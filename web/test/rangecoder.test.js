@@ -117,7 +117,8 @@ test('payloads of the compiled core decode to their values', {skip: fx.skip}, ()
         Uint8Array.from(p.edges.known));
     assert.deepEqual(Array.from(bits), p.edges.bits);
     const c = p.constraints;
-    const pairs = decodeConstraintsCompact(hexBytes(c.hex), c.pairs.length, Int32Array.from(c.dt.flat()), c.n);
+    const pairs = decodeConstraintsCompact(hexBytes(c.hex), c.pairs.length, Int32Array.from(c.tri.flat()),
+        Int32Array.from(c.opp), c.n);
     assert.deepEqual(Array.from(pairs), c.pairs.flat());
     assert.ok(c.pairs.some(([a, b]) => b !== a + 1) && c.pairs.some(([a, b]) => b === a + 1));
     assert.deepEqual(Array.from(decodeFacesCompact(hexBytes(p.faces.hex), p.faces.features.length)),

@@ -79,7 +79,11 @@ def main(out: Path) -> None:
     known = (bits.astype(bool) & (rng.random(len(edges)) < 0.5)).astype(np.uint8)
     cpts = np.unique(rng.integers(0, 80, (150, 2)), axis=0)
     rng.shuffle(cpts)
-    dt = pmcdt.triangle_edges(pmcdt.delaunay(cpts), len(cpts))
+    ctri = pmcdt.delaunay(cpts)
+    dt = pmcdt.triangle_edges(ctri, len(cpts))
+    # Twin half-edges of the triangles, as the browser's triangulation holds them.
+    he = {(int(t[k]), int(t[(k + 1) % 3])): 3 * i + k for i, t in enumerate(ctri) for k in range(3)}
+    copp = [he.get((b, a), -1) for (a, b) in sorted(he, key=he.get)]
     dts = {tuple(e) for e in dt.tolist()}
     cons = np.array(sorted((a, b) for a in range(len(cpts)) for b in (a + 1, a + 2, a + 17)
                            if b < len(cpts) and (a, b) not in dts and rng.random() < 0.3),
@@ -102,7 +106,7 @@ def main(out: Path) -> None:
                   "edges": edges.tolist(), "bits": bits.tolist(), "steiner": st200.tolist(),
                   "known": known.tolist()},
         "constraints": {"hex": _core.encode_constraints(cons, dt, len(cpts)).hex(),
-                        "n": len(cpts), "dt": dt.tolist(),
+                        "n": len(cpts), "tri": ctri.tolist(), "opp": copp,
                         "pairs": np.concatenate([cons[cons[:, 1] == cons[:, 0] + 1],
                                                  cons[cons[:, 1] != cons[:, 0] + 1]]).tolist()},
         "faces": {"hex": _core.encode_regions(np.asarray(feats, np.int64)).hex(),
