@@ -265,7 +265,7 @@ def arc_rows(arcs, whose: str) -> list[Row]:
             (f["entropy"],) * 3, None,
             note=f"a bound, not a format: no topology, and the {f['symbols']:,} distinct "
                  f"symbols of its 4 models (for {f['values']:,} coded values) are not charged"),
-        Row(f"the same with its symbol tables, {whose}",
+        Row(f"order-0 coder of the arc deltas with its symbol tables, {whose}",
             (round(f["entropy"] + f["table"]),) * 3, None,
             note=f"what a real static order-0 coder of the bare arcs sends: the bound plus "
                  f"{round(f['table']):,} bytes of tables (each model's distinct symbols as "
