@@ -670,3 +670,19 @@ def test_thin_corridors_stop_at_the_work_bound(name):
     p, s = map_graph(name)
     with pytest.raises(RuntimeError, match="max_steiner=3000"):
         pmcdt.conforming_delaunay(p, s, max_steiner=3000)
+
+
+def test_per_segment_budget():
+    """A budget per segment: 0 keeps a non-Delaunay segment as a constraint, -1 conforms it
+    whatever it takes; the result is checked like any other."""
+    pts = np.array([[0, 2], [10, 2], [5, 3], [5, 1], [0, 12], [10, 12], [5, 13], [5, 11]])
+    seg = np.array([[0, 1], [4, 5]])
+    r = conform_and_check(pts, seg, budget=np.array([0, -1]))
+    assert r.constrained.tolist() == [0]
+    assert r.n_steiner == 1 and r.steiner_segment.tolist() == [1]
+    both = conform_and_check(pts, seg, budget=np.array([0, 0]))
+    assert both.constrained.tolist() == [0, 1] and both.n_steiner == 0
+    with pytest.raises(ValueError, match="one per segment"):
+        pmcdt.conforming_delaunay(pts, seg, budget=np.array([0, 0, 0]))
+    with pytest.raises(ValueError, match="segment 1 has -2"):
+        pmcdt.conforming_delaunay(pts, seg, budget=np.array([0, -2]))

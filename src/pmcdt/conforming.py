@@ -9,6 +9,7 @@ and wraps the result.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -91,7 +92,7 @@ def validate_segments(points: ArrayLike, segments: ArrayLike) -> None:
     _core.validate_pslg(p, _as_segments(segments, len(p)))
 
 
-def conforming_delaunay(points: ArrayLike, segments: ArrayLike, budget: int | None = None,
+def conforming_delaunay(points: ArrayLike, segments: ArrayLike, budget: ArrayLike | None = None,
                         verify: bool = False, max_steiner: int | None = None) -> Conforming:
     """Conforming Delaunay triangulation of a planar straight-line graph on the grid.
 
@@ -129,10 +130,12 @@ def conforming_delaunay(points: ArrayLike, segments: ArrayLike, budget: int | No
     segments : array_like
         ``(S, 2)`` point indices; the segments must only meet at common
         endpoints (see `node_segments` to repair input that does not).
-    budget : int, optional
+    budget : int or array_like of int, optional
         Steiner points allowed per segment (the cost model: a Steiner point
         costs about a node's bytes in the stream, an explicit edge a few
-        bits).  A segment that would need more stays an explicit constraint,
+        bits), the same for all or one per segment (-1: conform that
+        segment whatever it takes).  A segment that would need more stays an
+        explicit constraint,
         listed in ``constrained`` with the chain ``[a, b]``, and `triangles`
         is then the canonical *constrained* Delaunay triangulation of all
         points with those segments (``pmcdt.constrained_delaunay``).  Thin
@@ -180,13 +183,32 @@ def conforming_delaunay(points: ArrayLike, segments: ArrayLike, budget: int | No
     cap = -1 if max_steiner is None else int(max_steiner)
     if max_steiner is not None and cap < 0:
         raise ValueError(f"max_steiner must be >= 0, got {max_steiner}")
-    b = -1 if budget is None else int(budget)
-    if budget is not None and (b < 0 or b != budget):
-        raise ValueError(f"budget must be a non-negative integer, got {budget!r}")
+    b, per_segment = _as_budget(budget, len(s))
     pts, tri, off, nodes, sseg, cons, _ = _core.conforming(
-        p, s, max_steiner=cap, verify=bool(verify), budget=b)
+        p, s, max_steiner=cap, verify=bool(verify), budget=b, segment_budget=per_segment)
     return Conforming(points=pts, triangles=tri, chain_offsets=off.astype(np.int64),
                       chain_nodes=nodes, steiner_segment=sseg, constrained=cons)
+
+
+def _as_budget(budget: Any, n_segments: int) -> tuple[int, NDArray[np.int64]]:
+    """(scalar budget, per-segment budgets or an empty array), validated."""
+    empty = np.empty(0, dtype=np.int64)
+    if budget is None:
+        return -1, empty
+    if np.ndim(budget) == 0:
+        b = int(budget)
+        if b < 0 or b != budget:
+            raise ValueError(f"budget must be a non-negative integer, got {budget!r}")
+        return b, empty
+    arr = np.asarray(budget)
+    if arr.shape != (n_segments,) or not np.issubdtype(arr.dtype, np.integer):
+        raise ValueError(f"a per-segment budget must be {n_segments} integers (one per "
+                         f"segment), got shape {arr.shape} of {arr.dtype}")
+    bad = np.flatnonzero(arr < -1)
+    if len(bad):
+        raise ValueError(f"per-segment budgets must be >= 0, or -1 to conform the segment; "
+                         f"segment {int(bad[0])} has {int(arr[bad[0]])}")
+    return -1, np.ascontiguousarray(arr, dtype=np.int64)
 
 
 def verify_conforming(result: Conforming, segments: ArrayLike) -> None:

@@ -29,8 +29,12 @@ def resolve_budget(budget: Any, profile: str) -> int | None:
     of the boundary walk costs a fraction of a bit (docs/format.md, section 4)
     while a Steiner point costs a node's bytes (about 1.4 bytes on the real
     maps), so every segment that is not already a Delaunay edge is sent as a
-    constraint: budget 0.  The paper profile sends constraints as plain index
-    pairs, so there every segment is conformed (no budget), as in the paper.
+    constraint: budget 0.  Even the segments between nodes that are not
+    consecutive (their constraint costs about 20 bits) cost more conformed:
+    with a per-segment budget of 1, 2 or 3 Steiner points for them the compact
+    geometry grew on every real map tried (counties-10m by 1.1-2.1 %).  The
+    paper profile sends constraints as plain index pairs, so there every segment
+    is conformed (no budget), as in the paper.
     """
     if isinstance(budget, str):
         if budget != "auto":

@@ -81,9 +81,13 @@ void bind_conforming(nb::module_& m) {
     m.def(
         "conforming",
         [](PointsIn points, SegmentsIn segments, std::int64_t max_steiner, bool remove_pass,
-           bool verify, bool project, std::int64_t budget, double small_angle) {
+           bool verify, bool project, std::int64_t budget, double small_angle,
+           nb::ndarray<const std::int64_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>
+               segment_budget) {
             const std::vector<Pt> P = points_of(points);
             const std::vector<i32> seg(segments.data(), segments.data() + 2 * segments.shape(0));
+            if (segment_budget.shape(0) != 0 && segment_budget.shape(0) != segments.shape(0))
+                throw std::invalid_argument("conforming: segment_budget needs one entry per segment");
             ConformingResult r;
             {
                 nb::gil_scoped_release release;
@@ -93,6 +97,8 @@ void bind_conforming(nb::module_& m) {
                 opt.verify = verify;
                 opt.project = project;
                 opt.budget = budget;
+                opt.segment_budget.assign(segment_budget.data(),
+                                          segment_budget.data() + segment_budget.shape(0));
                 opt.small_angle = small_angle;
                 r = conforming_mesh(P, seg, opt);
             }
@@ -115,6 +121,7 @@ void bind_conforming(nb::module_& m) {
         nb::arg("points"), nb::arg("segments"), nb::arg("max_steiner") = -1,
         nb::arg("remove_pass") = true, nb::arg("verify") = false, nb::arg("project") = true,
         nb::arg("budget") = -1, nb::arg("small_angle") = 0.017453292519943295,
+        nb::arg("segment_budget"),
         "Conforming Delaunay triangulation: (points, triangles, chain_offsets, chain_nodes, "
         "steiner_segment, constrained, inserted).");
 }

@@ -443,7 +443,7 @@ class Conformer {
             if (constrained_[w.s]) continue;
             const i32 v = next(w.s, w.u);
             if (dt_.has_edge(w.u, v)) continue;
-            if (opt_.budget >= 0 && used_[w.s] >= opt_.budget) {
+            if (budget_of(w.s) >= 0 && used_[w.s] >= budget_of(w.s)) {
                 // Conforming this segment costs more than naming it: keep it
                 // as an explicit constraint, without Steiner points.
                 make_constraint(w.s);
@@ -465,7 +465,7 @@ class Conformer {
                     work_.push_back(w);
                     continue;
                 }
-                if (opt_.budget >= 0) {
+                if (budget_of(w.s) >= 0) {
                     make_constraint(w.s);
                     continue;
                 }
@@ -716,6 +716,10 @@ class Conformer {
             pref_.push_back({s, u, phead_[c], b.x0, b.y0, b.x1, b.y1});
             phead_[c] = i32(pref_.size()) - 1;
         });
+    }
+
+    std::int64_t budget_of(i32 s) const {
+        return opt_.segment_budget.empty() ? opt_.budget : opt_.segment_budget[std::size_t(s)];
     }
 
     // No vertex other than u, v and `skip` in the quad of (u, v) on segment s.

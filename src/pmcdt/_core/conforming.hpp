@@ -19,6 +19,8 @@ struct ConformingOptions {
                                     // are split at shells / midpoints only
     std::int64_t budget = -1;       // Steiner points allowed per segment; beyond, the segment
                                     // stays an explicit constraint.  -1: conform every segment
+    std::vector<std::int64_t> segment_budget;  // if not empty: the budget of each segment
+                                               // (-1: conform it), instead of `budget`
 };
 
 struct ConformingResult {
