@@ -356,3 +356,20 @@ def test_hybrid_stream_sends_no_steiner_point_and_few_constraint_bytes():
     assert len(unpack(data)["CONS"]) < len(d.constraints)
     paper = pmcdt.decode(pmcdt.encode(pm, profile="paper"))
     assert len(paper.constraints) == 0 and len(paper.points) > paper.n_original
+
+
+def test_walk_takes_constraint_edges_first():
+    """A junction with a constraint and a plain edge: the walk continues along the
+    constraint, so it joins consecutive nodes (a fraction of a bit in CONS)."""
+    from pmcdt.codec.order import boundary_walk
+
+    #   0 - 1 - 2      node 1 is a junction: 1-2 and 1-3 both continue the walk
+    #       |
+    #       3
+    pts = np.array([[0, 0], [10, 0], [20, 0], [10, -10]])
+    edges = np.array([[0, 1], [1, 2], [1, 3]])
+    plain = boundary_walk(pts, edges).tolist()
+    assert plain[:3] == [0, 1, 2]  # by index
+    preferred = boundary_walk(pts, edges, prefer=np.array([[3, 1]])).tolist()
+    assert preferred[:3] == [0, 1, 3]
+    assert sorted(preferred) == [0, 1, 2, 3]

@@ -16,9 +16,19 @@ import numpy as np
 from numpy.typing import NDArray
 
 
-def _adjacency(n: int, edges: NDArray[np.int64]) -> tuple[list[int], list[int]]:
+def _edge_keys(edges: NDArray[np.int64]) -> NDArray[np.int64]:
+    e = np.sort(edges, axis=1)
+    return (e[:, 0] << 32) | e[:, 1]
+
+
+def _adjacency(n: int, edges: NDArray[np.int64], prefer: NDArray[np.int64] | None = None
+               ) -> tuple[list[int], list[int]]:
+    """CSR adjacency; each node's neighbours by index, those joined by a `prefer` edge first."""
     both = np.concatenate([edges, edges[:, ::-1]])
-    both = both[np.lexsort((both[:, 1], both[:, 0]))]
+    later = np.ones(len(both), dtype=np.int8)
+    if prefer is not None and len(prefer):
+        later[np.isin(_edge_keys(both), _edge_keys(prefer))] = 0
+    both = both[np.lexsort((both[:, 1], later, both[:, 0]))]
     start = np.searchsorted(both[:, 0], np.arange(n + 1))
     return start.tolist(), both[:, 1].tolist()
 
@@ -85,7 +95,8 @@ class _Components:
         return best
 
 
-def boundary_walk(points: NDArray[np.integer], edges: NDArray[np.integer]) -> NDArray[np.int64]:
+def boundary_walk(points: NDArray[np.integer], edges: NDArray[np.integer],
+                  prefer: NDArray[np.integer] | None = None) -> NDArray[np.int64]:
     """A permutation of the nodes that follows the graph of `edges`.
 
     Parameters
@@ -93,6 +104,10 @@ def boundary_walk(points: NDArray[np.integer], edges: NDArray[np.integer]) -> ND
     points : (n, 2) int
         Node coordinates (for the jumps: each goes to the nearest candidate).
     edges : (E, 2) int
+    prefer : (P, 2) int, optional
+        Edges the walk takes first when it has a choice (the compact profile's
+        constraints: one between consecutive nodes costs a fraction of a bit,
+        between others about 20 bits, where a Delaunay edge costs its edge bit).
 
     Returns
     -------
@@ -111,7 +126,8 @@ def boundary_walk(points: NDArray[np.integer], edges: NDArray[np.integer]) -> ND
     points = np.asarray(points, dtype=np.int64).reshape(-1, 2)
     n = len(points)
     edges = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
-    start, nbr = _adjacency(n, edges)
+    pref = None if prefer is None else np.asarray(prefer, dtype=np.int64).reshape(-1, 2)
+    start, nbr = _adjacency(n, edges, pref)
     degree = np.diff(np.asarray(start))
     cursor = start[:-1]  # next neighbour to try, per node
     visited = bytearray(n)
@@ -152,7 +168,8 @@ def boundary_walk(points: NDArray[np.integer], edges: NDArray[np.integer]) -> ND
 
 
 def stream_order(points: NDArray[np.integer], n_original: int,
-                 map_edges: NDArray[np.integer]) -> NDArray[np.int64]:
+                 map_edges: NDArray[np.integer],
+                 constraints: NDArray[np.integer] | None = None) -> NDArray[np.int64]:
     """Stream order of the compact profile: originals along the boundaries, Steiner points after.
 
     The map's own vertices (``0 <= v < n_original``) are walked as
@@ -160,7 +177,10 @@ def stream_order(points: NDArray[np.integer], n_original: int,
     contracted into the segment it splits).  Each segment's Steiner points
     follow the later of its two endpoints, ordered from the earlier one; the
     segment between two consecutive originals goes first, since its Steiner
-    points can then be coded by their position along it.
+    points can then be coded by their position along it.  Where the walk has a
+    choice it takes a `constraints` edge first (see `boundary_walk`): on
+    counties-10m that cut the constraints between non-consecutive nodes from
+    752 to 69 and the stream by 1 %.
     """
     points = np.asarray(points, dtype=np.int64).reshape(-1, 2)
     n = len(points)
@@ -180,7 +200,7 @@ def stream_order(points: NDArray[np.integer], n_original: int,
             chains.append((u, w, run))
 
     seg = np.array([(u, v) for u, v, _ in chains], dtype=np.int64).reshape(-1, 2)
-    originals = boundary_walk(points[:n_original], seg)
+    originals = boundary_walk(points[:n_original], seg, constraints)
     pos = np.empty(n_original, dtype=np.int64)
     pos[originals] = np.arange(n_original)
     after: dict[int, list[tuple[bool, list[int]]]] = {}

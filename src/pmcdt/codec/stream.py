@@ -104,7 +104,10 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
 
     if profile == "compact":
         pairs = np.stack([map_keys >> 32, map_keys & 0xFFFFFFFF], axis=1)
-        order = stream_order(pts, tm.n_original, pairs)
+        # The walk takes constraint edges first where it has a choice: between consecutive
+        # nodes a constraint costs a fraction of a bit, between others about 20 bits.
+        order = stream_order(pts, tm.n_original, pairs,
+                             np.stack([cons >> 32, cons & 0xFFFFFFFF], axis=1))
     else:
         order = np.arange(n, dtype=np.int64)
     new = np.empty(n, dtype=np.int64)
