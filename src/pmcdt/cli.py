@@ -250,9 +250,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--profile", choices=["compact", "paper"], default="compact")
     p.add_argument("--budget", type=_budget, default="auto",
                    help="Steiner points allowed per segment; a segment that needs more is sent "
-                        "as an explicit constraint; 'none' conforms every segment; default "
-                        "'auto': 0 in the compact profile (a constraint costs less than a "
-                        "Steiner point there), none in the paper profile")
+                        "as an explicit constraint; 'none' conforms every segment (or fails); "
+                        "default 'auto': 0 in the compact profile (a constraint costs less than "
+                        "a Steiner point there), 64 in the paper profile")
     p.set_defaults(func=cmd_encode)
 
     p = sub.add_parser("decode", help=".pmcdt stream -> GIS file")

@@ -33,14 +33,21 @@ def resolve_budget(budget: Any, profile: str) -> int | None:
     consecutive (their constraint costs about 20 bits) cost more conformed:
     with a per-segment budget of 1, 2 or 3 Steiner points for them the compact
     geometry grew on every real map tried (counties-10m by 1.1-2.1 %).  The
-    paper profile sends constraints as plain index pairs, so there every segment
-    is conformed (no budget), as in the paper.
+    paper profile sends constraints as plain index pairs, so there segments are
+    conformed, as in the paper, with a budget of `PAPER_BUDGET` Steiner points
+    each: on every real map that is exactly the unbudgeted result, but a segment
+    that cannot be conformed on the grid (a hair-thin wedge) or a thin corridor
+    is sent as a constraint instead of failing the encoding.
     """
     if isinstance(budget, str):
         if budget != "auto":
             raise ValueError(f"budget must be 'auto', None or an integer >= 0, got {budget!r}")
-        return 0 if profile == "compact" else None
+        return 0 if profile == "compact" else PAPER_BUDGET
     return budget
+
+
+#: Steiner points per segment that the paper profile allows by default.
+PAPER_BUDGET = 64
 
 
 def triangulate(planar_map, budget: Any = None, progress: bool = False):
