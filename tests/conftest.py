@@ -13,8 +13,8 @@ from hypothesis import HealthCheck, settings
 # the exact reference checker is slow by design and timing is not asserted.
 # Derandomized: the gate runs the same examples every time, so a rare example
 # found by chance cannot fail one run and not the next; new examples come from
-# the "thorough" profile (HYPOTHESIS_PROFILE=thorough: random examples, 2000 per
-# test where a test does not set its own count), run before a change lands.
+# the "thorough" profile (HYPOTHESIS_PROFILE=thorough: random examples, ten times
+# as many, see strategies.examples), run before a change lands.
 settings.register_profile(
     "ci",
     max_examples=200,

@@ -9,6 +9,7 @@ clusters, and coordinates at both ends of the 30-bit range.
 
 from __future__ import annotations
 
+import os
 import random
 from collections.abc import Iterable
 from math import isqrt
@@ -16,6 +17,16 @@ from math import isqrt
 from hypothesis import strategies as st
 
 Point = tuple[int, int]
+
+#: How many times its usual examples each hypothesis test runs: 1 in the gate (``make test``),
+#: 10 with ``HYPOTHESIS_PROFILE=thorough`` (random examples), or ``PMCDT_EXAMPLES_SCALE``.
+EXAMPLES_SCALE = int(os.environ.get(
+    "PMCDT_EXAMPLES_SCALE", "10" if os.environ.get("HYPOTHESIS_PROFILE") == "thorough" else "1"))
+
+
+def examples(n: int) -> int:
+    """A test's ``max_examples``, scaled by `EXAMPLES_SCALE`."""
+    return n * EXAMPLES_SCALE
 
 #: Largest valid coordinate.
 MAX = (1 << 30) - 1

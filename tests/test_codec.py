@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from strategies import examples
 
 import pmcdt
 from pmcdt import _core
@@ -64,7 +65,7 @@ def decoded(d) -> dict:
 
 
 @pytest.mark.parametrize("profile", ["compact", "paper"])
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=examples(25), deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), density=st.sampled_from([0.05, 0.3, 0.8]))
 def test_round_trip_restores_every_triangle_face(profile, seed, density):
     tm = make_map(seed, density=density)
@@ -175,7 +176,7 @@ def test_error_names_the_section(small_streams):
 
 
 # --------------------------------------------------------------- entropy coders
-@settings(max_examples=50, deadline=None)
+@settings(max_examples=examples(50), deadline=None)
 @given(st.lists(st.tuples(st.integers(0, 2**30 - 1), st.integers(0, 2**30 - 1), st.booleans()),
                 min_size=1, max_size=300))
 def test_node_coder_round_trips_any_coordinates(rows):
@@ -185,7 +186,7 @@ def test_node_coder_round_trips_any_coordinates(rows):
     assert np.array_equal(got_xy, xy) and np.array_equal(got_flags, flags)
 
 
-@settings(max_examples=50, deadline=None)
+@settings(max_examples=examples(50), deadline=None)
 @given(st.lists(st.integers(-1, 40), max_size=300))
 def test_region_coder_round_trips_first_appearance_sequences(raw):
     seen, seq = 0, []
@@ -202,7 +203,7 @@ def test_region_coder_rejects_out_of_order_features():
         _core.encode_regions(np.array([1, 0], dtype=np.int64))
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60), deadline=None)
 @given(st.lists(st.tuples(st.integers(-300, 300), st.integers(-300, 300),
                           st.lists(st.tuples(st.floats(0, 1), st.integers(-3, 3)), max_size=3)),
                 min_size=2, max_size=60),
@@ -228,7 +229,7 @@ def test_node_coder_round_trips_steiner_points_on_and_off_segments(steps, base):
     assert np.array_equal(got, pts) and np.array_equal(got_flags, f)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60), deadline=None)
 @given(st.integers(2, 40), st.integers(0, 30),
        st.lists(st.tuples(st.integers(0, 69), st.integers(0, 69)), max_size=150))
 def test_stream_order_is_a_permutation_of_any_graph(n_original, n_steiner, raw_edges):

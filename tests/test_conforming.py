@@ -20,6 +20,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pslg import DATA, REAL_MAPS, SYNTHETIC_MAPS, map_graph
 from reference import check_delaunay, check_triangulation, incircle_perturbed, triangle_set
+from strategies import examples
 
 import pmcdt
 
@@ -368,7 +369,7 @@ def _conflict(P, s, t) -> bool:
     return on(a, b, c) or on(a, b, d) or on(c, d, a) or on(c, d, b)
 
 
-@settings(max_examples=150)
+@settings(max_examples=examples(150))
 @given(st.integers(0, 2**32 - 1), st.integers(2, 30), st.integers(5, 200))
 def test_validation_agrees_with_brute_force(seed, n_seg, extent):
     rng = np.random.default_rng(seed)
@@ -523,7 +524,7 @@ def run_graph(pts, seg, allow_unconformable: bool, budget: int | None = None):
         assert "cannot be conformed" in str(e) or "max_steiner" in str(e)
 
 
-@settings(max_examples=60)
+@settings(max_examples=examples(60))
 @given(random_noded())
 def test_random_noded_graphs(g):
     run_graph(*g, allow_unconformable=True)
@@ -548,7 +549,7 @@ def test_failed_piece_is_retried_after_resetting_only_its_neighbours():
     assert r.constrained.size >= 1
 
 
-@settings(max_examples=60)
+@settings(max_examples=examples(60))
 @given(st.one_of(random_noded(), fans(), short_segments()), st.integers(0, 3))
 def test_budget_never_fails(g, budget):
     # With a budget, a segment that cannot (or should not) be conformed becomes a
@@ -556,20 +557,20 @@ def test_budget_never_fails(g, budget):
     run_graph(*g, allow_unconformable=False, budget=budget)
 
 
-@settings(max_examples=40)
+@settings(max_examples=examples(40))
 @given(squares())
 def test_grids_of_squares(g):
     run_graph(*g, allow_unconformable=False)
 
 
-@settings(max_examples=40)
+@settings(max_examples=examples(40))
 @given(fans())
 def test_fans_of_thin_wedges(g):
     # Hair-thin wedges on the grid may be impossible; the call must then say so.
     run_graph(*g, allow_unconformable=True)
 
 
-@settings(max_examples=40)
+@settings(max_examples=examples(40))
 @given(concentric())
 def test_concentric_polygons(g):
     run_graph(*g, allow_unconformable=False)
@@ -597,7 +598,7 @@ def test_rings_one_cell_apart_snap_into_an_unconformable_wedge():
     assert len(r.constrained) >= 1 and set(r.constrained.tolist()) <= set(wedge)
 
 
-@settings(max_examples=40)
+@settings(max_examples=examples(40))
 @given(short_segments())
 def test_short_segments(g):
     run_graph(*g, allow_unconformable=True)

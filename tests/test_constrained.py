@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
+from strategies import examples
 
 import pmcdt
 from pmcdt import constrained_delaunay, constrained_delaunay_edges
@@ -247,7 +248,7 @@ def cocircular_points(draw):
 
 families = st.one_of(random_points(), grid_points(), cocircular_points())
 
-SETTINGS = settings(max_examples=150, deadline=None,
+SETTINGS = settings(max_examples=examples(150), deadline=None,
                     suppress_health_check=[HealthCheck.too_slow])
 
 
@@ -287,6 +288,10 @@ def test_subset_of_random_triangulation(pts, seed, frac):
     tri_edges = greedy_triangulation(pts, rng)
     cons = [e for e in tri_edges if rng.random() < frac]
     p, c = as_arrays(pts, cons)
+    if cons and is_collinear(pts):  # no triangulation to hold them (an error, not lost)
+        with pytest.raises(ValueError, match="collinear"):
+            constrained_delaunay(p, c)
+        return
     tris = constrained_delaunay(p, c)
     check_cdt(p, c, tris)
     if not is_collinear(pts):
@@ -435,7 +440,7 @@ def test_collinear_points():
         constrained_delaunay(pts2, [(order[0], order[5])])
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=examples(40), deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), n=st.integers(5, 60), k=st.integers(1, 40))
 def test_matches_triangle_in_general_position(seed, n, k):
     triangle = pytest.importorskip("triangle")
@@ -459,7 +464,7 @@ def test_matches_triangle_in_general_position(seed, n, k):
     assert edge_set(ref_tris) == edge_set(ours)
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(40), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(pts=st.one_of(grid_points(), cocircular_points()), seed=st.integers(0, 2**32 - 1),
        k=st.integers(0, 25))
 def test_matches_triangle_flipped_on_degenerate_input(pts, seed, k):

@@ -14,6 +14,7 @@ import pytest
 import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from strategies import examples
 
 import pmcdt
 from pmcdt.verify import verify
@@ -45,7 +46,7 @@ def partitions(draw):
     return gdf, cell
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=examples(25), deadline=None)
 @given(partitions())
 def test_random_partitions_round_trip_exactly(case):
     gdf, cell = case
