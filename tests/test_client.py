@@ -12,7 +12,8 @@ import httpx
 import numpy as np
 import pytest
 import shapely
-from test_server import COUNTIES, DATA, VIRGINIA, running, utm_copy
+from live import running
+from test_server import COUNTIES, DATA, VIRGINIA, utm_copy
 
 import pmcdt
 from pmcdt.codec import MEDIA_TYPE, decode

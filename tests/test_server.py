@@ -13,7 +13,6 @@ from __future__ import annotations
 import contextlib
 import json
 import socket
-import threading
 import time
 from pathlib import Path
 from urllib.parse import parse_qs, urlparse
@@ -22,6 +21,7 @@ import httpx
 import numpy as np
 import pytest
 import shapely
+from live import free_port, running
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 COUNTIES = DATA / "real" / "counties-10m.json"
@@ -31,34 +31,6 @@ pytestmark = pytest.mark.skipif(not DATA.is_dir(), reason=f"shared data {DATA} a
 
 #: Boxes (lon/lat) used throughout: inland, coastal with islands, tiny.
 BOXES = [(-100.0, 35.0, -95.0, 40.0), (-77.0, 34.0, -75.0, 36.5), (-90.01, 30.0, -89.99, 30.02)]
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-@contextlib.contextmanager
-def running(app, port: int | None = None):
-    """Run an ASGI app with uvicorn in a thread; yield its base URL."""
-    import uvicorn
-
-    port = port or free_port()
-    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning",
-                                           access_log=False, lifespan="on"))
-    th = threading.Thread(target=server.run, daemon=True)
-    th.start()
-    t0 = time.monotonic()
-    while not server.started:
-        if not th.is_alive() or time.monotonic() - t0 > 60:
-            raise RuntimeError("uvicorn did not start")
-        time.sleep(0.02)
-    try:
-        yield f"http://127.0.0.1:{port}"
-    finally:
-        server.should_exit = True
-        th.join(timeout=10)
 
 
 def utm_copy(tmp: Path) -> Path:

@@ -18,11 +18,9 @@ tests skip, except in CI (``CI`` set), where they fail.
 from __future__ import annotations
 
 import base64
-import contextlib
 import os
 import shutil
 import socket
-import threading
 import time
 import warnings
 from pathlib import Path
@@ -31,6 +29,7 @@ import httpx
 import numpy as np
 import pytest
 import shapely
+from live import free_port, running
 
 from pmcdt.cli import demo_map_path
 from pmcdt.codec import decode
@@ -45,34 +44,6 @@ CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic"
                  "--disable-component-update", "--disable-sync"]
 COLLECTION = "gm_features"
 VIEWPORT = {"width": 1200, "height": 800}
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-@contextlib.contextmanager
-def running(app):
-    """Run an ASGI app with uvicorn in a thread; yield its base URL."""
-    import uvicorn
-
-    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=free_port(),
-                                           log_level="warning", access_log=False,
-                                           lifespan="on"))
-    th = threading.Thread(target=server.run, daemon=True)
-    th.start()
-    t0 = time.monotonic()
-    while not server.started:
-        if not th.is_alive() or time.monotonic() - t0 > 60:
-            raise RuntimeError("uvicorn did not start")
-        time.sleep(0.02)
-    try:
-        yield f"http://127.0.0.1:{server.config.port}"
-    finally:
-        server.should_exit = True
-        th.join(timeout=10)
 
 
 def need_chromium() -> None:

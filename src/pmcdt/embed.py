@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from . import _core
 from .codec import TriangulatedMap
-from .geometry import triangle_edges
+from .geometry import edge_keys, triangle_edges
 
 
 def chain_edges(chain_offsets: NDArray, chain_nodes: NDArray) -> tuple[NDArray, NDArray]:
@@ -37,9 +37,7 @@ def triangle_features(points: NDArray, triangles: NDArray, pairs: NDArray, pair_
     n = len(points)
     tri = np.ascontiguousarray(triangles, dtype=np.int32)
     edges = triangle_edges(tri, n)
-    ekey = (edges[:, 0].astype(np.int64) << 32) | edges[:, 1]
-    pk = (np.minimum(pairs[:, 0], pairs[:, 1]) << 32) | np.maximum(pairs[:, 0], pairs[:, 1])
-    marked = np.isin(ekey, pk).astype(np.uint8)
+    marked = np.isin(edge_keys(edges), edge_keys(pairs)).astype(np.uint8)
     region, n_regions = _core.label_regions(tri, edges, marked, n)
 
     # Directed half-edges of the triangles: triangle t lies left of (a -> b).

@@ -171,6 +171,16 @@ def triangle_edges(triangles: ArrayLike, n_points: int) -> NDArray[np.int32]:
     return _core.triangle_edges(t.astype(np.int32), int(n_points))
 
 
+def edge_keys(edges: ArrayLike) -> NDArray[np.int64]:
+    """One int64 per undirected edge, ``min << 32 | max``: edges as sortable, searchable keys.
+
+    >>> edge_keys([[3, 1], [1, 3], [0, 2]]).tolist()
+    [4294967299, 4294967299, 2]
+    """
+    e = np.sort(np.asarray(edges, dtype=np.int64).reshape(-1, 2), axis=1)
+    return (e[:, 0] << 32) | e[:, 1]
+
+
 def canonicalize(points: ArrayLike, triangles: ArrayLike) -> NDArray[np.int32]:
     """Turn any valid triangulation of the points into the canonical Delaunay one.
 

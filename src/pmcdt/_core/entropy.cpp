@@ -267,11 +267,26 @@ inline int edge_context(i32 from, i32 to, const std::vector<u8>& deg, const u8* 
 }
 constexpr int kEdgeContexts = 2 * 4 * 3 * 2 * 2 * 2;
 
-// jump[v] = 1 when (v - 1, v) or (v, v + 1) is not an edge (or does not exist).
-std::vector<u8> walk_jumps(const i32* edges, std::size_t n_edges, std::size_t n_nodes) {
-    std::vector<u8> joins(n_nodes + 1, 0);  // joins[v]: (v - 1, v) is an edge
+// Helpers over a sorted edge list ((from, to), from < to, sorted as from
+// sorted_edges): start[v] is the first edge from v (CSR by `from`) ...
+std::vector<std::size_t> edge_starts(const i32* edges, std::size_t n_edges, std::size_t n_nodes) {
+    std::vector<std::size_t> start(n_nodes + 1, 0);
+    for (std::size_t e = 0; e < n_edges; ++e) ++start[std::size_t(edges[2 * e]) + 1];
+    for (std::size_t v = 0; v < n_nodes; ++v) start[v + 1] += start[v];
+    return start;
+}
+
+// ... and joins[v] = 1 when (v - 1, v) is an edge (n_nodes + 1 entries, 0 at both ends).
+std::vector<u8> consecutive_edges(const i32* edges, std::size_t n_edges, std::size_t n_nodes) {
+    std::vector<u8> joins(n_nodes + 1, 0);
     for (std::size_t e = 0; e < n_edges; ++e)
         if (edges[2 * e + 1] == edges[2 * e] + 1) joins[std::size_t(edges[2 * e + 1])] = 1;
+    return joins;
+}
+
+// jump[v] = 1 when (v - 1, v) or (v, v + 1) is not an edge (or does not exist).
+std::vector<u8> walk_jumps(const i32* edges, std::size_t n_edges, std::size_t n_nodes) {
+    const std::vector<u8> joins = consecutive_edges(edges, n_edges, n_nodes);
     std::vector<u8> jump(n_nodes);
     for (std::size_t v = 0; v < n_nodes; ++v)
         jump[v] = !joins[v] || v + 1 == n_nodes || !joins[v + 1];
@@ -335,18 +350,6 @@ struct ConstraintModels {
     UIntModel from_gap, span;
 };
 
-// Is (i, i + 1) an edge?  `start[i]` is the first edge from i in the sorted list.
-inline bool joins_next(const i32* edges, const std::vector<std::size_t>& start, i32 i) {
-    return start[i] < start[i + 1] && edges[2 * start[i] + 1] == i + 1;
-}
-
-std::vector<std::size_t> edge_starts(const i32* edges, std::size_t n_edges, std::size_t n_nodes) {
-    std::vector<std::size_t> start(n_nodes + 1, 0);
-    for (std::size_t e = 0; e < n_edges; ++e) ++start[std::size_t(edges[2 * e]) + 1];
-    for (std::size_t v = 0; v < n_nodes; ++v) start[v + 1] += start[v];
-    return start;
-}
-
 bool has_edge(const i32* edges, const std::vector<std::size_t>& start, i32 a, i32 b) {
     const i32* lo = edges + 2 * start[a];
     std::size_t count = start[a + 1] - start[a];
@@ -367,6 +370,7 @@ bool has_edge(const i32* edges, const std::vector<std::size_t>& start, i32 a, i3
 std::vector<u8> encode_constraints(const i32* cons, std::size_t n_cons, const i32* edges,
                                    std::size_t n_edges, std::size_t n_nodes) {
     const auto start = edge_starts(edges, n_edges, n_nodes);
+    const auto joins = consecutive_edges(edges, n_edges, n_nodes);
     std::vector<u8> is_next(n_nodes, 0);
     std::vector<std::pair<i32, i32>> others;
     for (std::size_t c = 0; c < n_cons; ++c) {
@@ -388,7 +392,7 @@ std::vector<u8> encode_constraints(const i32* cons, std::size_t n_cons, const i3
     auto m = std::make_unique<ConstraintModels>();
     int prev = 0;
     for (i32 i = 0; i + 1 < i32(n_nodes); ++i) {
-        if (joins_next(edges, start, i)) continue;
+        if (joins[std::size_t(i) + 1]) continue;
         rc.encode(m->consecutive[prev], is_next[std::size_t(i)]);
         prev = is_next[std::size_t(i)];
     }
@@ -404,12 +408,13 @@ std::vector<u8> encode_constraints(const i32* cons, std::size_t n_cons, const i3
 std::vector<i32> decode_constraints(const u8* data, std::size_t size, std::size_t n_cons,
                                     const i32* edges, std::size_t n_edges, std::size_t n_nodes) {
     const auto start = edge_starts(edges, n_edges, n_nodes);
+    const auto joins = consecutive_edges(edges, n_edges, n_nodes);
     RangeDecoder rc(data, size);
     auto m = std::make_unique<ConstraintModels>();
     std::vector<i32> out;
     int prev = 0;
     for (i32 i = 0; i + 1 < i32(n_nodes); ++i) {
-        if (joins_next(edges, start, i)) continue;
+        if (joins[std::size_t(i) + 1]) continue;
         prev = rc.decode(m->consecutive[prev]);
         if (prev) {
             if (out.size() / 2 == n_cons)
@@ -522,13 +527,11 @@ std::vector<i32> label_regions(const i32* tri, std::size_t n_triangles, const i3
                                const u8* marked, std::size_t n_edges, i32 n_nodes,
                                i32* n_regions) {
     // Edge index of (a, b): bucket of min(a, b) in the sorted edge list.
-    std::vector<i32> start(std::size_t(n_nodes) + 1, 0);
-    for (std::size_t e = 0; e < n_edges; ++e) ++start[edges[2 * e] + 1];
-    for (i32 v = 0; v < n_nodes; ++v) start[v + 1] += start[v];
+    const auto start = edge_starts(edges, n_edges, std::size_t(n_nodes));
     auto edge_of = [&](i32 a, i32 b) -> i32 {
         const i32 lo = std::min(a, b), hi = std::max(a, b);
-        for (i32 j = start[lo]; j < start[lo + 1]; ++j)
-            if (edges[2 * j + 1] == hi) return j;
+        for (std::size_t j = start[lo]; j < start[lo + 1]; ++j)
+            if (edges[2 * j + 1] == hi) return i32(j);
         throw std::invalid_argument("triangle edge (" + std::to_string(lo) + ", " +
                                     std::to_string(hi) + ") is not in the edge list");
     };

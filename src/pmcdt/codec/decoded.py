@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..geometry import triangle_edges
+from ..geometry import edge_keys, triangle_edges
 from ..planarmap.model import Grid
 
 
@@ -83,9 +83,9 @@ class DecodedMap:
         new[order] = np.arange(len(order))
         tri = new[self.triangles].astype(np.int32)
         edges = triangle_edges(tri, len(order))
-        old_keys = _keys(new[self.edges])
+        old_keys = edge_keys(new[self.edges])
         map_keys = old_keys[self.edge_is_map]
-        is_map = np.isin(_keys(edges), map_keys)
+        is_map = np.isin(edge_keys(edges), map_keys)
         cons = np.sort(new[self.constraints], axis=1) if len(self.constraints) else self.constraints
         return DecodedMap(self.points[order], self.n_original, tri, self.triangle_face, edges,
                           is_map, cons, self.features, self.grid, self.profile)
@@ -141,11 +141,6 @@ class DecodedMap:
     def _ring_coords(self, ring: list[int]) -> list[list[float]]:
         xy = self.grid.to_crs_coords(self.points[ring + ring[:1]])
         return xy.tolist()
-
-
-def _keys(e: NDArray) -> NDArray[np.int64]:
-    e = np.sort(np.asarray(e, dtype=np.int64), axis=1)
-    return (e[:, 0] << 32) | e[:, 1]
 
 
 def _trace_rings(tri: NDArray, face: NDArray, n: int):

@@ -15,10 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-
-def _edge_keys(edges: NDArray[np.int64]) -> NDArray[np.int64]:
-    e = np.sort(edges, axis=1)
-    return (e[:, 0] << 32) | e[:, 1]
+from ..geometry import edge_keys
 
 
 def _adjacency(n: int, edges: NDArray[np.int64], prefer: NDArray[np.int64] | None = None
@@ -27,7 +24,7 @@ def _adjacency(n: int, edges: NDArray[np.int64], prefer: NDArray[np.int64] | Non
     both = np.concatenate([edges, edges[:, ::-1]])
     later = np.ones(len(both), dtype=np.int8)
     if prefer is not None and len(prefer):
-        later[np.isin(_edge_keys(both), _edge_keys(prefer))] = 0
+        later[np.isin(edge_keys(both), edge_keys(prefer))] = 0
     both = both[np.lexsort((both[:, 1], later, both[:, 0]))]
     start = np.searchsorted(both[:, 0], np.arange(n + 1))
     return start.tolist(), both[:, 1].tolist()

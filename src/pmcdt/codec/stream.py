@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import _core
-from ..geometry import delaunay, triangle_edges
+from ..geometry import delaunay, edge_keys, triangle_edges
 from ..planarmap.model import Grid
 from . import container
 from .container import StreamError, deflate, inflate, require
@@ -61,9 +61,9 @@ class TriangulatedMap:
     constraints: NDArray[np.int64] = field(default_factory=lambda: np.empty((0, 2), np.int64))
 
 
-def _edge_keys(edges: NDArray[np.integer]) -> NDArray[np.int64]:
-    e = np.sort(np.asarray(edges, dtype=np.int64).reshape(-1, 2), axis=1)
-    return (e[:, 0] << 32) | e[:, 1]
+def _pairs(keys: NDArray[np.int64]) -> NDArray[np.int64]:
+    """The (from, to) pairs of `edge_keys`."""
+    return np.stack([keys >> 32, keys & 0xFFFFFFFF], axis=1)
 
 
 def _region_features(region: NDArray, n_regions: int, tri_feature: NDArray) -> NDArray[np.int64]:
@@ -99,15 +99,14 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         raise ValueError(f"profile must be one of {PROFILES}, got {profile!r}")
     pts = np.asarray(tm.points, dtype=np.int64)
     n = len(pts)
-    map_keys = np.unique(_edge_keys(tm.map_edges))
-    cons = np.unique(_edge_keys(tm.constraints))
+    map_keys = np.unique(edge_keys(tm.map_edges))
+    cons = np.unique(edge_keys(tm.constraints))
 
     if profile == "compact":
-        pairs = np.stack([map_keys >> 32, map_keys & 0xFFFFFFFF], axis=1)
+        pairs = _pairs(map_keys)
         # The walk takes constraint edges first where it has a choice: between consecutive
         # nodes a constraint costs a fraction of a bit, between others about 20 bits.
-        order = stream_order(pts, tm.n_original, pairs,
-                             np.stack([cons >> 32, cons & 0xFFFFFFFF], axis=1))
+        order = stream_order(pts, tm.n_original, pairs, _pairs(cons))
     else:
         order = np.arange(n, dtype=np.int64)
     new = np.empty(n, dtype=np.int64)
@@ -115,7 +114,7 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
     P = np.ascontiguousarray(pts[order])
     steiner = np.ascontiguousarray((order >= tm.n_original).astype(np.uint8))
     tri = new[np.asarray(tm.triangles, dtype=np.int64)].astype(np.int32)
-    cons_new = _edge_keys(np.stack([new[cons >> 32], new[cons & 0xFFFFFFFF]], axis=1))
+    cons_new = edge_keys(np.stack([new[cons >> 32], new[cons & 0xFFFFFFFF]], axis=1))
     cons_new.sort()
     dt_edges = None
     if len(cons_new):
@@ -123,16 +122,16 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         # triangulation keeps every Delaunay edge that crosses no constraint),
         # and the compact profile never sends one.
         dt_edges = triangle_edges(delaunay(P), n)
-        cons_new = cons_new[~np.isin(cons_new, _edge_keys(dt_edges))]
-    cons_pairs = np.stack([cons_new >> 32, cons_new & 0xFFFFFFFF], axis=1)
+        cons_new = cons_new[~np.isin(cons_new, edge_keys(dt_edges))]
+    cons_pairs = _pairs(cons_new)
     # The decoder rebuilds the canonical triangulation: the map must live on exactly it.
     if not _same_triangles(tri, _triangulate(P, cons_pairs)):
         raise ValueError("the triangles are not the canonical (constrained) Delaunay "
                          "triangulation of the points; use pmcdt.delaunay, "
                          "pmcdt.constrained_delaunay or pmcdt.canonicalize")
     edges = triangle_edges(tri, n)
-    ekeys = _edge_keys(edges)
-    mk = np.unique(_edge_keys(np.stack([new[map_keys >> 32], new[map_keys & 0xFFFFFFFF]], axis=1)))
+    ekeys = edge_keys(edges)
+    mk = np.unique(edge_keys(np.stack([new[map_keys >> 32], new[map_keys & 0xFFFFFFFF]], axis=1)))
     bits = np.isin(ekeys, mk)
     if bits.sum() != len(mk):
         missing = mk[~np.isin(mk, ekeys)][0]
@@ -308,7 +307,7 @@ def decode(data: bytes, _stream_order: bool = False) -> DecodedMap:
 
     if profile == "compact":
         try:
-            known = np.isin(_edge_keys(edges), _edge_keys(cons)).astype(np.uint8)
+            known = np.isin(edge_keys(edges), edge_keys(cons)).astype(np.uint8)
             bits = _core.decode_edge_bits(s["EDGE"], edges, np.ascontiguousarray(steiner), known)
         except ValueError as e:
             raise StreamError("EDGE", str(e)) from None
@@ -321,7 +320,7 @@ def decode(data: bytes, _stream_order: bool = False) -> DecodedMap:
     require("EDGE", int(bits.sum()) == c["map_edges"],
             f"{int(bits.sum())} map edges, the header says {c['map_edges']}")
     if len(cons):
-        ck = np.isin(_edge_keys(cons), _edge_keys(edges[bits.astype(bool)]))
+        ck = np.isin(edge_keys(cons), edge_keys(edges[bits.astype(bool)]))
         require("CONS", bool(ck.all()), "an explicit constraint is not marked as a map edge")
 
     region, n_regions = _core.label_regions(np.ascontiguousarray(tri), edges, bits, n)
