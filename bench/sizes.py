@@ -304,8 +304,46 @@ def measure(spec: MapSpec) -> Result:
     else:
         res.rows += arc_rows(arcs, "the planar map's arcs")
     info["arc_vertices"] = len(np.unique(np.concatenate(arcs), axis=0))
+    info["alphabet"] = alphabet_figures(pm, polygons)
+    if pm.grid.method != "topojson":
+        info["coarse"] = coarse_figures(spec, pm)
     info["seconds"] = time.perf_counter() - t0
     return res
+
+
+def alphabet_figures(pm, polygons) -> dict:
+    """The planar map's arcs: how many distinct symbols the order-0 bound's four models see for
+    how many coded values (where the two near each other, most symbols occur once and the
+    uncharged bound falls below what any coder can send)."""
+    _, own = fmt.topology_from_map(pm, polygons)
+    f = fmt.arc_figures([np.asarray(a, np.int64) for a in own])
+    return {"symbols": f["symbols"], "values": f["values"], "entropy": f["entropy"],
+            "table": f["table"]}
+
+
+COARSE_CELLS = 100_000
+
+
+def coarse_figures(spec: MapSpec, pm) -> dict:
+    """A map without a grid of its own read again onto a grid of about 1e5 cells across its
+    larger extent (the issue's measured table is on such "1e5 grids"; lossy here): the compact
+    geometry and the order-0 bound of that map's arcs."""
+    from pmcdt import pipeline
+    from pmcdt.codec import section_sizes
+
+    extent = (pm.points.max(axis=0) - pm.points.min(axis=0)) * np.asarray(pm.grid.scale)
+    precision = float(extent.max()) / COARSE_CELLS
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        pm = pipeline.planar_map_of(DATA / spec.path, layer=spec.layer, precision=precision,
+                                    on_error="warn")
+    data = pipeline.encode(pm)
+    geometry = len(data) - section_sizes(data)["ATTR"]
+    _, own = fmt.topology_from_map(pm, pm.feature_polygons())
+    f = fmt.arc_figures([np.asarray(a, np.int64) for a in own])
+    return {"precision": precision, "V": len(pm.points), "geometry": geometry,
+            "entropy": f["entropy"], "table": f["table"], "symbols": f["symbols"],
+            "values": f["values"], "max_error": pm.grid.max_error}
 
 
 def smallest_anchor(res: Result, bounds: bool = True) -> tuple[str, float]:
@@ -384,6 +422,7 @@ def render(results: list[Result], started: str, elapsed: float, loads: tuple) ->
     lines += ["", f"Target met on {n_met} of {len(summary)} maps; the compact geometry is "
               f"smaller than every exact *format* (the entropy bound left out) on {n_fmt} of "
               f"{len(summary)}.", ""]
+    lines += alphabet_lines(results)
     for r in results:
         i = r.info
         V = i["V"]
@@ -413,6 +452,45 @@ def render(results: list[Result], started: str, elapsed: float, loads: tuple) ->
              "with attributes raw", "gzip -9", "brotli -q 11", "notes"], rows, "lrrrrrrl"))
     lines += ["", METHOD]
     return "\n".join(lines)
+
+
+def alphabet_lines(results: list[Result]) -> list[str]:
+    """Why the bound is out of reach on some maps: alphabet sizes, and the maps without a grid
+    of their own on a coarser one."""
+    rows = []
+    for r in results:
+        a, i = r.info["alphabet"], r.info
+        rows.append([r.spec.name, f"{a['values']:,}", f"{a['symbols']:,}",
+                     f"{a['symbols'] / a['values']:.2f}", f"{round(a['entropy']):,}",
+                     f"{round(a['table']):,}", f"{i['compact_geometry'] / a['entropy']:.3f}",
+                     f"{i['compact_geometry'] / (a['entropy'] + a['table']):.3f}"])
+    out = ["### Why the bound is out of reach on some maps", "",
+           "The static order-0 bound charges nothing for its four symbol tables. Where most "
+           "symbols occur once (symbols / values near 1) it costs about log2(values) bits per "
+           "value whatever the value, below the information the values carry: no coder, "
+           "adaptive or static, can send the arcs in that many bits. Figures for the planar "
+           "map's arcs:", "",
+           markdown_table(["map", "coded values", "distinct symbols", "symbols / values",
+                           "bound (bytes)", "its tables (bytes)", "compact / bound",
+                           "compact / (bound + tables)"], rows, "lrrrrrrr")]
+    coarse = [r for r in results if "coarse" in r.info]
+    if coarse:
+        rows = []
+        for r in coarse:
+            c = r.info["coarse"]
+            rows.append([r.spec.name, f"{c['precision']:.3g}", f"{c['max_error']:.3g}",
+                         f"{c['V']:,}", f"{c['geometry']:,}", f"{round(c['entropy']):,}",
+                         f"{c['symbols'] / c['values']:.2f}",
+                         f"{c['geometry'] / c['entropy']:.3f}",
+                         f"{c['geometry'] / (c['entropy'] + c['table']):.3f}"])
+        out += ["", "The maps without a grid of their own (float coordinates, read onto the "
+                "finest lossless grid by default) read again onto a square grid of "
+                f"{COARSE_CELLS:,} cells across their larger extent, like the issue's "
+                "\"1e5 grid\" (lossy: the max error column, in CRS units):", "",
+                markdown_table(["map", "cell", "max error", "V", "compact geometry",
+                                "bound of its arcs", "symbols / values", "compact / bound",
+                                "compact / (bound + tables)"], rows, "lrrrrrrrr")]
+    return out + [""]
 
 
 METHOD = """\
