@@ -25,6 +25,7 @@ from strategies import examples
 
 import pmcdt
 from pmcdt import constrained_delaunay, constrained_delaunay_edges
+from pmcdt.constrained import DelaunayMesh
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 
@@ -270,6 +271,8 @@ def test_random_constraints_are_canonical_cdt(pts, seed, k):
             constrained_delaunay(p, c)
         with pytest.raises(ValueError, match="collinear"):
             constrained_delaunay_edges(p, c)
+        with pytest.raises(ValueError, match="collinear"):
+            DelaunayMesh(p).constrain(c)
         return
     tris = constrained_delaunay(p, c)
     check_cdt(p, c, tris)
@@ -277,6 +280,18 @@ def test_random_constraints_are_canonical_cdt(pts, seed, k):
     assert edge_set(tris) == {tuple(e) for e in edges.tolist()}
     assert edges.tolist() == sorted(edges.tolist())
     assert {tuple(e) for e in edges[flag].tolist()} == {(min(a, b), max(a, b)) for a, b in cons}
+    # The decoder's path: Delaunay first (its edges as delaunay_edges), then the constraints
+    # into the same mesh, gives the same triangles in the same order, and the same edges.
+    mesh = DelaunayMesh(p)
+    assert mesh.triangles().tolist() == pmcdt.delaunay(p).tolist()
+    dt_edges, none = mesh.edges()
+    assert dt_edges.tolist() == pmcdt.delaunay_edges(p).tolist() and not none.any()
+    mesh.constrain(c)
+    assert mesh.triangles().tolist() == tris.tolist()
+    m_edges, m_flag = mesh.edges()
+    assert m_edges.tolist() == edges.tolist() and m_flag.tolist() == flag.tolist()
+    with pytest.raises(RuntimeError, match="already constrained"):
+        mesh.constrain(c)
 
 
 @SETTINGS

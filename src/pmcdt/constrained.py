@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import _core
 from .geometry import _name_indices, as_grid_points, as_index_pairs
 
-__all__ = ["as_constraints", "constrained_delaunay", "constrained_delaunay_edges"]
+__all__ = ["DelaunayMesh", "as_constraints", "constrained_delaunay", "constrained_delaunay_edges"]
 
 
 def as_constraints(constraints: ArrayLike, n_points: int,
@@ -173,3 +173,59 @@ def constrained_delaunay_edges(
     edges, flags = _core.constrained_delaunay_edges(p, c)
     _no_triangles_for(c, len(edges))
     return edges, flags
+
+
+class DelaunayMesh:
+    """The canonical Delaunay triangulation of grid points, into which constraints go later.
+
+    ``DelaunayMesh(p)`` then ``.constrain(c)`` gives the triangles of
+    ``constrained_delaunay(p, c)``, building the Delaunay triangulation once: a
+    decoder needs its edges first (the compact profile codes constraints against
+    them), then puts the constraints into the same mesh.
+
+    Parameters
+    ----------
+    points : array_like
+        ``(N, 2)`` distinct integer coordinates in ``[0, 2**30)``.
+
+    Raises
+    ------
+    ValueError
+        As `pmcdt.delaunay`; `constrain` as `constrained_delaunay`.
+
+    Examples
+    --------
+    >>> m = DelaunayMesh([[0, 0], [4, 1], [5, 5], [1, 4]])
+    >>> m.triangles().tolist()
+    [[1, 3, 0], [1, 2, 3]]
+    >>> m.constrain([[0, 2]])
+    >>> m.triangles().tolist()
+    [[2, 3, 0], [1, 2, 0]]
+    >>> edges, is_constraint = m.edges()
+    >>> edges[is_constraint].tolist()
+    [[0, 2]]
+    """
+
+    def __init__(self, points: ArrayLike):
+        self._points = as_grid_points(points)
+        self._mesh = _core.DelaunayMesh(self._points)
+        self._constrained = False
+
+    def triangles(self) -> NDArray[np.int32]:
+        """Counter-clockwise triangles ``(M, 3)``, in the order of `pmcdt.delaunay` (before
+        `constrain`) or of `constrained_delaunay` (after)."""
+        return self._mesh.triangles()
+
+    def edges(self) -> tuple[NDArray[np.int32], NDArray[np.bool_]]:
+        """Edges ``(E, 2)`` sorted by ``(from, to)`` with ``from < to``, and per edge whether it
+        is a constraint (as `constrained_delaunay_edges`)."""
+        return self._mesh.edges()
+
+    def constrain(self, constraints: ArrayLike) -> None:
+        """Insert constraint edges (once: a second call would change the definition)."""
+        if self._constrained:
+            raise RuntimeError("DelaunayMesh.constrain: the mesh is already constrained")
+        c = as_constraints(constraints, len(self._points))
+        n_triangles = self._mesh.constrain(c)
+        self._constrained = True
+        _no_triangles_for(c, n_triangles)

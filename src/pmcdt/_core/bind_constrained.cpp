@@ -39,6 +39,14 @@ Array2 to_array(std::vector<std::int32_t>&& v, std::size_t cols) {
     return owned_array<std::int32_t, Array2>(std::move(v), 2, shape);
 }
 
+Flags to_flags(const std::vector<bool>& flags) {
+    std::vector<char> f(flags.begin(), flags.end());
+    const std::size_t shape[1] = {f.size()};
+    auto* owned = new std::vector<char>(std::move(f));
+    nb::capsule owner(owned, [](void* p) noexcept { delete static_cast<std::vector<char>*>(p); });
+    return Flags(reinterpret_cast<bool*>(owned->data()), 1, shape, owner);
+}
+
 // The sorted edges of the mesh and, per edge, whether it lies on a constraint.
 std::pair<std::vector<std::int32_t>, std::vector<bool>> edges_and_flags(
     const Mesh& M, const std::vector<char>& on_constraint, std::int32_t n) {
@@ -62,9 +70,53 @@ std::pair<std::vector<std::int32_t>, std::vector<bool>> edges_and_flags(
     return {std::move(edges), std::move(flag)};
 }
 
+// A Delaunay triangulation kept on the C++ side, into which constraints can be
+// inserted later: the decoder reads the constraints against the Delaunay edges,
+// then puts them into the same mesh instead of triangulating again.
+struct MeshHandle {
+    std::vector<Pt> P;
+    Mesh M;
+    std::vector<char> on;  // per half-edge: on a constraint (empty before constrain)
+
+    explicit MeshHandle(const PairsIn& points) : P(to_points(points)) {
+        nb::gil_scoped_release release;
+        M = delaunay_mesh(P);
+    }
+};
+
 }  // namespace
 
 void bind_constrained(nb::module_& m) {
+    nb::class_<MeshHandle>(m, "DelaunayMesh",
+                           "Canonical Delaunay triangulation of distinct int32 grid points, "
+                           "kept for constraint insertion.")
+        .def(nb::init<PairsIn>(), nb::arg("points"))
+        .def("triangles", [](const MeshHandle& h) {
+            std::vector<std::int32_t> tri(h.M.tri);
+            return to_array(std::move(tri), 3);
+        }, "Triangles (M, 3), as `delaunay` (or `constrained_delaunay` once constrained).")
+        .def("constrain", [](MeshHandle& h, PairsIn constraints) {
+            std::vector<std::int32_t> C(constraints.data(),
+                                        constraints.data() + 2 * constraints.shape(0));
+            nb::gil_scoped_release release;
+            constrain_mesh(h.M, h.P, C, &h.on);
+            return h.M.n_triangles();
+        }, nb::arg("constraints"),
+           "Insert constraint edges, as `constrained_delaunay` would; returns the triangle count.")
+        .def("edges", [](const MeshHandle& h) {
+            std::vector<std::int32_t> edges;
+            std::vector<bool> flags;
+            {
+                nb::gil_scoped_release release;
+                const std::vector<char> none(h.M.tri.size(), 0);
+                auto r = edges_and_flags(h.M, h.on.empty() ? none : h.on, std::int32_t(h.P.size()));
+                edges = std::move(r.first);
+                flags = std::move(r.second);
+            }
+            return std::make_pair(to_array(std::move(edges), 2), to_flags(flags));
+        }, "Edges (E, 2), from < to, sorted by (from, to), and per edge whether it lies on a "
+           "constraint.");
+
     m.def(
         "constrained_delaunay",
         [](PairsIn points, PairsIn constraints) {
@@ -97,13 +149,7 @@ void bind_constrained(nb::module_& m) {
                 edges = std::move(r.first);
                 flags = std::move(r.second);
             }
-            std::vector<char> f(flags.begin(), flags.end());
-            const std::size_t shape[1] = {f.size()};
-            auto* owned = new std::vector<char>(std::move(f));
-            nb::capsule owner(owned,
-                              [](void* p) noexcept { delete static_cast<std::vector<char>*>(p); });
-            Flags flag_array(reinterpret_cast<bool*>(owned->data()), 1, shape, owner);
-            return std::make_pair(to_array(std::move(edges), 2), flag_array);
+            return std::make_pair(to_array(std::move(edges), 2), to_flags(flags));
         },
         nb::arg("points"), nb::arg("constraints"),
         "Constrained Delaunay edges (E, 2), from < to, sorted by (from, to), and a bool flag "

@@ -311,12 +311,8 @@ void check_collinear(const std::vector<Pt>& P, const std::vector<i32>& C) {
     }
 }
 
-}  // namespace
-
-Mesh constrained_mesh(const std::vector<Pt>& P, const std::vector<i32>& C,
-                      std::vector<char>* is_constraint_he) {
+void check_indices(const std::vector<i32>& C, i32 n) {
     if (C.size() % 2) throw std::invalid_argument("constraints: odd number of vertex indices");
-    const i32 n = i32(P.size());
     const i32 S = i32(C.size() / 2);
     for (i32 ci = 0; ci < S; ++ci) {
         for (i32 k = 0; k < 2; ++k)
@@ -327,8 +323,22 @@ Mesh constrained_mesh(const std::vector<Pt>& P, const std::vector<i32>& C,
         if (C[2 * ci] == C[2 * ci + 1])
             throw std::invalid_argument(cons_str(C, ci) + " has zero length");
     }
+}
 
+}  // namespace
+
+Mesh constrained_mesh(const std::vector<Pt>& P, const std::vector<i32>& C,
+                      std::vector<char>* is_constraint_he) {
+    check_indices(C, i32(P.size()));
     Mesh M = delaunay_mesh(P);  // also rejects duplicate points
+    constrain_mesh(M, P, C, is_constraint_he);
+    return M;
+}
+
+void constrain_mesh(Mesh& M, const std::vector<Pt>& P, const std::vector<i32>& C,
+                    std::vector<char>* is_constraint_he) {
+    check_indices(C, i32(P.size()));
+    const i32 S = i32(C.size() / 2);
 
     // Canonical insertion order: by the coordinates of the lexicographically
     // smaller end, then of the larger end.  Duplicates become adjacent.
@@ -356,7 +366,7 @@ Mesh constrained_mesh(const std::vector<Pt>& P, const std::vector<i32>& C,
     if (M.tri.empty()) {
         check_collinear(P, C);
         if (is_constraint_he) is_constraint_he->clear();
-        return M;
+        return;
     }
 
     Inserter ins(P, C, M);
@@ -366,7 +376,6 @@ Mesh constrained_mesh(const std::vector<Pt>& P, const std::vector<i32>& C,
         is_constraint_he->assign(cid.size(), 0);
         for (std::size_t e = 0; e < cid.size(); ++e) (*is_constraint_he)[e] = cid[e] >= 0;
     }
-    return M;
 }
 
 }  // namespace pmcdt

@@ -31,4 +31,12 @@ namespace pmcdt {
 Mesh constrained_mesh(const std::vector<Pt>& P, const std::vector<i32>& constraints,
                       std::vector<char>* is_constraint_he = nullptr);
 
+// The same in place, from M = delaunay_mesh(P): constrained_mesh is
+// delaunay_mesh followed by this.  A decoder that has already built the
+// Delaunay triangulation (to read constraints coded against its edges) saves
+// building it twice.  M must be the canonical Delaunay triangulation of P
+// (not checked); the errors are those of constrained_mesh.
+void constrain_mesh(Mesh& M, const std::vector<Pt>& P, const std::vector<i32>& constraints,
+                    std::vector<char>* is_constraint_he = nullptr);
+
 }  // namespace pmcdt

@@ -18,7 +18,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import _core
-from ..geometry import delaunay, edge_keys, triangle_edges
+from ..constrained import DelaunayMesh
+from ..geometry import edge_keys, triangle_edges
 from ..planarmap.model import Grid
 from . import container
 from .container import StreamError, deflate, inflate, require
@@ -116,16 +117,19 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
     tri = new[np.asarray(tm.triangles, dtype=np.int64)].astype(np.int32)
     cons_new = edge_keys(np.stack([new[cons >> 32], new[cons & 0xFFFFFFFF]], axis=1))
     cons_new.sort()
+    mesh = DelaunayMesh(P)
     dt_edges = None
     if len(cons_new):
         # A constraint that is a Delaunay edge changes nothing (the constrained
         # triangulation keeps every Delaunay edge that crosses no constraint),
         # and the compact profile never sends one.
-        dt_edges = triangle_edges(delaunay(P), n)
+        dt_edges = mesh.edges()[0]
         cons_new = cons_new[~np.isin(cons_new, edge_keys(dt_edges))]
     cons_pairs = _pairs(cons_new)
+    if len(cons_pairs):
+        mesh.constrain(cons_pairs)
     # The decoder rebuilds the canonical triangulation: the map must live on exactly it.
-    if not _same_triangles(tri, _triangulate(P, cons_pairs)):
+    if not _same_triangles(tri, mesh.triangles()):
         raise ValueError("the triangles are not the canonical (constrained) Delaunay "
                          "triangulation of the points; use pmcdt.delaunay, "
                          "pmcdt.constrained_delaunay or pmcdt.canonicalize")
@@ -293,21 +297,28 @@ def decode(data: bytes, _stream_order: bool = False) -> DecodedMap:
     require("NODE", int((steiner == 0).sum()) == c["original"],
             f"{int((steiner == 0).sum())} original nodes, the header says {c['original']}")
 
-    cons = _read_constraints(s["CONS"], c["constraints"], P, profile)
+    # One Delaunay triangulation: the compact CONS section is read against its edges, then
+    # the constraints go into the same mesh (docs/format.md section 4).
     try:
-        tri = _triangulate(P, cons)
+        mesh = DelaunayMesh(P)
     except ValueError as e:
-        section = "CONS" if len(cons) else "NODE"
-        raise StreamError(section, f"the nodes do not triangulate: {e}") from None
+        raise StreamError("NODE", f"the nodes do not triangulate: {e}") from None
+    cons = _read_constraints(s["CONS"], c["constraints"], P, profile, mesh)
+    if len(cons):
+        try:
+            mesh.constrain(cons)
+        except ValueError as e:
+            raise StreamError("CONS", f"the constraints do not fit the nodes: {e}") from None
+    tri = mesh.triangles()
     require("NODE", len(tri) == c["triangles"],
             f"the triangulation has {len(tri)} triangles, the header says {c['triangles']}")
-    edges = triangle_edges(tri, n)
+    edges, known = mesh.edges()
+    known = known.view(np.uint8)
     require("EDGE", len(edges) == c["edges"],
             f"the triangulation has {len(edges)} edges, the header says {c['edges']}")
 
     if profile == "compact":
         try:
-            known = np.isin(edge_keys(edges), edge_keys(cons)).astype(np.uint8)
             bits = _core.decode_edge_bits(s["EDGE"], edges, np.ascontiguousarray(steiner), known)
         except ValueError as e:
             raise StreamError("EDGE", str(e)) from None
@@ -319,9 +330,9 @@ def decode(data: bytes, _stream_order: bool = False) -> DecodedMap:
         bits = np.ascontiguousarray(bits[: len(edges)])
     require("EDGE", int(bits.sum()) == c["map_edges"],
             f"{int(bits.sum())} map edges, the header says {c['map_edges']}")
-    if len(cons):
-        ck = np.isin(edge_keys(cons), edge_keys(edges[bits.astype(bool)]))
-        require("CONS", bool(ck.all()), "an explicit constraint is not marked as a map edge")
+    if len(cons):  # `known` flags exactly the constraint edges
+        require("CONS", bool(bits[known.astype(bool)].all()),
+                "an explicit constraint is not marked as a map edge")
 
     region, n_regions = _core.label_regions(np.ascontiguousarray(tri), edges, bits, n)
     require("FACE", n_regions == c["regions"],
@@ -350,17 +361,16 @@ def decode(data: bytes, _stream_order: bool = False) -> DecodedMap:
     return dm if _stream_order else dm.originals_first()
 
 
-def _read_constraints(payload: bytes, count: int, P: NDArray, profile: str) -> NDArray[np.int64]:
-    """The CONS section: sorted (from, to) pairs (section 4 of docs/format.md)."""
+def _read_constraints(payload: bytes, count: int, P: NDArray, profile: str,
+                      mesh: DelaunayMesh) -> NDArray[np.int64]:
+    """The CONS section: sorted (from, to) pairs (section 4 of docs/format.md); `mesh` is the
+    Delaunay triangulation of the nodes, not yet constrained."""
     n = len(P)
     if count == 0:
         require("CONS", payload == b"", "no constraints, yet the payload is not empty")
         return np.empty((0, 2), dtype=np.int64)
     if profile == "compact":
-        try:
-            dt_edges = triangle_edges(delaunay(P), n)
-        except ValueError as e:
-            raise StreamError("NODE", f"the nodes do not triangulate: {e}") from None
+        dt_edges = mesh.edges()[0]
         try:
             cons = _core.decode_constraints(payload, count, dt_edges, n).astype(np.int64)
         except ValueError as e:
@@ -371,14 +381,6 @@ def _read_constraints(payload: bytes, count: int, P: NDArray, profile: str) -> N
     cons = np.frombuffer(raw, dtype="<u4").reshape(-1, 2).astype(np.int64)
     require("CONS", bool(np.all(cons < n)), "constraint refers to a node that does not exist")
     return cons
-
-
-def _triangulate(P: NDArray, cons: NDArray) -> NDArray[np.int32]:
-    if len(cons) == 0:
-        return delaunay(P)
-    from ..constrained import constrained_delaunay  # the hybrid profile's decoder side
-
-    return constrained_delaunay(P, cons)
 
 
 _COUNTS = ("nodes", "original", "triangles", "edges", "map_edges", "constraints", "regions",
