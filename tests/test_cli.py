@@ -107,3 +107,31 @@ def test_demo_encodes_decodes_and_draws(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "compact stream" in r.stdout
     assert (tmp_path / "demo" / "nl.png").stat().st_size > 1000
+
+
+SIDS = DATA / "real" / "sids2" / "sids2.shp"  # no .prj: a source without a CRS
+
+
+@pytest.fixture(scope="module")
+def crsless_stream(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("cli") / "sids2.pmcdt"
+    r = pmcdt("encode", SIDS, "-o", out)
+    assert r.returncode == 0, r.stderr
+    return out
+
+
+def test_render_takes_a_bbox_with_negative_coordinates_as_its_own_argument(
+        crsless_stream, tmp_path):
+    # Found using it: argparse took "-80,35,..." (western longitudes) for an option.
+    r = pmcdt("render", crsless_stream, "-o", tmp_path / "w.png", "--bbox", "-80,35,-78,36.5")
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "w.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    r = pmcdt("render", crsless_stream, "-o", tmp_path / "w.png", "--bbox", "-80,35,-78")
+    assert r.returncode == 2 and "xmin,ymin,xmax,ymax" in r.stderr
+
+
+def test_decode_without_a_crs_says_so_once_in_its_own_words(crsless_stream, tmp_path):
+    r = pmcdt("decode", crsless_stream, "-o", tmp_path / "s.gpkg", "--tin", tmp_path / "t.gpkg")
+    assert r.returncode == 0, r.stderr
+    assert "names no CRS" in r.stdout
+    assert "Warning" not in r.stderr, r.stderr

@@ -8,8 +8,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 import time
+import warnings
 from importlib import resources
 from pathlib import Path
 
@@ -68,17 +70,27 @@ def cmd_decode(args: argparse.Namespace) -> int:
     dm = decode(Path(args.input).read_bytes())
     out = Path(args.output)
     gdf = dm.to_geodataframe()
-    gdf.to_file(out, driver=_driver(out))
+    _write(gdf, out)
     if args.tin:
         import geopandas as gpd
         import shapely
 
         xy = dm.grid.to_crs_coords(dm.points)
         tris = shapely.polygons(xy[dm.triangles])
-        gpd.GeoDataFrame({"face": dm.triangle_face}, geometry=tris, crs=dm.grid.crs).to_file(
-            args.tin, driver=_driver(Path(args.tin)))
+        _write(gpd.GeoDataFrame({"face": dm.triangle_face}, geometry=tris, crs=dm.grid.crs),
+               Path(args.tin))
     print(f"wrote {out}: {len(gdf)} features")
+    if dm.grid.crs is None:
+        print("  the stream names no CRS (its source did not): the output has none either")
     return 0
+
+
+def _write(gdf, path: Path) -> None:
+    driver = _driver(path)
+    with warnings.catch_warnings():
+        # pyogrio warns when there is no CRS; cmd_decode says so once, in its own words.
+        warnings.filterwarnings("ignore", message="'crs' was not provided")
+        gdf.to_file(path, driver=driver)
 
 
 def _driver(path: Path) -> str:
@@ -295,8 +307,24 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _join_negative_values(argv: list[str]) -> list[str]:
+    """``--bbox -80,35,-78,36`` as ``--bbox=-80,35,-78,36``: argparse takes a value that starts
+    with a dash for an option, and western or southern coordinates do."""
+    out, i = [], 0
+    while i < len(argv):
+        a = argv[i]
+        if a == "--bbox" and i + 1 < len(argv) and re.fullmatch(r"-[\d.][\d.,eE+-]*", argv[i + 1]):
+            out.append(f"{a}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(a)
+        i += 1
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = build_parser().parse_args(_join_negative_values(argv))
     try:
         return args.func(args)
     except (ValueError, OSError) as e:  # StreamError is a ValueError
