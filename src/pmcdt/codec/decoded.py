@@ -97,28 +97,51 @@ class DecodedMap:
         Counter-clockwise rings bound the feature from outside, clockwise ones
         are holes.  Steiner points are removed (chains straightened).
         """
-        rings: list[list[list[int]]] = [[] for _ in self.features]
-        for f, ring in _trace_rings(self.triangles, self.triangle_face, len(self.points)):
-            kept = [v for v in ring if not self.is_steiner[v]]
-            rings[f].extend(r for r in _split_at_repeats(kept) if len(r) >= 3)
+        return [[r for r, _ in rings] for rings in self._rings()]
+
+    def _rings(self) -> list[list[tuple[list[int], int]]]:
+        """Per feature, its rings with the sign of their area (> 0: shell, < 0: hole)."""
+        verts, offsets, feature = _trace_rings(self.triangles, self.triangle_face,
+                                               len(self.points))
+        keep = ~self.is_steiner[verts]
+        ring_of = np.repeat(np.arange(len(feature)), np.diff(offsets))[keep]
+        verts = verts[keep]
+        offsets = np.concatenate([[0], np.cumsum(np.bincount(ring_of, minlength=len(feature)))])
+        rings: list[list[tuple[list[int], int]]] = [[] for _ in self.features]
+        simple = ~_has_repeats(verts, ring_of, len(feature))
+        area = _twice_areas(self.points, verts, offsets)
+        vl, ol = verts.tolist(), offsets.tolist()
+        for k, f in enumerate(feature.tolist()):
+            ring = vl[ol[k]:ol[k + 1]]
+            if simple[k]:
+                if len(ring) >= 3:
+                    rings[f].append((ring, int(np.sign(area[k]))))
+                continue
+            for r in _split_at_repeats(ring):
+                if len(r) >= 3:
+                    rings[f].append((r, int(np.sign(_twice_areas(
+                        self.points, np.asarray(r), np.array([0, len(r)]))[0]))))
         return rings
 
     def feature_polygons(self) -> list[list[tuple[list[int], list[list[int]]]]]:
         """Per feature, its polygons as (shell, holes) of original vertex indices."""
         out = []
-        for rings in self.feature_rings():
-            shells, holes = [], []
-            for r in rings:
-                (shells if _twice_area(self.points, r) > 0 else holes).append(r)
+        for rings in self._rings():
+            shells = [r for r, sign in rings if sign > 0]
+            holes = [r for r, sign in rings if sign < 0]
             out.append(_assign_holes(self.points, shells, holes))
         return out
 
     def to_geojson(self) -> dict[str, Any]:
         """A GeoJSON FeatureCollection in the grid's CRS coordinates."""
+        xy = self.grid.to_crs_coords(self.points).tolist()
+
+        def ring(r: list[int]) -> list[list[float]]:
+            return [xy[v] for v in r] + [xy[r[0]]]
+
         feats = []
         for info, polys in zip(self.features, self.feature_polygons()):
-            coords = [[self._ring_coords(s)] + [self._ring_coords(h) for h in hs]
-                      for s, hs in polys]
+            coords = [[ring(s)] + [ring(h) for h in hs] for s, hs in polys]
             geom = ({"type": "Polygon", "coordinates": coords[0]} if len(coords) == 1 else
                     {"type": "MultiPolygon", "coordinates": coords})
             feats.append({"type": "Feature", "id": info.get("id"),
@@ -128,28 +151,45 @@ class DecodedMap:
     def to_geodataframe(self):
         """A geopandas GeoDataFrame (requires geopandas), with the CRS when known."""
         import geopandas as gpd
-        import shapely
 
-        rows = []
-        for info, polys in zip(self.features, self.feature_polygons()):
-            parts = [shapely.Polygon(self._ring_coords(s), [self._ring_coords(h) for h in hs])
-                     for s, hs in polys]
-            geom = parts[0] if len(parts) == 1 else shapely.MultiPolygon(parts)
-            rows.append({"id": info.get("id"), **info.get("properties", {}), "geometry": geom})
-        return gpd.GeoDataFrame(rows, geometry="geometry", crs=self.grid.crs)
+        rows = [{"id": info.get("id"), **info.get("properties", {})} for info in self.features]
+        geoms = _shapely_polygons(self.grid.to_crs_coords(self.points), self.feature_polygons())
+        return gpd.GeoDataFrame(rows, geometry=geoms, crs=self.grid.crs)
 
-    def _ring_coords(self, ring: list[int]) -> list[list[float]]:
-        xy = self.grid.to_crs_coords(self.points[ring + ring[:1]])
-        return xy.tolist()
+
+def _shapely_polygons(xy: NDArray, polygons: list) -> NDArray[np.object_]:
+    """One shapely geometry per feature (a Polygon, or a MultiPolygon for several parts) from
+    rings of vertex indices into `xy`, built in one call (as GeoArrow ragged arrays)."""
+    import shapely
+
+    idx: list[int] = []
+    ring_off, poly_off, feat_off = [0], [0], [0]
+    for polys in polygons:
+        for shell, holes in polys:
+            for r in [shell, *holes]:
+                idx.extend(r)
+                idx.append(r[0])
+                ring_off.append(len(idx))
+            poly_off.append(len(ring_off) - 1)
+        feat_off.append(len(poly_off) - 1)
+    coords = xy[np.asarray(idx, dtype=np.int64)] if idx else np.empty((0, 2))
+    geoms = shapely.from_ragged_array(
+        shapely.GeometryType.MULTIPOLYGON, coords,
+        (np.asarray(ring_off), np.asarray(poly_off), np.asarray(feat_off)))
+    single = shapely.get_num_geometries(geoms) == 1
+    geoms[single] = shapely.get_geometry(geoms[single], 0)
+    return geoms
 
 
 def _trace_rings(tri: NDArray, face: NDArray, n: int):
-    """Yield (feature, ring of vertex indices) for every boundary ring of every feature.
+    """Every boundary ring of every feature: (vertices, offsets, feature per ring).
 
     A boundary half-edge has a feature on its left and another face (or the
     hull) on its right.  From the end vertex of one boundary half-edge the next
     is found by rotating through the feature's triangles around that vertex,
-    which keeps rings that touch at a vertex apart.
+    which keeps rings that touch at a vertex apart.  Ring ``k`` is
+    ``vertices[offsets[k]:offsets[k + 1]]``; rings come in the order of their
+    first boundary half-edge, each starting there.
     """
     tri = np.asarray(tri, dtype=np.int64)
     m = len(tri)
@@ -164,25 +204,62 @@ def _trace_rings(tri: NDArray, face: NDArray, n: int):
     he_face = np.repeat(np.asarray(face, dtype=np.int64), 3)
     boundary = (he_face >= 0) & ((opp < 0) | (he_face[np.maximum(opp, 0)] != he_face))
     nxt = np.arange(3 * m).reshape(-1, 3)[:, [1, 2, 0]].reshape(-1)
-    opp_l, nxt_l, bnd = opp.tolist(), nxt.tolist(), boundary.tolist()
-    succ = {}
-    for h in np.flatnonzero(boundary).tolist():
-        e = nxt_l[h]
-        while not bnd[e]:
-            e = nxt_l[opp_l[e]]
-        succ[h] = e
-    seen = set()
-    from_l = he_from.tolist()
-    for h in succ:
-        if h in seen:
+    # Rotate every boundary half-edge's successor candidate around its end vertex at once;
+    # a non-boundary half-edge has the same feature across it, so its twin exists.
+    bnd = np.flatnonzero(boundary)
+    e = nxt[bnd]
+    todo = np.flatnonzero(~boundary[e])
+    while len(todo):
+        e[todo] = nxt[opp[e[todo]]]
+        todo = todo[~boundary[e[todo]]]
+    succ = np.full(3 * m, -1, dtype=np.int64)
+    succ[bnd] = e
+    succ_l, from_l = succ.tolist(), he_from.tolist()
+    seen = bytearray(3 * m)
+    verts: list[int] = []
+    offsets, feature = [0], []
+    for h in bnd.tolist():
+        if seen[h]:
             continue
-        ring = []
         e = h
-        while e not in seen:
-            seen.add(e)
-            ring.append(from_l[e])
-            e = succ[e]
-        yield int(he_face[h]), ring
+        while not seen[e]:
+            seen[e] = 1
+            verts.append(from_l[e])
+            e = succ_l[e]
+        offsets.append(len(verts))
+        feature.append(int(he_face[h]))
+    return (np.asarray(verts, dtype=np.int64), np.asarray(offsets, dtype=np.int64),
+            np.asarray(feature, dtype=np.int64))
+
+
+def _has_repeats(verts: NDArray, ring_of: NDArray, n_rings: int) -> NDArray[np.bool_]:
+    """Per ring: does it pass some vertex twice?"""
+    key = np.sort((ring_of.astype(np.int64) << 32) | verts)
+    dup = key[1:][key[1:] == key[:-1]] >> 32
+    out = np.zeros(n_rings, dtype=bool)
+    out[dup] = True
+    return out
+
+
+def _twice_areas(points: NDArray, verts: NDArray, offsets: NDArray) -> NDArray[np.int64]:
+    """Twice the signed area of each ring ``verts[offsets[k]:offsets[k + 1]]``.
+
+    Exact in int64: each product is below 2^60, and each sum, which may wrap modulo 2^64
+    on the way, ends at twice an area within the 2^30 grid, below 2^61 in magnitude.
+    """
+    if len(verts) == 0:
+        return np.zeros(len(offsets) - 1, dtype=np.int64)
+    nxt = np.arange(1, len(verts) + 1)
+    lengths = np.diff(offsets)
+    ends = offsets[1:][lengths > 0] - 1
+    nxt[ends] = offsets[:-1][lengths > 0]
+    p, q = points[verts].astype(np.int64), points[verts[nxt]].astype(np.int64)
+    with np.errstate(over="ignore"):
+        cross = p[:, 0] * q[:, 1] - q[:, 0] * p[:, 1]
+        sums = np.add.reduceat(cross, offsets[:-1][lengths > 0]) if len(ends) else cross[:0]
+    out = np.zeros(len(lengths), dtype=np.int64)
+    out[lengths > 0] = sums
+    return out
 
 
 def _split_at_repeats(ring: list[int]) -> list[list[int]]:
@@ -205,12 +282,6 @@ def _split_at_repeats(ring: list[int]) -> list[list[int]]:
         else:
             out.append(r)
     return out
-
-
-def _twice_area(points: NDArray, ring: list[int]) -> int:
-    p = points[ring].astype(object)
-    q = np.roll(p, -1, axis=0)
-    return int((p[:, 0] * q[:, 1] - q[:, 0] * p[:, 1]).sum())
 
 
 def _assign_holes(points, shells, holes):
