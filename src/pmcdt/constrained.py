@@ -204,6 +204,8 @@ class DelaunayMesh:
     >>> edges, is_constraint = m.edges()
     >>> edges[is_constraint].tolist()
     [[0, 2]]
+    >>> m.halfedges().tolist()  # the diagonal 0-2 is half-edges 2 and 5
+    [-1, -1, 5, -1, -1, 2]
     """
 
     def __init__(self, points: ArrayLike):
@@ -220,6 +222,11 @@ class DelaunayMesh:
         """Edges ``(E, 2)`` sorted by ``(from, to)`` with ``from < to``, and per edge whether it
         is a constraint (as `constrained_delaunay_edges`)."""
         return self._mesh.edges()
+
+    def halfedges(self) -> NDArray[np.int32]:
+        """Per half-edge ``3 t + i`` (from vertex ``i`` of triangle ``t`` to the next one), its
+        twin in the neighbouring triangle, or -1 on the hull."""
+        return self._mesh.halfedges()
 
     def constrain(self, constraints: ArrayLike) -> None:
         """Insert constraint edges (once: a second call would change the definition)."""

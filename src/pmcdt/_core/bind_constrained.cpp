@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "bind_util.hpp"
 #include "constrained.hpp"
 #include "delaunay.hpp"
 
@@ -95,6 +96,11 @@ void bind_constrained(nb::module_& m) {
             std::vector<std::int32_t> tri(h.M.tri);
             return to_array(std::move(tri), 3);
         }, "Triangles (M, 3), as `delaunay` (or `constrained_delaunay` once constrained).")
+        .def("halfedges", [](const MeshHandle& h) {
+            std::vector<std::int32_t> opp(h.M.opp);
+            return to_numpy(std::move(opp));
+        }, "Per half-edge 3t + i (from vertex i of triangle t to the next), its twin, or -1 "
+           "on the hull.")
         .def("constrain", [](MeshHandle& h, PairsIn constraints) {
             std::vector<std::int32_t> C(constraints.data(),
                                         constraints.data() + 2 * constraints.shape(0));

@@ -57,11 +57,13 @@ class DecodedMap:
     grid: Grid
     profile: str
     _steiner: NDArray[np.bool_] | None = None
+    _halfedges: NDArray[np.int32] | None = None  # twin of half-edge 3t + i, as the mesh had it
 
     @classmethod
-    def from_stream(cls, P, steiner, tri, tri_face, edges, bits, cons, features, grid, profile):
+    def from_stream(cls, P, steiner, tri, tri_face, edges, bits, cons, features, grid, profile,
+                    halfedges=None):
         return cls(P, int((~steiner).sum()), tri, tri_face, edges, bits, cons, features, grid,
-                   profile, steiner)
+                   profile, steiner, halfedges)
 
     @property
     def is_steiner(self) -> NDArray[np.bool_]:
@@ -78,7 +80,7 @@ class DecodedMap:
         if np.array_equal(order, np.arange(len(order))):
             return DecodedMap(self.points, self.n_original, self.triangles, self.triangle_face,
                               self.edges, self.edge_is_map, self.constraints, self.features,
-                              self.grid, self.profile)
+                              self.grid, self.profile, None, self._halfedges)
         new = np.empty(len(order), dtype=np.int64)
         new[order] = np.arange(len(order))
         tri = new[self.triangles].astype(np.int32)
@@ -87,8 +89,10 @@ class DecodedMap:
         map_keys = old_keys[self.edge_is_map]
         is_map = np.isin(edge_keys(edges), map_keys)
         cons = np.sort(new[self.constraints], axis=1) if len(self.constraints) else self.constraints
+        # Relabelling vertices keeps every triangle in place, so the half-edge twins hold.
         return DecodedMap(self.points[order], self.n_original, tri, self.triangle_face, edges,
-                          is_map, cons, self.features, self.grid, self.profile)
+                          is_map, cons, self.features, self.grid, self.profile, None,
+                          self._halfedges)
 
     # ------------------------------------------------------------------ polygons
     def feature_rings(self) -> list[list[list[int]]]:
@@ -102,7 +106,7 @@ class DecodedMap:
     def _rings(self) -> list[list[tuple[list[int], int]]]:
         """Per feature, its rings with the sign of their area (> 0: shell, < 0: hole)."""
         verts, offsets, feature = _trace_rings(self.triangles, self.triangle_face,
-                                               len(self.points))
+                                               self._halfedges)
         keep = ~self.is_steiner[verts]
         ring_of = np.repeat(np.arange(len(feature)), np.diff(offsets))[keep]
         verts = verts[keep]
@@ -181,7 +185,7 @@ def _shapely_polygons(xy: NDArray, polygons: list) -> NDArray[np.object_]:
     return geoms
 
 
-def _trace_rings(tri: NDArray, face: NDArray, n: int):
+def _trace_rings(tri: NDArray, face: NDArray, halfedges: NDArray | None = None):
     """Every boundary ring of every feature: (vertices, offsets, feature per ring).
 
     A boundary half-edge has a feature on its left and another face (or the
@@ -189,18 +193,13 @@ def _trace_rings(tri: NDArray, face: NDArray, n: int):
     is found by rotating through the feature's triangles around that vertex,
     which keeps rings that touch at a vertex apart.  Ring ``k`` is
     ``vertices[offsets[k]:offsets[k + 1]]``; rings come in the order of their
-    first boundary half-edge, each starting there.
+    first boundary half-edge (by index), each starting there.  `halfedges`, the
+    twin of every half-edge, is found from the triangles when not given.
     """
     tri = np.asarray(tri, dtype=np.int64)
     m = len(tri)
     he_from = tri.reshape(-1)
-    he_to = tri[:, [1, 2, 0]].reshape(-1)
-    keys = (he_from << 32) | he_to
-    order = np.argsort(keys)
-    rev = (he_to << 32) | he_from
-    pos = np.searchsorted(keys[order], rev)
-    pos = np.minimum(pos, len(keys) - 1)
-    opp = np.where(keys[order][pos] == rev, order[pos], -1)
+    opp = (_twins(tri) if halfedges is None else np.asarray(halfedges, dtype=np.int64))
     he_face = np.repeat(np.asarray(face, dtype=np.int64), 3)
     boundary = (he_face >= 0) & ((opp < 0) | (he_face[np.maximum(opp, 0)] != he_face))
     nxt = np.arange(3 * m).reshape(-1, 3)[:, [1, 2, 0]].reshape(-1)
@@ -212,24 +211,51 @@ def _trace_rings(tri: NDArray, face: NDArray, n: int):
     while len(todo):
         e[todo] = nxt[opp[e[todo]]]
         todo = todo[~boundary[e[todo]]]
-    succ = np.full(3 * m, -1, dtype=np.int64)
-    succ[bnd] = e
-    succ_l, from_l = succ.tolist(), he_from.tolist()
-    seen = bytearray(3 * m)
-    verts: list[int] = []
-    offsets, feature = [0], []
-    for h in bnd.tolist():
-        if seen[h]:
-            continue
-        e = h
-        while not seen[e]:
-            seen[e] = 1
-            verts.append(from_l[e])
-            e = succ_l[e]
-        offsets.append(len(verts))
-        feature.append(int(he_face[h]))
-    return (np.asarray(verts, dtype=np.int64), np.asarray(offsets, dtype=np.int64),
-            np.asarray(feature, dtype=np.int64))
+    # The successors form a permutation of the boundary half-edges; its cycles are the rings.
+    where = np.full(3 * m, -1, dtype=np.int64)
+    where[bnd] = np.arange(len(bnd))
+    lead, pos = _cycles(where[e])
+    order = np.lexsort((pos, lead))
+    starts = np.flatnonzero(pos[order] == 0)
+    offsets = np.append(starts, len(order)).astype(np.int64)
+    return he_from[bnd[order]], offsets, he_face[bnd[order[starts]]]
+
+
+def _twins(tri: NDArray[np.int64]) -> NDArray[np.int64]:
+    """The twin of every half-edge of a triangle list, -1 on the hull."""
+    he_from = tri.reshape(-1)
+    he_to = tri[:, [1, 2, 0]].reshape(-1)
+    keys = (he_from << 32) | he_to
+    order = np.argsort(keys)
+    rev = (he_to << 32) | he_from
+    pos = np.minimum(np.searchsorted(keys[order], rev), len(keys) - 1)
+    return np.where(keys[order][pos] == rev, order[pos], -1)
+
+
+def _cycles(succ: NDArray[np.int64]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """For a permutation `succ` of ``0..n-1``: per element, the smallest element of its cycle
+    (the leader) and its distance from the leader along the cycle.
+
+    Pointer jumping, about log2 of the longest cycle rounds of whole-array steps: walking each
+    cycle element by element in Python took most of the time of building the polygons.
+    """
+    idx = np.arange(len(succ))
+    # After k rounds lead[i] is the least of the 2^k elements from i on.  Once a round
+    # changes nothing, that window's least never grows along the cycle in steps of 2^k, so it
+    # is the same at every start and is the cycle's least.
+    lead, jump = idx.copy(), succ.copy()
+    while True:
+        new = np.minimum(lead, lead[jump])
+        if np.array_equal(new, lead):
+            break
+        lead, jump = new, jump[jump]
+    # Cut every cycle before its leader, then count each element's steps to the cut.
+    tail = succ == lead
+    dist = np.where(tail, 0, 1)
+    jump = np.where(tail, idx, succ)
+    while not np.array_equal(jump[jump], jump):
+        dist, jump = dist + dist[jump], jump[jump]
+    return lead, dist[lead] - dist
 
 
 def _has_repeats(verts: NDArray, ring_of: NDArray, n_rings: int) -> NDArray[np.bool_]:
@@ -286,7 +312,7 @@ def _split_at_repeats(ring: list[int]) -> list[list[int]]:
 
 def _assign_holes(points, shells, holes):
     """Give each hole to the smallest shell that contains it."""
-    if len(shells) <= 1:
+    if len(shells) <= 1 or not holes:
         return [(s, holes) for s in shells]
     import shapely
 

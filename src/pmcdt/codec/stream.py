@@ -357,7 +357,8 @@ def decode(data: bytes, _stream_order: bool = False) -> DecodedMap:
     grid = Grid(tuple(header["grid"]["origin"]), tuple(header["grid"]["scale"]),
                 header["grid"]["crs"], method="stream")
     dm = DecodedMap.from_stream(P, steiner.astype(bool), tri, rfeat[region], edges,
-                                bits.astype(bool), cons, features, grid, profile)
+                                bits.astype(bool), cons, features, grid, profile,
+                                mesh.halfedges())
     return dm if _stream_order else dm.originals_first()
 
 
