@@ -204,8 +204,8 @@ class DelaunayMesh:
     >>> edges, is_constraint = m.edges()
     >>> edges[is_constraint].tolist()
     [[0, 2]]
-    >>> m.halfedges().tolist()  # the diagonal 0-2 is half-edges 2 and 5
-    [-1, -1, 5, -1, -1, 2]
+    >>> m.halfedges().tolist()  # the diagonal: half-edge 2 (0 -> 2) and 4 (2 -> 0)
+    [-1, -1, 4, -1, 2, -1]
     """
 
     def __init__(self, points: ArrayLike):
