@@ -124,6 +124,13 @@ def check_cdt(points, constraints, tris) -> None:
                 f"edge {(u, v)} is not locally Delaunay"
 
 
+def twins(tris) -> list[int]:
+    """The twin of every half-edge 3t + i (vertex i to vertex i + 1 of triangle t), or -1."""
+    at = {(t[i], t[(i + 1) % 3]): 3 * k + i for k, t in enumerate(np.asarray(tris).tolist())
+          for i in range(3)}
+    return [at.get((b, a), -1) for (a, b) in sorted(at, key=at.get)]
+
+
 def tri_set(tris, relabel=None) -> set[tuple[int, int, int]]:
     """Triangles as a set, each rotated so that its smallest index comes first."""
     out = set()
@@ -290,6 +297,7 @@ def test_random_constraints_are_canonical_cdt(pts, seed, k):
     assert mesh.triangles().tolist() == tris.tolist()
     m_edges, m_flag = mesh.edges()
     assert m_edges.tolist() == edges.tolist() and m_flag.tolist() == flag.tolist()
+    assert mesh.halfedges().tolist() == twins(tris)
     with pytest.raises(RuntimeError, match="already constrained"):
         mesh.constrain(c)
 
