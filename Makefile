@@ -53,6 +53,7 @@ bench: $(VENV)/.installed-test web/node_modules/.installed chromium
 	$(BIN)/python bench/delaunay.py
 	$(BIN)/python bench/conforming.py
 	$(BIN)/python bench/sizes.py
+	$(BIN)/python bench/codec.py
 	$(BIN)/python bench/load.py
 	$(BIN)/python bench/browser.py
 
