@@ -144,6 +144,48 @@ def check_against_python(streams):
         assert (o > 0).all(), name
 
 
+def random_partition(seed: int):
+    """A map nobody has seen: Voronoi cells of random sites (near-coincident pairs: thin cells
+    whose borders are constraints), or sheared parcels on a lattice (many cocircular
+    vertices: the canonical tie-break and the constraints together), on a coarse grid."""
+    import geopandas as gpd
+    import shapely
+
+    rng = np.random.default_rng(seed)
+    box = shapely.box(0, 0, 100, 100)
+    if seed % 2:
+        sites = rng.random((60, 2)) * 100
+        sites[:15] = sites[45:] + rng.normal(0, 0.4, (15, 2))
+        cells = shapely.voronoi_polygons(shapely.MultiPoint(sites), extend_to=box)
+        polys = [shapely.intersection(c, box) for c in shapely.get_parts(cells)]
+    else:
+        # Parcels of a lattice sheared by a random integer slope: every vertex is a lattice
+        # point, so many quadruples are cocircular.
+        k = int(rng.integers(1, 9))  # steep shears: thin parcels, non-Delaunay sides
+        polys = [shapely.Polygon([(i * 6 + k * j, j * 4), (i * 6 + 6 + k * j, j * 4),
+                                  (i * 6 + 6 + k * (j + 1), j * 4 + 4),
+                                  (i * 6 + k * (j + 1), j * 4 + 4)])
+                 for i in range(12) for j in range(12) if rng.random() < 0.9]
+    polys = [p for p in polys if not p.is_empty and p.area > 1e-3]
+    return gpd.GeoDataFrame({"name": [f"p{i}" for i in range(len(polys))]}, geometry=polys)
+
+
+def test_browser_decoder_equals_python_decoder_on_random_partitions(web, tmp_path):
+    import pmcdt
+
+    cases = []
+    for seed in range(10):
+        pm = pmcdt.read(random_partition(seed), precision=0.25, on_error="warn")
+        for profile in ("compact", "paper"):
+            data = pmcdt.encode(pm, profile=profile)
+            path = tmp_path / f"random{seed}-{profile}.pmcdt"
+            path.write_bytes(data)
+            cases.append((f"random partition {seed} {profile}", data, path))
+    n_constrained = sum(decode(d).constraints.shape[0] > 0 for _, d, _ in cases)
+    assert n_constrained >= 5  # the hybrid path is exercised, not only plain Delaunay
+    check_against_python(cases)
+
+
 def test_grid_streams_really_are_degenerate():
     """The grid maps above exercise the perturbation: many exactly cocircular quads."""
     tm = make_map(5, n=200, span=8)
