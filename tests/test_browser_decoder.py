@@ -186,6 +186,22 @@ def test_browser_decoder_equals_python_decoder_on_random_partitions(web, tmp_pat
     check_against_python(cases)
 
 
+def test_browser_decoder_reads_the_same_awkward_attributes(web, tmp_path):
+    """Infinities, integers beyond 2^53, dates and bytes: valid JSON, identical values."""
+    from test_attributes import awkward_frame
+
+    import pmcdt
+
+    data = pmcdt.encode(awkward_frame(), precision=0.5)
+    path = tmp_path / "awkward.pmcdt"
+    path.write_bytes(data)
+    (got,) = js_decode([path])
+    assert got["ok"], got
+    ref = decode(data)
+    assert got["features"] == ref.features
+    assert got["columnTypes"] == ref.column_types and "int" in ref.column_types.values()
+
+
 def test_grid_streams_really_are_degenerate():
     """The grid maps above exercise the perturbation: many exactly cocircular quads."""
     tm = make_map(5, n=200, span=8)

@@ -89,13 +89,16 @@ export function parseHeader(payload) {
  *   points: Int32Array, steiner: Uint8Array, nOriginal: number,
  *   triangles: Int32Array, halfedges: Int32Array, triangleRegion: Int32Array, triangleFace: Int32Array,
  *   edges: Int32Array, edgeIsMap: Uint8Array, faces: Int32Array,
- *   features: {id: *, properties: object}[]}>}
+ *   features: {id: *, properties: object}[], columnTypes: Object<string, string>}>}
  *   `points`: grid coordinates x0, y0, x1, y1, ... (node ids are stream
  *   positions); `steiner[k]` = 1 for Steiner points; `triangles`: 3 node ids
  *   per triangle, counter-clockwise; `halfedges`: twin half-edge or -1 on the
  *   hull; `triangleFace`: feature index per triangle or -1; `edges`: sorted
  *   (from, to) pairs, from < to; `edgeIsMap`: 1 on map edges; `faces`: the
- *   feature index of each region (-1: none); `features[f]`: id and properties.
+ *   feature index of each region (-1: none); `features[f]`: id and properties,
+ *   the JSON values of the stream; `columnTypes[c]`: the type a column's JSON
+ *   values stand for ("float": "Infinity"/"-Infinity" as text; "datetime",
+ *   "date": ISO 8601 text; "bytes": hex; "int": decimal text beyond 2^53).
  * @throws {StreamError} naming the section when the stream is corrupt,
  *   truncated, foreign or inconsistent.
  *
@@ -193,9 +196,10 @@ export async function decode(data) {
     for (let t = 0; t < M; t++) triangleFace[t] = faces[region[t]];
 
     // Attributes.
-    let features;
+    let features, columnTypes;
     try {
-        features = readAttributeTable(JSON.parse(utf8.decode(await inflate('ATTR', s.ATTR))));
+        ({features, types: columnTypes} = readAttributeTable(
+            JSON.parse(utf8.decode(await inflate('ATTR', s.ATTR)))));
     } catch (e) {
         if (e instanceof StreamError) throw e;
         throw new StreamError('ATTR', `not a valid attribute table (${e.message})`);
@@ -210,11 +214,19 @@ export async function decode(data) {
     }
     return {
         header, profile, grid: header.grid, points, steiner, nOriginal, triangles, halfedges,
-        triangleRegion: region, triangleFace, edges, edgeIsMap: bits, faces, features,
+        triangleRegion: region, triangleFace, edges, edgeIsMap: bits, faces, features, columnTypes,
     };
 }
 
-/** Section 7: the attribute table, by rows (`features`) or by columns. */
+/** Column types a table may name (section 7); the JSON values of any other are kept. */
+const COLUMN_TYPES = new Set(['float', 'datetime', 'date', 'bytes', 'int']);
+
+/**
+ * Section 7: the attribute table, by rows (`features`) or by columns, and the types of the
+ * columns whose JSON values stand for another type (kept as they are: the text of an
+ * infinity, a date, bytes in hex, an integer beyond 2^53).
+ * @returns {{features: object[], types: Object<string, string>}}
+ */
 function readAttributeTable(attrs) {
     if (attrs === null || typeof attrs !== 'object' || Array.isArray(attrs)) {
         throw new Error('the table is not an object');
@@ -226,7 +238,7 @@ function readAttributeTable(attrs) {
             && (f.properties === undefined || isObject(f.properties)))) {
             throw new Error('features must be a list of {id, properties} objects');
         }
-        return features;
+        return {features, types: {}};
     }
     const {names, id_column: idColumn, ids, columns} = attrs;
     const keys = isObject(columns) ? Object.keys(columns) : [];
@@ -237,11 +249,19 @@ function readAttributeTable(attrs) {
         && !(idColumn !== null && keys.includes(idColumn))
         && keys.every((c) => Array.isArray(columns[c]) && columns[c].length === ids.length);
     if (!ok) throw new Error('inconsistent columns');
-    return ids.map((id, k) => {
+    const given = attrs.types === undefined ? {} : attrs.types;
+    if (!isObject(given) || !Object.entries(given).every(([c, t]) => keys.includes(c)
+        && typeof t === 'string')) {
+        throw new Error('types must map column names to type names');
+    }
+    const types = {};
+    for (const [c, t] of Object.entries(given)) if (COLUMN_TYPES.has(t)) types[c] = t;
+    const features = ids.map((id, k) => {
         const properties = {};
         for (const c of names) properties[c] = c === idColumn ? id : columns[c][k];
         return {id, properties};
     });
+    return {features, types};
 }
 
 /**

@@ -10,13 +10,12 @@ disagree means the planar map's faces are inconsistent, which is an error.
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 from numpy.typing import NDArray
 
 from . import _core
 from .codec import TriangulatedMap
+from .codec.attributes import column_types, json_value
 from .geometry import edge_keys, triangle_edges
 
 
@@ -66,19 +65,6 @@ def triangle_features(points: NDArray, triangles: NDArray, pairs: NDArray, pair_
     return rfeat[region]
 
 
-def json_value(v: Any) -> Any:
-    """An attribute value as JSON: numpy scalars unwrapped, NaN as null, dates as ISO text."""
-    if isinstance(v, np.generic):
-        v = v.item()
-    if isinstance(v, float) and v != v:
-        return None
-    if hasattr(v, "isoformat"):
-        return v.isoformat()
-    if isinstance(v, bytes):
-        return v.hex()
-    return v
-
-
 def embed(planar_map, conforming) -> TriangulatedMap:
     """The `TriangulatedMap` of a planar map and its conforming triangulation."""
     pm, cf = planar_map, conforming
@@ -99,4 +85,4 @@ def embed(planar_map, conforming) -> TriangulatedMap:
                 for k in range(len(feats))]
     return TriangulatedMap(np.asarray(cf.points, dtype=np.int64), len(pm.points), pairs,
                            np.asarray(cf.triangles, dtype=np.int32), tri_feature, features,
-                           pm.grid, cons)
+                           pm.grid, cons, column_types(feats.columns))

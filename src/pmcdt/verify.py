@@ -18,12 +18,14 @@ def verify(source: Any, data: bytes, **read_options: Any) -> dict[str, Any]:
     """
     import shapely
 
-    from .embed import json_value
+    from .codec.attributes import column_types, json_property, json_value
 
     pm = planar_map_of(source, **read_options)
     dm = decode(data)
     want_geoms = pm.feature_polygons()
-    want = {json_value(fid): (want_geoms[k], {c: json_value(pm.features.columns[c][k])
+    types = column_types(pm.features.columns)
+    want = {json_value(fid): (want_geoms[k], {c: json_property(pm.features.columns[c][k],
+                                                               types.get(c))
                                               for c in pm.features.columns})
             for k, fid in enumerate(pm.features.ids)}
     problems: list[str] = []

@@ -1,6 +1,6 @@
 // Decodes .pmcdt files with pmcdt.js and prints one JSON line per file:
 //   {"file", "ok": true, "points", "nOriginal", "triangles", "triangleFace", "edges",
-//    "edgeIsMap", "faces", "features", "ms"}
+//    "edgeIsMap", "faces", "features", "columnTypes", "ms"}
 // or {"file", "ok": false, "name", "section", "message"}.  With --errors-only,
 // successful decodes print only {"file", "ok": true}.  Used by
 // tests/test_browser_decoder.py to compare with the Python decoder.
@@ -20,7 +20,7 @@ for (const file of args.filter((a) => !a.startsWith('--'))) {
             file, ok: true, ms, points: Array.from(d.points), nOriginal: d.nOriginal,
             triangles: Array.from(d.triangles), triangleFace: Array.from(d.triangleFace),
             edges: Array.from(d.edges), edgeIsMap: Array.from(d.edgeIsMap), faces: Array.from(d.faces),
-            features: d.features,
+            features: d.features, columnTypes: d.columnTypes,
         };
     } catch (e) {
         line = {file, ok: false, name: e.name, section: e.section ?? null, message: String(e.message)};

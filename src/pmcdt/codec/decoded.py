@@ -10,7 +10,7 @@ CRS coordinates only at the very end.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from ..geometry import edge_keys, triangle_edges
 from ..planarmap.model import Grid
+from .attributes import typed_column
 
 
 @dataclass
@@ -44,6 +45,10 @@ class DecodedMap:
         ``{"id": ..., "properties": {...}}`` per feature index.
     grid : Grid
     profile : str
+    column_types : dict of str to str
+        Columns whose JSON values in `features` stand for another type: ``"float"``
+        (infinities as text, missing as null), ``"datetime"``, ``"date"`` (ISO text),
+        ``"bytes"`` (hex); `to_geodataframe` gives them back as that type.
     """
 
     points: NDArray[np.int64]
@@ -58,12 +63,13 @@ class DecodedMap:
     profile: str
     _steiner: NDArray[np.bool_] | None = None
     _halfedges: NDArray[np.int32] | None = None  # twin of half-edge 3t + i, as the mesh had it
+    column_types: dict[str, str] = field(default_factory=dict)
 
     @classmethod
     def from_stream(cls, P, steiner, tri, tri_face, edges, bits, cons, features, grid, profile,
-                    halfedges=None):
+                    halfedges=None, column_types=None):
         return cls(P, int((~steiner).sum()), tri, tri_face, edges, bits, cons, features, grid,
-                   profile, steiner, halfedges)
+                   profile, steiner, halfedges, dict(column_types or {}))
 
     @property
     def is_steiner(self) -> NDArray[np.bool_]:
@@ -80,7 +86,8 @@ class DecodedMap:
         if np.array_equal(order, np.arange(len(order))):
             return DecodedMap(self.points, self.n_original, self.triangles, self.triangle_face,
                               self.edges, self.edge_is_map, self.constraints, self.features,
-                              self.grid, self.profile, None, self._halfedges)
+                              self.grid, self.profile, None, self._halfedges,
+                              self.column_types)
         new = np.empty(len(order), dtype=np.int64)
         new[order] = np.arange(len(order))
         tri = new[self.triangles].astype(np.int32)
@@ -92,7 +99,7 @@ class DecodedMap:
         # Relabelling vertices keeps every triangle in place, so the half-edge twins hold.
         return DecodedMap(self.points[order], self.n_original, tri, self.triangle_face, edges,
                           is_map, cons, self.features, self.grid, self.profile, None,
-                          self._halfedges)
+                          self._halfedges, self.column_types)
 
     # ------------------------------------------------------------------ polygons
     def feature_rings(self) -> list[list[list[int]]]:
@@ -158,7 +165,12 @@ class DecodedMap:
 
         rows = [{"id": info.get("id"), **info.get("properties", {})} for info in self.features]
         geoms = _shapely_polygons(self.grid.to_crs_coords(self.points), self.feature_polygons())
-        return gpd.GeoDataFrame(rows, geometry=geoms, crs=self.grid.crs)
+        gdf = gpd.GeoDataFrame(rows, geometry=geoms, crs=self.grid.crs)
+        for name, kind in self.column_types.items():
+            if name in gdf.columns and name not in ("id", "geometry"):
+                gdf[name] = typed_column([f["properties"].get(name) for f in self.features],
+                                         kind)
+        return gdf
 
 
 def _shapely_polygons(xy: NDArray, polygons: list) -> NDArray[np.object_]:

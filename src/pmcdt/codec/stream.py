@@ -22,6 +22,7 @@ from ..constrained import DelaunayMesh
 from ..geometry import edge_keys, triangle_edges
 from ..planarmap.model import Grid
 from . import container
+from .attributes import attribute_table, encode_table, json_features, read_attribute_table
 from .container import StreamError, deflate, inflate, require
 from .decoded import DecodedMap
 from .order import stream_order
@@ -50,6 +51,8 @@ class TriangulatedMap:
     grid : Grid
     constraints : (C, 2) int
         Map edges sent explicitly (usually none).
+    column_types : dict of str to str
+        The type of each attribute column whose JSON values need one (`attributes.TYPES`).
     """
 
     points: NDArray[np.int64]
@@ -60,6 +63,7 @@ class TriangulatedMap:
     features: list[dict[str, Any]]
     grid: Grid
     constraints: NDArray[np.int64] = field(default_factory=lambda: np.empty((0, 2), np.int64))
+    column_types: dict[str, str] = field(default_factory=dict)
 
 
 def _pairs(keys: NDArray[np.int64]) -> NDArray[np.int64]:
@@ -171,8 +175,7 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         "CONS": b"" if len(cons_pairs) == 0 else (
             _core.encode_constraints(cons_pairs.astype(np.int32), dt_edges, n)
             if profile == "compact" else deflate(cons_pairs.astype("<u4").tobytes())),
-        "ATTR": deflate(json.dumps(_attribute_table(features), separators=(",", ":"),
-                                   ensure_ascii=False).encode("utf-8")),
+        "ATTR": deflate(encode_table(attribute_table(features, tm.column_types))),
     }
     if profile == "compact":
         sections["NODE"] = _core.encode_nodes(P, steiner)
@@ -184,53 +187,8 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         sections["FACE"] = deflate(_paper_seeds(P, tri, region, rfeat_new))
     data = container.pack(sections)
     if verify:
-        _verify(data, P, tri, rfeat_new[region], features)
+        _verify(data, P, tri, rfeat_new[region], json_features(features, tm.column_types))
     return data
-
-
-def _attribute_table(features: list[dict[str, Any]]) -> dict[str, Any]:
-    """The ATTR table: by columns when every feature has the same properties (it compresses
-    far better), the id column stored once; else one object per feature."""
-    features = json.loads(json.dumps(features, default=_json_default))  # as a decoder sees them
-    names = list(features[0].get("properties", {})) if features else []
-    if any(list(f.get("properties", {})) != names for f in features):
-        return {"features": features}
-    ids = [f["id"] for f in features]
-    id_column = next((c for c in names if all(f["properties"][c] == f["id"] and
-                                              type(f["properties"][c]) is type(f["id"])
-                                              for f in features)), None)
-    return {"names": names, "id_column": id_column, "ids": ids,
-            "columns": {c: [f["properties"][c] for f in features]
-                        for c in names if c != id_column}}
-
-
-def _read_attribute_table(attrs: Any) -> list[dict[str, Any]]:
-    if not isinstance(attrs, dict):
-        raise TypeError("the table is not an object")
-    if "features" in attrs:
-        features = attrs["features"]
-        ok = isinstance(features, list) and all(
-            isinstance(f, dict) and "id" in f and isinstance(f.get("properties", {}), dict)
-            for f in features)
-        if not ok:
-            raise TypeError("features must be a list of {id, properties} objects")
-        return features
-    names, id_column, ids, columns = (attrs["names"], attrs["id_column"], attrs["ids"],
-                                      attrs["columns"])
-    if not (isinstance(names, list) and isinstance(ids, list) and isinstance(columns, dict)
-            and set(columns) | ({id_column} - {None}) == set(names)
-            and (id_column is None or id_column not in columns)
-            and all(isinstance(v, list) and len(v) == len(ids) for v in columns.values())):
-        raise TypeError("inconsistent columns")
-    return [{"id": fid, "properties": {c: fid if c == id_column else columns[c][k]
-                                       for c in names}}
-            for k, fid in enumerate(ids)]
-
-
-def _json_default(v: Any) -> Any:
-    if isinstance(v, np.generic):
-        return v.item()
-    raise TypeError(f"attribute value {v!r} of type {type(v).__name__} is not JSON-serializable")
 
 
 _SEED = struct.Struct("<qqi")
@@ -263,7 +221,7 @@ def _verify(data: bytes, P: NDArray, tri: NDArray, tri_face: NDArray, features: 
     (ta, fa), (tb, fb) = _sorted_triangles(tri, tri_face), _sorted_triangles(d.triangles,
                                                                             d.triangle_face)
     if not (np.array_equal(d.points, P) and np.array_equal(ta, tb) and np.array_equal(fa, fb)
-            and d.features == json.loads(json.dumps(features, default=_json_default))):
+            and d.features == features):
         raise AssertionError("pmcdt encoder self-check failed: the stream does not decode to "
                              "the map it was made from (please report this as a bug)")
 
@@ -348,7 +306,8 @@ def decode(data: bytes, _stream_order: bool = False) -> DecodedMap:
             "a face refers to a feature that does not exist")
 
     try:
-        features = _read_attribute_table(json.loads(inflate("ATTR", s["ATTR"]).decode("utf-8")))
+        features, types = read_attribute_table(
+            json.loads(inflate("ATTR", s["ATTR"]).decode("utf-8")))
     except (ValueError, KeyError, TypeError) as e:
         raise StreamError("ATTR", f"not a valid attribute table ({e})") from None
     require("ATTR", len(features) == c["features"],
@@ -358,7 +317,7 @@ def decode(data: bytes, _stream_order: bool = False) -> DecodedMap:
                 header["grid"]["crs"], method="stream")
     dm = DecodedMap.from_stream(P, steiner.astype(bool), tri, rfeat[region], edges,
                                 bits.astype(bool), cons, features, grid, profile,
-                                mesh.halfedges())
+                                mesh.halfedges(), types)
     return dm if _stream_order else dm.originals_first()
 
 

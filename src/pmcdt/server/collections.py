@@ -29,7 +29,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
-from ..embed import json_value
+from ..codec.attributes import json_value
 from ..io import Layer, read_layer, select_ids
 from ..io.topojson import is_topojson
 

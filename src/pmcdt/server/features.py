@@ -15,7 +15,7 @@ from urllib.parse import urlencode
 import numpy as np
 import shapely
 
-from ..embed import json_value
+from ..codec.attributes import json_value
 from .collections import Collection
 from .errors import ApiError
 
