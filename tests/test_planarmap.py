@@ -182,3 +182,31 @@ def test_snapping_reduces_slivers():
     assert m.report.gap_area + m.report.overlap_area < \
         0.7 * (base.report.gap_area + base.report.overlap_area)
     assert "snapping" in str(m.report)
+
+
+def test_repairs_and_dropped_z_are_reported_not_silent():
+    # Found using it: a bowtie with Z coordinates was repaired and flattened without a word.
+    gpd = pytest.importorskip("geopandas")
+    bowtie = shapely.Polygon([(0, 0, 5), (2, 2, 5), (2, 0, 5), (0, 2, 5)])
+    # Valid as given, invalid once rounded: a notch whose tip rounds onto the bottom edge.
+    spike = shapely.Polygon([(10, 0), (14, 0), (14, 4), (12.6, 4), (12.4, 0.3), (12.2, 4),
+                             (10, 4)])
+    assert spike.is_valid
+    gdf = gpd.GeoDataFrame({"k": ["bow", "spike"]}, geometry=[bowtie, spike])
+    m = pmcdt.read(gdf, id_field="k", precision=1.0)
+    r = m.report
+    assert r.z_dropped == 1
+    got = {x.feature: x for x in r.repaired}
+    assert got["bow"].stage == "input" and "at (1, 1)" in got["bow"].reason
+    assert got["bow"].area_before == 0 and got["bow"].area_after == 2
+    assert got["spike"].stage == "grid"
+    text = str(r)
+    assert "repaired: 2 invalid features" in text and "'bow' in the input" in text
+    assert "Z coordinates dropped on 1 features" in text
+    assert r.to_dict()["repaired"][0]["feature"] in ("bow", "spike")
+
+
+def test_counties_input_defects_are_named():
+    r = load("counties").report
+    assert len(r.repaired) >= 10 and all(x.stage in ("input", "grid") for x in r.repaired)
+    assert any("self-intersection" in x.reason for x in r.repaired)

@@ -17,6 +17,7 @@
 from __future__ import annotations
 
 import math
+import re
 import sys
 import time
 import warnings
@@ -32,7 +33,7 @@ from .model import GRID_LIMIT, Features, Grid, PlanarMap
 from .noding import node_polygons
 from .polygonize import polygonize_segments
 from .quantize import choose_grid, collapsed_rings, count_rings, round_polygons, to_grid
-from .report import Collapsed, Dropped, Gap, Overlap, Report
+from .report import Collapsed, Dropped, Gap, Overlap, Repaired, Report
 from .snap import snap_polygons
 
 __all__ = ["GRID_LIMIT", "RULES", "Features", "Grid", "PlanarMap", "Report", "build",
@@ -189,6 +190,7 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs) -> 
         topo = None
     xy = shapely.get_coordinates(geoms)
     report.input_vertices = len(xy)
+    report.z_dropped = int(np.count_nonzero(shapely.has_z(geoms)))
     grid = choose_grid(xy, topo, precision, bits)
     grid = replace(grid, crs=crs if crs is not None else lay.crs)
     report.grid = str(grid)
@@ -199,7 +201,25 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs) -> 
         if shift.any():
             g_grid = shapely.transform(g_grid, lambda c: c - shift)
             report.notes.append(f"TopoJSON indices shifted by {shift.tolist()} cells into range")
-    q = round_polygons(g_grid)
+    def in_crs(why: str) -> str:
+        # GEOS names the place in grid units: "Self-intersection[1048577 1048577]".
+        m = re.fullmatch(r"(.*?)\[(\S+) (\S+)\]", why)
+        if not m:
+            return why
+        x, y = (float(m[2]) * grid.scale[0] + grid.origin[0],
+                float(m[3]) * grid.scale[1] + grid.origin[1])
+        return f"{m[1].lower()} at ({x:.10g}, {y:.10g})"
+
+    def note_repairs(fixes, before, after, stage):
+        for k, st, why in fixes:
+            report.repaired.append(Repaired(
+                feature=ids[rows[k]], stage=stage or st, reason=in_crs(why),
+                area_before=float(shapely.area(before[k])) * grid.cell_area,
+                area_after=float(shapely.area(after[k])) * grid.cell_area))
+
+    fixes: list = []
+    q = round_polygons(g_grid, fixes)
+    note_repairs(fixes, g_grid, q, "")
     stages.done("quantize")
 
     def collapse_check(q, before, what):
@@ -226,7 +246,9 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs) -> 
     if snap > 0:
         n_sl, gap_a, ov_a = _gap_overlap_stats(q, rule, feature_area)
         snapped, stats = snap_polygons(q, snap, progress=lambda it: stages.wrap(it, "snapping"))
-        q2 = round_polygons(snapped)
+        fixes = []
+        q2 = round_polygons(snapped, fixes)
+        note_repairs(fixes, snapped, q2, "snapping")
         keep = collapse_check(q2, q, "once snapped ")
         rows, q = rows[keep], q2[keep]
         feature_area = shapely.area(q)

@@ -179,7 +179,8 @@ def to_grid(geoms: NDArray[np.object_], grid: Grid, topo: bool) -> NDArray[np.ob
     return shapely.transform(geoms, lambda c: (c - o) / s)
 
 
-def round_polygons(grid_geoms: NDArray[np.object_]) -> NDArray[np.object_]:
+def round_polygons(grid_geoms: NDArray[np.object_],
+                   repaired: list | None = None) -> NDArray[np.object_]:
     """Round polygons onto the unit grid, each made valid.
 
     Vertices are rounded to the nearest grid point; a polygon that is then
@@ -188,9 +189,17 @@ def round_polygons(grid_geoms: NDArray[np.object_]) -> NDArray[np.object_]:
     again with the GEOS precision model, so every result is valid with integer
     vertices.  A ring that collapses (fewer than three distinct points, zero
     area) disappears; a feature all of whose rings collapse becomes empty.
+    `repaired`, if given, receives ``(index, stage, reason)`` per repaired
+    polygon: stage "input" when it was invalid before rounding, else "grid".
     """
     out = shapely.transform(grid_geoms, np.rint)
     bad = np.flatnonzero(~shapely.is_valid(out))
+    if repaired is not None and len(bad):
+        valid_before = shapely.is_valid(grid_geoms[bad])
+        reason_of = np.where(valid_before, shapely.is_valid_reason(out[bad]),
+                             shapely.is_valid_reason(grid_geoms[bad]))
+        for k, ok, why in zip(bad.tolist(), valid_before.tolist(), reason_of.tolist()):
+            repaired.append((k, "grid" if ok else "input", why))
     for k in bad:
         g = out[k]
         # Repair first: GEOS snap rounding of an invalid polygon is undefined.

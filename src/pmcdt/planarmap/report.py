@@ -65,6 +65,19 @@ class Collapsed:
 
 
 @dataclass
+class Repaired:
+    """A feature whose polygon was invalid (in the input, or once rounded onto the grid) and
+    was made valid (``make_valid``, method "structure"), with GEOS's reason and the area it
+    had before and has after (CRS units squared)."""
+
+    feature: object
+    stage: str  # "input" or "grid" (valid in the input, invalid once rounded), or "snapping"
+    reason: str
+    area_before: float
+    area_after: float
+
+
+@dataclass
 class Dropped:
     """A feature left out of the map (only with ``on_error="warn"``), and why."""
 
@@ -124,6 +137,8 @@ class Report:
     gaps: list[Gap] = field(default_factory=list)
     overlaps: list[Overlap] = field(default_factory=list)
     collapsed: list[Collapsed] = field(default_factory=list)
+    repaired: list[Repaired] = field(default_factory=list)
+    z_dropped: int = 0
     dropped: list[Dropped] = field(default_factory=list)
     snapping: Snapping | None = None
     suggested_snap: float | None = None
@@ -197,6 +212,18 @@ class Report:
             which = ids(c.feature for c in self.collapsed)
             lines.append(f"  collapsed rings: {sum(c.rings for c in self.collapsed)} in"
                          f" {len(self.collapsed)} features ({which})")
+        if self.repaired:
+            lines.append(f"  repaired: {len(self.repaired)} invalid features made valid")
+            for r in self.repaired[:5]:
+                where = {"input": "in the input", "grid": "once rounded onto the grid"}.get(
+                    r.stage, f"after {r.stage}")
+                lines.append(f"    {r.feature!r} {where}: {r.reason}; area {r.area_before:.6g}"
+                             f" -> {r.area_after:.6g}")
+            if len(self.repaired) > 5:
+                lines.append(f"    ... ({len(self.repaired)} in all)")
+        if self.z_dropped:
+            lines.append(f"  Z coordinates dropped on {self.z_dropped} features (the map is "
+                         f"planar)")
         for d in self.dropped[:10]:
             lines.append(f"  dropped {d.feature!r}: {d.reason}")
         for n in self.notes:
