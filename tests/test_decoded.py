@@ -74,3 +74,18 @@ def test_geodataframe_and_geojson_agree_on_every_feature():
         assert shapely.equals(row.geometry, shapely.geometry.shape(f["geometry"]))
     assert got.geometry.iloc[2].geom_type == "MultiPolygon"
     assert got.geometry.iloc[0].geom_type == "Polygon"
+
+
+def test_a_property_named_id_does_not_overwrite_the_feature_id():
+    # Found using it: ids from the row index and a non-unique "id" column; the GeoDataFrame
+    # showed the column's values where the feature ids should be.
+    gpd = __import__("geopandas")
+    boxes = [shapely.box(i, 0, i + 1, 1) for i in range(3)]
+    g = gpd.GeoDataFrame({"id": [5, 5, 6], "feature_id": ["x", "y", "z"]}, geometry=boxes)
+    got = pmcdt.decode(pmcdt.encode(g, precision=0.5)).to_geodataframe()
+    assert got["feature_id_2"].tolist() == [0, 1, 2]
+    assert got["id"].tolist() == [5, 5, 6] and got["feature_id"].tolist() == ["x", "y", "z"]
+    # A unique "id" column is the feature id: one column.
+    g = gpd.GeoDataFrame({"id": [5, 7, 6]}, geometry=boxes)
+    got = pmcdt.decode(pmcdt.encode(g, precision=0.5)).to_geodataframe()
+    assert list(got.columns) == ["id", "geometry"] and got["id"].tolist() == [5, 7, 6]

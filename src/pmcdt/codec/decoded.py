@@ -160,14 +160,29 @@ class DecodedMap:
         return {"type": "FeatureCollection", "features": feats}
 
     def to_geodataframe(self):
-        """A geopandas GeoDataFrame (requires geopandas), with the CRS when known."""
+        """A geopandas GeoDataFrame (requires geopandas), with the CRS when known.
+
+        One row per feature: its id in column ``id`` (``feature_id`` when a property is
+        named ``id`` and holds other values), then its properties, typed as the stream's
+        `column_types` say.
+        """
         import geopandas as gpd
 
-        rows = [{"id": info.get("id"), **info.get("properties", {})} for info in self.features]
+        # The feature id goes in column "id", unless a property of that name holds something
+        # else: then in "feature_id" (or "feature_id_2", ...), never overwritten by it.
+        names = {k for f in self.features for k in f.get("properties", {})}
+        key = "id"
+        if "id" in names and any(f.get("properties", {}).get("id") != f.get("id")
+                                 for f in self.features):
+            key, n = "feature_id", 1
+            while key in names:
+                n += 1
+                key = f"feature_id_{n}"
+        rows = [{key: info.get("id"), **info.get("properties", {})} for info in self.features]
         geoms = _shapely_polygons(self.grid.to_crs_coords(self.points), self.feature_polygons())
         gdf = gpd.GeoDataFrame(rows, geometry=geoms, crs=self.grid.crs)
         for name, kind in self.column_types.items():
-            if name in gdf.columns and name not in ("id", "geometry"):
+            if name in gdf.columns and name not in (key, "geometry"):
                 gdf[name] = typed_column([f["properties"].get(name) for f in self.features],
                                          kind)
         return gdf
