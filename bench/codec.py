@@ -43,7 +43,7 @@ from _common import (  # noqa: E402
     utc_now,
     write_doc_section,
 )
-from sizes import MAPS  # noqa: E402
+from sizes import add_maps_option, selected_maps  # noqa: E402
 
 SECTION = "codec"
 FILES = {"FlatGeobuf": ".fgb", "GPKG": ".gpkg", "GeoJSON": ".geojson"}
@@ -145,7 +145,7 @@ def render(rows: list[dict], started: str, elapsed: float, loads: tuple, runs: i
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--maps", help="comma-separated subset of " + ",".join(m.name for m in MAPS))
+    add_maps_option(ap)
     ap.add_argument("--runs", type=int, default=5, help="timed calls per measurement")
     ap.add_argument("--write", action=argparse.BooleanOptionalAction, default=True,
                     help="rewrite the codec section of docs/benchmarks.md (default: yes)")

@@ -548,19 +548,28 @@ row whose decoded form was checked exact. *Target met*: the compact geometry, ra
 already entropy coded), is smaller than it."""
 
 
+def add_maps_option(ap: argparse.ArgumentParser) -> None:
+    ap.add_argument("--maps", help="comma-separated subset of " + ",".join(m.name for m in MAPS))
+
+
+def selected_maps(ap: argparse.ArgumentParser, value: str | None) -> list[MapSpec]:
+    """The maps a ``--maps`` value names (all when None), in MAPS order."""
+    if not value:
+        return MAPS
+    wanted = value.split(",")
+    unknown = set(wanted) - {m.name for m in MAPS}
+    if unknown:
+        ap.error(f"unknown maps {sorted(unknown)}")
+    return [m for m in MAPS if m.name in wanted]
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--maps", help="comma-separated subset of " + ",".join(m.name for m in MAPS))
+    add_maps_option(ap)
     ap.add_argument("--write", action=argparse.BooleanOptionalAction, default=True,
                     help="rewrite the sizes section of docs/benchmarks.md (default: yes)")
     args = ap.parse_args(argv)
-    specs = MAPS
-    if args.maps:
-        wanted = args.maps.split(",")
-        unknown = set(wanted) - {m.name for m in MAPS}
-        if unknown:
-            ap.error(f"unknown maps {sorted(unknown)}")
-        specs = [m for m in MAPS if m.name in wanted]
+    specs = selected_maps(ap, args.maps)
     if not DATA.is_dir():
         print(f"no data folder {DATA}", file=sys.stderr)
         return 2
