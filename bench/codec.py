@@ -150,13 +150,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--write", action=argparse.BooleanOptionalAction, default=True,
                     help="rewrite the codec section of docs/benchmarks.md (default: yes)")
     args = ap.parse_args(argv)
-    specs = MAPS
-    if args.maps:
-        want = args.maps.split(",")
-        specs = [m for m in MAPS if m.name in want]
-        missing = set(want) - {m.name for m in specs}
-        if missing:
-            ap.error(f"unknown maps: {', '.join(sorted(missing))}")
+    specs = selected_maps(ap, args.maps)
     started, t0, load0 = utc_now(), time.perf_counter(), load_average()
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
