@@ -39,7 +39,8 @@ test('foreign, future and damaged containers are rejected naming the section', {
     await rejects(good.subarray(0, 5), 'container', /too short/);
     const v3 = good.slice();
     v3[8] = 3;
-    await rejects(v3, 'container', /version 3\.0/);
+    v3[10] = 0;
+    await rejects(v3, 'container', /version 3\.0 is not supported/);
     await rejects(new Uint8Array([...good, 0]), 'END', /unexpected bytes/);
     // A flipped byte inside a payload is caught by that section's CRC.
     const s = split(good);
