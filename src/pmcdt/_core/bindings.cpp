@@ -18,6 +18,7 @@ using namespace pmcdt;
 
 void bind_conforming(nanobind::module_&);
 void bind_constrained(nanobind::module_&);  // bind_constrained.cpp
+void bind_order(nanobind::module_&);        // bind_order.cpp
 
 namespace {
 
@@ -119,4 +120,5 @@ NB_MODULE(_core, m) {
     bind_entropy(m);
     bind_conforming(m);
     bind_constrained(m);
+    bind_order(m);
 }

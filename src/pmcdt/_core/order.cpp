@@ -1,0 +1,276 @@
+// Node order of the compact profile (see order.hpp).  The walk decides which
+// deltas the node coder sees: along a boundary a delta is one step, a jump
+// costs more (on the real maps 23-31 bits against 14-20 for a step), so the
+// walk goes on while it can and jumps as short as it can.  Why compiled: it
+// visits every node and edge once with small per-step work, which Python did
+// at half the encoder's time on the big maps.
+#include "order.hpp"
+
+#include <algorithm>
+#include <array>
+#include <utility>
+
+namespace pmcdt {
+
+namespace {
+
+using i64 = std::int64_t;
+
+// Squared distance between nodes, exact (coordinates below 2^30).
+inline i64 dist2(const i64* xy, i64 a, i64 b) {
+    const i64 dx = xy[2 * a] - xy[2 * b], dy = xy[2 * a + 1] - xy[2 * b + 1];
+    return dx * dx + dy * dy;
+}
+
+inline i64 key_of(i64 a, i64 b) { return a < b ? (a << 32) | b : (b << 32) | a; }
+
+// Neighbours of every node (both directions of every edge, duplicates kept),
+// those joined by a `prefer` edge first, then by index.
+struct Adjacency {
+    std::vector<i64> start, nbr;
+
+    Adjacency(i64 n, const i64* edges, i64 ne, const i64* prefer, i64 np) : start(n + 1, 0) {
+        std::vector<i64> pk(np);
+        for (i64 k = 0; k < np; ++k) pk[k] = key_of(prefer[2 * k], prefer[2 * k + 1]);
+        std::sort(pk.begin(), pk.end());
+        // (node, later, neighbour) triples; later = 0 for a preferred edge.
+        std::vector<std::pair<i64, i64>> items;  // (node, later << 32 | neighbour)
+        items.reserve(2 * ne);
+        for (i64 k = 0; k < ne; ++k) {
+            const i64 a = edges[2 * k], b = edges[2 * k + 1];
+            const i64 later = std::binary_search(pk.begin(), pk.end(), key_of(a, b)) ? 0 : 1;
+            items.emplace_back(a, (later << 32) | b);
+            items.emplace_back(b, (later << 32) | a);
+        }
+        std::sort(items.begin(), items.end());
+        nbr.resize(items.size());
+        for (std::size_t j = 0; j < items.size(); ++j) {
+            ++start[items[j].first + 1];
+            nbr[j] = items[j].second & 0xFFFFFFFF;
+        }
+        for (i64 v = 0; v < n; ++v) start[v + 1] += start[v];
+    }
+    i64 degree(i64 v) const { return start[v + 1] - start[v]; }
+};
+
+// The unvisited nodes next to a visited one, with O(1) insertion and removal.
+class Frontier {
+   public:
+    explicit Frontier(i64 n) : pos_(n, -1) {}
+    bool empty() const { return nodes_.empty(); }
+    void add(i64 v) {
+        if (pos_[v] >= 0) return;
+        pos_[v] = i64(nodes_.size());
+        nodes_.push_back(v);
+    }
+    void remove(i64 v) {
+        const i64 p = pos_[v];
+        if (p < 0) return;
+        const i64 last = nodes_.back();
+        nodes_[p] = last;
+        pos_[last] = p;
+        nodes_.pop_back();
+        pos_[v] = -1;
+    }
+    i64 nearest(const i64* xy, i64 at) const {
+        i64 best = -1, best_d = 0;
+        for (const i64 v : nodes_) {
+            const i64 d = dist2(xy, v, at);
+            if (best < 0 || d < best_d || (d == best_d && v < best)) best = v, best_d = d;
+        }
+        return best;
+    }
+
+   private:
+    std::vector<i64> pos_, nodes_;
+};
+
+// Connected components of the edge graph, with bounding boxes, to find the
+// nearest node of an unvisited one: components by the distance of their box
+// until a box lies farther than the best node found.
+class Components {
+   public:
+    Components(const i64* xy, i64 n, const Adjacency& adj) : xy_(xy), comp_(n, -1) {
+        std::vector<i64> todo;
+        for (i64 s = 0; s < n; ++s) {
+            if (comp_[s] >= 0 || adj.degree(s) == 0) continue;
+            const i64 c = i64(members_.size());
+            members_.emplace_back();
+            comp_[s] = c;
+            todo.assign(1, s);
+            while (!todo.empty()) {
+                const i64 v = todo.back();
+                todo.pop_back();
+                members_[c].push_back(v);
+                for (i64 j = adj.start[v]; j < adj.start[v + 1]; ++j)
+                    if (comp_[adj.nbr[j]] < 0) comp_[adj.nbr[j]] = c, todo.push_back(adj.nbr[j]);
+            }
+            std::array<i64, 4> box{xy[2 * s], xy[2 * s + 1], xy[2 * s], xy[2 * s + 1]};
+            for (const i64 v : members_[c]) {
+                box[0] = std::min(box[0], xy[2 * v]);
+                box[1] = std::min(box[1], xy[2 * v + 1]);
+                box[2] = std::max(box[2], xy[2 * v]);
+                box[3] = std::max(box[3], xy[2 * v + 1]);
+            }
+            boxes_.push_back(box);
+        }
+        alive_.assign(members_.size(), 1);
+    }
+
+    void done(i64 v) { alive_[comp_[v]] = 0; }
+
+    // A node of an unvisited component nearest to node `at` (ties: smaller index), or -1.
+    i64 nearest(i64 at) {
+        const i64 x = xy_[2 * at], y = xy_[2 * at + 1];
+        order_.clear();
+        for (i64 c = 0; c < i64(members_.size()); ++c) {
+            if (!alive_[c]) continue;
+            const auto& b = boxes_[c];
+            const i64 gx = std::max({b[0] - x, x - b[2], i64(0)});
+            const i64 gy = std::max({b[1] - y, y - b[3], i64(0)});
+            order_.emplace_back(gx * gx + gy * gy, c);
+        }
+        std::sort(order_.begin(), order_.end());
+        i64 best = -1, best_d = 0;
+        for (const auto& [bound, c] : order_) {
+            if (best >= 0 && bound > best_d) break;
+            for (const i64 v : members_[c]) {
+                const i64 d = dist2(xy_, v, at);
+                if (best < 0 || d < best_d || (d == best_d && v < best)) best = v, best_d = d;
+            }
+        }
+        return best;
+    }
+
+   private:
+    const i64* xy_;
+    std::vector<i64> comp_;
+    std::vector<std::vector<i64>> members_;
+    std::vector<std::array<i64, 4>> boxes_;
+    std::vector<char> alive_;
+    std::vector<std::pair<i64, i64>> order_;
+};
+
+}  // namespace
+
+std::vector<i64> boundary_walk(const i64* xy, i64 n, const i64* edges, i64 ne,
+                               const i64* prefer, i64 np) {
+    const Adjacency adj(n, edges, ne, prefer, np);
+    std::vector<i64> cursor(adj.start.begin(), adj.start.end() - 1);
+    std::vector<char> visited(n, 0);
+    Frontier frontier(n);
+    Components components(xy, n, adj);
+    std::vector<i64> order;
+    order.reserve(n);
+    // The first walk starts where boundaries meet or end (a degree other than 2), if any.
+    i64 v = -1;
+    for (i64 u = 0; u < n && v < 0; ++u)
+        if (adj.degree(u) != 2 && adj.degree(u) > 0) v = u;
+    for (i64 u = 0; u < n && v < 0; ++u)
+        if (adj.degree(u) > 0) v = u;
+    while (v >= 0) {
+        // Walk from v until every neighbour of the last node is visited.
+        while (true) {
+            visited[v] = 1;
+            order.push_back(v);
+            frontier.remove(v);
+            i64 next = -1;
+            for (i64 j = cursor[v]; j < adj.start[v + 1]; ++j) {
+                const i64 w = adj.nbr[j];
+                if (visited[w]) continue;
+                if (next < 0) {
+                    next = w;
+                    cursor[v] = j + 1;
+                } else {
+                    frontier.add(w);
+                }
+            }
+            if (next < 0) {
+                cursor[v] = adj.start[v + 1];
+                break;
+            }
+            v = next;
+        }
+        if (!frontier.empty()) {
+            v = frontier.nearest(xy, v);
+            continue;
+        }
+        components.done(v);  // no unvisited node borders the walk: its component is done
+        v = components.nearest(v);
+    }
+    for (i64 u = 0; u < n; ++u)
+        if (!visited[u]) order.push_back(u);
+    return order;
+}
+
+std::vector<i64> stream_order(const i64* xy, i64 n, i64 n_original, const i64* map_edges,
+                              i64 ne, const i64* prefer, i64 np) {
+    const Adjacency adj(n, map_edges, ne, nullptr, 0);
+    // Segments between originals: Steiner chains (Steiner points of degree 2) contracted.
+    struct Chain {
+        i64 u, v;
+        std::vector<i64> run;
+    };
+    std::vector<Chain> chains;
+    std::vector<i64> seg;
+    for (i64 u = 0; u < n_original; ++u) {
+        for (i64 j = adj.start[u]; j < adj.start[u + 1]; ++j) {
+            i64 prev = u, w = adj.nbr[j];
+            std::vector<i64> run;
+            while (w >= n_original && adj.degree(w) == 2 && i64(run.size()) < n) {
+                run.push_back(w);
+                const i64 a = adj.nbr[adj.start[w]], b = adj.nbr[adj.start[w] + 1];
+                const i64 nxt = a == prev ? b : a;
+                prev = w;
+                w = nxt;
+            }
+            // Not a chain between two originals, or found from its other end.
+            if (w >= n_original || u > w || (u == w && !run.empty())) continue;
+            seg.push_back(u);
+            seg.push_back(w);
+            chains.push_back({u, w, std::move(run)});
+        }
+    }
+    const std::vector<i64> originals =
+        boundary_walk(xy, n_original, seg.data(), i64(chains.size()), prefer, np);
+    std::vector<i64> pos(n_original);
+    for (i64 k = 0; k < n_original; ++k) pos[originals[k]] = k;
+    // After each original: the runs of the segments it ends (the one from the node
+    // just before it first: its Steiner points are coded along that segment).
+    std::vector<std::vector<std::pair<int, const std::vector<i64>*>>> after(n_original);
+    std::vector<std::vector<i64>> reversed;
+    reversed.reserve(chains.size());  // never reallocates: `after` points into it
+    for (const Chain& c : chains) {
+        if (c.run.empty()) continue;
+        i64 u = c.u, v = c.v;
+        const std::vector<i64>* run = &c.run;
+        if (pos[u] > pos[v]) {
+            std::swap(u, v);
+            reversed.emplace_back(c.run.rbegin(), c.run.rend());
+            run = &reversed.back();
+        }
+        after[v].emplace_back(pos[v] == pos[u] + 1 ? 0 : 1, run);
+    }
+    std::vector<i64> order;
+    order.reserve(n);
+    std::vector<char> placed(n, 0);
+    for (const i64 v : originals) {
+        order.push_back(v);
+        auto& runs = after[v];
+        std::stable_sort(runs.begin(), runs.end(),
+                         [](const auto& a, const auto& b) { return a.first < b.first; });
+        for (const auto& [later, run] : runs) {
+            if (std::any_of(run->begin(), run->end(), [&](i64 s) { return placed[s]; }))
+                continue;
+            for (const i64 s : *run) {
+                order.push_back(s);
+                placed[s] = 1;
+            }
+        }
+    }
+    for (i64 s = n_original; s < n; ++s)
+        if (!placed[s]) order.push_back(s);
+    return order;
+}
+
+}  // namespace pmcdt
