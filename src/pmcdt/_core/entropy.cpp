@@ -543,26 +543,28 @@ std::vector<i32> label_regions(const i32* tri, std::size_t n_triangles, const i3
             tedge[3 * t + k] = e;
             side[2 * e + (side[2 * e] >= 0 ? 1 : 0)] = i32(t);
         }
-    // Canonical triangle order.
-    std::vector<std::array<i32, 3>> key(n_triangles);
-    for (std::size_t t = 0; t < n_triangles; ++t) {
+    // Each triangle's key in the canonical order: rotated to start at its smallest vertex.
+    auto key = [&](std::size_t t) {
         const i32* v = tri + 3 * t;
         const int r = v[0] < v[1] ? (v[0] < v[2] ? 0 : 2) : (v[1] < v[2] ? 1 : 2);
-        key[t] = {v[r], v[(r + 1) % 3], v[(r + 2) % 3]};
-    }
-    std::vector<i32> order(n_triangles);
-    std::iota(order.begin(), order.end(), 0);
-    std::sort(order.begin(), order.end(), [&](i32 a, i32 b) { return key[a] < key[b]; });
-
+        return std::array<i32, 3>{v[r], v[(r + 1) % 3], v[(r + 2) % 3]};
+    };
+    // Flood fill in index order, keeping each region's least key; then number the regions
+    // by it.  That is the numbering of a fill seeded in canonical triangle order (regions
+    // are disjoint, so each is first met at its least triangle) without sorting every
+    // triangle: there are far fewer regions.
     std::vector<i32> region(n_triangles, -1), stack;
+    std::vector<std::array<i32, 3>> least;
     i32 count = 0;
-    for (const i32 seed : order) {
+    for (std::size_t seed = 0; seed < n_triangles; ++seed) {
         if (region[seed] >= 0) continue;
         region[seed] = count;
-        stack.push_back(seed);
+        stack.push_back(i32(seed));
+        std::array<i32, 3> lo = key(seed);
         while (!stack.empty()) {
             const i32 t = stack.back();
             stack.pop_back();
+            lo = std::min(lo, key(std::size_t(t)));
             for (int k = 0; k < 3; ++k) {
                 const i32 e = tedge[3 * t + k];
                 if (marked[e]) continue;
@@ -573,8 +575,14 @@ std::vector<i32> label_regions(const i32* tri, std::size_t n_triangles, const i3
                 }
             }
         }
+        least.push_back(lo);
         ++count;
     }
+    std::vector<i32> by_key(count), rank(count);
+    std::iota(by_key.begin(), by_key.end(), 0);
+    std::sort(by_key.begin(), by_key.end(), [&](i32 a, i32 b) { return least[a] < least[b]; });
+    for (i32 r = 0; r < count; ++r) rank[by_key[r]] = r;
+    for (auto& r : region) r = rank[r];
     *n_regions = count;
     return region;
 }
