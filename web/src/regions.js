@@ -68,29 +68,63 @@ export function sortedEdges(tri, halfedges, n) {
 }
 
 /**
+ * Triangles in canonical order: each rotated to start at its smallest index
+ * (orientation kept), then sorted lexicographically.
+ * @returns {Int32Array} triangle ids in that order
+ */
+export function canonicalTriangleOrder(tri, n) {
+    const M = tri.length / 3;
+    const A = new Int32Array(M), B = new Int32Array(M), C = new Int32Array(M);
+    const start = new Int32Array(n + 1);
+    for (let t = 0; t < M; t++) {
+        const v0 = tri[3 * t], v1 = tri[3 * t + 1], v2 = tri[3 * t + 2];
+        const r = v0 < v1 ? (v0 < v2 ? 0 : 2) : (v1 < v2 ? 1 : 2);
+        A[t] = tri[3 * t + r];
+        B[t] = tri[3 * t + (r + 1) % 3];
+        C[t] = tri[3 * t + (r + 2) % 3];
+        start[A[t] + 1]++;
+    }
+    for (let v = 0; v < n; v++) start[v + 1] += start[v];
+    const fill = start.slice(0, n), order = new Int32Array(M);
+    for (let t = 0; t < M; t++) order[fill[A[t]]++] = t;
+    // Within a bucket (same first vertex), sort by (second, third).
+    const less = (s, t) => B[s] < B[t] || (B[s] === B[t] && C[s] < C[t]);
+    for (let v = 0; v < n; v++) {
+        const lo = start[v], hi = start[v + 1];
+        if (hi - lo <= 24) {
+            for (let i = lo + 1; i < hi; i++) {
+                const t = order[i];
+                let j = i - 1;
+                while (j >= lo && less(t, order[j])) { order[j + 1] = order[j]; j--; }
+                order[j + 1] = t;
+            }
+        } else {
+            const run = Array.from(order.subarray(lo, hi)).sort((s, t) => B[s] - B[t] || C[s] - C[t]);
+            order.set(run, lo);
+        }
+    }
+    return order;
+}
+
+/**
  * Regions: classes of triangles connected across edges whose bit is 0,
  * numbered in the canonical order of their first triangle.
- *
- * The fill runs in index order and keeps each region's least triangle (in
- * canonical order); the regions are then numbered by it.  That is the
- * numbering of a fill seeded in canonical order (regions are disjoint, so each
- * is first met at its least triangle) without sorting every triangle.
  * @returns {{region: Int32Array, count: number}}
  */
 export function labelRegions(tri, halfedges, heEdge, bits, n) {
     const M = tri.length / 3;
+    const order = canonicalTriangleOrder(tri, n);
     const region = new Int32Array(M).fill(-1);
     const stack = new Int32Array(M);
-    const least = [];  // per region: its least triangle
     let count = 0;
-    for (let seed = 0; seed < M; seed++) {
+    for (let s = 0; s < M; s++) {
+        const seed = order[s];
         if (region[seed] >= 0) continue;
         region[seed] = count;
-        let sp = 0, lo = seed;
+        let sp = 0;
         stack[sp++] = seed;
         while (sp > 0) {
             const t = stack[--sp];
-            if (triangleBefore(tri, t, lo)) lo = t;
             for (let k = 0; k < 3; k++) {
                 const e = 3 * t + k;
                 if (bits[heEdge[e]]) continue;
@@ -103,26 +137,7 @@ export function labelRegions(tri, halfedges, heEdge, bits, n) {
                 }
             }
         }
-        least.push(lo);
         count++;
     }
-    const byKey = Array.from(least.keys()).sort((a, b) => (
-        triangleBefore(tri, least[a], least[b]) ? -1 : triangleBefore(tri, least[b], least[a]) ? 1 : 0));
-    const rank = new Int32Array(count);
-    for (let r = 0; r < count; r++) rank[byKey[r]] = r;
-    for (let t = 0; t < M; t++) region[t] = rank[region[t]];
     return {region, count};
-}
-
-/** Is triangle s before triangle t in the canonical order (each rotated to its least vertex)? */
-function triangleBefore(tri, s, t) {
-    const a0 = tri[3 * s], a1 = tri[3 * s + 1], a2 = tri[3 * s + 2];
-    const b0 = tri[3 * t], b1 = tri[3 * t + 1], b2 = tri[3 * t + 2];
-    const ra = a0 < a1 ? (a0 < a2 ? 0 : 2) : (a1 < a2 ? 1 : 2);
-    const rb = b0 < b1 ? (b0 < b2 ? 0 : 2) : (b1 < b2 ? 1 : 2);
-    for (let k = 0; k < 3; k++) {
-        const x = tri[3 * s + (ra + k) % 3], y = tri[3 * t + (rb + k) % 3];
-        if (x !== y) return x < y;
-    }
-    return false;
 }
