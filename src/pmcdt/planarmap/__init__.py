@@ -294,7 +294,10 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs) -> 
     remap_pts = np.cumsum(used) - 1
     points2, segments2 = points[used], remap_pts[kept]
     seg_faces = sf[is_map].astype(np.int32)
-    faces2, side2 = polygonize_segments(points2, segments2)
+    if is_map.all() and used.all():  # nothing dissolved: the faces are those already built
+        faces2, side2 = faces, side
+    else:
+        faces2, side2 = polygonize_segments(points2, segments2)
     stages.done("dissolve")
 
     face_feature = np.full(len(faces2), -2, dtype=np.int32)
