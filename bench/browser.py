@@ -17,7 +17,8 @@ the whole stream (container, range decoding, the canonical Delaunay triangulatio
 predicates, regions, attributes) and ``new Delaunator(coords)`` on the same nodes (a plain,
 non-canonical triangulation with floating-point predicates: the lower bound of what computing
 the triangulation costs in a browser).  Each figure is the median of ``--runs`` calls after the
-first, which warms the JIT.  The decoded triangles are checked against the Python decoder
+first, which warms the JIT; the first stream is decoded as often once more, untimed, before
+any is timed.  The decoded triangles are checked against the Python decoder
 before a figure is kept.
 """
 
@@ -82,8 +83,12 @@ def main() -> int:
             tempfile.TemporaryDirectory() as profile:
         ctx = tv.launch(pw, Path(profile))
         try:
-            # runs + 1 calls: the first one warms the JIT and is dropped below.
-            results = tv.browser_decode(ctx, base, streams, runs=args.runs + 1, drop_first=True)
+            # runs + 1 calls: the first one warms the JIT and is dropped below.  The first
+            # stream is also decoded as many times before any is timed: measured first with
+            # only its own warm-up call, it came out 20-40 % slower than in later positions.
+            warm = [("jit-warm-up", streams[0][1])]
+            results = tv.browser_decode(ctx, base, warm + streams, runs=args.runs + 1,
+                                        drop_first=True)[1:]
         finally:
             ctx.close()
     load1 = load_average()
