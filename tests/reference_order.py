@@ -102,32 +102,7 @@ class _Components:
 
 def boundary_walk(points: NDArray[np.integer], edges: NDArray[np.integer],
                   prefer: NDArray[np.integer] | None = None) -> NDArray[np.int64]:
-    """A permutation of the nodes that follows the graph of `edges`.
-
-    Parameters
-    ----------
-    points : (n, 2) int
-        Node coordinates (for the jumps: each goes to the nearest candidate).
-    edges : (E, 2) int
-    prefer : (P, 2) int, optional
-        Edges the walk takes first when it has a choice (the compact profile's
-        constraints: one between consecutive nodes costs a fraction of a bit,
-        between others about 20 bits, where a Delaunay edge costs its edge bit).
-
-    Returns
-    -------
-    ndarray of int64
-        ``order[k]`` is the node placed at stream position ``k``.  Nodes on no
-        edge come last, in index order.
-
-    Examples
-    --------
-    A square and a far triangle: the walk goes around each, then jumps once.
-
-    >>> pts = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [9, 9], [10, 9], [9, 10]])
-    >>> boundary_walk(pts, [[0, 1], [1, 2], [2, 3], [3, 0], [4, 5], [5, 6], [6, 4]]).tolist()
-    [0, 1, 2, 3, 4, 5, 6]
-    """
+    """The reference of `pmcdt.codec.order.boundary_walk` (see its documentation)."""
     points = np.asarray(points, dtype=np.int64).reshape(-1, 2)
     n = len(points)
     edges = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
@@ -175,18 +150,7 @@ def boundary_walk(points: NDArray[np.integer], edges: NDArray[np.integer],
 def stream_order(points: NDArray[np.integer], n_original: int,
                  map_edges: NDArray[np.integer],
                  constraints: NDArray[np.integer] | None = None) -> NDArray[np.int64]:
-    """Stream order of the compact profile: originals along the boundaries, Steiner points after.
-
-    The map's own vertices (``0 <= v < n_original``) are walked as
-    `boundary_walk` does, over the graph of their segments (each Steiner chain
-    contracted into the segment it splits).  Each segment's Steiner points
-    follow the later of its two endpoints, ordered from the earlier one; the
-    segment between two consecutive originals goes first, since its Steiner
-    points can then be coded by their position along it.  Where the walk has a
-    choice it takes a `constraints` edge first (see `boundary_walk`): on
-    counties-10m that cut the constraints between non-consecutive nodes from
-    752 to 69 and the stream by 1 %.
-    """
+    """The reference of `pmcdt.codec.order.stream_order` (see its documentation)."""
     points = np.asarray(points, dtype=np.int64).reshape(-1, 2)
     n = len(points)
     start, nbr = _adjacency(n, np.asarray(map_edges, dtype=np.int64).reshape(-1, 2))
