@@ -4,17 +4,7 @@ The compiled one (src/pmcdt/_core/order.cpp, behind pmcdt.codec.order) must give
 this order: tests/test_order.py compares them.  This is the Python code the encoder ran
 before the walk was compiled, with distance ties resolved to the smaller node index as
 documented (the Python set's iteration order decided them before).
-
-Original description:
-
-The compact profile codes each node as a delta from the node before it, so the
-stream order follows the boundaries: walk along map edges until stuck, then
-jump to the unvisited node nearest to where the walk stopped, preferring one
-next to a visited node (the other branch of a junction, which continues a
-boundary) over the start of a new component (an island).  A depth-first walk
-that backtracks to the last junction instead pays for long jumps: on the
-real maps the nearest-first jumps made the node section 2-4% smaller.  The
-walk only sets the order; the decoder never needs it.
+What the order is and why: the module docstring of pmcdt.codec.order.
 """
 
 from __future__ import annotations
