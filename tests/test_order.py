@@ -108,3 +108,26 @@ def test_indices_out_of_range_are_errors():
         boundary_walk([[0, 0], [1, 1]], [[0, 2]])
     with pytest.raises(ValueError, match="n_original"):
         stream_order([[0, 0]], 2, [])
+
+
+@settings(max_examples=examples(20), deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), spread=st.sampled_from([20, 200, 2**29]),
+       k=st.integers(50, 400))
+def test_many_islands_equal_the_reference(seed, spread, k):
+    """Many components (the bucket search and its fall-back to component boxes), on a coarse
+    lattice (equal distances) or spread over the whole grid; found slow: 8,000 islands took
+    1.6 s when every jump sorted every component."""
+    rng = np.random.default_rng(seed)
+    base = rng.integers(0, spread, size=(k, 2)) * 4
+    base = np.unique(base, axis=0)
+    # Each island a triangle (3 nodes, 3 edges), some a lone segment.
+    pts = np.concatenate([base, base + [1, 0], base + [0, 1]])
+    m = len(base)
+    tri = np.stack([np.arange(m), np.arange(m) + m, np.arange(m) + 2 * m], axis=1)
+    edges = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[::2, [2, 0]]])
+    order = rng.permutation(len(pts))  # node indices not in space order
+    inv = np.empty_like(order)
+    inv[order] = np.arange(len(order))
+    pts, edges = pts[order], inv[edges]
+    got = boundary_walk(pts, edges)
+    assert got.tolist() == ref.boundary_walk(pts, edges).tolist()

@@ -8,6 +8,10 @@
 
 #include <algorithm>
 #include <array>
+#include <climits>
+#include <cmath>
+#include <cstdint>
+#include <numeric>
 #include <utility>
 
 namespace pmcdt {
@@ -85,9 +89,13 @@ class Frontier {
     std::vector<i64> pos_, nodes_;
 };
 
-// Connected components of the edge graph, with bounding boxes, to find the
-// nearest node of an unvisited one: components by the distance of their box
-// until a box lies farther than the best node found.
+// Connected components of the edge graph, to find the nearest node of an
+// unvisited one.  The nodes of live components sit in square buckets and a
+// query searches rings of buckets outwards until the next ring lies farther
+// than the best node found; a query that has to look through many buckets
+// (the live components are few and far) tries the live components instead by
+// the distance of their bounding boxes.  (Only the boxes, as before, made a
+// map of many islands quadratic: 8,000 disjoint squares took 1.6 s.)
 class Components {
    public:
     Components(const i64* xy, i64 n, const Adjacency& adj) : xy_(xy), comp_(n, -1) {
@@ -114,17 +122,104 @@ class Components {
             }
             boxes_.push_back(box);
         }
-        alive_.assign(members_.size(), 1);
+        const i64 C = i64(members_.size());
+        alive_.assign(C, 1);
+        live_.resize(C);
+        live_pos_.resize(C);
+        std::iota(live_.begin(), live_.end(), 0);
+        std::iota(live_pos_.begin(), live_pos_.end(), 0);
+        build_buckets(n);
     }
 
-    void done(i64 v) { alive_[comp_[v]] = 0; }
+    void done(i64 v) {
+        const i64 c = comp_[v];
+        if (!alive_[c]) return;
+        alive_[c] = 0;
+        const i64 p = live_pos_[c], last = live_.back();
+        live_[p] = last;
+        live_pos_[last] = p;
+        live_.pop_back();
+    }
 
     // A node of an unvisited component nearest to node `at` (ties: smaller index), or -1.
     i64 nearest(i64 at) {
+        if (live_.empty()) return -1;
+        const i64 x = xy_[2 * at], y = xy_[2 * at + 1];
+        // The bucket of the grid point nearest to `at`: no node is nearer to `at` than to it
+        // (projection onto a box shortens distances), so ring bounds from it are bounds.
+        const i64 cx = std::clamp((x - x0_) / side_, i64(0), gx_ - 1);
+        const i64 cy = std::clamp((y - y0_) / side_, i64(0), gy_ - 1);
+        const i64 limit = 64 + 16 * i64(live_.size());
+        i64 best = -1, best_d = 0, looked = 0;
+        for (i64 r = 0; r <= std::max(gx_, gy_); ++r) {
+            if (best >= 0 && r >= 1) {
+                const i64 lb = (r - 1) * side_;
+                if (lb * lb > best_d) break;
+            }
+            for (i64 by = cy - r; by <= cy + r; ++by) {
+                if (by < 0 || by >= gy_) continue;
+                const bool edge_row = by == cy - r || by == cy + r;
+                for (i64 bx = cx - r; bx <= cx + r; bx += edge_row ? 1 : 2 * r) {
+                    if (bx >= 0 && bx < gx_) scan(bucket_[by * gx_ + bx], at, best, best_d);
+                    ++looked;
+                    if (r == 0) break;
+                }
+            }
+            if (looked > limit) return by_boxes(at);
+        }
+        return best;
+    }
+
+   private:
+    void build_buckets(i64 n) {
+        i64 count = 0;
+        x0_ = y0_ = INT64_MAX;
+        i64 x1 = INT64_MIN, y1 = INT64_MIN;
+        for (i64 v = 0; v < n; ++v) {
+            if (comp_[v] < 0) continue;
+            ++count;
+            x0_ = std::min(x0_, xy_[2 * v]);
+            y0_ = std::min(y0_, xy_[2 * v + 1]);
+            x1 = std::max(x1, xy_[2 * v]);
+            y1 = std::max(y1, xy_[2 * v + 1]);
+        }
+        if (count == 0) {
+            x0_ = y0_ = 0, gx_ = gy_ = side_ = 1;
+            bucket_.resize(1);
+            return;
+        }
+        // About four nodes a bucket, and never more buckets than nodes along one axis.
+        const i64 w = x1 - x0_ + 1, h = y1 - y0_ + 1, target = std::max<i64>(1, count / 4);
+        side_ = std::max<i64>({1, i64(std::ceil(std::sqrt(double(w) * double(h) / target))),
+                               (std::max(w, h) + target - 1) / target});
+        gx_ = (w + side_ - 1) / side_;
+        gy_ = (h + side_ - 1) / side_;
+        bucket_.assign(gx_ * gy_, {});
+        for (i64 v = 0; v < n; ++v)
+            if (comp_[v] >= 0)
+                bucket_[((xy_[2 * v + 1] - y0_) / side_) * gx_ + (xy_[2 * v] - x0_) / side_]
+                    .push_back(v);
+    }
+
+    // Nodes of a bucket against the best so far; nodes of finished components leave it.
+    void scan(std::vector<i64>& b, i64 at, i64& best, i64& best_d) {
+        for (std::size_t k = 0; k < b.size();) {
+            const i64 v = b[k];
+            if (!alive_[comp_[v]]) {
+                b[k] = b.back();
+                b.pop_back();
+                continue;
+            }
+            const i64 d = dist2(xy_, v, at);
+            if (best < 0 || d < best_d || (d == best_d && v < best)) best = v, best_d = d;
+            ++k;
+        }
+    }
+
+    i64 by_boxes(i64 at) {
         const i64 x = xy_[2 * at], y = xy_[2 * at + 1];
         order_.clear();
-        for (i64 c = 0; c < i64(members_.size()); ++c) {
-            if (!alive_[c]) continue;
+        for (const i64 c : live_) {
             const auto& b = boxes_[c];
             const i64 gx = std::max({b[0] - x, x - b[2], i64(0)});
             const i64 gy = std::max({b[1] - y, y - b[3], i64(0)});
@@ -142,13 +237,15 @@ class Components {
         return best;
     }
 
-   private:
     const i64* xy_;
     std::vector<i64> comp_;
     std::vector<std::vector<i64>> members_;
     std::vector<std::array<i64, 4>> boxes_;
     std::vector<char> alive_;
+    std::vector<i64> live_, live_pos_;  // the live components, and where each sits in live_
     std::vector<std::pair<i64, i64>> order_;
+    i64 x0_ = 0, y0_ = 0, side_ = 1, gx_ = 1, gy_ = 1;
+    std::vector<std::vector<i64>> bucket_;
 };
 
 }  // namespace
