@@ -107,6 +107,10 @@ def test_demo_encodes_decodes_and_draws(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "compact stream" in r.stdout
     assert (tmp_path / "demo" / "nl.png").stat().st_size > 1000
+    # The default stream (constraints, no Steiner point) is the smaller one, and decodes.
+    default, conformed = (tmp_path / "demo" / "nl.pmcdt"), (tmp_path / "demo" / "nl-compact.pmcdt")
+    assert 0 < default.stat().st_size < conformed.stat().st_size
+    assert pmcdt("info", default).returncode == 0
 
 
 SIDS = DATA / "real" / "sids2" / "sids2.shp"  # no .prj: a source without a CRS

@@ -167,7 +167,7 @@ def demo_map_path() -> Path:
 def cmd_demo(args: argparse.Namespace) -> int:
     from .codec import encode as encode_stream
     from .embed import embed
-    from .pipeline import planar_map_of, triangulate
+    from .pipeline import encode, planar_map_of, triangulate
     from .render import render
 
     if not args.no_serve:
@@ -190,16 +190,23 @@ def cmd_demo(args: argparse.Namespace) -> int:
     t3 = time.perf_counter()
     dm = decode((out / "nl-compact.pmcdt").read_bytes())
     t4 = time.perf_counter()
+    # What `pmcdt encode` makes by default: explicit constraints instead of Steiner points.
+    default = encode(pm)
+    (out / "nl.pmcdt").write_bytes(default)
     render(dm, out / "nl.png")
     print(f"  {len(pm.features.ids)} municipalities, {len(pm.points):,} vertices, "
           f"{len(pm.segments):,} segments")
     print(f"  conforming Delaunay: {len(cf.points) - len(pm.points):,} Steiner points, "
           f"{len(dm.triangles):,} triangles")
     print(f"  TopoJSON input: {src.stat().st_size:,} bytes")
-    print(f"  compact stream: {sizes['compact']:,} bytes, paper profile: {sizes['paper']:,} bytes")
+    print(f"  on that triangulation: compact stream {sizes['compact']:,} bytes, paper profile "
+          f"{sizes['paper']:,} bytes")
+    print(f"  compact stream as `pmcdt encode` makes it (the segments that are not Delaunay "
+          f"edges sent as constraints, no Steiner point): {len(default):,} bytes")
     print(f"  read {t1 - t0:.2f} s, triangulate {t2 - t1:.2f} s, encode {t3 - t2:.2f} s, "
           f"decode {t4 - t3:.2f} s")
-    print(f"  wrote {out / 'nl-compact.pmcdt'}, {out / 'nl-paper.pmcdt'} and {out / 'nl.png'}")
+    print(f"  wrote {out / 'nl.pmcdt'}, {out / 'nl-compact.pmcdt'}, {out / 'nl-paper.pmcdt'} "
+          f"and {out / 'nl.png'}")
     if not args.no_serve:
         _serve_demo(src, args.host, args.port)
     return 0
