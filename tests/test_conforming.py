@@ -687,3 +687,24 @@ def test_per_segment_budget():
         pmcdt.conforming_delaunay(pts, seg, budget=np.array([0, 0, 0]))
     with pytest.raises(ValueError, match="segment 1 has -2"):
         pmcdt.conforming_delaunay(pts, seg, budget=np.array([0, -2]))
+
+
+@settings(max_examples=examples(100), deadline=None)
+@given(st.one_of(random_noded(), squares(), fans()))
+def test_budget_zero_is_the_constrained_triangulation_of_the_non_delaunay_segments(case):
+    """Budget 0 (the compact profile's default) takes a short path: no Steiner point, every
+    segment that is not a Delaunay edge a constraint, the triangles those of the constrained
+    triangulation; checked here against that definition, built independently."""
+    pts, seg = case
+    pts, seg = pmcdt.node_segments(pts, seg) if len(seg) else (pts, seg)
+    if len(pmcdt.delaunay(pts)) == 0:
+        return
+    r = pmcdt.conforming_delaunay(pts, seg, budget=0)
+    assert r.n_steiner == 0
+    dt = {tuple(e) for e in pmcdt.delaunay_edges(pts).tolist()}
+    want = [s for s, (a, b) in enumerate(np.sort(seg, axis=1).tolist()) if (a, b) not in dt]
+    assert r.constrained.tolist() == want
+    cdt = pmcdt.constrained_delaunay(pts, seg[want]) if want else pmcdt.delaunay(pts)
+    assert triangle_set(r.triangles) == triangle_set(cdt)
+    for s in range(len(seg)):
+        assert r.chain(s).tolist() == seg[s].tolist()

@@ -1288,6 +1288,19 @@ void apply_constraints(ConformingResult& r, const std::vector<i32>& seg, i32 n_i
     const i32 S = i32(seg.size() / 2);
     std::vector<char> cons(S, 0);
     for (const i32 s : r.constrained) cons[s] = 1;
+    if (r.steiner_segment.empty()) {
+        // No Steiner point (a budget of 0, the compact profile's default): every chain is
+        // its own segment, which crosses no constraint (the input's segments do not cross),
+        // and the constrained triangulation keeps every Delaunay edge that crosses no
+        // constraint: no propagation, no chain can fail (check_chain_edges still checks).
+        PhaseClock c;
+        r.triangles = normalized_triangles(constrained_mesh(r.points, constraint_edges(r, cons)).tri);
+        r.constrained.clear();
+        for (i32 s = 0; s < S; ++s)
+            if (cons[s]) r.constrained.push_back(s);
+        c.lap("constrain");
+        return;
+    }
     {
         // Propagate first, without triangulating: a chain edge that crosses a
         // constraint makes its segment a constraint, whose straight segment
