@@ -404,6 +404,30 @@ class Conformer {
 
     bool has_triangles() const { return !dt_.m.tri.empty(); }
 
+    // A budget of 0 (the compact profile's default): no Steiner point anywhere.  The
+    // segments that are Delaunay edges are their own chains, the others constraints, put
+    // into the Delaunay triangulation already built (after initial_edges()).  It is what
+    // run() and apply_constraints() give for that budget, without conforming anything.
+    ConformingResult without_steiner() {
+        ConformingResult r;
+        r.points = dt_.P;
+        r.chain_offsets.resize(std::size_t(S_) + 1);
+        r.chain_nodes.assign(seg_.begin(), seg_.end());
+        std::vector<i32> C;
+        for (i32 s = 0; s < S_; ++s) {
+            r.chain_offsets[s] = 2 * s;
+            if (initial_[s]) continue;
+            r.constrained.push_back(s);
+            C.push_back(seg_[2 * s]);
+            C.push_back(seg_[2 * s + 1]);
+        }
+        r.chain_offsets[S_] = 2 * S_;
+        Mesh m = std::move(dt_.m);  // the conformer is done with it
+        if (!C.empty()) constrain_mesh(m, r.points, C);
+        r.triangles = normalized_triangles(m.tri);
+        return r;
+    }
+
     // Per segment: is it an edge of the initial Delaunay triangulation?
     // Remembered: run() skips these segments unless a flip removed them.
     const std::vector<char>& initial_edges() {
@@ -1448,6 +1472,14 @@ ConformingResult conforming_mesh(const std::vector<Pt>& P, const std::vector<i32
         c.lap(" v:incid");
         if (c.has_triangles()) c.check_against_mesh(safe);
         else check_geometry(P, seg, nullptr);
+        if (opt.budget == 0 && opt.segment_budget.empty() && c.has_triangles()) {
+            r = c.without_steiner();
+            PhaseClock k;
+            check_chain_edges(r);
+            k.lap("chaincheck");
+            if (opt.verify) verify_conforming(r, seg, i32(P.size()));
+            return r;
+        }
         r = c.run();
     } catch (const Unconformable&) {
         if (!opt.project) throw;
