@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 from . import _core
 from .codec import TriangulatedMap
 from .codec.attributes import column_types, json_value
-from .geometry import edge_keys, triangle_edges
+from .geometry import edge_keys, keys_in, triangle_edges, unique_keys
 
 
 def chain_edges(chain_offsets: NDArray, chain_nodes: NDArray) -> tuple[NDArray, NDArray]:
@@ -36,7 +36,7 @@ def triangle_features(points: NDArray, triangles: NDArray, pairs: NDArray, pair_
     n = len(points)
     tri = np.ascontiguousarray(triangles, dtype=np.int32)
     edges = triangle_edges(tri, n)
-    marked = np.isin(edge_keys(edges), edge_keys(pairs)).astype(np.uint8)
+    marked = keys_in(edge_keys(edges), unique_keys(edge_keys(pairs))).astype(np.uint8)
     region, n_regions = _core.label_regions(tri, edges, marked, n)
 
     # Directed half-edges of the triangles: triangle t lies left of (a -> b).

@@ -181,6 +181,32 @@ def edge_keys(edges: ArrayLike) -> NDArray[np.int64]:
     return (e[:, 0] << 32) | e[:, 1]
 
 
+def unique_keys(keys: ArrayLike) -> NDArray[np.int64]:
+    """Sorted distinct int64 keys: `np.unique` by sorting (numpy 2.4's hash-based unique took
+    about 80 ms for 300,000 edge keys, a radix sort 2 ms).
+
+    >>> unique_keys([5, 3, 5, 1]).tolist()
+    [1, 3, 5]
+    """
+    k = np.sort(np.asarray(keys, dtype=np.int64).ravel())
+    return k[np.r_[True, k[1:] != k[:-1]]] if len(k) else k
+
+
+def keys_in(keys: ArrayLike, table: NDArray[np.int64]) -> NDArray[np.bool_]:
+    """Which of `keys` are in `table` (sorted distinct keys, as from `unique_keys`): `np.isin`
+    by binary search, fastest when `keys` are sorted too (as the keys of sorted edges are).
+
+    >>> keys_in([1, 4, 5], unique_keys([5, 1, 3])).tolist()
+    [True, False, True]
+    """
+    keys = np.asarray(keys, dtype=np.int64)
+    if len(table) == 0:
+        return np.zeros(keys.shape, dtype=bool)
+    i = np.searchsorted(table, keys)
+    np.minimum(i, len(table) - 1, out=i)
+    return table[i] == keys
+
+
 def canonicalize(points: ArrayLike, triangles: ArrayLike) -> NDArray[np.int32]:
     """Turn any valid triangulation of the points into the canonical Delaunay one.
 

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..geometry import edge_keys, triangle_edges
+from ..geometry import edge_keys, keys_in, triangle_edges
 from ..planarmap.model import Grid
 from .attributes import typed_column
 
@@ -94,7 +94,7 @@ class DecodedMap:
         edges = triangle_edges(tri, len(order))
         old_keys = edge_keys(new[self.edges])
         map_keys = old_keys[self.edge_is_map]
-        is_map = np.isin(edge_keys(edges), map_keys)
+        is_map = keys_in(edge_keys(edges), np.sort(map_keys))
         cons = np.sort(new[self.constraints], axis=1) if len(self.constraints) else self.constraints
         # Relabelling vertices keeps every triangle in place, so the half-edge twins hold.
         return DecodedMap(self.points[order], self.n_original, tri, self.triangle_face, edges,

@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from .. import _core
 from ..constrained import DelaunayMesh
-from ..geometry import edge_keys, triangle_edges
+from ..geometry import edge_keys, keys_in, triangle_edges, unique_keys
 from ..planarmap.model import Grid
 from . import container
 from .attributes import attribute_table, encode_table, json_features, read_attribute_table
@@ -104,8 +104,8 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         raise ValueError(f"profile must be one of {PROFILES}, got {profile!r}")
     pts = np.asarray(tm.points, dtype=np.int64)
     n = len(pts)
-    map_keys = np.unique(edge_keys(tm.map_edges))
-    cons = np.unique(edge_keys(tm.constraints))
+    map_keys = unique_keys(edge_keys(tm.map_edges))
+    cons = unique_keys(edge_keys(tm.constraints))
 
     if profile == "compact":
         pairs = _pairs(map_keys)
@@ -128,7 +128,7 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         # triangulation keeps every Delaunay edge that crosses no constraint),
         # and the compact profile never sends one.
         dt_edges = mesh.edges()[0]
-        cons_new = cons_new[~np.isin(cons_new, edge_keys(dt_edges))]
+        cons_new = cons_new[~keys_in(cons_new, edge_keys(dt_edges))]
     cons_pairs = _pairs(cons_new)
     if len(cons_pairs):
         mesh.constrain(cons_pairs)
@@ -139,14 +139,15 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
                          "pmcdt.constrained_delaunay or pmcdt.canonicalize")
     edges = triangle_edges(tri, n)
     ekeys = edge_keys(edges)
-    mk = np.unique(edge_keys(np.stack([new[map_keys >> 32], new[map_keys & 0xFFFFFFFF]], axis=1)))
-    bits = np.isin(ekeys, mk)
+    mk = unique_keys(edge_keys(np.stack([new[map_keys >> 32], new[map_keys & 0xFFFFFFFF]],
+                                        axis=1)))
+    bits = keys_in(ekeys, mk)
     if bits.sum() != len(mk):
-        missing = mk[~np.isin(mk, ekeys)][0]
+        missing = mk[~keys_in(mk, ekeys)][0]
         raise ValueError(f"map edge ({order[missing >> 32]}, {order[missing & 0xFFFFFFFF]}) is "
                          "not an edge of the triangulation")
     bits_u8 = np.ascontiguousarray(bits.astype(np.uint8))
-    known = np.ascontiguousarray(np.isin(ekeys, cons_new).astype(np.uint8))
+    known = np.ascontiguousarray(keys_in(ekeys, cons_new).astype(np.uint8))
     region, n_regions = _core.label_regions(np.ascontiguousarray(tri), edges, bits_u8, n)
     rfeat = _region_features(region, n_regions, np.asarray(tm.triangle_feature, np.int64))
 
@@ -207,8 +208,13 @@ def _paper_seeds(P: NDArray, tri: NDArray, region: NDArray, rfeat: NDArray) -> b
 
 def _sorted_triangles(t: NDArray, f: NDArray | None = None):
     """Triangles as sorted vertex triples in lexicographic order (and their faces)."""
-    t = np.sort(np.asarray(t), axis=1)
-    order = np.lexsort((t[:, 2], t[:, 1], t[:, 0]))
+    t = np.sort(np.asarray(t, dtype=np.int64), axis=1)
+    n = int(t.max(initial=0)) + 1
+    if n < 2**21:  # one int64 key per triangle: a radix sort instead of a three-key lexsort
+        key = (t[:, 0] * n + t[:, 1]) * n + t[:, 2]
+        order = np.argsort(key, kind="stable")
+    else:
+        order = np.lexsort((t[:, 2], t[:, 1], t[:, 0]))
     return t[order], (None if f is None else np.asarray(f)[order])
 
 
