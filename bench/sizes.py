@@ -254,8 +254,9 @@ def draco_rows(pm, cf, info: dict) -> list[Row]:
     return rows
 
 
-def arc_rows(arcs, whose: str) -> list[Row]:
-    f = fmt.arc_figures([np.asarray(a, np.int64) for a in arcs])
+def arc_rows(arcs, whose: str, f: dict | None = None) -> list[Row]:
+    """The bare-arc anchor rows; `f`: the arcs' `arc_figures` when already computed."""
+    f = arc_figures(arcs) if f is None else f
     raw, gz, br = fmt.compressed_sizes(f["varint_stream"])
     return [
         Row(f"arc deltas as varints + brotli, {whose}", (raw, gz, br), None,
@@ -300,25 +301,23 @@ def measure(spec: MapSpec) -> Result:
         # The map after noding, the overlap rule and dissolving borders inside one feature can
         # have fewer vertices than the file's arcs: its own arcs are the like-for-like bound.
         _, own = fmt.topology_from_map(pm, polygons)
-        res.rows += arc_rows(own, "the planar map's arcs")
     else:
-        res.rows += arc_rows(arcs, "the planar map's arcs")
+        own = arcs  # the topology was built from the planar map
+    own_figures = arc_figures(own)
+    res.rows += arc_rows(own, "the planar map's arcs", own_figures)
     info["arc_vertices"] = len(np.unique(np.concatenate(arcs), axis=0))
-    info["alphabet"] = alphabet_figures(pm, polygons)
+    # How many distinct symbols the bound's four models see for how many coded values: where
+    # the two near each other, most symbols occur once and the uncharged bound falls below
+    # what any coder can send.
+    info["alphabet"] = {k: own_figures[k] for k in ("symbols", "values", "entropy", "table")}
     if pm.grid.method != "topojson":
         info["coarse"] = coarse_figures(spec, pm)
     info["seconds"] = time.perf_counter() - t0
     return res
 
 
-def alphabet_figures(pm, polygons) -> dict:
-    """The planar map's arcs: how many distinct symbols the order-0 bound's four models see for
-    how many coded values (where the two near each other, most symbols occur once and the
-    uncharged bound falls below what any coder can send)."""
-    _, own = fmt.topology_from_map(pm, polygons)
-    f = fmt.arc_figures([np.asarray(a, np.int64) for a in own])
-    return {"symbols": f["symbols"], "values": f["values"], "entropy": f["entropy"],
-            "table": f["table"]}
+def arc_figures(arcs) -> dict:
+    return fmt.arc_figures([np.asarray(a, np.int64) for a in arcs])
 
 
 COARSE_CELLS = 100_000
@@ -339,8 +338,7 @@ def coarse_figures(spec: MapSpec, pm) -> dict:
                                     on_error="warn")
     data = pipeline.encode(pm)
     geometry = len(data) - section_sizes(data)["ATTR"]
-    _, own = fmt.topology_from_map(pm, pm.feature_polygons())
-    f = fmt.arc_figures([np.asarray(a, np.int64) for a in own])
+    f = arc_figures(fmt.topology_from_map(pm, pm.feature_polygons())[1])
     return {"precision": precision, "V": len(pm.points), "geometry": geometry,
             "entropy": f["entropy"], "table": f["table"], "symbols": f["symbols"],
             "values": f["values"], "max_error": pm.grid.max_error}

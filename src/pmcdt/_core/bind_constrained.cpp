@@ -48,14 +48,15 @@ Flags to_flags(const std::vector<bool>& flags) {
     return Flags(reinterpret_cast<bool*>(owned->data()), 1, shape, owner);
 }
 
-// The sorted edges of the mesh and, per edge, whether it lies on a constraint.
+// The sorted edges of the mesh and, per edge, whether it lies on a constraint
+// (`on_constraint` per half-edge; empty: none does).
 std::pair<std::vector<std::int32_t>, std::vector<bool>> edges_and_flags(
     const Mesh& M, const std::vector<char>& on_constraint, std::int32_t n) {
     std::vector<std::int32_t> edges = sorted_edges(M.tri.data(), M.tri.size() / 3, n);
     const std::size_t ne = edges.size() / 2;
     std::vector<bool> flag(ne, false);
     auto key = [&](std::size_t k) { return std::pair(edges[2 * k], edges[2 * k + 1]); };
-    for (std::size_t e = 0; e < M.tri.size(); ++e) {
+    for (std::size_t e = 0; e < on_constraint.size(); ++e) {
         if (!on_constraint[e]) continue;
         std::int32_t a = M.tri[e], b = M.tri[next_he(std::int32_t(e))];
         if (a > b) std::swap(a, b);
@@ -114,8 +115,7 @@ void bind_constrained(nb::module_& m) {
             std::vector<bool> flags;
             {
                 nb::gil_scoped_release release;
-                const std::vector<char> none(h.M.tri.size(), 0);
-                auto r = edges_and_flags(h.M, h.on.empty() ? none : h.on, std::int32_t(h.P.size()));
+                auto r = edges_and_flags(h.M, h.on, std::int32_t(h.P.size()));
                 edges = std::move(r.first);
                 flags = std::move(r.second);
             }

@@ -1461,6 +1461,7 @@ void validate_pslg(const std::vector<Pt>& P, const std::vector<i32>& seg,
 ConformingResult conforming_mesh(const std::vector<Pt>& P, const std::vector<i32>& seg,
                                  const ConformingOptions& opt) {
     ConformingResult r;
+    bool constrained_already = false;  // without_steiner() built the constrained triangulation
     try {
         Conformer c(P, seg, opt);  // the Delaunay triangulation names duplicate points
         check_indices(P, seg);
@@ -1474,13 +1475,10 @@ ConformingResult conforming_mesh(const std::vector<Pt>& P, const std::vector<i32
         else check_geometry(P, seg, nullptr);
         if (opt.budget == 0 && opt.segment_budget.empty() && c.has_triangles()) {
             r = c.without_steiner();
-            PhaseClock k;
-            check_chain_edges(r);
-            k.lap("chaincheck");
-            if (opt.verify) verify_conforming(r, seg, i32(P.size()));
-            return r;
+            constrained_already = true;
+        } else {
+            r = c.run();
         }
-        r = c.run();
     } catch (const Unconformable&) {
         if (!opt.project) throw;
         // Projected split points can break the symmetry of concentric shells
@@ -1489,7 +1487,7 @@ ConformingResult conforming_mesh(const std::vector<Pt>& P, const std::vector<i32
         plain.project = false;
         r = Conformer(P, seg, plain).run();
     }
-    if (!r.constrained.empty()) apply_constraints(r, seg, i32(P.size()));
+    if (!r.constrained.empty() && !constrained_already) apply_constraints(r, seg, i32(P.size()));
     // Never return a wrong result silently: the chain edges are always checked
     // (linear: about 1 ms of 40 on counties-10m); the rest with `verify`.
     {

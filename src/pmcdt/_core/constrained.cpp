@@ -325,19 +325,9 @@ void check_indices(const std::vector<i32>& C, i32 n) {
     }
 }
 
-}  // namespace
-
-Mesh constrained_mesh(const std::vector<Pt>& P, const std::vector<i32>& C,
-                      std::vector<char>* is_constraint_he) {
-    check_indices(C, i32(P.size()));
-    Mesh M = delaunay_mesh(P);  // also rejects duplicate points
-    constrain_mesh(M, P, C, is_constraint_he);
-    return M;
-}
-
-void constrain_mesh(Mesh& M, const std::vector<Pt>& P, const std::vector<i32>& C,
-                    std::vector<char>* is_constraint_he) {
-    check_indices(C, i32(P.size()));
+// constrain_mesh once the constraints' indices are checked.
+void insert_constraints(Mesh& M, const std::vector<Pt>& P, const std::vector<i32>& C,
+                        std::vector<char>* is_constraint_he) {
     const i32 S = i32(C.size() / 2);
 
     // Canonical insertion order: by the coordinates of the lexicographically
@@ -376,6 +366,22 @@ void constrain_mesh(Mesh& M, const std::vector<Pt>& P, const std::vector<i32>& C
         is_constraint_he->assign(cid.size(), 0);
         for (std::size_t e = 0; e < cid.size(); ++e) (*is_constraint_he)[e] = cid[e] >= 0;
     }
+}
+
+}  // namespace
+
+Mesh constrained_mesh(const std::vector<Pt>& P, const std::vector<i32>& C,
+                      std::vector<char>* is_constraint_he) {
+    check_indices(C, i32(P.size()));  // before the triangulation names duplicate points
+    Mesh M = delaunay_mesh(P);
+    insert_constraints(M, P, C, is_constraint_he);
+    return M;
+}
+
+void constrain_mesh(Mesh& M, const std::vector<Pt>& P, const std::vector<i32>& C,
+                    std::vector<char>* is_constraint_he) {
+    check_indices(C, i32(P.size()));
+    insert_constraints(M, P, C, is_constraint_he);
 }
 
 }  // namespace pmcdt

@@ -159,10 +159,10 @@ class Components {
             for (i64 by = cy - r; by <= cy + r; ++by) {
                 if (by < 0 || by >= gy_) continue;
                 const bool edge_row = by == cy - r || by == cy + r;
+                // The ring's cells: its whole first and last rows, two cells of the others.
                 for (i64 bx = cx - r; bx <= cx + r; bx += edge_row ? 1 : 2 * r) {
                     if (bx >= 0 && bx < gx_) scan(bucket_[by * gx_ + bx], at, best, best_d);
                     ++looked;
-                    if (r == 0) break;
                 }
             }
             if (looked > limit) return by_boxes(at);

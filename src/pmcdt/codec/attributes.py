@@ -108,10 +108,9 @@ def json_features(features: list[dict[str, Any]], types: dict[str, str] | None =
 
 def attribute_table(features: list[dict[str, Any]], types: dict[str, str] | None = None
                     ) -> dict[str, Any]:
-    """The ATTR table: by columns when every feature has the same properties (it compresses
-    far better; the id column stored once, the column types named), else one object per
-    feature."""
-    features = json_features(features, types)
+    """The ATTR table of features as `json_features` gives them (with the same `types`): by
+    columns when every feature has the same properties (it compresses far better; the id
+    column stored once, the column types named), else one object per feature."""
     names = list(features[0]["properties"]) if features else []
     if any(list(f["properties"]) != names for f in features):
         return {"features": features}

@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from .. import _core
 from ..constrained import DelaunayMesh
-from ..geometry import edge_keys, keys_in, triangle_edges, unique_keys
+from ..geometry import edge_keys, keys_in, unique_keys
 from ..planarmap.model import Grid
 from . import container
 from .attributes import attribute_table, encode_table, json_features, read_attribute_table
@@ -137,7 +137,9 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         raise ValueError("the triangles are not the canonical (constrained) Delaunay "
                          "triangulation of the points; use pmcdt.delaunay, "
                          "pmcdt.constrained_delaunay or pmcdt.canonicalize")
-    edges = triangle_edges(tri, n)
+    # The same triangles (checked just above), so the mesh's edges are those of `tri`, and
+    # its constraint flags the edges whose bits the stream leaves out.
+    edges, known = mesh.edges()
     ekeys = edge_keys(edges)
     mk = unique_keys(edge_keys(np.stack([new[map_keys >> 32], new[map_keys & 0xFFFFFFFF]],
                                         axis=1)))
@@ -147,7 +149,7 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         raise ValueError(f"map edge ({order[missing >> 32]}, {order[missing & 0xFFFFFFFF]}) is "
                          "not an edge of the triangulation")
     bits_u8 = np.ascontiguousarray(bits.astype(np.uint8))
-    known = np.ascontiguousarray(keys_in(ekeys, cons_new).astype(np.uint8))
+    known = known.view(np.uint8)
     region, n_regions = _core.label_regions(np.ascontiguousarray(tri), edges, bits_u8, n)
     rfeat = _region_features(region, n_regions, np.asarray(tm.triangle_feature, np.int64))
 
@@ -159,7 +161,8 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
     renum = np.full(len(tm.features) + 1, -1, dtype=np.int64)
     renum[first] = np.arange(len(first))
     rfeat_new = np.where(rfeat >= 0, renum[rfeat], -1)
-    features = [tm.features[f] for f in first]
+    # As a decoder reads them back (the table and the self-check both need them so).
+    features = json_features([tm.features[f] for f in first], tm.column_types)
 
     header = {
         "profile": profile,
@@ -188,7 +191,7 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         sections["FACE"] = deflate(_paper_seeds(P, tri, region, rfeat_new))
     data = container.pack(sections)
     if verify:
-        _verify(data, P, tri, rfeat_new[region], json_features(features, tm.column_types))
+        _verify(data, P, tri, rfeat_new[region], features)
     return data
 
 
@@ -267,7 +270,7 @@ def decode(data: bytes, _stream_order: bool = False) -> DecodedMap:
         mesh = DelaunayMesh(P)
     except ValueError as e:
         raise StreamError("NODE", f"the nodes do not triangulate: {e}") from None
-    cons = _read_constraints(s["CONS"], c["constraints"], P, profile, mesh)
+    cons = _read_constraints(s["CONS"], c["constraints"], n, profile, mesh)
     if len(cons):
         try:
             mesh.constrain(cons)
@@ -327,11 +330,10 @@ def decode(data: bytes, _stream_order: bool = False) -> DecodedMap:
     return dm if _stream_order else dm.originals_first()
 
 
-def _read_constraints(payload: bytes, count: int, P: NDArray, profile: str,
+def _read_constraints(payload: bytes, count: int, n: int, profile: str,
                       mesh: DelaunayMesh) -> NDArray[np.int64]:
     """The CONS section: sorted (from, to) pairs (section 4 of docs/format.md); `mesh` is the
-    Delaunay triangulation of the nodes, not yet constrained."""
-    n = len(P)
+    Delaunay triangulation of the `n` nodes, not yet constrained."""
     if count == 0:
         require("CONS", payload == b"", "no constraints, yet the payload is not empty")
         return np.empty((0, 2), dtype=np.int64)
