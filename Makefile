@@ -38,7 +38,7 @@ chromium:
 test: $(VENV)/.installed-test web/node_modules/.installed chromium
 	$(BIN)/ruff check src tests bench
 	cd web && PMCDT_PYTHON=../$(BIN)/python node --test
-	$(BIN)/python -m pytest -q --doctest-modules --pyargs pmcdt $(CURDIR)/tests
+	PMCDT_NO_SKIPS=1 $(BIN)/python -m pytest -q --doctest-modules --pyargs pmcdt $(CURDIR)/tests
 
 # Developer build: editable, no isolation (fast rebuilds).
 build: $(BIN)/python

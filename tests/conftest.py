@@ -26,13 +26,22 @@ settings.register_profile("thorough", parent=settings.get_profile("ci"), max_exa
                           derandomize=False)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
-#: ../shared/data relative to the repository root (DESIGN.md, common layout).
-DATA_DIR = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+#: The maps the tests read, in the repository (sources and licences: data/SOURCES.md).
+DATA_DIR = Path(__file__).resolve().parent / "data"
 
 
 @pytest.fixture(scope="session")
 def data_dir() -> Path:
-    """The shared data folder; skips the test cleanly only when it is truly absent."""
-    if not DATA_DIR.is_dir():
-        pytest.skip(f"shared data folder {DATA_DIR} is absent")
+    """The test data folder (always present: it is part of the repository)."""
     return DATA_DIR
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """Under ``PMCDT_NO_SKIPS=1`` (``make test``, hence CI) a skipped test fails the run:
+    a fresh clone must run the whole suite."""
+    reporter = session.config.pluginmanager.get_plugin("terminalreporter")
+    skipped = reporter.stats.get("skipped", []) if reporter else []
+    if skipped and os.environ.get("PMCDT_NO_SKIPS") == "1" and session.exitstatus == 0:
+        reporter.write_line(f"{len(skipped)} tests skipped with PMCDT_NO_SKIPS=1:"
+                            f" {skipped[0].nodeid}: {skipped[0].longrepr[-1]}", red=True)
+        session.exitstatus = 1

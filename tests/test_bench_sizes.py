@@ -17,12 +17,11 @@ import pytest
 import shapely
 
 ROOT = Path(__file__).resolve().parents[1]
-DATA = ROOT.parent / "shared" / "data"
+DATA = ROOT / "tests" / "data"
 sys.path.insert(0, str(ROOT / "bench"))
 
 fmt = pytest.importorskip("_sizes_formats")
 
-needs_data = pytest.mark.skipif(not DATA.is_dir(), reason=f"no shared data folder {DATA}")
 
 
 # ---------------------------------------------------------------------------- independent readers
@@ -124,7 +123,6 @@ def test_arc_varint_stream_rebuilds_the_arcs():
 
 
 # ---------------------------------------------------------------------------- TopoJSON
-@needs_data
 def test_extract_object_keeps_the_geometry_and_reindexes():
     topo = json.loads((DATA / "real" / "nl-gemeenten.topo.json").read_text())
     name = "gm_features"
@@ -150,15 +148,10 @@ def columbus():
     from pmcdt import pipeline
 
     path = DATA / "real" / "columbus" / "columbus.shp"
-    if not path.exists():
-        pytest.skip(f"no {path}")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         pm = pipeline.planar_map_of(path)
     return pm, pm.feature_polygons()
-
-
-@needs_data
 def test_topology_from_map_rebuilds_every_ring_and_covers_every_segment(columbus):
     pm, polys = columbus
     topo, arcs = fmt.topology_from_map(pm, polys, name="m")
@@ -178,7 +171,6 @@ def test_topology_from_map_rebuilds_every_ring_and_covers_every_segment(columbus
 
 
 # ---------------------------------------------------------------------------- feature formats
-@needs_data
 def test_geojson_geobuf_flatgeobuf_are_exact(columbus):
     pytest.importorskip("geobuf")
     _, polys = columbus
@@ -211,7 +203,6 @@ def test_draco_is_checked_lossless_and_the_check_can_fail():
 
 
 # ---------------------------------------------------------------------------- the stream
-@needs_data
 def test_without_section_cuts_exactly_the_attributes(columbus):
     from sizes import without_section
 

@@ -92,8 +92,6 @@ def map_streams(web, tmp_path_factory) -> list[tuple[str, bytes, Path]]:
     from pmcdt.embed import embed
     from pmcdt.pipeline import planar_map_of, resolve_budget, triangulate
 
-    if not DATA.is_dir():
-        pytest.skip(f"shared data not found at {DATA}")
     out = tmp_path_factory.mktemp("map-streams")
     cases = []
     for path, opts in MAPS + BUDGET_MAPS:  # thin corridors: constrained streams

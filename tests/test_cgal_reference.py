@@ -121,8 +121,6 @@ def test_synthetic_cadastre_vertices_match_cgal(data_dir):
 @pytest.mark.parametrize("name", ["rings", "voronoi", "comb"])
 def test_other_synthetic_maps_match_cgal(data_dir, name):
     path = data_dir / "synthetic" / f"{name}.geojson"
-    if not path.exists():
-        pytest.skip(f"{path} missing")
     pts = geojson_vertices(path)
     # Some synthetic maps reach below 0: translate onto the grid (the triangulation is
     # translation invariant, and both sides get the same points).

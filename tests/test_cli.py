@@ -9,10 +9,9 @@ from pathlib import Path
 
 import pytest
 
-DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+DATA = Path(__file__).resolve().parent / "data"
 NL = DATA / "real" / "nl-gemeenten.topo.json"
 
-pytestmark = pytest.mark.skipif(not NL.exists(), reason=f"shared data not found at {DATA}")
 
 
 def pmcdt(*args, cwd=None) -> subprocess.CompletedProcess:

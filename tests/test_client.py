@@ -13,12 +13,10 @@ import numpy as np
 import pytest
 import shapely
 from live import running
-from test_server import COUNTIES, DATA, VIRGINIA, utm_copy
+from test_server import COUNTIES, VIRGINIA, utm_copy
 
 import pmcdt
 from pmcdt.codec import MEDIA_TYPE, decode
-
-pytestmark = pytest.mark.skipif(not DATA.is_dir(), reason=f"shared data {DATA} absent")
 
 
 @pytest.fixture(scope="module")

@@ -21,7 +21,7 @@ from pmcdt import _core
 from pmcdt.codec import Grid, StreamError, TriangulatedMap, decode, encode, section_sizes
 from pmcdt.codec.container import unpack
 
-DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+DATA = Path(__file__).resolve().parent / "data"
 
 
 def make_map(seed: int, n: int = 300, span: int = 200, density: float = 0.3,
@@ -346,7 +346,6 @@ def test_constraint_coder_rejects_delaunay_edges_and_unsorted_pairs():
         _core.encode_constraints(np.array([[0, 1], [0, 1]], np.int32), edges, 4)
 
 
-@pytest.mark.skipif(not DATA.is_dir(), reason=f"shared data not found at {DATA}")
 def test_hybrid_stream_sends_no_steiner_point_and_few_constraint_bytes():
     """The default encoding ("auto" budget): no Steiner point, and the CONS section costs
     well under a byte per constraint (they join consecutive nodes of the walk)."""

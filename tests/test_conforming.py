@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from pslg import DATA, REAL_MAPS, SYNTHETIC_MAPS, map_graph
+from pslg import REAL_MAPS, SYNTHETIC_MAPS, map_graph
 from reference import check_delaunay, check_triangulation, incircle_perturbed, triangle_set
 from strategies import examples
 
@@ -628,14 +628,10 @@ def test_thin_wedge_fan_terminates():
 # --------------------------------------------------------------------------
 # every map of ../shared/data
 
-needs_data = pytest.mark.skipif(not DATA.is_dir(), reason="shared data folder is absent")
 
 #: Steiner points of "a simple prototype on the grid" (issue 3); ours must be fewer.
 PROTOTYPE = {"counties-10m.json": 5493, "countries-50m.json": 2039,
              "nl-gemeenten.topo.json": 139, "states-10m.json": 1178}
-
-
-@needs_data
 @pytest.mark.parametrize("name", REAL_MAPS)
 def test_real_maps(name):
     pytest.importorskip("CGAL")
@@ -643,17 +639,11 @@ def test_real_maps(name):
     r = conform_and_check(p, s, reference="cgal")
     if name in PROTOTYPE:
         assert r.n_steiner < PROTOTYPE[name]
-
-
-@needs_data
 @pytest.mark.parametrize("name", [m for m in SYNTHETIC_MAPS
                                   if m not in ("synthetic/comb", "synthetic/sharp")])
 def test_synthetic_maps(name):
     p, s = map_graph(name)
     conform_and_check(p, s, reference="cgal" if len(p) > 3000 else "exact")
-
-
-@needs_data
 @pytest.mark.parametrize("name, budget", [("synthetic/comb", 4), ("synthetic/comb", 32),
                                           ("synthetic/sharp", 8), ("nl-gemeenten.topo.json", 4)])
 def test_budget_keeps_thin_corridors_explicit(name, budget):
@@ -663,9 +653,6 @@ def test_budget_keeps_thin_corridors_explicit(name, budget):
     if name == "synthetic/comb":
         assert r.constrained.size > 0
         assert len(r.points) < 5000  # "a few thousand points at most"
-
-
-@needs_data
 @pytest.mark.parametrize("name", ["synthetic/comb", "synthetic/sharp"])
 def test_thin_corridors_stop_at_the_work_bound(name):
     p, s = map_graph(name)

@@ -27,7 +27,7 @@ import pmcdt
 from pmcdt import constrained_delaunay, constrained_delaunay_edges
 from pmcdt.constrained import DelaunayMesh
 
-DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+DATA = Path(__file__).resolve().parent / "data"
 
 # --------------------------------------------------------------------------
 # Independent exact checker
@@ -615,8 +615,6 @@ def load_polygon_edges(path: Path):
 
 def test_comb():
     path = DATA / "synthetic" / "comb.geojson"
-    if not path.exists():
-        pytest.skip("shared data folder absent")
     pts, cons = load_polygon_edges(path)
     assert len(pts) > 1000
     edges, flag = constrained_delaunay_edges(pts, cons)
@@ -649,8 +647,6 @@ def load_topojson_edges(path: Path):
 def test_real_map_states():
     """us-atlas states-10m: its arcs are clean (no crossing), 11,358 constraints."""
     path = DATA / "real" / "states-10m.json"
-    if not path.exists():
-        pytest.skip("shared data folder absent")
     pts, cons = load_topojson_edges(path)
     edges, flag = constrained_delaunay_edges(pts, cons)
     assert {tuple(e) for e in edges[flag].tolist()} == {tuple(e) for e in cons.tolist()}
@@ -663,8 +659,6 @@ def test_real_map_states():
 def test_real_map_with_crossings_is_rejected():
     """counties-10m has proper crossings (data/SOURCES.md): a ValueError names two of them."""
     path = DATA / "real" / "counties-10m.json"
-    if not path.exists():
-        pytest.skip("shared data folder absent")
     pts, cons = load_topojson_edges(path)
     with pytest.raises(ValueError, match=r"constraints \d+ .* cross") as info:
         constrained_delaunay(pts, cons)

@@ -12,8 +12,7 @@ import shapely
 import pmcdt
 from pmcdt.planarmap import build_from_polygons
 
-DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
-needs_data = pytest.mark.skipif(not DATA.is_dir(), reason="shared/data not present")
+DATA = Path(__file__).resolve().parent / "data"
 gpd = pytest.importorskip("geopandas")
 
 
@@ -134,9 +133,6 @@ def test_grid_options():
     m = build_from_polygons([shapely.box(x[0], 0, x[1], 1), shapely.box(x[1], 0, x[2], 1)])
     assert m.grid.method == "finest" and not m.grid.lossless
     assert 2**28 <= np.ptp(m.points, axis=0).max() < 2**29
-
-
-@needs_data
 def test_topojson_objects(tmp_path):
     path = DATA / "real/counties-10m.json"
     with pytest.raises(ValueError, match="no TopoJSON object 'nope'.*counties"):
@@ -156,9 +152,6 @@ def test_topojson_objects(tmp_path):
     (tmp_path / "p.json").write_text(json.dumps(pts))
     with pytest.raises(ValueError, match="feature 'x' is a MultiPoint"):
         pmcdt.read(tmp_path / "p.json")
-
-
-@needs_data
 def test_unknown_gdal_layer_and_missing_file():
     with pytest.raises(ValueError, match="no layer 'nope'"):
         pmcdt.read(DATA / "real/sids2/sids2.shp", layer="nope")

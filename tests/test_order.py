@@ -20,7 +20,7 @@ from strategies import examples
 
 from pmcdt.codec.order import boundary_walk, stream_order
 
-DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+DATA = Path(__file__).resolve().parent / "data"
 
 
 @st.composite
@@ -80,7 +80,6 @@ def test_stream_order_equals_the_reference(m):
     assert got.tolist() == ref.stream_order(pts, n0, map_edges, prefer).tolist()
 
 
-@pytest.mark.skipif(not DATA.is_dir(), reason="shared data not present")
 @pytest.mark.parametrize("path, layer", [("real/countries-110m.json", "countries"),
                                          ("real/nl-gemeenten.topo.json", "gm_features"),
                                          ("real/sids2/sids2.shp", None)])

@@ -15,7 +15,7 @@ from pmcdt.embed import embed
 from pmcdt.pipeline import planar_map_of, resolve_budget, triangulate
 from pmcdt.verify import verify
 
-DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+DATA = Path(__file__).resolve().parent / "data"
 
 MAPS = [
     ("real/counties-10m.json", {"layer": "counties"}),
@@ -44,7 +44,6 @@ BUDGET_MAPS = [
 ]
 BUDGET = 8
 
-pytestmark = pytest.mark.skipif(not DATA.is_dir(), reason=f"shared data not found at {DATA}")
 
 
 @pytest.fixture(scope="module", params=MAPS + BUDGET_MAPS, ids=lambda m: Path(m[0]).stem)

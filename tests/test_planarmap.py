@@ -12,8 +12,7 @@ import shapely
 
 import pmcdt
 
-DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
-pytestmark = pytest.mark.skipif(not DATA.is_dir(), reason="shared/data not present")
+DATA = Path(__file__).resolve().parent / "data"
 
 # (path, layer, on_error, clean): clean maps have shared borders that coincide.
 MAPS = {

@@ -23,11 +23,10 @@ import pytest
 import shapely
 from live import free_port, running
 
-DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+DATA = Path(__file__).resolve().parent / "data"
 COUNTIES = DATA / "real" / "counties-10m.json"
 VIRGINIA = DATA / "real" / "virginia"
 
-pytestmark = pytest.mark.skipif(not DATA.is_dir(), reason=f"shared data {DATA} absent")
 
 #: Boxes (lon/lat) used throughout: inland, coastal with islands, tiny.
 BOXES = [(-100.0, 35.0, -95.0, 40.0), (-77.0, 34.0, -75.0, 36.5), (-90.01, 30.0, -89.99, 30.02)]

@@ -37,7 +37,7 @@ from pmcdt.codec import decode
 ROOT = Path(__file__).resolve().parents[1]
 WEB = ROOT / "web"
 ARTIFACTS = ROOT / "artifacts"
-DATA = ROOT.parent / "shared" / "data"
+DATA = ROOT / "tests" / "data"
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
                  "--no-first-run", "--disable-background-networking",
@@ -393,8 +393,6 @@ def test_errors_are_shown(browser_context, live):
 @pytest.fixture(scope="module")
 def live_utm(tmp_path_factory):
     """A projected source: the Virginia counties reprojected to UTM 17N (GeoPackage)."""
-    if not (DATA / "real" / "virginia").is_dir():
-        pytest.skip(f"shared data not found at {DATA}")
     import geopandas as gpd
 
     from pmcdt.server import create_app
@@ -483,8 +481,6 @@ def shared_map_streams(variants=("compact", "paper", "compact-conformed")
 
 @pytest.fixture(scope="module")
 def shared_streams() -> list[tuple[str, bytes]]:
-    if not DATA.is_dir():
-        pytest.skip(f"shared data not found at {DATA}")
     return shared_map_streams()
 
 
