@@ -59,6 +59,8 @@ class Client:
 
     Examples
     --------
+    >>> Client("http://127.0.0.1:8000/").url                  # no request is made yet
+    'http://127.0.0.1:8000'
     >>> client = Client("http://127.0.0.1:8000")            # doctest: +SKIP
     >>> [c["id"] for c in client.collections()]              # doctest: +SKIP
     ['counties', 'states', 'nation']
