@@ -148,21 +148,7 @@ Mesh canonicalize(const std::vector<Pt>& P, std::vector<i32> triangles) {
     stack.reserve(mesh.tri.size());
     for (i32 e = 0; e < i32(mesh.tri.size()); ++e)
         if (mesh.opp[e] > e) stack.push_back(e);
-    while (!stack.empty()) {
-        const i32 e = stack.back();
-        stack.pop_back();
-        const i32 o = mesh.opp[e];
-        if (o < 0) continue;
-        const i32 a = mesh.tri[e], b = mesh.tri[next_he(e)], c = mesh.tri[prev_he(e)];
-        const i32 d = mesh.tri[prev_he(o)];
-        if (!incircle_perturbed(P[a], P[b], P[c], P[d])) continue;
-        mesh.flip(e);
-        // The four outer edges of the quadrilateral may have become illegal.
-        stack.push_back(e);
-        stack.push_back(next_he(e));
-        stack.push_back(o);
-        stack.push_back(next_he(o));
-    }
+    mesh.legalize(P, stack, Legalize::All);
     return mesh;
 }
 

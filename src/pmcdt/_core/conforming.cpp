@@ -357,7 +357,7 @@ class Conformer {
             if (ahead(y)) on_interior_error(y);
             return orient(U, P[x], V) > 0 && orient(U, P[y], V) < 0;
         };
-        const i32 h0 = dt_.vhe[u];
+        const i32 h0 = dt_.m.vhe[u];
         i32 start = -1, h = h0;
         for (;;) {  // counter-clockwise around u, then clockwise from the hull
             if (wedge(h)) {
@@ -432,7 +432,7 @@ class Conformer {
     // Remembered: run() skips these segments unless a flip removed them.
     const std::vector<char>& initial_edges() {
         initial_.resize(S_);
-        for (i32 s = 0; s < S_; ++s) initial_[s] = dt_.vhe[seg_[2 * s]] >= 0 &&
+        for (i32 s = 0; s < S_; ++s) initial_[s] = dt_.m.vhe[seg_[2 * s]] >= 0 &&
                                                   dt_.has_edge(seg_[2 * s], seg_[2 * s + 1]);
         return initial_;
     }
@@ -833,7 +833,7 @@ class Conformer {
         const Mesh& m = dt_.m;
         const Pt U = P[u], V = P[v];
         // The triangle at u whose wedge contains the direction of v.
-        const i32 h0 = dt_.vhe[u];
+        const i32 h0 = dt_.m.vhe[u];
         i32 h = h0, start = -1;
         for (int guard = 0; guard < 1 << 16; ++guard) {
             const Pt X = P[m.tri[next_he(h)]], Y = P[m.tri[prev_he(h)]];
@@ -935,7 +935,7 @@ class Conformer {
 
     i32 try_insert(i32 s, i32 u, i32 v, Pt c) {
         // A grid point that is already a vertex, or outside the hull, is out.
-        const DynamicDelaunay::Loc loc = dt_.locate(c, dt_.vhe[u]);
+        const DynamicDelaunay::Loc loc = dt_.locate(c, dt_.m.vhe[u]);
         if (loc.where == DynamicDelaunay::Where::Outside ||
             loc.where == DynamicDelaunay::Where::OnVertex)
             return -1;
@@ -1043,7 +1043,7 @@ class Conformer {
         const std::vector<Pt>& P = dt_.P;
         const Mesh& m = dt_.m;
         ring_.clear();
-        const i32 h0 = dt_.vhe[p];
+        const i32 h0 = dt_.m.vhe[p];
         i32 h = h0;
         do {
             if (m.opp[h] < 0) return false;  // hull vertex
@@ -1098,7 +1098,7 @@ class Conformer {
                 if (!dt_.has_edge(u, v)) {
                     // Put it back: the canonical triangulation is unique, so this
                     // restores exactly the triangles before the deletion.
-                    dt_.insert(p, dt_.locate(dt_.P[p], dt_.vhe[u]), [](i32, i32) {});
+                    dt_.insert(p, dt_.locate(dt_.P[p], dt_.m.vhe[u]), [](i32, i32) {});
                     continue;
                 }
                 alive_[k] = 0;

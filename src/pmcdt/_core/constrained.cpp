@@ -60,45 +60,11 @@ inline bool ahead(Pt a, Pt b, Pt v) {
     return (i64(v.x) - a.x) * (i64(b.x) - a.x) + (i64(v.y) - a.y) * (i64(b.y) - a.y) > 0;
 }
 
-// Iterates the half-edges leaving one vertex, one per incident triangle:
-// counter-clockwise from the start, and, when the vertex is on the hull,
-// clockwise from the start after reaching the hull.
-struct Fan {
-    i32 start, cur;
-    bool cw = false, done = false;
-    explicit Fan(i32 s) : start(s), cur(s) {}
-    i32 next(const Mesh& M) {
-        if (done) return -1;
-        const i32 e = cur;
-        if (!cw) {
-            const i32 n = M.opp[prev_he(e)];
-            if (n == start) {
-                done = true;
-            } else if (n >= 0) {
-                cur = n;
-            } else {
-                const i32 o = M.opp[start];
-                if (o < 0) done = true;
-                else {
-                    cw = true;
-                    cur = next_he(o);
-                }
-            }
-        } else {
-            const i32 o = M.opp[e];
-            if (o < 0) done = true;
-            else cur = next_he(o);
-        }
-        return e;
-    }
-};
-
 class Inserter {
    public:
     Inserter(const std::vector<Pt>& P, const std::vector<i32>& C, Mesh& M)
-        : P_(P), C_(C), M_(M), vhe_(P.size(), -1), cid_(M.tri.size(), -1),
-          qpos_(M.tri.size(), -1) {
-        for (i32 e = 0; e < i32(M.tri.size()); ++e) vhe_[M.tri[e]] = e;
+        : P_(P), C_(C), M_(M), cid_(M.tri.size(), -1), qpos_(M.tri.size(), -1) {
+        if (M.vhe.size() != P.size()) M.index_vertices(i32(P.size()));
     }
 
     void insert(i32 ci) {
@@ -108,7 +74,7 @@ class Inserter {
         if (lex_less(P_[b], P_[a])) std::swap(a, b);
         // Search the fans of both ends in lockstep: the cost is that of the
         // smaller fan (hubs where many map edges meet are common).
-        Fan fa(vhe_[a]), fb(vhe_[b]);
+        Star fa(M_.vhe[a]), fb(M_.vhe[b]);
         i32 start = -1;
         for (;;) {
             const i32 ea = fa.next(M_);
@@ -248,49 +214,27 @@ class Inserter {
     }
 
     // Flips the edge of e0, carrying the constraint marks and queue positions
-    // of the two outer half-edges that change slot (d -> b moves from
-    // prev(f0) to e0, c -> a from prev(e0) to f0: Mesh::flip) and keeping
-    // vhe_ valid.  e0 and f0 themselves are never queued when flipped.
+    // of the two outer half-edges that change slot (Mesh::flip).  e0 and its
+    // opposite are never queued when flipped.
     void flip(i32 e0) {
-        const i32 f0 = M_.opp[e0];
-        const i32 e2 = prev_he(e0), f2 = prev_he(f0);
-        const i32 a = M_.tri[e0], b = M_.tri[f0];
-        const i32 ce2 = cid_[e2], cf2 = cid_[f2];
-        const i32 qe2 = qpos_[e2], qf2 = qpos_[f2];
+        carry_flip(M_, cid_, e0, -1);
+        carry_flip(M_, qpos_, e0, -1);
+        if (qpos_[e0] >= 0) queue_[qpos_[e0]] = e0;
+        if (qpos_[M_.opp[e0]] >= 0) queue_[qpos_[M_.opp[e0]]] = M_.opp[e0];
         M_.flip(e0);
-        cid_[e0] = cf2;
-        cid_[f0] = ce2;
-        cid_[e2] = cid_[f2] = -1;
-        qpos_[e2] = qpos_[f2] = -1;
-        qpos_[e0] = qf2;
-        qpos_[f0] = qe2;
-        if (qf2 >= 0) queue_[qf2] = e0;
-        if (qe2 >= 0) queue_[qe2] = f0;
-        vhe_[a] = next_he(f0);
-        vhe_[b] = next_he(e0);
     }
 
     void legalize() {
-        while (!stack_.empty()) {
-            const i32 e = stack_.back();
-            stack_.pop_back();
-            const i32 o = M_.opp[e];
-            if (o < 0 || cid_[e] >= 0) continue;
-            if (!incircle_perturbed(P_[M_.tri[e]], P_[M_.tri[next_he(e)]], P_[M_.tri[prev_he(e)]],
-                                    P_[M_.tri[prev_he(o)]]))
-                continue;
-            flip(e);
-            stack_.push_back(e);
-            stack_.push_back(next_he(e));
-            stack_.push_back(o);
-            stack_.push_back(next_he(o));
-        }
+        M_.legalize(P_, stack_, Legalize::All, [this](i32 e) { return cid_[e] >= 0; },
+                    [this](i32 e) {
+                        carry_flip(M_, cid_, e, -1);
+                        carry_flip(M_, qpos_, e, -1);
+                    });
     }
 
     const std::vector<Pt>& P_;
     const std::vector<i32>& C_;
     Mesh& M_;
-    std::vector<i32> vhe_;  // a half-edge leaving each vertex
     std::vector<i32> cid_;  // constraint id per half-edge, -1 when none
     std::vector<i32> qpos_;  // position of a half-edge in queue_, -1 when not queued
     // Scratch, reused across insertions.

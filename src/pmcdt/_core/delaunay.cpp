@@ -208,7 +208,13 @@ class Sweep {
         hash_add(i);
         hash_add(first);
 
-        mesh_.legalize(Q_, stack_, [this](i32 vertex, i32 slot) { hull_tri_[vertex] = slot; });
+        // A flip moves the outer half-edges at prev(f0) and prev(e0) to e0 and f0
+        // (Mesh::flip): the hull index follows those on the hull.
+        mesh_.legalize(Q_, stack_, Legalize::Apex, [](i32) { return false; }, [this](i32 e0) {
+            const i32 f0 = mesh_.opp[e0], e2 = prev_he(e0), f2 = prev_he(f0);
+            if (mesh_.opp[f2] < 0) hull_tri_[mesh_.tri[f2]] = e0;
+            if (mesh_.opp[e2] < 0) hull_tri_[mesh_.tri[e2]] = f0;
+        });
     }
 
     const std::vector<Pt>& Q_;
@@ -240,6 +246,7 @@ Mesh delaunay_mesh(const std::vector<Pt>& P) {
     if (!sweep.run()) return {};
     Mesh mesh = sweep.take();
     for (i32& v : mesh.tri) v = order[v];
+    mesh.index_vertices(n);
     return mesh;
 }
 
