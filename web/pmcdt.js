@@ -107,6 +107,11 @@ export function parseHeader(payload) {
  * map.triangles.length / 3 === map.header.counts.triangles;  // true
  */
 export async function decode(data) {
+    return decodeSync(data);
+}
+
+/** `decode`, synchronously: the same map, or the same StreamError thrown. */
+export function decodeSync(data) {
     const bytes = data instanceof ArrayBuffer ? new Uint8Array(data)
         : new Uint8Array(data.buffer, data.byteOffset, data.byteLength);
     const s = unpack(bytes);
@@ -115,7 +120,7 @@ export async function decode(data) {
 
     // Nodes.
     const nodes = profile === 'compact' ? decodeNodesCompact(s.NODE, n)
-        : decodeNodesPaper(await inflate('NODE', s.NODE), n, c.original);
+        : decodeNodesPaper(inflate('NODE', s.NODE), n, c.original);
     const {X, Y, steiner} = nodes;
     let nOriginal = 0;
     for (let k = 0; k < n; k++) nOriginal += steiner[k] ? 0 : 1;
@@ -142,7 +147,7 @@ export async function decode(data) {
     } else if (profile === 'compact') {
         pairs = decodeConstraintsCompact(s.CONS, c.constraints, triangles, halfedges, n);
     } else {
-        const raw = await inflate('CONS', s.CONS);
+        const raw = inflate('CONS', s.CONS);
         require('CONS', raw.length === 8 * c.constraints, 'constraint count differs from the header');
         const cv = new DataView(raw.buffer, raw.byteOffset, raw.byteLength);
         pairs = new Uint32Array(2 * c.constraints);
@@ -177,7 +182,7 @@ export async function decode(data) {
         for (const e of consEdge) known[e] = 1;
         bits = decodeEdgeBitsCompact(s.EDGE, edges, steiner, n, known);
     } else {
-        bits = decodeEdgeBitsPaper(await inflate('EDGE', s.EDGE), E);
+        bits = decodeEdgeBitsPaper(inflate('EDGE', s.EDGE), E);
     }
     let K = 0;
     for (let e = 0; e < E; e++) K += bits[e];
@@ -188,7 +193,7 @@ export async function decode(data) {
 
     // Faces.
     const faces = profile === 'compact' ? decodeFacesCompact(s.FACE, R)
-        : decodeFacesPaper(await inflate('FACE', s.FACE), X, Y, triangles, region, R);
+        : decodeFacesPaper(inflate('FACE', s.FACE), X, Y, triangles, region, R);
     let maxFeature = -1;
     for (let r = 0; r < R; r++) if (faces[r] > maxFeature) maxFeature = faces[r];
     require('FACE', maxFeature < c.features, 'a face refers to a feature that does not exist');
@@ -199,7 +204,7 @@ export async function decode(data) {
     let features, columnTypes;
     try {
         ({features, types: columnTypes} = readAttributeTable(
-            JSON.parse(utf8.decode(await inflate('ATTR', s.ATTR)))));
+            JSON.parse(utf8.decode(inflate('ATTR', s.ATTR)))));
     } catch (e) {
         if (e instanceof StreamError) throw e;
         throw new StreamError('ATTR', `not a valid attribute table (${e.message})`);
@@ -216,6 +221,73 @@ export async function decode(data) {
         header, profile, grid: header.grid, points, steiner, nOriginal, triangles, halfedges,
         triangleRegion: region, triangleFace, edges, edgeIsMap: bits, faces, features, columnTypes,
     };
+}
+
+// ---------------------------------------------------------------- off the main thread
+
+let worker = null, nextId = 0;
+const pending = new Map();
+
+function sharedWorker() {
+    if (worker) return worker;
+    worker = new Worker(new URL('./src/worker.js', import.meta.url), {type: 'module'});
+    worker.onmessage = (event) => {
+        const {id, map, error} = event.data;
+        const p = pending.get(id);
+        if (!p) return;
+        pending.delete(id);
+        if (!error) {
+            p.resolve(map);
+        } else if (error.name === 'StreamError') {
+            const e = new StreamError(error.section, '');
+            e.message = error.message; // the worker's message, section prefix included
+            p.reject(e);
+        } else {
+            const e = new Error(error.message);
+            e.name = error.name;
+            p.reject(e);
+        }
+    };
+    worker.onerror = (event) => { // the worker itself failed (it could not load, say)
+        const e = new Error(`pmcdt decoder worker: ${event.message || 'failed to start'}`);
+        for (const p of pending.values()) p.reject(e);
+        pending.clear();
+        worker = null;
+    };
+    return worker;
+}
+
+/**
+ * `decode` in a module Web Worker, so that a large stream never blocks the page: the same map
+ * (its typed arrays transferred back, not copied) or the same StreamError.  One worker serves
+ * every call, started on the first.
+ *
+ * @param {ArrayBuffer | ArrayBufferView} data  the whole stream
+ * @param {{transfer?: boolean}} [options]  `transfer` (default true): hand `data`'s buffer to
+ *   the worker instead of copying it; the caller's buffer is then detached (empty).
+ * @returns {Promise<object>} the map, as `decode` returns it
+ *
+ * @example
+ * const map = await decodeInWorker(await (await fetch(url)).arrayBuffer());
+ */
+export function decodeInWorker(data, {transfer = true} = {}) {
+    const w = sharedWorker();
+    const id = nextId++;
+    return new Promise((resolve, reject) => {
+        pending.set(id, {resolve, reject});
+        const buffer = data instanceof ArrayBuffer ? data : data.buffer;
+        w.postMessage({id, data}, transfer ? [buffer] : []);
+    });
+}
+
+/** Stops the decoder worker (a later decodeInWorker starts a new one); pending calls fail. */
+export function closeWorker() {
+    if (!worker) return;
+    worker.terminate();
+    worker = null;
+    const e = new Error('pmcdt decoder worker closed');
+    for (const p of pending.values()) p.reject(e);
+    pending.clear();
 }
 
 /** Column types a table may name (section 7); the JSON values of any other are kept. */

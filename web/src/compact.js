@@ -1,7 +1,7 @@
 // The compact profile's sections (docs/format.md sections 4 and 5.1-5.3): four
 // independent range-coded payloads with context models.
 
-import {require} from './errors.js';
+import {StreamError, require} from './errors.js';
 import {RangeDecoder, models, PREFIX_SLOTS, SUFFIX_SLOTS, UINT_SLOTS, SIGN_SLOTS} from './rangecoder.js';
 
 const MAG_CLASSES = 16;
@@ -28,12 +28,14 @@ function deltaModels() {
         PX: models(8 * PREFIX_SLOTS), PY: models(8 * PREFIX_SLOTS)};
 }
 
-function decodeDelta(rc, m, S, px, py) {
+/** Decode a delta into `out.dx`, `out.dy` (an object reused across nodes: no allocation). */
+function decodeDelta(rc, m, S, px, py, out) {
     const cx = magClass(px), dx = rc.sintWith(m.ZX, (3 * cx + sign3(px)) * SIGN_SLOTS,
         m.PX, (cx >> 1) * PREFIX_SLOTS, S, 0);
     const cy = magClass(dx), dy = rc.sintWith(m.ZY, (3 * cy + sign3(py)) * SIGN_SLOTS,
         m.PY, (cy >> 1) * PREFIX_SLOTS, S, 0);
-    return [dx, dy];
+    out.dx = dx;
+    out.dy = dy;
 }
 
 /** Section 5.1: original vertices as deltas from the last original; Steiner points on the
@@ -48,6 +50,7 @@ export function decodeNodesCompact(payload, n) {
     const X = new Float64Array(n), Y = new Float64Array(n), steiner = new Uint8Array(n);
     let qx = 0, qy = 0, ax = 0, ay = 0, bx = 0, by = 0, originals = 0;
     let pdx = 0, pdy = 0, sdx = 0, sdy = 0, tprev = 0, since = 0;
+    const delta = {dx: 0, dy: 0};
     for (let k = 0; k < n; k++) {
         const st = rc.bit(ST, (since < 2 ? since : 2) * MAG_CLASSES + Math.max(magClass(pdx), magClass(pdy)));
         let x, y;
@@ -57,7 +60,8 @@ export function decodeNodesCompact(payload, n) {
             bx = x;
             by = y;
         } else if (!st) {
-            const [dx, dy] = decodeDelta(rc, orig, S, pdx, pdy);
+            decodeDelta(rc, orig, S, pdx, pdy, delta);
+            const dx = delta.dx, dy = delta.dy;
             x = bx + dx;
             y = by + dy;
             pdx = dx;
@@ -82,15 +86,17 @@ export function decodeNodesCompact(payload, n) {
                 y = major === 0 ? pn : pm;
                 tprev = t;
             } else {
-                const [dx, dy] = decodeDelta(rc, off, S, sdx, sdy);
+                decodeDelta(rc, off, S, sdx, sdy, delta);
+                const dx = delta.dx, dy = delta.dy;
                 x = qx + dx;
                 y = qy + dy;
                 sdx = dx;
                 sdy = dy;
             }
         }
-        require('NODE', x >= 0 && y >= 0 && x < 2 ** 30 && y < 2 ** 30,
-            `nodes: node ${k} (${x}, ${y}) lies outside the grid`);
+        if (!(x >= 0 && y >= 0 && x < 2 ** 30 && y < 2 ** 30)) { // no message built per node
+            throw new StreamError('NODE', `nodes: node ${k} (${x}, ${y}) lies outside the grid`);
+        }
         X[k] = x;
         Y[k] = y;
         steiner[k] = st;

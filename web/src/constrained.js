@@ -36,8 +36,10 @@ export function constrain(X, Y, tri, opp, cons) {
             changedList.push(t);
         }
     };
-    const vhe = new Int32Array(X.length).fill(-1);
-    for (let e = 0; e < m; e++) vhe[tri[e]] = e;
+    // A half-edge leaving each constraint endpoint (kept current by the flips).
+    const vhe = new Int32Array(X.length).fill(-1), end = new Uint8Array(X.length);
+    for (let i = 0; i < cons.length; i++) end[cons[i]] = 1;
+    for (let e = 0; e < m; e++) if (end[tri[e]]) vhe[tri[e]] = e;
     let queue = [];
 
     const o3 = (p, q, r) => orient(X[p], Y[p], X[q], Y[q], X[r], Y[r]);
@@ -75,8 +77,10 @@ export function constrain(X, Y, tri, opp, cons) {
         vhe[b] = nextHe(e0);
     };
     // The half-edges leaving v, one per triangle around it.
+    const out = []; // reused by every fan
     const fan = (v) => {
-        const out = [], start = vhe[v];
+        const start = vhe[v];
+        out.length = 0;
         let e = start, hull = false;
         do {
             out.push(e);
@@ -154,15 +158,28 @@ export function constrain(X, Y, tri, opp, cons) {
     }
     // Lawson, never flipping a constraint, from the edges of the changed triangles (its own
     // flips push their neighbours).
-    const stack = [];
-    for (const t of changedList) stack.push(3 * t, 3 * t + 1, 3 * t + 2);
-    while (stack.length) {
-        const e = stack.pop();
+    let stack = new Int32Array(3 * changedList.length + 64), sp = 0;
+    for (const t of changedList) {
+        for (let e = 3 * t; e < 3 * t + 3; e++) {
+            const o = opp[e]; // an edge between two changed triangles once, from its lower side
+            if (o >= 0 && !isCons[e] && (o > e || !changed[(o / 3) | 0])) stack[sp++] = e;
+        }
+    }
+    while (sp > 0) {
+        const e = stack[--sp];
         const o = opp[e];
         if (o < 0 || isCons[e]) continue;
         const a = tri[e], b = tri[nextHe(e)], c = tri[prevHe(e)], d = tri[prevHe(o)];
         if (!inCirclePerturbed(X[a], Y[a], X[b], Y[b], X[c], Y[c], X[d], Y[d])) continue;
         flip(e);
-        stack.push(e, nextHe(e), o, nextHe(o));
+        if (sp + 4 > stack.length) {
+            const grown = new Int32Array(2 * stack.length);
+            grown.set(stack);
+            stack = grown;
+        }
+        stack[sp++] = e;
+        stack[sp++] = nextHe(e);
+        stack[sp++] = o;
+        stack[sp++] = nextHe(o);
     }
 }

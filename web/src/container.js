@@ -3,6 +3,7 @@
 // in that order, nothing after END.
 
 import {StreamError, require} from './errors.js';
+import {Inflate} from '../vendor/fflate/browser.js';
 
 export const MAGIC = Uint8Array.of(0x89, 0x50, 0x4d, 0x43, 0x0d, 0x0a, 0x1a, 0x0a);
 export const VERSION_MAJOR = 2;
@@ -80,17 +81,64 @@ export function unpack(bytes) {
 }
 
 /**
- * zlib (RFC 1950) decompression with the platform's DecompressionStream,
- * available in browsers and in Node >= 18.
+ * zlib (RFC 1950) decompression, synchronous (fflate's inflater), so that the whole decoder
+ * can run synchronously where an API needs it (OpenLayers' formats).  The payload must be
+ * exactly one complete zlib stream: header, deflate data to its final block, Adler-32 of the
+ * output, nothing after.
  * @param {string} section  named in the error on bad data
  * @param {Uint8Array} payload
- * @returns {Promise<Uint8Array>}
+ * @returns {Uint8Array}
  */
-export async function inflate(section, payload) {
-    try {
-        const stream = new Blob([payload]).stream().pipeThrough(new DecompressionStream('deflate'));
-        return new Uint8Array(await new Response(stream).arrayBuffer());
-    } catch (e) {
-        throw new StreamError(section, `bad deflate data (${e && e.message ? e.message : e})`);
+export function inflate(section, payload) {
+    const bad = (why) => new StreamError(section, `bad deflate data (${why})`);
+    const n = payload.length;
+    if (n < 6) throw bad('shorter than a zlib stream');
+    const cmf = payload[0], flg = payload[1];
+    if ((cmf & 0x0f) !== 8 || cmf >> 4 > 7 || ((cmf << 8) | flg) % 31 !== 0 || flg & 0x20) {
+        throw bad('not a zlib header');
     }
+    const parts = [];
+    let total = 0;
+    const inflater = new Inflate((chunk) => {
+        parts.push(chunk);
+        total += chunk.length;
+    });
+    try {
+        inflater.push(payload.subarray(2), true);
+    } catch (e) {
+        throw bad(e && e.message ? e.message : String(e));
+    }
+    // fflate 0.8's Inflate keeps the unread input in `p` and the bit offset into its first
+    // byte in `s.p`: what is left after the final block must be the 4 bytes of the checksum.
+    const rest = inflater.p, bit = inflater.s && inflater.s.p;
+    if (!(rest instanceof Uint8Array) || typeof bit !== 'number') throw bad('unknown inflater state');
+    const left = rest.length - (bit & 7 ? 1 : 0);
+    if (left < 4) throw bad('truncated');
+    if (left > 4) throw bad(`${left - 4} bytes after the end of the zlib stream`);
+    let out = parts.length === 1 ? parts[0] : new Uint8Array(total);
+    if (parts.length !== 1) {
+        let at = 0;
+        for (const p of parts) {
+            out.set(p, at);
+            at += p.length;
+        }
+    }
+    if (parts.length === 0) out = new Uint8Array(0);
+    const want = ((payload[n - 4] << 24) | (payload[n - 3] << 16) | (payload[n - 2] << 8) | payload[n - 1]) >>> 0;
+    if (adler32(out) !== want) throw bad('Adler-32 mismatch');
+    return out;
+}
+
+function adler32(bytes) {
+    let a = 1, b = 0;
+    for (let i = 0; i < bytes.length;) {
+        const end = Math.min(i + 5552, bytes.length); // no overflow before the modulo
+        for (; i < end; i++) {
+            a += bytes[i];
+            b += a;
+        }
+        a %= 65521;
+        b %= 65521;
+    }
+    return ((b << 16) | a) >>> 0;
 }

@@ -103,180 +103,159 @@ function visitingOrder(X, Y, cx, cy) {
     return ids;
 }
 
-class Sweep {
-    constructor(QX, QY, cx, cy) {
-        const n = QX.length;
-        this.QX = QX;
-        this.QY = QY;
-        this.n = n;
-        this.next = new Int32Array(n).fill(-1);
-        this.prev = new Int32Array(n).fill(-1);
-        this.hullTri = new Int32Array(n).fill(-1);
-        this.hashSize = Math.max(1, Math.ceil(Math.sqrt(n)));
-        this.hash = new Int32Array(this.hashSize).fill(-1);
-        this.cx = cx;
-        this.cy = cy;
-        const maxTri = n >= 3 ? 2 * n - 5 : 0;
-        this.tri = new Int32Array(3 * maxTri);
-        this.opp = new Int32Array(3 * maxTri).fill(-1);
-        this.len = 0; // half-edges used
-        this.stack = new Int32Array(64);
-        this.sp = 0;
-    }
+// Pseudo-angle of (dx, dy) in [0, 1), bucketed: only a heuristic start for the exact walk
+// along the hull.
+function hashKey(dx, dy, size) {
+    const s = Math.abs(dx) + Math.abs(dy);
+    const q = s > 0 ? dx / s : 0;
+    const k = Math.floor(((dy > 0 ? 3 - q : 1 + q) / 4) * size);
+    return k < size ? k : k - size;
+}
 
-    // Pseudo-angle of the direction from the centre, bucketed: only a
-    // heuristic start for the exact walk along the hull.
-    hashKey(v) {
-        const dx = this.QX[v] - this.cx, dy = this.QY[v] - this.cy;
-        const s = Math.abs(dx) + Math.abs(dy);
-        const q = s > 0 ? dx / s : 0;
-        const a = (dy > 0 ? 3 - q : 1 + q) / 4;
-        return Math.floor(a * this.hashSize) % this.hashSize;
-    }
+/**
+ * The sweep over points already in visiting order: returns {tri, opp, len} (len: half-edges
+ * used), or null when all points are collinear (or fewer than 3).  State lives in typed arrays
+ * and locals, with no per-triangle object: this is the decoder's hot loop.
+ */
+function sweep(QX, QY, cx, cy) {
+    const n = QX.length;
+    if (n < 3) return null;
+    let k = 2;
+    while (k < n && orient(QX[0], QY[0], QX[1], QY[1], QX[k], QY[k]) === 0) k++;
+    if (k === n) return null;
+    const next = new Int32Array(n), prev = new Int32Array(n), hullTri = new Int32Array(n);
+    const hashSize = Math.max(1, Math.ceil(Math.sqrt(n)));
+    const hash = new Int32Array(hashSize).fill(-1);
+    const maxTri = 2 * n - 5;
+    const tri = new Int32Array(3 * maxTri), opp = new Int32Array(3 * maxTri);
+    const st = {stack: new Int32Array(256)};
+    let len = 0;
 
-    hashAdd(v) { this.hash[this.hashKey(v)] = v; }
-
-    addTriangle(a, b, c) {
-        const t = this.len;
-        this.tri[t] = a; this.tri[t + 1] = b; this.tri[t + 2] = c;
-        this.len += 3;
-        return t;
-    }
-
-    link(a, b) {
-        this.opp[a] = b;
-        if (b >= 0) this.opp[b] = a;
-    }
-
-    // Does point i see the hull edge v -> next(v) (strictly on its outer side)?
-    sees(i, v) {
-        const {QX, QY} = this, w = this.next[v];
-        return orient(QX[v], QY[v], QX[w], QY[w], QX[i], QY[i]) < 0;
-    }
-
-    /** Returns false when all points are collinear (or fewer than 3). */
-    run() {
-        const {QX, QY, n} = this;
-        if (n < 3) return false;
-        let k = 2;
-        while (k < n && orient(QX[0], QY[0], QX[1], QY[1], QX[k], QY[k]) === 0) k++;
-        if (k === n) return false;
-        this.seed(k);
-        for (let i = k + 1; i < n; i++) this.insert(i);
-        return true;
-    }
-
-    // Points 0..k-1 are collinear, k is off their line: fan k over the chain.
-    // The line meets each fan triangle's circumcircle only at its two chain
-    // vertices, so the fan is already Delaunay.
-    seed(k) {
-        const {QX, QY} = this;
-        const chain = Array.from({length: k}, (_, i) => i).sort((a, b) => QX[a] - QX[b] || QY[a] - QY[b]);
+    // Points 0..k-1 are collinear, k is off their line: fan k over the chain.  The line meets
+    // each fan triangle's circumcircle only at its two chain vertices: the fan is Delaunay.
+    const chain = Array.from({length: k}, (_, i) => i).sort((a, b) => QX[a] - QX[b] || QY[a] - QY[b]);
+    {
         const f = chain[0], l = chain[k - 1];
         if (orient(QX[f], QY[f], QX[l], QY[l], QX[k], QY[k]) < 0) chain.reverse();
-        let tPrev = -1;
-        for (let j = 0; j + 1 < k; j++) {
-            const t = this.addTriangle(chain[j], chain[j + 1], k);
-            if (tPrev >= 0) this.link(t + 2, tPrev + 1); // k -> chain[j] against chain[j] -> k
-            this.hullTri[chain[j]] = t; // chain[j] -> chain[j+1]
-            tPrev = t;
-        }
-        this.hullTri[chain[k - 1]] = tPrev + 1; // chain[k-1] -> k
-        this.hullTri[k] = 2; // k -> chain[0], in the first triangle
-        for (let j = 0; j < k; j++) {
-            this.next[chain[j]] = j + 1 < k ? chain[j + 1] : k;
-            this.prev[chain[j]] = j > 0 ? chain[j - 1] : k;
-            this.hashAdd(chain[j]);
-        }
-        this.next[k] = chain[0];
-        this.prev[k] = chain[k - 1];
-        this.hashAdd(k);
     }
-
-    hullStart(i) {
-        const m = this.hashSize, key = this.hashKey(i);
-        for (let j = 0; j < m; j++) {
-            const v = this.hash[(key + j) % m];
-            if (v >= 0 && this.next[v] !== v) return v;
-        }
-        throw new Error('pmcdt: hull hash is empty');
+    let tPrev = -1;
+    for (let j = 0; j + 1 < k; j++) {
+        const t = len;
+        tri[t] = chain[j]; tri[t + 1] = chain[j + 1]; tri[t + 2] = k;
+        opp[t] = opp[t + 1] = opp[t + 2] = -1;
+        len += 3;
+        if (tPrev >= 0) { opp[t + 2] = tPrev + 1; opp[tPrev + 1] = t + 2; } // k -> chain[j] | chain[j] -> k
+        hullTri[chain[j]] = t; // chain[j] -> chain[j+1]
+        tPrev = t;
     }
-
-    push(e) {
-        if (this.sp === this.stack.length) {
-            const s = new Int32Array(2 * this.stack.length);
-            s.set(this.stack);
-            this.stack = s;
-        }
-        this.stack[this.sp++] = e;
+    hullTri[chain[k - 1]] = tPrev + 1; // chain[k-1] -> k
+    hullTri[k] = 2; // k -> chain[0], in the first triangle
+    for (let j = 0; j < k; j++) {
+        const v = chain[j];
+        next[v] = j + 1 < k ? chain[j + 1] : k;
+        prev[v] = j > 0 ? chain[j - 1] : k;
+        hash[hashKey(QX[v] - cx, QY[v] - cy, hashSize)] = v;
     }
+    next[k] = chain[0];
+    prev[k] = chain[k - 1];
+    hash[hashKey(QX[k] - cx, QY[k] - cy, hashSize)] = k;
 
-    insert(i) {
-        const {next, prev} = this;
-        // Find an edge that i sees, searching both ways from the hash start
-        // (it may lie on either side of the visible chain).
-        let e = this.hullStart(i);
+    for (let i = k + 1; i < n; i++) {
+        const x = QX[i], y = QY[i];
+        // A hull vertex near i's direction, then an edge v -> next(v) that i sees (strictly
+        // on its outer side), searching both ways (it may lie on either side of the start).
+        const key = hashKey(x - cx, y - cy, hashSize);
+        let e = -1;
+        for (let j = 0; j < hashSize; j++) {
+            const v = hash[key + j < hashSize ? key + j : key + j - hashSize];
+            if (v >= 0 && next[v] !== v) { e = v; break; }
+        }
+        if (e < 0) throw new Error('pmcdt: hull hash is empty');
         for (let fwd = e, bwd = e, steps = 0; ; steps++) {
-            if (this.sees(i, fwd)) { e = fwd; break; }
+            let w = next[fwd];
+            if (orient(QX[fwd], QY[fwd], QX[w], QY[w], x, y) < 0) { e = fwd; break; }
             bwd = prev[bwd];
-            if (this.sees(i, bwd)) { e = bwd; break; }
+            w = next[bwd];
+            if (orient(QX[bwd], QY[bwd], QX[w], QY[w], x, y) < 0) { e = bwd; break; }
             fwd = next[fwd];
-            if (steps > this.n) throw new Error('pmcdt: point inside the hull during the sweep');
+            if (steps > n) throw new Error('pmcdt: point inside the hull during the sweep');
         }
-        while (this.sees(i, prev[e])) e = prev[e]; // first edge of the visible chain
+        // Back to the first edge of the visible chain.
+        for (;;) {
+            const p = prev[e];
+            if (!(orient(QX[p], QY[p], QX[e], QY[e], x, y) < 0)) break;
+            e = p;
+        }
         const first = e;
-
         // One triangle (v, i, next(v)) per visible edge v -> next(v).
-        let tPrev = -1, tFirst = -1, v = first;
-        do {
+        let sp = 0, tFirst = -1, v = first;
+        tPrev = -1;
+        let stack = st.stack;
+        for (;;) {
             const w = next[v];
-            const t = this.addTriangle(v, i, w);
-            this.link(t + 2, this.hullTri[v]); // w -> v against the old hull edge
-            if (tPrev >= 0) this.link(t, tPrev + 1); // v -> i against i -> v
-            else tFirst = t;
-            this.push(t + 2);
+            const t = len;
+            tri[t] = v; tri[t + 1] = i; tri[t + 2] = w;
+            len += 3;
+            const h = hullTri[v]; // w -> v against the old hull edge
+            opp[t + 2] = h;
+            opp[h] = t + 2;
+            if (tPrev >= 0) { opp[t] = tPrev + 1; opp[tPrev + 1] = t; } // v -> i against i -> v
+            else { tFirst = t; opp[t] = -1; }
+            opp[t + 1] = -1;
+            if (sp === stack.length) { stack = grow(stack); st.stack = stack; }
+            stack[sp++] = t + 2;
             if (v !== first) next[v] = v; // v leaves the hull
             tPrev = t;
             v = w;
-        } while (this.sees(i, v));
-        const last = v;
-
+            const u = next[v];
+            if (!(orient(QX[v], QY[v], QX[u], QY[u], x, y) < 0)) break;
+        }
         next[first] = i;
         prev[i] = first;
-        next[i] = last;
-        prev[last] = i;
-        this.hullTri[first] = tFirst; // first -> i
-        this.hullTri[i] = tPrev + 1; // i -> last
-        this.hashAdd(i);
-        this.hashAdd(first);
-        this.legalize();
+        next[i] = v;
+        prev[v] = i;
+        hullTri[first] = tFirst; // first -> i
+        hullTri[i] = tPrev + 1; // i -> last
+        hash[key] = i;
+        hash[hashKey(QX[first] - cx, QY[first] - cy, hashSize)] = first;
+        legalize(QX, QY, tri, opp, hullTri, st, sp);
     }
+    return {tri, opp, len};
+}
 
-    // Lawson flips around the new vertex: the stack holds half-edges whose
-    // triangle has the new vertex as apex; only those can fail the test.
-    legalize() {
-        const {tri, opp, QX, QY} = this;
-        while (this.sp > 0) {
-            const e = this.stack[--this.sp];
-            const o = opp[e];
-            if (o < 0) continue; // hull edge
-            const e1 = nextHe(e), e2 = prevHe(e), f2 = prevHe(o);
-            const a = tri[e], b = tri[e1], q = tri[e2], d = tri[f2];
-            if (!inCirclePerturbed(QX[a], QY[a], QX[b], QY[b], QX[q], QY[q], QX[d], QY[d])) continue;
-            // Flip e (a -> b, apex q) with o (b -> a, apex d): the slots then hold
-            // (d, b, q) and (q, a, d).  The quadrilateral is strictly convex
-            // because d is inside the circle of (a, b, q) and across a -> b.
-            const oe2 = opp[e2], of2 = opp[f2];
-            tri[e] = d;
-            tri[o] = q;
-            this.link(e, of2);
-            this.link(o, oe2);
-            this.link(e2, f2);
-            if (of2 < 0) this.hullTri[d] = e; // hull half-edge d -> b moved to slot e
-            if (oe2 < 0) this.hullTri[q] = o; // hull half-edge q -> a moved to slot o
-            this.push(e); // d -> b, apex q
-            this.push(nextHe(o)); // a -> d, apex q
-        }
+function grow(stack) {
+    const s = new Int32Array(2 * stack.length);
+    s.set(stack);
+    return s;
+}
+
+// Lawson flips around the new vertex: the stack holds half-edges whose triangle has the new
+// vertex as apex; only those can fail the test.
+function legalize(QX, QY, tri, opp, hullTri, st, sp) {
+    let stack = st.stack;
+    while (sp > 0) {
+        const e = stack[--sp];
+        const o = opp[e];
+        if (o < 0) continue; // hull edge
+        const e1 = e % 3 === 2 ? e - 2 : e + 1, e2 = e % 3 === 0 ? e + 2 : e - 1;
+        const f2 = o % 3 === 0 ? o + 2 : o - 1;
+        const a = tri[e], b = tri[e1], q = tri[e2], d = tri[f2];
+        if (!inCirclePerturbed(QX[a], QY[a], QX[b], QY[b], QX[q], QY[q], QX[d], QY[d])) continue;
+        // Flip e (a -> b, apex q) with o (b -> a, apex d): the slots then hold (d, b, q) and
+        // (q, a, d).  The quadrilateral is strictly convex: d is inside the circle of
+        // (a, b, q) and across a -> b.
+        const oe2 = opp[e2], of2 = opp[f2];
+        tri[e] = d;
+        tri[o] = q;
+        opp[e] = of2;
+        if (of2 >= 0) opp[of2] = e; else hullTri[d] = e; // hull half-edge d -> b now in slot e
+        opp[o] = oe2;
+        if (oe2 >= 0) opp[oe2] = o; else hullTri[q] = o; // hull half-edge q -> a now in slot o
+        opp[e2] = f2;
+        opp[f2] = e2;
+        if (sp + 2 > stack.length) { stack = grow(stack); st.stack = stack; }
+        stack[sp++] = e; // d -> b, apex q
+        stack[sp++] = o % 3 === 2 ? o - 2 : o + 1; // a -> d, apex q
     }
 }
 
@@ -311,9 +290,9 @@ export function delaunay(X, Y) {
         QX[i] = X[order[i]];
         QY[i] = Y[order[i]];
     }
-    const sweep = new Sweep(QX, QY, cx, cy);
-    if (!sweep.run()) return {triangles: new Int32Array(0), halfedges: new Int32Array(0)};
-    const triangles = sweep.tri.subarray(0, sweep.len);
+    const r = sweep(QX, QY, cx, cy);
+    if (r === null) return {triangles: new Int32Array(0), halfedges: new Int32Array(0)};
+    const triangles = r.tri.subarray(0, r.len);
     for (let e = 0; e < triangles.length; e++) triangles[e] = order[triangles[e]];
-    return {triangles, halfedges: sweep.opp.subarray(0, sweep.len)};
+    return {triangles, halfedges: r.opp.subarray(0, r.len)};
 }

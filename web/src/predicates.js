@@ -11,12 +11,22 @@
 import {orient2d} from '../vendor/robust-predicates/orient2d.js';
 import {incircle} from '../vendor/robust-predicates/incircle.js';
 
+// Shewchuk's error bounds for the floating-point stage (the differences of grid coordinates
+// are exact): a determinant beyond them has the sign of the exact one.
+const EPSILON = 2 ** -53;
+const CCW_BOUND = (3 + 16 * EPSILON) * EPSILON;
+const ICC_BOUND = (10 + 96 * EPSILON) * EPSILON;
+
 /**
  * Sign of orient(p, q, r) = (qx-px)(ry-py) - (qy-py)(rx-px): > 0 when p, q, r
  * turn counter-clockwise.  Only the sign is meaningful.
  */
 export function orient(px, py, qx, qy, rx, ry) {
-    return 0 - orient2d(px, py, qx, qy, rx, ry); // 0 - x: never -0
+    const l = (qx - px) * (ry - py), r = (qy - py) * (rx - px), det = l - r;
+    const bound = CCW_BOUND * (Math.abs(l) + Math.abs(r));
+    if (det > bound) return 1;
+    if (-det > bound) return -1;
+    return 0 - orient2d(px, py, qx, qy, rx, ry); // exact; 0 - x: never -0
 }
 
 /**
@@ -38,6 +48,19 @@ function lexGreater(ax, ay, bx, by) {
  * lifted, then the next one).
  */
 export function inCirclePerturbed(ax, ay, bx, by, cx, cy, dx, dy) {
+    // The floating-point stage, inline (it decides almost every test).
+    const adx = ax - dx, ady = ay - dy, bdx = bx - dx, bdy = by - dy, cdx = cx - dx, cdy = cy - dy;
+    const bc = bdx * cdy, cb = cdx * bdy, ca = cdx * ady, ac = adx * cdy, ab = adx * bdy, ba = bdx * ady;
+    const al = adx * adx + ady * ady, bl = bdx * bdx + bdy * bdy, cl = cdx * cdx + cdy * cdy;
+    const det = al * (bc - cb) + bl * (ca - ac) + cl * (ab - ba);
+    const bound = ICC_BOUND * ((Math.abs(bc) + Math.abs(cb)) * al + (Math.abs(ca) + Math.abs(ac)) * bl
+        + (Math.abs(ab) + Math.abs(ba)) * cl);
+    if (det > bound) return true;
+    if (-det > bound) return false;
+    return inCircleExact(ax, ay, bx, by, cx, cy, dx, dy);
+}
+
+function inCircleExact(ax, ay, bx, by, cx, cy, dx, dy) {
     const s = incircle(ax, ay, bx, by, cx, cy, dx, dy);
     if (s > 0) return true;
     if (s < 0) return false;

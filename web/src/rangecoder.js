@@ -12,8 +12,10 @@ import {StreamError} from './errors.js';
 
 const PROB_BITS = 16;
 const PROB_ONE = 1 << PROB_BITS;
-const MAX_DIVISOR = 128;
 const TOP = 1 << 24;
+// 1 / (2 count + 3): floor(x / d) = floor((x + 0.5) / d) for integers x < 2^18, d < 128, and
+// (x + 0.5) * (1 / d) lands at least 1/256 away from an integer, far beyond its rounding.
+const INV = Float64Array.from({length: 63}, (_, c) => 1 / (2 * c + 3));
 
 /** Slots of one prefix model, one suffix table, one integer model, one sign model. */
 export const PREFIX_SLOTS = 33;
@@ -53,36 +55,76 @@ export class RangeDecoder {
     /** Decode one bit with the model in slot `i` of `m`. */
     bit(m, i) {
         const v = m[i], p = v & 0xffff, count = v >>> 16;
-        const bound = (this.range >>> PROB_BITS) * p; // < 2^32, exact
+        const range = this.range, bound = (range >>> PROB_BITS) * p; // < 2^32, exact
+        // The adaptation divisor min(2 count + 3, 128) is 128 (a shift) once count reaches 63.
         let bit;
         if (this.code < bound) {
             this.range = bound;
+            m[i] = count < 63 ? p + (((PROB_ONE - p) * 2 + 0.5) * INV[count] | 0) + (count + 1) * PROB_ONE
+                : p + ((PROB_ONE - p) >>> 6) + 63 * PROB_ONE;
             bit = 0;
         } else {
             this.code -= bound;
-            this.range -= bound;
+            this.range = range - bound;
+            m[i] = count < 63 ? p - ((2 * p + 0.5) * INV[count] | 0) + (count + 1) * PROB_ONE
+                : p - (p >>> 6) + 63 * PROB_ONE;
             bit = 1;
         }
-        const d = Math.min(2 * count + 3, MAX_DIVISOR);
-        const q = bit ? p - Math.floor(2 * p / d) : p + Math.floor(2 * (PROB_ONE - p) / d);
-        m[i] = q + (count < 63 ? count + 1 : 63) * PROB_ONE;
-        while (this.range < TOP) {
-            this.range = (this.range << 8) >>> 0;
-            this.code = ((this.code << 8) | this.nextByte()) >>> 0;
-        }
+        if (this.range < TOP) this.renormalize();
         return bit;
     }
 
+    renormalize() {
+        const data = this.data;
+        do {
+            const b = this.pos < data.length ? data[this.pos] : 0; // past the end: zeros
+            this.pos++;
+            this.range = (this.range << 8) >>> 0;
+            this.code = ((this.code << 8) | b) >>> 0;
+        } while (this.range < TOP);
+    }
+
     /** Unsigned integer with the prefix model at slot `po` of `pm` and the suffix table at
-     * slot `so` of `sm`. */
+     * slot `so` of `sm`: unary bit length k, then k bits below the leading one.  The same
+     * decisions as `bit`, with the coder's state in locals (the hot loop of every section). */
     uintWith(pm, po, sm, so) {
-        let k = 0;
-        while (this.bit(pm, po + k) === 1) {
-            if (++k > 32) throw new StreamError(this.section, 'corrupt integer prefix');
+        const data = this.data, end = data.length;
+        let range = this.range, code = this.code, pos = this.pos;
+        let m = pm, i = po, k = 0, j = -1, w = 1; // j < 0: still in the prefix
+        for (;;) {
+            // Branch-free: the bits of a suffix are close to random, a branch on them mispredicts.
+            const v = m[i], p = v & 0xffff, count = v >>> 16;
+            const bound = (range >>> PROB_BITS) * p;
+            const bit = +(code >= bound);
+            range = bound + bit * (range - 2 * bound);
+            code -= bit * bound;
+            const up = count < 63 ? ((PROB_ONE - p) * 2 + 0.5) * INV[count] | 0 : (PROB_ONE - p) >>> 6;
+            const down = count < 63 ? (2 * p + 0.5) * INV[count] | 0 : p >>> 6;
+            m[i] = p + up - bit * (up + down) + (count < 63 ? count + 1 : 63) * PROB_ONE;
+            while (range < TOP) {
+                range = range * 256;
+                code = code * 256 + (pos < end ? data[pos] : 0); // past the end: zeros
+                pos++;
+            }
+            if (j < 0) {
+                if (bit) {
+                    if (++k > 32) throw new StreamError(this.section, 'corrupt integer prefix');
+                    i++;
+                    continue;
+                }
+                if (k === 0) break;
+                m = sm;
+                i = so + 32 * k;
+                j = 0;
+            } else {
+                w = 2 * w + bit; // up to 2^33 - 1: exact in a double
+                i++;
+                if (++j === k) break;
+            }
         }
-        let w = 1; // up to 2^33 - 1: exact in a double
-        const s = so + 32 * k;
-        for (let j = 0; j < k; j++) w = 2 * w + this.bit(sm, s + j);
+        this.range = range;
+        this.code = code;
+        this.pos = pos;
         return w - 1;
     }
 

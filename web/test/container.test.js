@@ -1,6 +1,7 @@
 import {test} from 'node:test';
 import assert from 'node:assert/strict';
-import {crc32, unpack} from '../src/container.js';
+import {deflateSync} from 'node:zlib';
+import {crc32, unpack, inflate} from '../src/container.js';
 import {decode, StreamError} from '../pmcdt.js';
 import {fixtures} from '../testlib/fixtures.js';
 import {split, pack} from '../testlib/helpers.js';
@@ -71,5 +72,23 @@ test('every single flipped byte is rejected', {skip}, async () => {
         const bad = good.slice();
         bad[i] ^= 1 << (i % 8);
         await rejects(bad);
+    }
+});
+
+test('inflate takes exactly one complete zlib stream', () => {
+    const data = new TextEncoder().encode('pmcdt '.repeat(5000));
+    for (const level of [0, 1, 9]) {
+        assert.deepEqual(inflate('ATTR', new Uint8Array(deflateSync(data, {level}))), data);
+    }
+    assert.equal(inflate('ATTR', new Uint8Array(deflateSync(new Uint8Array(0)))).length, 0);
+    const z = new Uint8Array(deflateSync(data));
+    const flipped = z.slice();
+    flipped[flipped.length - 1] ^= 1;
+    const bad = [[new Uint8Array([...z, 0]), /1 bytes after the end/], [z.subarray(0, z.length - 1), /truncated/],
+        [z.subarray(0, z.length - 9), /deflate/], [flipped, /Adler-32/], [z.subarray(0, 3), /shorter/],
+        [Uint8Array.of(0x79, ...z.subarray(1)), /not a zlib header/]];
+    for (const [payload, why] of bad) {
+        assert.throws(() => inflate('ATTR', payload), (e) => e instanceof StreamError && e.section === 'ATTR'
+            && why.test(e.message), String(why));
     }
 });
