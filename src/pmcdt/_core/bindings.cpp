@@ -19,6 +19,7 @@ using namespace pmcdt;
 void bind_conforming(nanobind::module_&);
 void bind_constrained(nanobind::module_&);  // bind_constrained.cpp
 void bind_order(nanobind::module_&);        // bind_order.cpp
+void bind_planar(nanobind::module_&);       // bind_planar.cpp
 
 namespace {
 
@@ -121,4 +122,5 @@ NB_MODULE(_core, m) {
     bind_conforming(m);
     bind_constrained(m);
     bind_order(m);
+    bind_planar(m);
 }

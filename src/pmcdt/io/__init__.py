@@ -2,7 +2,8 @@
 
 Paths are read through GDAL (pyogrio) — GeoPackage, Shapefile, GeoJSON,
 FlatGeobuf and whatever else GDAL opens — except TopoJSON, which is detected by
-content and parsed here so that its integer grid is kept.  A GeoDataFrame is
+content and parsed here so that its integer grid is kept, and GeoParquet
+(detected by content too), read through pyarrow.  A GeoDataFrame is
 taken as it is.  Building the planar map from a layer is
 :func:`pmcdt.planarmap.build`; :func:`pmcdt.read` does both.
 """
@@ -14,6 +15,7 @@ from pathlib import Path
 
 from .gdal import crs_string, from_geodataframe, read_gdal
 from .layer import Layer, TopoGrid, select_ids
+from .parquet import is_parquet, read_parquet
 from .topojson import is_topojson, read_topojson
 
 __all__ = ["Layer", "TopoGrid", "crs_string", "read_layer", "select_ids"]
@@ -52,6 +54,8 @@ def read_layer(source, layer: str | None = None) -> Layer:
             raise ValueError(f"{path}: no such file")
         if path.is_file() and is_topojson(path):
             return read_topojson(path, layer)
+        if path.is_file() and is_parquet(path):
+            return read_parquet(path, layer)
         return read_gdal(path, layer)
     if hasattr(source, "geometry") and hasattr(source, "columns"):
         if layer is not None:

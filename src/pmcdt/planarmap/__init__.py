@@ -6,12 +6,11 @@
 4. ``quantize``        — choose the grid (TopoJSON's own, lossless step, precision, bits),
    round each polygon onto it, made valid; features that collapse are errors;
 5. ``snap``            — optionally merge near-coincident borders (tolerance in cells);
-6. ``noding``          — node every ring on the grid (GEOS snap rounding);
-7. ``polygonize``      — faces of the arrangement, and the face on each side of a segment;
-8. ``assign``          — features covering each face; overlaps settled by the rule;
-9. dissolve            — keep the segments with different features on their sides,
-   polygonize again into the final faces; gaps stay faces of feature -1;
-10. ``report``         — gaps, overlaps, slivers (and a snap suggestion), collapses, drops.
+6. ``arrangement``     — the compiled build: node every ring on the grid (exact, or snap
+   rounding), faces of the arrangement, the features covering each (winding numbers),
+   overlaps settled by the rule, dissolve into the final faces (gaps stay faces of
+   feature -1);
+7. ``report``          — gaps, overlaps, slivers (and a snap suggestion), collapses, drops.
 """
 
 from __future__ import annotations
@@ -28,10 +27,8 @@ import shapely
 from numpy.typing import NDArray
 
 from ..io import Layer, read_layer, select_ids
-from .assign import RULES, coverage, resolve
+from .arrangement import RULES, arrange, shape_stats
 from .model import GRID_LIMIT, Features, Grid, PlanarMap
-from .noding import node_polygons
-from .polygonize import polygonize_segments
 from .quantize import choose_grid, collapsed_rings, count_rings, round_polygons, to_grid
 from .report import Collapsed, Dropped, Gap, Overlap, Repaired, Report
 from .snap import snap_polygons
@@ -39,8 +36,6 @@ from .snap import snap_polygons
 __all__ = ["GRID_LIMIT", "RULES", "Features", "Grid", "PlanarMap", "Report", "build",
            "build_from_polygons", "read"]
 
-#: Isoperimetric ratio ``4 pi A / P^2`` under which a gap or overlap counts as a sliver.
-SLIVER_RATIO = 0.25
 #: Slivers from which the report suggests a snapping tolerance.
 MANY_SLIVERS = 10
 
@@ -107,32 +102,27 @@ class _Problems:
         self.report.dropped.append(Dropped(feature=fid, reason=reason))
 
 
-def _shape_stats(faces: NDArray[np.object_]) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
-    a, p = shapely.area(faces), shapely.length(faces)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.where(p > 0, 4 * math.pi * a / (p * p), 1.0)
-        width = np.where(p > 0, 3 * a / p, 0.0)
-    return ratio < SLIVER_RATIO, width
-
-
-def _arrange(q: NDArray[np.object_], rule: str, feature_area: NDArray[np.float64]):
-    """Node, polygonize, cover, resolve: the fine arrangement of the polygons."""
-    points, segments, method = node_polygons(q)
-    faces, side = polygonize_segments(points, segments)
-    fi, gi = coverage(faces, q)
-    face_feat = resolve(len(faces), fi, gi, rule, feature_area)
-    return points, segments, faces, side, fi, gi, face_feat, method
-
-
 def _gap_overlap_stats(q, rule, feature_area) -> tuple[int, float, float]:
     """Slivers, gap area and overlap area (grid cells) of an arrangement."""
-    _p, _s, faces, _side, fi, _gi, _ff, _m = _arrange(q, rule, feature_area)
-    n_cov = np.bincount(fi, minlength=len(faces))
-    sliver, _w = _shape_stats(faces)
-    area = shapely.area(faces)
-    odd = (n_cov != 1)
-    return int(np.count_nonzero(sliver & odd)), float(area[n_cov == 0].sum()), \
-        float(area[n_cov > 1].sum())
+    arr = arrange(q, rule, feature_area)
+    n_cov = arr.n_cover
+    sliver, _w = shape_stats(arr.fine_area, arr.fine_perimeter)
+    return int(np.count_nonzero(sliver & (n_cov != 1))), float(arr.fine_area[n_cov == 0].sum()), \
+        float(arr.fine_area[n_cov > 1].sum())
+
+
+def _gap_neighbours(sf: NDArray[np.int32], sfe: NDArray[np.int32],
+                    gap_faces: NDArray[np.int64]) -> dict[int, list[int]]:
+    """The features across the border of each gap face (``sf``: the face on each side of
+    each segment, ``sfe``: the feature)."""
+    face = np.concatenate([sf[:, 0], sf[:, 1]])
+    nb = np.concatenate([sfe[:, 1], sfe[:, 0]])
+    keep = np.isin(face, gap_faces) & (nb >= 0)
+    pairs = np.unique(np.stack([face[keep], nb[keep]], axis=1), axis=0)
+    out: dict[int, list[int]] = {int(f): [] for f in gap_faces}
+    for f, g in pairs.tolist():
+        out[f].append(g)
+    return out
 
 
 def build(lay: Layer, id_field: str | None = None, precision: float | None = None,
@@ -151,7 +141,7 @@ def build(lay: Layer, id_field: str | None = None, precision: float | None = Non
                     overlap_rule=overlap_rule)
     if progress is None:
         progress = sys.stderr.isatty()
-    stages = _Stages(bool(progress), 7, report)
+    stages = _Stages(bool(progress), 5, report)
     problem = _Problems(on_error, report, lay.source)
     try:
         return _build(lay, id_field, precision, bits, snap, overlap_rule, problem, stages, crs)
@@ -258,54 +248,29 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs) -> 
         report.snapping = stats
     stages.done("snap")
 
-    # --- noding, faces, coverage
-    points, segments, faces, side, fi, gi, fine_feat, method = _arrange(q, rule, feature_area)
-    report.noded_vertices, report.noded_segments = len(points), len(segments)
-    report.noding = method
+    # --- noding, faces, coverage, rule, dissolve: the compiled build
+    arr = arrange(q, rule, feature_area)
+    report.noded_vertices, report.noded_segments = arr.noded_vertices, arr.noded_segments
+    report.noding = arr.method
     stages.done("node, polygonize, assign")
     fid = ids[rows]
 
-    n_cov = np.bincount(fi, minlength=len(faces))
-    fine_area = shapely.area(faces)
-    sliver, width = _shape_stats(faces)
-    multi = np.flatnonzero(n_cov > 1)
-    if len(multi):
-        starts = np.searchsorted(fi, multi)
-        for f, st in zip(multi, starts, strict=False):
-            cov = tuple(fid[gi[st:st + n_cov[f]]])
-            report.overlaps.append(Overlap(area=float(fine_area[f]) * grid.cell_area,
-                                           features=cov, winner=fid[fine_feat[f]],
-                                           sliver=bool(sliver[f]), width=float(width[f])))
-        if rule == "error":
-            pairs = sorted(report.overlap_pairs().items(), key=lambda kv: -kv[1])
-            listed = "; ".join(f"{list(k)}: {a:.6g}" for k, a in pairs[:5])
-            raise ValueError(f"{lay.source}: {len(report.overlaps)} overlaps"
-                             f" (area {report.overlap_area:.6g}) and overlap_rule='error':"
-                             f" {listed}")
-
-    # --- dissolve edges inside one feature; final faces
-    sf = np.where(side >= 0, fine_feat[np.maximum(side, 0)], -1)
-    is_map = sf[:, 0] != sf[:, 1]
-    report.segments_dissolved = int(np.count_nonzero(~is_map))
-    # Points are a sorted subset, so the kept segments stay a < b and sorted.
-    kept = segments[is_map]
-    used = np.zeros(len(points), dtype=bool)
-    used[kept.ravel()] = True
-    remap_pts = np.cumsum(used) - 1
-    points2, segments2 = points[used], remap_pts[kept]
-    seg_faces = sf[is_map].astype(np.int32)
-    if is_map.all() and used.all():  # nothing dissolved: the faces are those already built
-        faces2, side2 = faces, side
-    else:
-        faces2, side2 = polygonize_segments(points2, segments2)
+    n_cov = arr.n_cover
+    sliver, width = shape_stats(arr.fine_area, arr.fine_perimeter)
+    for f in np.flatnonzero(n_cov > 1):
+        cov = tuple(fid[arr.cover_feature[arr.cover_off[f]:arr.cover_off[f + 1]]])
+        report.overlaps.append(Overlap(area=float(arr.fine_area[f]) * grid.cell_area,
+                                       features=cov, winner=fid[arr.fine_winner[f]],
+                                       sliver=bool(sliver[f]), width=float(width[f])))
+    if rule == "error" and report.overlaps:
+        pairs = sorted(report.overlap_pairs().items(), key=lambda kv: -kv[1])
+        listed = "; ".join(f"{list(k)}: {a:.6g}" for k, a in pairs[:5])
+        raise ValueError(f"{lay.source}: {len(report.overlaps)} overlaps"
+                         f" (area {report.overlap_area:.6g}) and overlap_rule='error':"
+                         f" {listed}")
+    report.segments_dissolved = arr.dissolved
+    seg_faces, face_feature = arr.segment_features, arr.face_feature
     stages.done("dissolve")
-
-    face_feature = np.full(len(faces2), -2, dtype=np.int32)
-    for col in (0, 1):
-        has = side2[:, col] >= 0
-        face_feature[side2[has, col]] = seg_faces[has, col]
-    if (face_feature == -2).any():
-        raise RuntimeError("a face has no labelled boundary segment (internal error)")
 
     # --- features that got no face (covered by others under the rule)
     present = np.zeros(len(rows), dtype=bool)
@@ -321,15 +286,13 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs) -> 
         rows, q, fid = rows[present], q[present], fid[present]
 
     # --- gaps
-    area2 = shapely.area(faces2)
-    sl2, w2 = _shape_stats(faces2)
-    for f in np.flatnonzero(face_feature == -1):
-        nb = set()
-        for col, other in ((0, 1), (1, 0)):
-            m = side2[:, col] == f
-            nb.update(int(x) for x in seg_faces[m, other] if x >= 0)
-        report.gaps.append(Gap(face=int(f), area=float(area2[f]) * grid.cell_area,
-                               neighbours=tuple(fid[sorted(nb)]), sliver=bool(sl2[f]),
+    sl2, w2 = shape_stats(arr.face_area, arr.face_perimeter)
+    gap_faces = np.flatnonzero(face_feature == -1)
+    neighbours = _gap_neighbours(arr.segment_faces, seg_faces, gap_faces)
+    for f in gap_faces:
+        nb = neighbours[int(f)]
+        report.gaps.append(Gap(face=int(f), area=float(arr.face_area[f]) * grid.cell_area,
+                               neighbours=tuple(fid[nb]), sliver=bool(sl2[f]),
                                width=float(w2[f])))
     if report.snapping is not None:
         report.snapping.slivers_after = report.slivers
@@ -341,9 +304,9 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs) -> 
     columns = {k: v[rows] for k, v in lay.columns.items()}
     features = Features(ids=fid, columns=columns, id_field=id_field, id_source=report.id_source,
                         rows=rows, input_polygons=q, source=lay.source, layer=lay.layer)
-    pm = PlanarMap(grid=grid, points=points2, segments=segments2, segment_faces=seg_faces,
-                   segment_face_ids=side2, face_feature=face_feature,
-                   face_area=area2.astype(np.float64), features=features, report=report)
+    pm = PlanarMap(grid=grid, points=arr.points, segments=arr.segments, segment_faces=seg_faces,
+                   segment_face_ids=arr.segment_faces, face_feature=face_feature,
+                   face_area=arr.face_area, features=features, report=report)
     stages.done("report")
     return pm
 

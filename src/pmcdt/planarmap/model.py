@@ -188,11 +188,11 @@ class PlanarMap:
         return len(self.features)
 
     def face_polygons(self) -> NDArray[np.object_]:
-        """Each face as a shapely Polygon in grid coordinates (holes included)."""
-        from .polygonize import polygonize_segments
+        """Each face as a shapely Polygon in grid coordinates (holes included), in face order."""
+        from .arrangement import face_polygons
 
-        polys, _ = polygonize_segments(self.points, self.segments)
-        return polys
+        return face_polygons(self.points, self.segments, self.segment_face_ids,
+                             len(self.face_feature))
 
     def feature_polygons(self, crs: bool = False) -> NDArray[np.object_]:
         """Each feature's (multi)polygon after the overlap rule.

@@ -1,0 +1,249 @@
+"""The compiled planar-map build: rings in, noded map with faces and features out.
+
+The work is done in ``pmcdt._core.planar_build`` (docs/planar-build.md):
+noding on the grid (exact splitting when every crossing is a grid point, else
+snap rounding with hot pixels), faces by flood fill over the constrained
+Delaunay triangulation of the noded segments, the features covering each face
+from winding numbers, the overlap rule, and dissolve.  This module converts
+shapely polygons to rings and back.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+
+from .. import _core
+from .model import GRID_LIMIT
+
+#: Overlap rules: who gets a region covered by several features.
+RULES = {
+    "first": "the feature that comes first in the source (lowest index) wins",
+    "last": "the feature that comes last in the source wins (painter's order)",
+    "largest": "the feature with the largest total area wins (ties: first)",
+    "smallest": "the feature with the smallest total area wins (ties: first)",
+    "error": "any overlap raises ValueError",
+}
+#: Isoperimetric ratio ``4 pi A / P^2`` under which a gap or overlap counts as a sliver.
+SLIVER_RATIO = 0.25
+
+
+@dataclass
+class Arrangement:
+    """The noded arrangement of a map's polygons and the map dissolved from it.
+
+    *Fine* faces are those of every noded ring segment; the map keeps the
+    segments with different features on their two sides.  Areas are in grid
+    cells, perimeters in grid units; feature and face indices are -1 for none
+    (a gap, or the unbounded outside).
+    """
+
+    method: str
+    noded_vertices: int
+    noded_segments: int
+    dissolved: int
+    fine_area: NDArray[np.float64]
+    fine_perimeter: NDArray[np.float64]
+    cover_off: NDArray[np.int64]
+    cover_feature: NDArray[np.int32]
+    fine_winner: NDArray[np.int32]
+    points: NDArray[np.int64]
+    segments: NDArray[np.int64]
+    segment_features: NDArray[np.int32]
+    segment_faces: NDArray[np.int32]
+    face_feature: NDArray[np.int32]
+    face_area: NDArray[np.float64]
+    face_perimeter: NDArray[np.float64]
+
+    @property
+    def n_cover(self) -> NDArray[np.int64]:
+        """Number of features covering each fine face."""
+        return np.diff(self.cover_off)
+
+
+def rings_of(polys: NDArray[np.object_]):
+    """Rings of polygons with integer grid vertices, as the compiled build takes them.
+
+    Returns
+    -------
+    xy : (M, 2) int32, ring_offsets : (R + 1,) int64, ring_feature : (R,) int32,
+    ring_hole : (R,) uint8
+    """
+    if not len(polys):
+        return (np.empty((0, 2), np.int32), np.zeros(1, np.int64), np.empty(0, np.int32),
+                np.empty(0, np.uint8))
+    kind, xy, offsets = shapely.to_ragged_array(polys)
+    if kind == shapely.GeometryType.POLYGON:
+        (ring_off, part_off), feat_off = offsets, np.arange(len(polys) + 1)
+    elif kind == shapely.GeometryType.MULTIPOLYGON:
+        ring_off, part_off, feat_off = offsets
+    else:
+        raise ValueError(f"expected polygons, got {kind.name}")
+    if len(xy) and not ((xy >= 0).all() and (xy < GRID_LIMIT).all()):
+        raise ValueError("ring coordinates outside the grid [0, 2**30)")
+    n_rings = len(ring_off) - 1
+    ring_part = np.repeat(np.arange(len(part_off) - 1), np.diff(part_off))
+    part_feat = np.repeat(np.arange(len(feat_off) - 1), np.diff(feat_off))
+    hole = np.ones(n_rings, dtype=np.uint8)
+    hole[part_off[:-1][np.diff(part_off) > 0]] = 0
+    return (np.ascontiguousarray(xy, dtype=np.int32), ring_off.astype(np.int64),
+            part_feat[ring_part].astype(np.int32), hole)
+
+
+def arrange(polys: NDArray[np.object_], rule: str,
+            feature_area: NDArray[np.float64] | None = None) -> Arrangement:
+    """Build the planar map of valid polygons with integer grid vertices.
+
+    Parameters
+    ----------
+    polys : ndarray of shapely (Multi)Polygons
+        One per feature, in grid coordinates.
+    rule : str
+        One of `RULES`.
+    feature_area : ndarray, optional
+        Per feature, for the largest / smallest rules (default: their areas).
+
+    Examples
+    --------
+    >>> import shapely, numpy as np
+    >>> a = arrange(np.array([shapely.box(0, 0, 2, 2), shapely.box(1, 0, 3, 2)]), "first")
+    >>> a.face_feature.tolist(), a.face_area.tolist(), a.cover_feature.tolist()
+    ([0, 1], [4.0, 2.0], [0, 0, 1, 1])
+    """
+    if rule not in RULES:
+        raise ValueError(f"unknown overlap_rule {rule!r}; choose one of {sorted(RULES)}")
+    if feature_area is None:
+        feature_area = shapely.area(polys)
+    h = _core.planar_arrangement(*rings_of(polys), len(polys))
+    fine = h.fine()
+    cover_off, cover_feature = fine["cover_off"], fine["cover_feature"]
+    if h.snapped and fine["suspect"].any():
+        cover_off, cover_feature = _settle_thin_faces(h, polys, fine)
+    n_fine = len(fine["area2"])
+    face_idx = np.repeat(np.arange(n_fine), np.diff(cover_off))
+    winner = resolve(n_fine, face_idx, cover_feature.astype(np.int64), rule,
+                     np.asarray(feature_area, dtype=np.float64))
+    r = h.dissolve(winner)
+    return Arrangement(
+        method="snap rounding" if h.snapped else "exact",
+        noded_vertices=int(h.noded_vertices), noded_segments=int(h.noded_segments),
+        dissolved=int(r["dissolved"]), fine_area=fine["area2"] / 2.0,
+        fine_perimeter=fine["perimeter"], cover_off=cover_off,
+        cover_feature=cover_feature, fine_winner=winner,
+        points=r["points"].astype(np.int64), segments=r["segments"].astype(np.int64),
+        segment_features=r["segment_features"], segment_faces=r["segment_faces"],
+        face_feature=r["face_feature"], face_area=r["face_area2"] / 2.0,
+        face_perimeter=r["face_perimeter"])
+
+
+#: Distance (grid cells) from the face boundary beyond which a point test is conclusive.
+SAFE_DISTANCE = 1.0
+
+
+def _settle_thin_faces(h, polys, fine):
+    """Features covering the fine faces next to edges that snap rounding moved, decided
+    against the polygons before rounding: by a point farther than one cell from the face's
+    border (rounding moves borders by less), or else by the larger part of the face's area.
+
+    Between two borders digitized almost on top of each other, snap rounding routes each
+    feature's copy through different grid points; the winding numbers of the rounded rings
+    would then leave the thin face between them to neither (or both) features, where the
+    input gives it to the one covering most of it.
+    """
+    pts, edges, ids = h.noded()
+    sus = np.flatnonzero(fine["suspect"])
+    faces = face_polygons(pts.astype(np.int64), edges, ids, len(fine["area2"]))[sus]
+    tree = shapely.STRtree(polys)
+    rp = shapely.point_on_surface(faces)
+    safe = shapely.distance(rp, shapely.boundary(faces)) > SAFE_DISTANCE
+    fi, gi = tree.query(rp[safe], predicate="within")
+    fi = np.flatnonzero(safe)[fi]
+    unsafe = np.flatnonzero(~safe)
+    if len(unsafe):
+        uf, ug = tree.query(faces[unsafe], predicate="intersects")
+        uf = unsafe[uf]
+        b = shapely.bounds(faces[uf])
+        clipped = np.array([shapely.clip_by_rect(polys[g], x0 - 1, y0 - 1, x1 + 1, y1 + 1)
+                            for g, (x0, y0, x1, y1) in zip(ug, b, strict=True)], dtype=object)
+        inter = shapely.area(shapely.intersection(faces[uf], clipped))
+        major = inter > 0.5 * shapely.area(faces[uf])
+        fi, gi = np.r_[fi, uf[major]], np.r_[gi, ug[major]]
+    off, feat = fine["cover_off"], fine["cover_feature"]
+    n = len(off) - 1
+    face = np.repeat(np.arange(n), np.diff(off))
+    keep = ~fine["suspect"].astype(bool)[face]
+    face = np.r_[face[keep], sus[fi]]
+    feat = np.r_[feat[keep], gi].astype(np.int32)
+    order = np.lexsort((feat, face))
+    face, feat = face[order], feat[order]
+    return np.r_[0, np.cumsum(np.bincount(face, minlength=n))].astype(np.int64), feat
+
+
+def resolve(n_faces: int, face_idx: NDArray[np.int64], feat_idx: NDArray[np.int64],
+            rule: str, feature_area: NDArray[np.float64]) -> NDArray[np.int32]:
+    """The feature each face goes to (-1: none covers it) under an overlap rule.
+
+    ``face_idx`` must be sorted.  ``rule="error"`` leaves overlapping faces to the caller
+    (it raises there, with the ids); here they get their first feature.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> f, g = np.array([0, 1, 1]), np.array([0, 0, 1])
+    >>> resolve(3, f, g, "first", np.array([1.0, 5.0])).tolist()
+    [0, 0, -1]
+    >>> resolve(3, f, g, "largest", np.array([1.0, 5.0])).tolist()
+    [0, 1, -1]
+    """
+    out = np.full(n_faces, -1, dtype=np.int32)
+    if not len(face_idx):
+        return out
+    if rule in ("first", "error"):
+        key = feat_idx.astype(np.float64)
+    elif rule == "last":
+        key = -feat_idx.astype(np.float64)
+    elif rule == "largest":
+        key = -feature_area[feat_idx]
+    else:
+        key = feature_area[feat_idx]
+    order = np.lexsort((feat_idx, key, face_idx))
+    f = face_idx[order]
+    first = np.r_[True, f[1:] != f[:-1]]
+    out[f[first]] = feat_idx[order][first]
+    return out
+
+
+def shape_stats(area: NDArray[np.float64], perimeter: NDArray[np.float64]
+                ) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
+    """Per region: thin (a sliver) or not, and its estimated width ``3 A / P`` (cells)."""
+    p = np.asarray(perimeter, dtype=np.float64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(p > 0, 4 * math.pi * area / (p * p), 1.0)
+        width = np.where(p > 0, 3 * area / p, 0.0)
+    return ratio < SLIVER_RATIO, width
+
+
+def face_polygons(points: NDArray[np.int64], segments: NDArray[np.int64],
+                  face_ids: NDArray[np.int32], n_faces: int) -> NDArray[np.object_]:
+    """Each face of a planar map as a shapely Polygon (shell counter-clockwise, holes clockwise).
+
+    Parameters
+    ----------
+    points, segments : the map's points and segments
+    face_ids : (S, 2) int32
+        Face left and right of each segment ``a -> b`` (-1: the outside).
+    n_faces : int
+    """
+    if n_faces == 0:
+        return np.empty(0, dtype=object)
+    rv, ro, fo = _core.face_rings(np.ascontiguousarray(points, dtype=np.int32),
+                                  np.ascontiguousarray(segments, dtype=np.int32),
+                                  np.ascontiguousarray(face_ids, dtype=np.int32), int(n_faces))
+    closed = np.insert(rv, ro[1:], rv[ro[:-1]])  # repeat each ring's first vertex at its end
+    coords = points[closed].astype(np.float64)
+    ring_off = ro + np.arange(len(ro))
+    return shapely.from_ragged_array(shapely.GeometryType.POLYGON, coords, (ring_off, fo))
