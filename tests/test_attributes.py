@@ -19,6 +19,7 @@ import shapely
 
 import pmcdt
 from pmcdt.codec import StreamError, container
+from pmcdt.codec.stream import _varint, attribute_text
 from pmcdt.verify import verify
 
 gpd = pytest.importorskip("geopandas")
@@ -56,7 +57,7 @@ def stream(awkward) -> bytes:
 
 
 def test_attribute_json_is_strict_json(stream):
-    raw = zlib.decompress(container.unpack(stream)["ATTR"]).decode("utf-8")
+    raw = attribute_text(container.unpack(stream)["ATTR"]).decode("utf-8")
     table = json.loads(raw, parse_constant=lambda c: pytest.fail(f"non-JSON constant {c}"))
     assert table["types"] == {"f": "float", "big": "int", "ubig": "int", "when": "datetime",
                               "tz": "datetime", "day": "date", "raw": "bytes"}
@@ -85,15 +86,20 @@ def test_verify_accepts_the_awkward_columns(awkward, stream):
     assert result["ok"], result["problems"]
 
 
+def _payload(table) -> bytes:
+    raw = json.dumps(table).encode()
+    return _varint(len(raw)) + zlib.compress(raw)
+
+
 def test_unknown_column_types_are_kept_as_json_and_bad_ones_rejected(stream):
     sections = container.unpack(stream)
-    table = json.loads(zlib.decompress(sections["ATTR"]))
+    table = json.loads(attribute_text(sections["ATTR"]))
     table["types"]["small"] = "quaternion"  # a type from a newer encoder: keep the JSON
-    sections["ATTR"] = zlib.compress(json.dumps(table).encode())
+    sections["ATTR"] = _payload(table)
     d = pmcdt.decode(container.pack({k: v for k, v in sections.items() if k != "END "}))
     assert "small" not in d.column_types
     assert [f["properties"]["small"] for f in d.features] == [1, 2, 3, 4]
     table["types"] = {"no such column": "float"}
-    sections["ATTR"] = zlib.compress(json.dumps(table).encode())
+    sections["ATTR"] = _payload(table)
     with pytest.raises(StreamError, match="ATTR"):
         pmcdt.decode(container.pack({k: v for k, v in sections.items() if k != "END "}))

@@ -112,24 +112,34 @@ def test_demo_encodes_decodes_and_draws(tmp_path):
     assert pmcdt("info", default).returncode == 0
 
 
-SIDS = DATA / "real" / "sids2" / "sids2.shp"  # no .prj: a source without a CRS
+SIDS = DATA / "real" / "sids2" / "sids2.shp"  # no .prj, lon/lat coordinates
+CADASTRE = DATA / "synthetic" / "cadastre.geojson"  # an integer plane: no CRS at all
 
 
 @pytest.fixture(scope="module")
-def crsless_stream(tmp_path_factory) -> Path:
+def sids_stream(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("cli") / "sids2.pmcdt"
     r = pmcdt("encode", SIDS, "-o", out)
     assert r.returncode == 0, r.stderr
     return out
 
 
+@pytest.fixture(scope="module")
+def crsless_stream(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("cli") / "cadastre.pmcdt"
+    r = pmcdt("encode", CADASTRE, "-o", out)
+    assert r.returncode == 0, r.stderr
+    assert "crs unknown" in r.stdout
+    return out
+
+
 def test_render_takes_a_bbox_with_negative_coordinates_as_its_own_argument(
-        crsless_stream, tmp_path):
+        sids_stream, tmp_path):
     # Found using it: argparse took "-80,35,..." (western longitudes) for an option.
-    r = pmcdt("render", crsless_stream, "-o", tmp_path / "w.png", "--bbox", "-80,35,-78,36.5")
+    r = pmcdt("render", sids_stream, "-o", tmp_path / "w.png", "--bbox", "-80,35,-78,36.5")
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "w.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    r = pmcdt("render", crsless_stream, "-o", tmp_path / "w.png", "--bbox", "-80,35,-78")
+    r = pmcdt("render", sids_stream, "-o", tmp_path / "w.png", "--bbox", "-80,35,-78")
     assert r.returncode == 2 and "xmin,ymin,xmax,ymax" in r.stderr
 
 
@@ -138,3 +148,75 @@ def test_decode_without_a_crs_says_so_once_in_its_own_words(crsless_stream, tmp_
     assert r.returncode == 0, r.stderr
     assert "names no CRS" in r.stdout
     assert "Warning" not in r.stderr, r.stderr
+
+
+def test_a_file_without_crs_in_lonlat_range_is_crs84_in_encode_and_decode(sids_stream,
+                                                                           tmp_path):
+    """One CRS rule (pmcdt.io.assume_lonlat), the server's too: the stream names CRS84 and
+    the decoded file has it."""
+    import pyogrio
+
+    r = pmcdt("info", sids_stream, "--json")
+    assert json.loads(r.stdout)["grid"]["crs"] == "OGC:CRS84"
+    r = pmcdt("decode", sids_stream, "-o", tmp_path / "s.gpkg")
+    assert r.returncode == 0 and "names no CRS" not in r.stdout, r.stdout
+    crs = pyogrio.read_info(tmp_path / "s.gpkg")["crs"]
+    assert crs is not None and "4326" in crs or "CRS84" in crs
+
+
+def _crafted(stream: Path, tmp_path: Path, crs: str) -> Path:
+    """The stream with another CRS in its header (checksums recomputed)."""
+    from pmcdt.codec import stream as S
+    from pmcdt.codec.container import pack, unpack
+
+    s = unpack(stream.read_bytes())
+    del s["END "]
+    h = S.read_header(s["HEAD"])
+    h["grid"]["crs"] = crs
+    s["HEAD"] = S._write_header(h)
+    out = tmp_path / "crafted.pmcdt"
+    out.write_bytes(pack(s))
+    return out
+
+
+def test_decode_of_an_unknown_crs_is_one_line_naming_the_option(crsless_stream, tmp_path):
+    bad = _crafted(crsless_stream, tmp_path, "EPSG:999999")
+    r = pmcdt("decode", bad, "-o", tmp_path / "x.gpkg")
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "--crs" in r.stderr, r.stderr
+    r = pmcdt("decode", bad, "-o", tmp_path / "x.gpkg", "--crs", "EPSG:28992")
+    assert r.returncode == 0, r.stderr
+
+
+def test_warnings_are_one_plain_line_each_and_quiet_silences_them(tmp_path):
+    """A GeoJSON ring of two points: GDAL warns, GEOS cannot read it; both as one line."""
+    src = tmp_path / "ring2.geojson"
+    src.write_text(json.dumps({"type": "FeatureCollection", "features": [
+        {"type": "Feature", "properties": {}, "geometry": {
+            "type": "Polygon", "coordinates": [[[0, 0], [1, 1]]]}}]}))
+    r = pmcdt("encode", src, "-o", tmp_path / "x.pmcdt")
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert lines[-1].startswith("pmcdt encode: error: ") and "feature 0" in lines[-1]
+    assert all(x.startswith("pmcdt encode: ") for x in lines), lines
+    assert any("warning: " in x for x in lines) and "UserWarning" not in r.stderr
+    assert ".py:" not in r.stderr  # no source file and line number
+    r = pmcdt("encode", src, "-o", tmp_path / "x.pmcdt", "--quiet")
+    assert r.returncode == 2 and "warning: " not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_overlap_rule_is_passed_to_read(tmp_path):
+    src = tmp_path / "overlap.geojson"
+    src.write_text(json.dumps({"type": "FeatureCollection", "features": [
+        {"type": "Feature", "properties": {"n": k}, "geometry": {
+            "type": "Polygon", "coordinates": [[[k, 0], [k + 2, 0], [k + 2, 2], [k, 2], [k, 0]]]}}
+        for k in (0, 1)]}))
+    r = pmcdt("encode", src, "-o", tmp_path / "x.pmcdt", "--precision", "0.5",
+              "--overlap-rule", "error")
+    assert r.returncode == 2 and "overlap" in r.stderr, r.stderr
+    r = pmcdt("encode", src, "-o", tmp_path / "x.pmcdt", "--precision", "0.5",
+              "--overlap-rule", "last")
+    assert r.returncode == 0, r.stderr
+    r = pmcdt("encode", src, "-o", tmp_path / "x.pmcdt", "--overlap-rule", "nonsense")
+    assert r.returncode == 2 and "invalid choice" in r.stderr

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -183,3 +184,106 @@ def test_report_text():
     assert "gaps: 0" in text and "overlaps: 0" in text and "grid integer" in text
     d = m.report.to_dict()
     assert d["noded_vertices"] == 8 and d["gap_area"] == 0 and json.dumps(d, default=str)
+
+
+# ---- malformed TopoJSON: the whole document validated first, the object and geometry named
+
+_SQUARE = [[[0, 0], [10, 0], [10, 10], [0, 10], [0, 0]]]
+
+
+def _topo(arcs=None, geoms=None, transform=None) -> dict:
+    t = {"type": "Topology", "arcs": _SQUARE if arcs is None else arcs,
+         "objects": {"o": {"type": "GeometryCollection", "geometries": geoms if geoms is not None
+                           else [{"type": "Polygon", "arcs": [[0]], "id": "a"}]}}}
+    if transform is not None:
+        t["transform"] = transform
+    return t
+
+
+_POLY = [{"type": "Polygon", "arcs": [[0]], "id": "a"}]
+MALFORMED_TOPOJSON = {
+    "arc_index_out_of_range": (_topo(geoms=[{"type": "Polygon", "arcs": [[5]], "id": "a"}]),
+                               "geometry 0 (id 'a'): arc index 5 is out of range"),
+    "arc_index_negative_out_of_range": (_topo(geoms=[{"type": "Polygon", "arcs": [[-2]]}]),
+                                        "geometry 0: arc index -2 is out of range"),
+    "arc_index_string": (_topo(geoms=[{"type": "Polygon", "arcs": [["0"]]}]),
+                         "arc index '0' is not an integer"),
+    "arc_index_float": (_topo(geoms=[{"type": "Polygon", "arcs": [[0.0]]}]),
+                        "arc index 0.0 is not an integer"),
+    "arc_index_bool": (_topo(geoms=[{"type": "Polygon", "arcs": [[True]]}]),
+                       "arc index True is not an integer"),
+    "coordinates_2_70": (_topo(arcs=[[[0, 0], [2**70, 0], [0, 10], [0, 0]]]),
+                         "arc 0 holds a coordinate beyond"),
+    "coordinates_1e300": (_topo(arcs=[[[0, 0], [1e300, 0], [0, 10], [0, 0]]]),
+                          "arc 0 holds a coordinate beyond"),
+    "quantized_delta_sum_beyond_2_53": (_topo(arcs=[[[2**52, 0], [2**52, 0], [1, 1]]],
+                                              transform={"scale": [1, 1], "translate": [0, 0]}),
+                                        "arc 0 holds a coordinate beyond"),
+    "quantized_position_not_an_integer": (
+        _topo(arcs=[[[0, 0], [0.5, 0], [0, 1]]], transform={"scale": [1, 1],
+                                                             "translate": [0, 0]}),
+        "not an integer"),
+    "arc_position_a_string": (_topo(arcs=[[[0, 0], ["1", 0], [0, 1]]]),
+                              "arc 0 must hold positions of two or more numbers"),
+    "transform_scale_null": (_topo(transform={"scale": None, "translate": [0, 0]}),
+                             "transform scale must be two finite numbers"),
+    "transform_scale_zero": (_topo(transform={"scale": [0, 1], "translate": [0, 0]}),
+                             "transform scale [0, 1] has a zero"),
+    "transform_translate_short": (_topo(transform={"scale": [1, 1], "translate": [0]}),
+                                  "transform translate must be two finite numbers"),
+    "arcs_a_number": (_topo(arcs=5), "'arcs' must be a list"),
+    "geometry_arcs_a_number": (_topo(geoms=[{"type": "Polygon", "arcs": 5}]),
+                               "geometry 0: arcs must be lists nested 2 deep"),
+    "geometry_not_an_object": (_topo(geoms=[7]), "geometry 0: a geometry must be an object"),
+    "geometry_type_unknown": (_topo(geoms=[{"type": "Blob"}]), "'Blob' is not supported"),
+    "properties_a_list": (_topo(geoms=[{"type": "Polygon", "arcs": [[0]], "properties": [1]}]),
+                          "properties must be an object"),
+    "point_coordinate_a_string": (_topo(geoms=[{"type": "Point", "coordinates": ["x", 1]}]),
+                                  "coordinate 'x' is not a finite number"),
+    "collections_nested_100_deep": (_topo(geoms=[json.loads(
+        '{"type": "GeometryCollection", "geometries": [' * 100 + "]}" * 100)]),
+        "nested more than 32 deep"),
+    "objects_missing": ({"type": "Topology", "arcs": []}, "'objects' must be an object"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(MALFORMED_TOPOJSON))
+def test_malformed_topojson_is_named(tmp_path, name):
+    doc, message = MALFORMED_TOPOJSON[name]
+    path = tmp_path / f"{name}.topojson"
+    path.write_text(json.dumps(doc))
+    with pytest.raises(ValueError) as err:
+        pmcdt.read(path)
+    assert str(err.value).startswith(f"{path}: TopoJSON"), str(err.value)
+    assert message in str(err.value)
+
+
+@pytest.mark.parametrize("text, message", [
+    ('{"type": "Topology", "arcs": [[[0, NaN], [1, 1]]], "objects": {}}', "NaN is not JSON"),
+    ('{"type": "Topology", "arcs": ' + "[" * 100_000 + "]" * 100_000 + ', "objects": {}}',
+     "nested too deep"),
+    ('{"type": "Topology", "arcs": [', "not valid JSON"),
+])
+def test_topojson_that_is_not_json_is_named(tmp_path, text, message):
+    path = tmp_path / "bad.topojson"
+    path.write_text(text)
+    with pytest.raises(ValueError, match=message):
+        pmcdt.read(path)
+
+
+def test_geojson_ring_of_two_points_names_the_feature(tmp_path):
+    path = tmp_path / "ring2.geojson"
+    path.write_text(json.dumps({"type": "FeatureCollection", "features": [
+        {"type": "Feature", "properties": {}, "geometry": {
+            "type": "Polygon", "coordinates": [[[0, 0], [1, 1]]]}}]}))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # GDAL's own about the ring
+        with pytest.raises(ValueError, match=r"feature 0 \(fid 0\)"):
+            pmcdt.read(path)
+
+
+def test_csv_without_geometry_is_named(tmp_path):
+    path = tmp_path / "table.csv"
+    path.write_text("a,b\n1,2\n")
+    with pytest.raises(ValueError, match="has no geometry"):
+        pmcdt.read(path)

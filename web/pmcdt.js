@@ -12,7 +12,9 @@
 // into a wrong map.  Node ids are stream positions (the Python decoder's
 // `decode(data, _stream_order=True)`).
 
-import {unpack, inflate} from './src/container.js';
+import {unpack, inflate, version, MAX_INFLATED} from './src/container.js';
+import {parseHeader, checkLengths, MAX_NODES} from './src/header.js';
+import {readAttributeText, parseTable} from './src/attributes.js';
 import {StreamError, require} from './src/errors.js';
 import {constrain} from './src/constrained.js';
 import {decodeNodesCompact, decodeEdgeBitsCompact, decodeFacesCompact, decodeConstraintsCompact,
@@ -25,58 +27,9 @@ export {StreamError};
 export {delaunay} from './src/delaunay.js';
 export {crc32} from './src/container.js';
 
-export const PROFILES = ['compact', 'paper'];
+export {PROFILES, parseHeader} from './src/header.js';
 export const MEDIA_TYPE = 'application/vnd.pmcdt';
 const GRID_LIMIT = 2 ** 30;
-const COUNT_KEYS = ['nodes', 'original', 'triangles', 'edges', 'map_edges', 'constraints', 'regions',
-    'features'];
-
-const utf8 = new TextDecoder('utf-8', {fatal: true});
-
-/** Section 2: the HEAD payload as {profile, grid: {origin, scale, crs}, counts}. */
-export function parseHeader(payload) {
-    // Section 2: u8 profile, 4 x f64 grid, varint CRS length + 1 and UTF-8 bytes, 8 varint
-    // counts; nothing after.
-    const bytes = payload instanceof Uint8Array ? payload : new Uint8Array(payload);
-    const view = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
-    let pos = 0;
-    const take = (n) => {
-        if (pos + n > bytes.length) throw new Error('truncated');
-        pos += n;
-        return pos - n;
-    };
-    const varint = () => {
-        let v = 0, scale = 1, b;
-        do {
-            b = bytes[take(1)];
-            v += (b & 0x7f) * scale;
-            scale *= 128;
-            if (v >= 2 ** 40) throw new Error('a count is too large');
-        } while (b & 0x80);
-        return v;
-    };
-    let h;
-    try {
-        const p = bytes[take(1)];
-        if (p >= PROFILES.length) throw new Error(`unknown profile ${p}`);
-        const at = take(32);
-        const f = (k) => view.getFloat64(at + 8 * k, true);
-        const nCrs = varint();
-        let crs = null;
-        if (nCrs > 0) {
-            const start = take(nCrs - 1);
-            crs = utf8.decode(bytes.subarray(start, start + nCrs - 1));
-        }
-        const counts = {};
-        for (const k of COUNT_KEYS) counts[k] = varint();
-        if (pos !== bytes.length) throw new Error(`${bytes.length - pos} bytes after the last field`);
-        h = {profile: PROFILES[p], grid: {origin: [f(0), f(1)], scale: [f(2), f(3)], crs}, counts};
-    } catch (e) {
-        throw new StreamError('HEAD', `not a valid header (${e.message})`);
-    }
-    require('HEAD', h.counts.original <= h.counts.nodes, 'more original nodes than nodes');
-    return h;
-}
 
 // ---------------------------------------------------------------- decode
 
@@ -84,6 +37,9 @@ export function parseHeader(payload) {
  * Decode a .pmcdt stream.
  *
  * @param {ArrayBuffer | ArrayBufferView} data  the whole stream
+ * @param {{maxNodes?: number, maxInflated?: number}} [limits]  this decoder's resource
+ *   limits (the most nodes, the most bytes a section inflates to): a stream beyond them is
+ *   rejected before anything is allocated
  * @returns {Promise<{
  *   header: object, profile: string, grid: {origin: number[], scale: number[], crs: (string|null)},
  *   points: Int32Array, steiner: Uint8Array, nOriginal: number,
@@ -106,16 +62,19 @@ export function parseHeader(payload) {
  * const map = await decode(bytes);
  * map.triangles.length / 3 === map.header.counts.triangles;  // true
  */
-export async function decode(data) {
+export async function decode(data, {maxNodes = MAX_NODES, maxInflated = MAX_INFLATED} = {}) {
     const bytes = data instanceof ArrayBuffer ? new Uint8Array(data)
         : new Uint8Array(data.buffer, data.byteOffset, data.byteLength);
     const s = unpack(bytes);
+    const minor = version(bytes)[1];
     const header = parseHeader(s.HEAD);
     const c = header.counts, profile = header.profile, n = c.nodes;
+    checkLengths(c, s, profile, maxNodes);
+    const limit = maxInflated;
 
     // Nodes.
     const nodes = profile === 'compact' ? decodeNodesCompact(s.NODE, n)
-        : decodeNodesPaper(await inflate('NODE', s.NODE), n, c.original);
+        : decodeNodesPaper(await inflate('NODE', s.NODE, {size: 8 * n, limit}), n, c.original);
     const {X, Y, steiner} = nodes;
     let nOriginal = 0;
     for (let k = 0; k < n; k++) nOriginal += steiner[k] ? 0 : 1;
@@ -142,13 +101,18 @@ export async function decode(data) {
     } else if (profile === 'compact') {
         pairs = decodeConstraintsCompact(s.CONS, c.constraints, triangles, halfedges, n);
     } else {
-        const raw = await inflate('CONS', s.CONS);
-        require('CONS', raw.length === 8 * c.constraints, 'constraint count differs from the header');
+        const raw = await inflate('CONS', s.CONS, {size: 8 * c.constraints, limit});
         const cv = new DataView(raw.buffer, raw.byteOffset, raw.byteLength);
         pairs = new Uint32Array(2 * c.constraints);
         for (let i = 0; i < pairs.length; i++) {
             pairs[i] = cv.getUint32(4 * i, true);
             require('CONS', pairs[i] < n, 'constraint refers to a node that does not exist');
+        }
+        for (let i = 0; i < c.constraints; i++) {
+            const a = pairs[2 * i], b = pairs[2 * i + 1];
+            require('CONS', a < b, 'a constraint has from >= to');
+            require('CONS', i === 0 || a > pairs[2 * i - 2] || (a === pairs[2 * i - 2] && b > pairs[2 * i - 1]),
+                'constraints not in increasing order');
         }
     }
     if (pairs.length) {
@@ -177,7 +141,7 @@ export async function decode(data) {
         for (const e of consEdge) known[e] = 1;
         bits = decodeEdgeBitsCompact(s.EDGE, edges, steiner, n, known);
     } else {
-        bits = decodeEdgeBitsPaper(await inflate('EDGE', s.EDGE), E);
+        bits = decodeEdgeBitsPaper(await inflate('EDGE', s.EDGE, {size: Math.ceil(E / 8), limit}), E);
     }
     let K = 0;
     for (let e = 0; e < E; e++) K += bits[e];
@@ -188,7 +152,7 @@ export async function decode(data) {
 
     // Faces.
     const faces = profile === 'compact' ? decodeFacesCompact(s.FACE, R)
-        : decodeFacesPaper(await inflate('FACE', s.FACE), X, Y, triangles, region, R);
+        : decodeFacesPaper(await inflate('FACE', s.FACE, {atMost: 20 * R, limit}), X, Y, triangles, region, R);
     let maxFeature = -1;
     for (let r = 0; r < R; r++) if (faces[r] > maxFeature) maxFeature = faces[r];
     require('FACE', maxFeature < c.features, 'a face refers to a feature that does not exist');
@@ -196,14 +160,7 @@ export async function decode(data) {
     for (let t = 0; t < M; t++) triangleFace[t] = faces[region[t]];
 
     // Attributes.
-    let features, columnTypes;
-    try {
-        ({features, types: columnTypes} = readAttributeTable(
-            JSON.parse(utf8.decode(await inflate('ATTR', s.ATTR)))));
-    } catch (e) {
-        if (e instanceof StreamError) throw e;
-        throw new StreamError('ATTR', `not a valid attribute table (${e.message})`);
-    }
+    const {features, types: columnTypes} = parseTable(await readAttributeText(s.ATTR, minor, limit));
     require('ATTR', features.length === c.features,
         `${features.length} features, the header says ${c.features}`);
 
@@ -216,52 +173,6 @@ export async function decode(data) {
         header, profile, grid: header.grid, points, steiner, nOriginal, triangles, halfedges,
         triangleRegion: region, triangleFace, edges, edgeIsMap: bits, faces, features, columnTypes,
     };
-}
-
-/** Column types a table may name (section 7); the JSON values of any other are kept. */
-const COLUMN_TYPES = new Set(['float', 'datetime', 'date', 'bytes', 'int']);
-
-/**
- * Section 7: the attribute table, by rows (`features`) or by columns, and the types of the
- * columns whose JSON values stand for another type (kept as they are: the text of an
- * infinity, a date, bytes in hex, an integer beyond 2^53).
- * @returns {{features: object[], types: Object<string, string>}}
- */
-function readAttributeTable(attrs) {
-    if (attrs === null || typeof attrs !== 'object' || Array.isArray(attrs)) {
-        throw new Error('the table is not an object');
-    }
-    const isObject = (v) => v !== null && typeof v === 'object' && !Array.isArray(v);
-    if ('features' in attrs) {
-        const features = attrs.features;
-        if (!Array.isArray(features) || !features.every((f) => isObject(f) && 'id' in f
-            && (f.properties === undefined || isObject(f.properties)))) {
-            throw new Error('features must be a list of {id, properties} objects');
-        }
-        return {features, types: {}};
-    }
-    const {names, id_column: idColumn, ids, columns} = attrs;
-    const keys = isObject(columns) ? Object.keys(columns) : [];
-    const wanted = new Set(keys);
-    if (idColumn !== null && idColumn !== undefined) wanted.add(idColumn);
-    const ok = Array.isArray(names) && Array.isArray(ids) && isObject(columns)
-        && names.length === wanted.size && names.every((c) => wanted.has(c))
-        && !(idColumn !== null && keys.includes(idColumn))
-        && keys.every((c) => Array.isArray(columns[c]) && columns[c].length === ids.length);
-    if (!ok) throw new Error('inconsistent columns');
-    const given = attrs.types === undefined ? {} : attrs.types;
-    if (!isObject(given) || !Object.entries(given).every(([c, t]) => keys.includes(c)
-        && typeof t === 'string')) {
-        throw new Error('types must map column names to type names');
-    }
-    const types = {};
-    for (const [c, t] of Object.entries(given)) if (COLUMN_TYPES.has(t)) types[c] = t;
-    const features = ids.map((id, k) => {
-        const properties = {};
-        for (const c of names) properties[c] = c === idColumn ? id : columns[c][k];
-        return {id, properties};
-    });
-    return {features, types};
 }
 
 /**

@@ -1,7 +1,8 @@
-"""Command line: ``pmcdt encode | decode | info | verify | render | demo``.
+"""Command line: ``pmcdt encode | decode | info | verify | render | demo | serve``.
 
 User errors (a missing file, a bad option, a corrupt stream, an invalid map)
 print one line on stderr and exit with status 2; nothing else prints a traceback.
+Warnings print as one plain line each on stderr (``--quiet``: none).
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ EXIT_USER_ERROR = 2
 def _read_options(args: argparse.Namespace) -> dict:
     opts = {"layer": args.layer or args.object, "id_field": args.id_field,
             "precision": args.precision, "bits": args.bits, "snap": args.snap,
+            "overlap_rule": args.overlap_rule,
             "on_error": "warn" if args.allow_drops else None}
     return {k: v for k, v in opts.items() if v is not None}
 
@@ -38,6 +40,12 @@ def _add_read_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--allow-drops", action="store_true",
                    help="drop features that cannot be kept (collapsed on the grid, not polygons) "
                         "with a warning naming each, instead of stopping with an error")
+    from .planarmap.assign import RULES
+
+    p.add_argument("--overlap-rule", choices=sorted(RULES),
+                   help="which feature gets an area that several cover: "
+                        + "; ".join(f"{k}: {v}" for k, v in RULES.items())
+                        + " (default: first)")
 
 
 def cmd_encode(args: argparse.Namespace) -> int:
@@ -69,6 +77,11 @@ def cmd_encode(args: argparse.Namespace) -> int:
 def cmd_decode(args: argparse.Namespace) -> int:
     dm = decode(Path(args.input).read_bytes())
     out = Path(args.output)
+    if args.crs is not None:
+        from dataclasses import replace
+
+        dm.grid = replace(dm.grid, crs=args.crs)
+    _check_crs(dm.grid.crs)
     gdf = dm.to_geodataframe()
     _write(gdf, out)
     if args.tin:
@@ -83,6 +96,19 @@ def cmd_decode(args: argparse.Namespace) -> int:
     if dm.grid.crs is None:
         print("  the stream names no CRS (its source did not): the output has none either")
     return 0
+
+
+def _check_crs(crs: str | None) -> None:
+    """A CRS the output file can name, else ValueError naming it and the option that helps."""
+    if crs is None:
+        return
+    import pyproj
+
+    try:
+        pyproj.CRS.from_user_input(crs)
+    except pyproj.exceptions.CRSError:
+        raise ValueError(f"the stream's CRS {crs[:60]!r} is not one pyproj knows; name the "
+                         "right one with --crs (EPSG:xxxx or WKT)") from None
 
 
 def _write(gdf, path: Path) -> None:
@@ -258,11 +284,24 @@ def _budget(text: str):
     return v
 
 
+def _common() -> argparse.ArgumentParser:
+    """The options of every command (before or after its name)."""
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS,
+                        help="print no warnings (errors still print)")
+    return common
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="pmcdt", description=__doc__.splitlines()[0])
+    """The parser: one subparser per command, each made by ``command(name, help=...)``."""
+    parser = argparse.ArgumentParser(prog="pmcdt", description=__doc__.splitlines()[0],
+                                     parents=[_common()])
     sub = parser.add_subparsers(dest="command", required=True)
 
-    p = sub.add_parser("encode", help="GIS file -> .pmcdt stream")
+    def command(name: str, **kw) -> argparse.ArgumentParser:
+        return sub.add_parser(name, parents=[_common()], **kw)
+
+    p = command("encode", help="GIS file -> .pmcdt stream")
     p.add_argument("input")
     p.add_argument("-o", "--output", required=True)
     _add_read_options(p)
@@ -274,31 +313,32 @@ def build_parser() -> argparse.ArgumentParser:
                         "a Steiner point there), 64 in the paper profile")
     p.set_defaults(func=cmd_encode)
 
-    p = sub.add_parser("decode", help=".pmcdt stream -> GIS file")
+    p = command("decode", help=".pmcdt stream -> GIS file")
     p.add_argument("input")
     p.add_argument("-o", "--output", required=True, help=".gpkg, .geojson, .shp or .fgb")
     p.add_argument("--tin", help="also write the triangles (with their face) to this file")
+    p.add_argument("--crs", help="write this CRS instead of the stream's (EPSG:xxxx or WKT)")
     p.set_defaults(func=cmd_decode)
 
-    p = sub.add_parser("info", help="counts, grid and bytes per section of a stream")
+    p = command("info", help="counts, grid and bytes per section of a stream")
     p.add_argument("input")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_info)
 
-    p = sub.add_parser("verify", help="check that a stream decodes to the map of a GIS file")
+    p = command("verify", help="check that a stream decodes to the map of a GIS file")
     p.add_argument("input")
     p.add_argument("stream")
     _add_read_options(p)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_verify)
 
-    p = sub.add_parser("render", help="draw a stream: faces, map edges, Steiner points")
+    p = command("render", help="draw a stream: faces, map edges, Steiner points")
     p.add_argument("input")
     p.add_argument("-o", "--output", required=True, help=".png or .svg")
     p.add_argument("--bbox", help="xmin,ymin,xmax,ymax in CRS units")
     p.set_defaults(func=cmd_render)
 
-    p = sub.add_parser("demo", help="encode, decode and draw the bundled Dutch map")
+    p = command("demo", help="encode, decode and draw the bundled Dutch map")
     p.add_argument("--out", default="pmcdt-demo", help="folder for the demo's files")
     p.add_argument("--no-serve", action="store_true",
                    help="do not start the map server on the demo map afterwards")
@@ -306,7 +346,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--port", type=int, default=8000)
     p.set_defaults(func=cmd_demo)
 
-    p = sub.add_parser("serve", help="serve maps as OGC API Features and pmcdt streams")
+    p = command("serve", help="serve maps as OGC API Features and pmcdt streams")
     p.add_argument("paths", nargs="+", metavar="PATH", help="GIS files (each layer: a collection)")
     p.add_argument("--host", default="127.0.0.1")
     p.add_argument("--port", type=int, default=8000)
@@ -329,15 +369,28 @@ def _join_negative_values(argv: list[str]) -> list[str]:
     return out
 
 
+def _plain_warnings(command: str, quiet: bool):
+    """Warnings as one plain line each (``pmcdt encode: warning: ...``), or none."""
+    def show(message, category, filename, lineno, file=None, line=None) -> None:
+        if not quiet:
+            text = " ".join(str(message).split())
+            print(f"pmcdt {command}: warning: {text}", file=sys.stderr)
+
+    return show
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser().parse_args(_join_negative_values(argv))
-    try:
-        return args.func(args)
-    except (ValueError, OSError) as e:  # StreamError is a ValueError
-        kind = "stream" if isinstance(e, StreamError) else "error"
-        print(f"pmcdt {args.command}: {kind}: {e}", file=sys.stderr)
-        return EXIT_USER_ERROR
+    with warnings.catch_warnings():
+        warnings.simplefilter("default")  # each distinct warning once, not hidden
+        warnings.showwarning = _plain_warnings(args.command, getattr(args, "quiet", False))
+        try:
+            return args.func(args)
+        except (ValueError, OSError) as e:  # StreamError is a ValueError
+            kind = "stream" if isinstance(e, StreamError) else "error"
+            print(f"pmcdt {args.command}: {kind}: {' '.join(str(e).split())}", file=sys.stderr)
+            return EXIT_USER_ERROR
 
 
 if __name__ == "__main__":

@@ -8,6 +8,15 @@ export const MAGIC = Uint8Array.of(0x89, 0x50, 0x4d, 0x43, 0x0d, 0x0a, 0x1a, 0x0
 export const VERSION_MAJOR = 2;
 export const SECTIONS = ['HEAD', 'NODE', 'EDGE', 'CONS', 'FACE', 'ATTR', 'END '];
 
+// Varints (section 2) are below 2^40: at most 6 bytes, never over-long.
+const VARINT_LIMIT = 2 ** 40, VARINT_BYTES = 6;
+// A deflate stream of L bytes inflates to at most 1032 L bytes (a 258-byte match takes at
+// least two bits): a larger declared size is a lie, rejected before inflating.
+export const DEFLATE_RATIO = 1032;
+// What this decoder inflates per section unless told otherwise (its own resource limit,
+// not a rule of the format): the `maxInflated` option of decode().
+export const MAX_INFLATED = 2 ** 28;
+
 // CRC-32/ISO-HDLC (zlib's crc32): reflected polynomial 0xEDB88320.
 const CRC_TABLE = (() => {
     const t = new Uint32Array(256);
@@ -79,18 +88,99 @@ export function unpack(bytes) {
     return sections;
 }
 
+/** (major, minor) of a stream whose container `unpack` accepted. */
+export function version(bytes) {
+    const view = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
+    return [view.getUint16(8, true), view.getUint16(10, true)];
+}
+
 /**
- * zlib (RFC 1950) decompression with the platform's DecompressionStream,
- * available in browsers and in Node >= 18.
+ * The unsigned LEB128 integer at `pos` (section 2): at most 6 bytes, no over-long
+ * encoding (a zero last byte), below 2^40.
+ * @returns {[number, number]} the value and the position after it
+ */
+export function readVarint(bytes, pos, section, what = 'a varint') {
+    let v = 0, scale = 1;
+    for (let k = 0; k < VARINT_BYTES; k++) {
+        if (pos + k >= bytes.length) throw new StreamError(section, `${what} is truncated`);
+        const b = bytes[pos + k];
+        v += (b & 0x7f) * scale;
+        scale *= 128;
+        if (!(b & 0x80)) {
+            require(section, !(b === 0 && k > 0), `${what} is over-long (a zero last byte)`);
+            require(section, v < VARINT_LIMIT, `${what} of ${v} is 2^40 or more`);
+            return [v, pos + k + 1];
+        }
+    }
+    throw new StreamError(section, `${what} runs over ${VARINT_BYTES} bytes`);
+}
+
+// Inflates at most `cap` bytes: the output, or null beyond `cap`.
+async function inflateAtMost(payload, cap) {
+    const reader = new Blob([payload]).stream().pipeThrough(new DecompressionStream('deflate'))
+        .getReader();
+    const chunks = [];
+    let total = 0;
+    for (;;) {
+        const {done, value} = await reader.read();
+        if (done) break;
+        total += value.length;
+        if (total > cap) {
+            await reader.cancel().catch(() => {});
+            return null;
+        }
+        chunks.push(value);
+    }
+    const out = new Uint8Array(total);
+    let at = 0;
+    for (const c of chunks) {
+        out.set(c, at);
+        at += c.length;
+    }
+    return out;
+}
+
+/**
+ * zlib (RFC 1950) decompression of one complete zlib stream filling the whole payload, with
+ * the platform's DecompressionStream (browsers, Node >= 18).  Nothing beyond the smallest of
+ * `size` (the exact size the format knows), `atMost` (the most it allows), `limit` (this
+ * decoder's own) and 1032 x the payload is inflated: a zlib bomb stops there.
  * @param {string} section  named in the error on bad data
  * @param {Uint8Array} payload
+ * @param {{size?: number, atMost?: number, limit?: number}} [opts]
  * @returns {Promise<Uint8Array>}
  */
-export async function inflate(section, payload) {
+export async function inflate(section, payload, {size, atMost, limit = MAX_INFLATED} = {}) {
+    if (size !== undefined) {
+        require(section, size <= DEFLATE_RATIO * payload.length,
+            `${payload.length} deflate bytes cannot inflate to the ${size} bytes declared`);
+        require(section, size <= limit,
+            `declares ${size} inflated bytes, beyond this decoder's limit of ${limit} (maxInflated)`);
+    }
+    let allowed = DEFLATE_RATIO * payload.length;
+    if (atMost !== undefined) allowed = Math.min(allowed, atMost);
+    const cap = size !== undefined ? size : Math.min(allowed, limit);
+    let out;
     try {
-        const stream = new Blob([payload]).stream().pipeThrough(new DecompressionStream('deflate'));
-        return new Uint8Array(await new Response(stream).arrayBuffer());
+        out = await inflateAtMost(payload, cap);
     } catch (e) {
         throw new StreamError(section, `bad deflate data (${e && e.message ? e.message : e})`);
     }
+    require(section, out !== null, `inflates to more than ${cap} bytes` +
+        (size === undefined && cap < allowed ? ' (this decoder\'s limit, maxInflated)' : ''));
+    // Bytes after the zlib stream: some platforms ignore them; then the payload without its
+    // last byte still holds the whole stream and inflates too.
+    let whole = true;
+    if (payload.length > 0) {
+        try {
+            whole = (await inflateAtMost(payload.subarray(0, payload.length - 1), cap)) === null;
+        } catch {
+            whole = true;
+        }
+    }
+    require(section, whole, 'bytes after the deflate data');
+    if (size !== undefined) {
+        require(section, out.length === size, `inflates to ${out.length} bytes, ${size} expected`);
+    }
+    return out;
 }

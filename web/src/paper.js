@@ -25,25 +25,6 @@ export function decodeEdgeBitsPaper(raw, E) {
     return bits;
 }
 
-// Triangle strictly containing (x3 / 3, y3 / 3), exactly (seeds that are not
-// 3 x a centroid).  BigInt: seeds are arbitrary 64-bit integers.
-function locateSeed(X, Y, tri, x3, y3) {
-    let found = -1, count = 0;
-    const side = (u, v) => {
-        const ux = 3n * BigInt(X[u]), uy = 3n * BigInt(Y[u]), vx = 3n * BigInt(X[v]), vy = 3n * BigInt(Y[v]);
-        return (vx - ux) * (y3 - uy) - (vy - uy) * (x3 - ux);
-    };
-    for (let t = 0; t < tri.length / 3; t++) {
-        const a = tri[3 * t], b = tri[3 * t + 1], c = tri[3 * t + 2];
-        if (side(a, b) > 0n && side(b, c) > 0n && side(c, a) > 0n) {
-            found = t;
-            count++;
-        }
-    }
-    require('FACE', count === 1, `seed (${x3}/3, ${y3}/3) is not strictly inside a triangle`);
-    return found;
-}
-
 export function decodeFacesPaper(raw, X, Y, tri, region, nRegions) {
     const SEED = 20; // i64 sx, i64 sy, i32 feature
     require('FACE', raw.length % SEED === 0, 'truncated seed list');
@@ -51,8 +32,8 @@ export function decodeFacesPaper(raw, X, Y, tri, region, nRegions) {
     const M = tri.length / 3;
     const S = raw.length / SEED;
     const sx = new Array(S), sy = new Array(S), f = new Int32Array(S), at = new Int32Array(S).fill(-1);
-    // Seeds of the reference encoder are vertex sums of a triangle: find those
-    // in one pass, keyed by the x sum (an exact number below 2^32).
+    // Seeds are vertex sums of a triangle: found in one pass, keyed by the x sum (an exact
+    // number below 2^32).
     const byX = new Map();
     for (let s = 0; s < S; s++) {
         sx[s] = v.getBigInt64(SEED * s, true);
@@ -73,7 +54,9 @@ export function decodeFacesPaper(raw, X, Y, tri, region, nRegions) {
     }
     const rfeat = new Int32Array(nRegions).fill(-1);
     for (let s = 0; s < S; s++) {
-        const t = at[s] >= 0 ? at[s] : locateSeed(X, Y, tri, sx[s], sy[s]);
+        // Section 6.3: every seed is the vertex sum of one triangle of its face.
+        require('FACE', at[s] >= 0, `seed ${s} (${sx[s]}, ${sy[s]}) is not the vertex sum of a triangle`);
+        const t = at[s];
         const r = region[t];
         require('FACE', rfeat[r] === -1 || rfeat[r] === f[s], `two seeds in one face (${rfeat[r]} and ${f[s]})`);
         require('FACE', f[s] >= 0, 'negative feature index in a seed');

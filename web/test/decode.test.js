@@ -10,12 +10,13 @@ const skip = fx.skip;
 
 const key = (tri, t) => [tri[3 * t], tri[3 * t + 1], tri[3 * t + 2]].sort((a, b) => a - b).join(',');
 
-for (const name of ['small', 'compact', 'paper', 'grid', 'hybrid']) {
+for (const name of ['small', 'compact', 'paper', 'grid', 'hybrid', 'conformed', 'steiner']) {
     test(`${name}: same map as the Python decoder`, {skip}, async () => {
         const ref = fx.json(`${name}.json`);
         const d = await decode(fx.read(`${name}.pmcdt`));
         assert.deepEqual(Array.from(d.points), ref.points.flat());
         assert.equal(d.nOriginal, ref.nOriginal);
+        if (ref.steiner) assert.deepEqual(Array.from(d.steiner), ref.steiner);
         const want = new Map(ref.triangles.map((t, i) => [key(t.flat(), 0), ref.triangleFace[i]]));
         const M = d.triangles.length / 3;
         assert.equal(M, want.size);
@@ -61,8 +62,8 @@ test('header counts that disagree with the data are rejected naming the section'
     await rejects(await withHeader(good, (h) => { h.profile = 'paper'; }), 'NODE', /deflate|bytes/);
     await rejects(await withHeader(good, (h) => { h.profile = 7; }), 'HEAD', /unknown profile/);
     await rejects(await withHeader(good, (h) => { h.counts.original = h.counts.nodes + 1; }),
-        'HEAD', /more original nodes/);
-    await rejects(await withHeader(good, (h) => { h.counts.edges = 2 ** 41; }), 'HEAD', /too large/);
+        'HEAD', /original \d+ exceeds/);
+    await rejects(await withHeader(good, (h) => { h.counts.edges = 2 ** 41; }), 'HEAD', /2\^40 or more/);
     const s = split(good);
     s.HEAD = s.HEAD.subarray(0, 20);
     await rejects(pack(s), 'HEAD', /truncated/);
@@ -83,12 +84,12 @@ test('paper streams: duplicate and out-of-grid nodes, bad seeds, bad bitmap', {s
     const face = await inflate('FACE', s.FACE);
     const wrong = face.slice();
     new DataView(wrong.buffer).setBigInt64(0, -5n, true); // a seed outside the map
-    await rejects(pack({...s, FACE: await deflate(wrong)}), 'FACE', /not strictly inside/);
+    await rejects(pack({...s, FACE: await deflate(wrong)}), 'FACE', /not the vertex sum of a triangle/);
     await rejects(pack({...s, FACE: await deflate(face.subarray(1))}), 'FACE', /truncated seed/);
     const edge = await inflate('EDGE', s.EDGE);
-    await rejects(pack({...s, EDGE: await deflate(edge.subarray(1))}), 'EDGE', /bitmap length/);
+    await rejects(pack({...s, EDGE: await deflate(edge.subarray(1))}), 'EDGE', /bytes, \d+ expected/);
     await rejects(pack({...s, EDGE: s.EDGE.subarray(0, 5)}), 'EDGE', /deflate/);
-    await rejects(pack({...s, ATTR: await deflate(new TextEncoder().encode('[1, 2]'))}), 'ATTR',
+    await rejects(pack({...s, ATTR: await deflate(new TextEncoder().encode('[1, 2]'))}, 2, 1), 'ATTR',
         /attribute table/);
 });
 

@@ -67,6 +67,20 @@ def main(out: Path) -> None:
         "edgeIsMap": d.edge_is_map.astype(int).tolist(), "features": d.features,
         "nOriginal": d.n_original}))
 
+    # Compact streams with Steiner points (the default encoding sends none): a conformed map
+    # (Steiner points on their segments) and random Steiner points (coded by deltas).
+    conformed = encode_map(hybrid_frame(), precision=0.01, budget=None)
+    off = encode(make_map(7, n=400, span=300, n_steiner=80), "compact")
+    for name, data in (("conformed", conformed), ("steiner", off)):
+        d = decode(data, _stream_order=True)
+        assert d.is_steiner.sum() > 20, name
+        (out / f"{name}.pmcdt").write_bytes(data)
+        (out / f"{name}.json").write_text(json.dumps({
+            "points": d.points.tolist(), "triangles": d.triangles.tolist(),
+            "triangleFace": d.triangle_face.tolist(), "edges": d.edges.tolist(),
+            "edgeIsMap": d.edge_is_map.astype(int).tolist(), "features": d.features,
+            "nOriginal": d.n_original, "steiner": d.is_steiner.astype(int).tolist()}))
+
     rng = np.random.default_rng(0)
     xy = np.cumsum(rng.integers(-3000, 3000, (500, 2)), axis=0)
     xy -= xy.min(axis=0)

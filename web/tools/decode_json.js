@@ -2,19 +2,27 @@
 //   {"file", "ok": true, "points", "nOriginal", "triangles", "triangleFace", "edges",
 //    "edgeIsMap", "faces", "features", "columnTypes", "ms"}
 // or {"file", "ok": false, "name", "section", "message"}.  With --errors-only,
-// successful decodes print only {"file", "ok": true}.  Used by
+// successful decodes print only {"file", "ok": true}; --max-inflated=N and --max-nodes=N set
+// the decoder's limits.  Used by
 // tests/test_browser_decoder.py to compare with the Python decoder.
 import {readFileSync} from 'node:fs';
 import {decode} from '../pmcdt.js';
 
 const args = process.argv.slice(2);
 const brief = args.includes('--errors-only');
+const option = (name) => {
+    const a = args.find((x) => x.startsWith(`--${name}=`));
+    return a === undefined ? undefined : Number(a.slice(name.length + 3));
+};
+const limits = {};
+if (option('max-inflated') !== undefined) limits.maxInflated = option('max-inflated');
+if (option('max-nodes') !== undefined) limits.maxNodes = option('max-nodes');
 for (const file of args.filter((a) => !a.startsWith('--'))) {
     const bytes = new Uint8Array(readFileSync(file));
     const t0 = performance.now();
     let line;
     try {
-        const d = await decode(bytes);
+        const d = await decode(bytes, limits);
         const ms = performance.now() - t0;
         line = brief ? {file, ok: true} : {
             file, ok: true, ms, points: Array.from(d.points), nOriginal: d.nOriginal,

@@ -15,6 +15,7 @@ from __future__ import annotations
 import datetime as _dt
 import json
 import math
+import re
 from typing import Any
 
 import numpy as np
@@ -25,6 +26,16 @@ TYPES = ("float", "datetime", "date", "bytes", "int")
 
 #: Integers a double holds exactly (JSON numbers in JavaScript).
 SAFE_INT = 2**53
+
+#: Arrays and objects nested deeper than this (the table itself counting) are rejected.
+MAX_DEPTH = 64
+
+_STRING = re.compile(rb'"(?:[^"\\]|\\.)*"')
+_DATE = re.compile(r"([0-9]{4})-([0-9]{2})-([0-9]{2})")
+_DATETIME = re.compile(r"([0-9]{4})-([0-9]{2})-([0-9]{2})T([0-9]{2}):([0-9]{2}):([0-9]{2})"
+                       r"(?:\.[0-9]{1,9})?(?:Z|[+-]([0-9]{2}):([0-9]{2}))?")
+_HEX = re.compile(r"(?:[0-9a-f]{2})*")
+_DECIMAL = re.compile(r"-?(?:0|[1-9][0-9]{0,19})")
 
 
 def json_value(v: Any) -> Any:
@@ -38,6 +49,8 @@ def json_value(v: Any) -> Any:
     >>> json_value(_dt.date(2024, 2, 29)), json_value(b"\\x01\\xff")
     ('2024-02-29', '01ff')
     """
+    if isinstance(v, np.datetime64):  # .item() of a nanosecond one is an int
+        return None if np.isnat(v) else np.datetime_as_string(v)
     if isinstance(v, np.generic):
         v = v.item()
     if isinstance(v, float) and not math.isfinite(v):
@@ -136,29 +149,130 @@ def encode_table(table: Any) -> bytes:
         raise ValueError(f"attributes: {e}") from None
 
 
+def parse_table(raw: bytes) -> tuple[list[dict[str, Any]], dict[str, str]]:
+    """The features and column types of an ATTR table's JSON text, checked as section 7 of
+    docs/format.md says every decoder must: strict UTF-8 JSON, no NaN or infinity, no number
+    beyond a double's range, no integer literal beyond 2^53, no nesting deeper than
+    `MAX_DEPTH`, and every value of a typed column of its type.
+
+    Raises
+    ------
+    ValueError
+        Naming what is wrong (and the column and row of a value).
+    """
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ValueError(f"not UTF-8 ({e})") from None
+    try:
+        table = json.loads(text, parse_constant=_no_constant, parse_int=_safe_int,
+                           parse_float=_finite_float)
+    except json.JSONDecodeError as e:
+        raise ValueError(f"not strict JSON ({e})") from None
+    except RecursionError:
+        table = None
+    # Measured on valid JSON only: every string is then closed, and the scan linear.
+    depth = MAX_DEPTH + 1 if table is None else _depth(raw)
+    if depth > MAX_DEPTH:
+        raise ValueError(f"JSON nested more than {MAX_DEPTH} deep")
+    features, types = read_attribute_table(table)
+    for name, kind in types.items():
+        check_column(name, table["columns"][name], kind)
+    return features, types
+
+
+def _depth(raw: bytes) -> int:
+    """How deep arrays and objects nest in a JSON text (brackets inside strings aside)."""
+    import numpy as np
+
+    bare = np.frombuffer(_STRING.sub(b'""', raw), dtype=np.uint8)
+    step = np.isin(bare, (91, 123)).astype(np.int32) - np.isin(bare, (93, 125))
+    return int(np.cumsum(step).max(initial=0))
+
+
+def _no_constant(name: str) -> Any:
+    raise ValueError(f"{name} is not JSON")
+
+
+def _safe_int(text: str) -> int:
+    digits = len(text.lstrip("-"))  # JSON has no leading zeros: 17 digits are beyond 2^53
+    if digits > 16 or (digits == 16 and abs(int(text)) > SAFE_INT):
+        raise ValueError(f"the integer {text[:30]}{'...' if len(text) > 30 else ''} is beyond "
+                         "2^53 (a double does not hold it: write it as text, type int)")
+    return int(text)
+
+
+def _finite_float(text: str) -> float:
+    v = float(text)
+    if not math.isfinite(v):
+        raise ValueError(f"the number {text[:30]} is beyond a double's range")
+    return v
+
+
+def check_column(name: str, values: list[Any], kind: str) -> None:
+    """Raise ValueError unless every value of a column is of its named type (section 7)."""
+    for k, v in enumerate(values):
+        if v is not None and not _of_type(v, kind):
+            raise ValueError(f"column {name!r} of type {kind}: row {k} holds "
+                             f"{json.dumps(v)[:60]}")
+
+
+def _of_type(v: Any, kind: str) -> bool:
+    if kind == "float":
+        return (isinstance(v, (int, float)) and not isinstance(v, bool)) or v in (
+            "Infinity", "-Infinity")
+    if kind == "int":  # an integral number (JavaScript cannot tell 3 from 3.0) or text
+        return (isinstance(v, int) and not isinstance(v, bool)) or (
+            isinstance(v, float) and v.is_integer()) or (
+            isinstance(v, str) and _DECIMAL.fullmatch(v) is not None)
+    if not isinstance(v, str):
+        return False
+    if kind == "bytes":
+        return _HEX.fullmatch(v) is not None
+    m = (_DATE if kind == "date" else _DATETIME).fullmatch(v)
+    if m is None:
+        return False
+    f = [int(x) for x in m.groups() if x is not None]
+    try:
+        _dt.date(*f[:3])
+    except ValueError:
+        return False
+    return kind == "date" or (f[3] < 24 and f[4] < 60 and f[5] < 60
+                              and (len(f) < 7 or (f[6] < 24 and f[7] < 60)))
+
+
 def read_attribute_table(attrs: Any) -> tuple[list[dict[str, Any]], dict[str, str]]:
-    """The features of a parsed ATTR table, and its column types; TypeError if malformed."""
+    """The features of a parsed ATTR table, and its column types; ValueError if malformed."""
     if not isinstance(attrs, dict):
-        raise TypeError("the table is not an object")
+        raise ValueError("the table is not an object")
     if "features" in attrs:
         features = attrs["features"]
         ok = isinstance(features, list) and all(
             isinstance(f, dict) and "id" in f and isinstance(f.get("properties", {}), dict)
             for f in features)
         if not ok:
-            raise TypeError("features must be a list of {id, properties} objects")
+            raise ValueError("features must be a list of {id, properties} objects")
         return features, {}
+    missing = [k for k in ("names", "id_column", "ids", "columns") if k not in attrs]
+    if missing:
+        raise ValueError(f"no member {missing[0]!r} (nor 'features')")
     names, id_column, ids, columns = (attrs["names"], attrs["id_column"], attrs["ids"],
                                       attrs["columns"])
+    if not (isinstance(names, list) and all(isinstance(c, str) for c in names)
+            and len(set(names)) == len(names)):
+        raise ValueError("names must be a list of distinct strings")
+    if not (id_column is None or (isinstance(id_column, str) and id_column in names)):
+        raise ValueError("id_column must be null or one of names")
+    if not (isinstance(ids, list) and isinstance(columns, dict)
+            and set(columns) == set(names) - {id_column}):
+        raise ValueError("columns must hold every name but id_column")
+    for c, v in columns.items():
+        if not (isinstance(v, list) and len(v) == len(ids)):
+            raise ValueError(f"column {c!r} is not a list of {len(ids)} values")
     types = attrs.get("types", {})
-    if not (isinstance(names, list) and isinstance(ids, list) and isinstance(columns, dict)
-            and set(columns) | ({id_column} - {None}) == set(names)
-            and (id_column is None or id_column not in columns)
-            and all(isinstance(v, list) and len(v) == len(ids) for v in columns.values())):
-        raise TypeError("inconsistent columns")
     if not (isinstance(types, dict) and set(types) <= set(columns)
             and all(isinstance(t, str) for t in types.values())):
-        raise TypeError("types must map column names to type names")
+        raise ValueError("types must map column names to type names")
     features = [{"id": fid, "properties": {c: fid if c == id_column else columns[c][k]
                                            for c in names}}
                 for k, fid in enumerate(ids)]

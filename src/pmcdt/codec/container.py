@@ -6,7 +6,7 @@ import struct
 import zlib
 
 MAGIC = b"\x89PMC\r\n\x1a\n"
-VERSION = (2, 1)
+VERSION = (2, 2)
 MEDIA_TYPE = "application/vnd.pmcdt"
 
 #: Section tags in the order the stream must hold them; each appears exactly once.
@@ -24,9 +24,22 @@ class StreamError(ValueError):
         super().__init__(f"pmcdt stream, section {self.section}: {message}")
 
 
-def pack(sections: dict[str, bytes]) -> bytes:
+#: Varints (section 2) are below 2^40, so at most 6 bytes; longer or over-long ones are rejected.
+VARINT_LIMIT = 1 << 40
+VARINT_BYTES = 6
+
+#: A deflate stream of L bytes inflates to at most DEFLATE_RATIO * L bytes (a 258-byte match
+#: takes at least two bits), so a declared size above that is a lie, rejected before inflating.
+DEFLATE_RATIO = 1032
+
+#: What this decoder inflates per section unless told otherwise: a resource limit of its own,
+#: not a rule of the format (``decode(..., max_inflated=...)``).
+MAX_INFLATED = 1 << 28
+
+
+def pack(sections: dict[str, bytes], version: tuple[int, int] = VERSION) -> bytes:
     """Serialize the sections (all of `SECTIONS` but END, which is computed) into a stream."""
-    out = [MAGIC, struct.pack("<HH", *VERSION)]
+    out = [MAGIC, struct.pack("<HH", *version)]
     for tag in SECTIONS:
         # END carries the CRC-32 of every byte before it, so that no flipped
         # byte anywhere (version fields included) goes unnoticed.
@@ -36,6 +49,11 @@ def pack(sections: dict[str, bytes]) -> bytes:
         out.append(payload)
         out.append(struct.pack("<I", zlib.crc32(t + payload)))
     return b"".join(out)
+
+
+def version(data: bytes) -> tuple[int, int]:
+    """(major, minor) of a stream whose container `unpack` accepted."""
+    return struct.unpack_from("<HH", data, len(MAGIC))
 
 
 def unpack(data: bytes) -> dict[str, bytes]:
@@ -85,17 +103,64 @@ def section_sizes(data: bytes) -> dict[str, int]:
     return sizes
 
 
-def inflate(section: str, payload: bytes) -> bytes:
-    """Inflate one complete zlib stream that fills the whole payload."""
+def read_varint(data: bytes, pos: int, section: str, what: str = "a varint") -> tuple[int, int]:
+    """The unsigned LEB128 integer at `pos` and the position after it (section 2 of
+    docs/format.md): at most 6 bytes, no over-long encoding, below 2^40."""
+    v = 0
+    for k in range(VARINT_BYTES):
+        if pos + k >= len(data):
+            raise StreamError(section, f"{what} is truncated")
+        b = data[pos + k]
+        v |= (b & 0x7F) << (7 * k)
+        if not b & 0x80:
+            if b == 0 and k > 0:
+                raise StreamError(section, f"{what} is over-long (a zero last byte)")
+            if v >= VARINT_LIMIT:
+                raise StreamError(section, f"{what} of {v} is 2^40 or more")
+            return v, pos + k + 1
+    raise StreamError(section, f"{what} runs over {VARINT_BYTES} bytes")
+
+
+def inflate(section: str, payload: bytes, size: int | None = None, at_most: int | None = None,
+            limit: int = MAX_INFLATED) -> bytes:
+    """Inflate one complete zlib stream that fills the whole payload.
+
+    Parameters
+    ----------
+    size : int, optional
+        The exact size it must inflate to, when the format knows it.
+    at_most : int, optional
+        The most the format allows it to inflate to.
+    limit : int
+        This decoder's own limit (`MAX_INFLATED` unless the caller says otherwise).
+
+    Nothing beyond the smallest of these (and of `DEFLATE_RATIO` times the payload) is
+    inflated: a zlib bomb stops there.
+    """
+    if size is not None and size > DEFLATE_RATIO * len(payload):
+        raise StreamError(section, f"{len(payload):,} deflate bytes cannot inflate to the "
+                                   f"{size:,} bytes declared")
+    if size is not None and size > limit:
+        raise StreamError(section, f"declares {size:,} inflated bytes, beyond this "
+                                   f"decoder's limit of {limit:,} (max_inflated)")
+    allowed = DEFLATE_RATIO * len(payload)
+    if at_most is not None:
+        allowed = min(allowed, at_most)
+    cap = size if size is not None else min(allowed, limit)
     d = zlib.decompressobj()
     try:
-        out = d.decompress(payload)
+        out = d.decompress(payload, cap + 1)
     except zlib.error as e:
         raise StreamError(section, f"bad deflate data ({e})") from None
+    if len(out) > cap:
+        raise StreamError(section, f"inflates to more than {cap:,} bytes" + (
+            " (this decoder's limit, max_inflated)" if size is None and cap < allowed else ""))
     if not d.eof:
         raise StreamError(section, "truncated deflate data")
     if d.unused_data:
         raise StreamError(section, f"{len(d.unused_data)} bytes after the deflate data")
+    if size is not None and len(out) != size:
+        raise StreamError(section, f"inflates to {len(out):,} bytes, {size:,} expected")
     return out
 
 

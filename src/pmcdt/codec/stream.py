@@ -9,7 +9,6 @@ each face and the attributes; the decoder rebuilds the triangulation itself.
 
 from __future__ import annotations
 
-import json
 import struct
 from dataclasses import dataclass, field
 from typing import Any
@@ -22,12 +21,21 @@ from ..constrained import DelaunayMesh
 from ..geometry import edge_keys, keys_in, unique_keys
 from ..planarmap.model import Grid
 from . import container
-from .attributes import attribute_table, encode_table, json_features, read_attribute_table
-from .container import StreamError, deflate, inflate, require
+from .attributes import attribute_table, encode_table, json_features, parse_table
+from .container import MAX_INFLATED, StreamError, deflate, inflate, read_varint, require
 from .decoded import DecodedMap
 from .order import stream_order
 
 PROFILES = ("compact", "paper")
+
+#: The most nodes this decoder accepts unless told otherwise: a resource limit of its own,
+#: not a rule of the format (``decode(..., max_nodes=...)``).
+MAX_NODES = 1 << 24
+
+#: A compact payload of L bytes holds at most RANGE_DECISIONS * L binary decisions: each
+#: narrows the range by a factor of at least 1 - 2^-11 (a model's p stays within
+#: [63, 65473]), and L bytes allow the range to shrink by at most 256^(L - 4).
+RANGE_DECISIONS = 1 << 14
 
 
 @dataclass
@@ -179,7 +187,7 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         "CONS": b"" if len(cons_pairs) == 0 else (
             _core.encode_constraints(cons_pairs.astype(np.int32), dt_edges, n)
             if profile == "compact" else deflate(cons_pairs.astype("<u4").tobytes())),
-        "ATTR": deflate(encode_table(attribute_table(features, tm.column_types))),
+        "ATTR": attribute_payload(encode_table(attribute_table(features, tm.column_types))),
     }
     if profile == "compact":
         sections["NODE"] = _core.encode_nodes(P, steiner)
@@ -193,6 +201,15 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
     if verify:
         _verify(data, P, tri, rfeat_new[region], features)
     return data
+
+
+def attribute_payload(raw: bytes) -> bytes:
+    """ATTR (since 2.2): the inflated size as a varint, then the zlib stream."""
+    try:
+        parse_table(raw)  # what a decoder would reject, the encoder never writes
+    except ValueError as e:
+        raise ValueError(f"the attributes cannot be written: {e}") from None
+    return _varint(len(raw)) + deflate(raw)
 
 
 _SEED = struct.Struct("<qqi")
@@ -235,21 +252,31 @@ def _verify(data: bytes, P: NDArray, tri: NDArray, tri_face: NDArray, features: 
                              "the map it was made from (please report this as a bug)")
 
 
-def decode(data: bytes, _stream_order: bool = False) -> DecodedMap:
+def decode(data: bytes, _stream_order: bool = False, *, max_nodes: int = MAX_NODES,
+           max_inflated: int = MAX_INFLATED) -> DecodedMap:
     """Decode a .pmcdt stream.
+
+    Parameters
+    ----------
+    data : bytes
+    max_nodes, max_inflated : int
+        This decoder's resource limits: the most nodes, and the most bytes a section may
+        inflate to.  A stream beyond them is rejected before anything is allocated.
 
     Raises
     ------
     StreamError
         (a ValueError) naming the section at fault when the stream is corrupt,
-        truncated, foreign or inconsistent; a stream is never decoded into a
-        wrong map.
+        truncated, foreign, inconsistent or beyond the limits; a stream is never decoded
+        into a wrong map.  Work and memory are bounded by the stream's length.
     """
     s = container.unpack(data)
+    minor = container.version(data)[1]
     header = read_header(s["HEAD"])
     c = header["counts"]
     profile = header["profile"]
     n = c["nodes"]
+    _check_lengths(c, s, profile, max_nodes)
 
     if profile == "compact":
         try:
@@ -257,8 +284,7 @@ def decode(data: bytes, _stream_order: bool = False) -> DecodedMap:
         except ValueError as e:
             raise StreamError("NODE", str(e)) from None
     else:
-        raw = inflate("NODE", s["NODE"])
-        require("NODE", len(raw) == 8 * n, f"{len(raw)} bytes for {n} nodes")
+        raw = inflate("NODE", s["NODE"], size=8 * n, limit=max_inflated)
         P = np.frombuffer(raw, dtype="<u4").reshape(n, 2).astype(np.int64)
         steiner = (np.arange(n) >= c["original"]).astype(np.uint8)
     require("NODE", int((steiner == 0).sum()) == c["original"],
@@ -270,7 +296,7 @@ def decode(data: bytes, _stream_order: bool = False) -> DecodedMap:
         mesh = DelaunayMesh(P)
     except ValueError as e:
         raise StreamError("NODE", f"the nodes do not triangulate: {e}") from None
-    cons = _read_constraints(s["CONS"], c["constraints"], n, profile, mesh)
+    cons = _read_constraints(s["CONS"], c["constraints"], n, profile, mesh, max_inflated)
     if len(cons):
         try:
             mesh.constrain(cons)
@@ -290,8 +316,7 @@ def decode(data: bytes, _stream_order: bool = False) -> DecodedMap:
         except ValueError as e:
             raise StreamError("EDGE", str(e)) from None
     else:
-        raw = inflate("EDGE", s["EDGE"])
-        require("EDGE", len(raw) == (len(edges) + 7) // 8, "bitmap length differs from the edges")
+        raw = inflate("EDGE", s["EDGE"], size=(len(edges) + 7) // 8, limit=max_inflated)
         bits = np.unpackbits(np.frombuffer(raw, np.uint8))
         require("EDGE", not bits[len(edges):].any(), "nonzero padding bits")
         bits = np.ascontiguousarray(bits[: len(edges)])
@@ -310,14 +335,15 @@ def decode(data: bytes, _stream_order: bool = False) -> DecodedMap:
         except ValueError as e:
             raise StreamError("FACE", str(e)) from None
     else:
-        rfeat = _read_seeds(inflate("FACE", s["FACE"]), P, tri, region, n_regions)
+        raw = inflate("FACE", s["FACE"], at_most=_SEED.size * n_regions, limit=max_inflated)
+        rfeat = _read_seeds(raw, P, tri, region, n_regions)
     require("FACE", int(rfeat.max(initial=-1)) < c["features"],
             "a face refers to a feature that does not exist")
 
+    raw = attribute_text(s["ATTR"], minor, max_inflated)
     try:
-        features, types = read_attribute_table(
-            json.loads(inflate("ATTR", s["ATTR"]).decode("utf-8")))
-    except (ValueError, KeyError, TypeError) as e:
+        features, types = parse_table(raw)
+    except ValueError as e:
         raise StreamError("ATTR", f"not a valid attribute table ({e})") from None
     require("ATTR", len(features) == c["features"],
             f"{len(features)} features, the header says {c['features']}")
@@ -330,8 +356,38 @@ def decode(data: bytes, _stream_order: bool = False) -> DecodedMap:
     return dm if _stream_order else dm.originals_first()
 
 
+def _check_lengths(c: dict, s: dict[str, bytes], profile: str, max_nodes: int) -> None:
+    """Counts no payload of its length can hold are rejected before anything is allocated
+    (docs/format.md section 2)."""
+    n, k = c["nodes"], c["constraints"]
+    if profile == "compact":
+        # Every node takes at least three decisions, every constraint one.
+        require("NODE", 3 * n <= RANGE_DECISIONS * len(s["NODE"]),
+                f"{n:,} nodes cannot be coded in {len(s['NODE']):,} bytes")
+        require("CONS", k <= RANGE_DECISIONS * len(s["CONS"]),
+                f"{k:,} constraints cannot be coded in {len(s['CONS']):,} bytes")
+    else:
+        require("NODE", 8 * n <= container.DEFLATE_RATIO * len(s["NODE"]),
+                f"{n:,} nodes cannot be coded in {len(s['NODE']):,} deflate bytes")
+        require("CONS", 8 * k <= container.DEFLATE_RATIO * len(s["CONS"]),
+                f"{k:,} constraints cannot be coded in {len(s['CONS']):,} deflate bytes")
+    require("NODE", n <= max_nodes,
+            f"{n:,} nodes, beyond this decoder's limit of {max_nodes:,} (max_nodes)")
+
+
+def attribute_text(payload: bytes, minor: int = container.VERSION[1],
+                   max_inflated: int = MAX_INFLATED) -> bytes:
+    """The ATTR JSON text of a stream of version 2.`minor`: since 2.2 its inflated size comes
+    first (a varint), then the zlib stream."""
+    if minor < 2:
+        return inflate("ATTR", payload, limit=max_inflated)
+    size, pos = read_varint(payload, 0, "ATTR", "the attribute size")
+    return inflate("ATTR", payload[pos:], size=size, limit=max_inflated)
+
+
 def _read_constraints(payload: bytes, count: int, n: int, profile: str,
-                      mesh: DelaunayMesh) -> NDArray[np.int64]:
+                      mesh: DelaunayMesh, max_inflated: int = MAX_INFLATED
+                      ) -> NDArray[np.int64]:
     """The CONS section: sorted (from, to) pairs (section 4 of docs/format.md); `mesh` is the
     Delaunay triangulation of the `n` nodes, not yet constrained."""
     if count == 0:
@@ -344,16 +400,17 @@ def _read_constraints(payload: bytes, count: int, n: int, profile: str,
         except ValueError as e:
             raise StreamError("CONS", str(e)) from None
         return cons[np.lexsort((cons[:, 1], cons[:, 0]))]
-    raw = inflate("CONS", payload)
-    require("CONS", len(raw) == 8 * count, "constraint count differs from the header")
+    raw = inflate("CONS", payload, size=8 * count, limit=max_inflated)
     cons = np.frombuffer(raw, dtype="<u4").reshape(-1, 2).astype(np.int64)
     require("CONS", bool(np.all(cons < n)), "constraint refers to a node that does not exist")
+    require("CONS", bool(np.all(cons[:, 0] < cons[:, 1])), "a constraint has from >= to")
+    key = cons[:, 0] * n + cons[:, 1]
+    require("CONS", bool(np.all(key[1:] > key[:-1])), "constraints not in increasing order")
     return cons
 
 
 _COUNTS = ("nodes", "original", "triangles", "edges", "map_edges", "constraints", "regions",
            "features")
-_VARINT_LIMIT = 1 << 40
 
 
 def _varint(v: int) -> bytes:
@@ -377,76 +434,75 @@ def _write_header(h: dict) -> bytes:
     return b"".join(out)
 
 
-class _Reader:
-    def __init__(self, data: bytes):
-        self.data, self.pos = data, 0
-
-    def take(self, n: int) -> bytes:
-        if self.pos + n > len(self.data):
-            raise ValueError("truncated")
-        self.pos += n
-        return self.data[self.pos - n: self.pos]
-
-    def varint(self) -> int:
-        v, shift = 0, 0
-        while True:
-            b = self.take(1)[0]
-            v |= (b & 0x7F) << shift
-            shift += 7
-            if not b & 0x80:
-                break
-        if v >= _VARINT_LIMIT:
-            raise ValueError("a count is too large")
-        return v
+#: Control characters a CRS may not hold (tab, line feed and carriage return may: WKT).
+_CRS_CONTROL = frozenset(range(32)) - {9, 10, 13} | {127}
 
 
 def read_header(payload: bytes) -> dict:
     """The HEAD section as ``{"profile", "grid": {"origin", "scale", "crs"}, "counts"}``."""
-    try:
-        r = _Reader(payload)
-        profile = r.take(1)[0]
-        if profile >= len(PROFILES):
-            raise ValueError(f"unknown profile {profile}")
-        origin_x, origin_y, scale_x, scale_y = struct.unpack("<4d", r.take(32))
-        n_crs = r.varint()
-        crs = None if n_crs == 0 else r.take(n_crs - 1).decode("utf-8")
-        counts = {k: r.varint() for k in _COUNTS}
-        if r.pos != len(payload):
-            raise ValueError(f"{len(payload) - r.pos} bytes after the last field")
-    except (ValueError, IndexError, struct.error, UnicodeDecodeError) as e:
-        raise StreamError("HEAD", f"not a valid header ({e})") from None
-    require("HEAD", counts["original"] <= counts["nodes"], "more original nodes than nodes")
+    payload = bytes(payload)
+    require("HEAD", len(payload) >= 33, f"not a valid header (truncated at {len(payload)} bytes)")
+    profile = payload[0]
+    require("HEAD", profile < len(PROFILES), f"not a valid header (unknown profile {profile})")
+    grid = struct.unpack_from("<4d", payload, 1)
+    _check_grid(grid)
+    n_crs, pos = read_varint(payload, 33, "HEAD", "the CRS length")
+    crs = None
+    if n_crs:
+        text = payload[pos: pos + n_crs - 1]
+        require("HEAD", len(text) == n_crs - 1, "the CRS runs past the header")
+        try:
+            crs = text.decode("utf-8")
+        except UnicodeDecodeError as e:
+            raise StreamError("HEAD", f"the CRS is not UTF-8 ({e})") from None
+        blank = crs.strip(" \t\r\n") == ""
+        require("HEAD", not blank and not any(ord(ch) in _CRS_CONTROL for ch in crs),
+                f"the CRS {crs[:40]!r} is empty or holds control characters")
+        pos += n_crs - 1
+    counts = {}
+    for k in _COUNTS:
+        counts[k], pos = read_varint(payload, pos, "HEAD", f"the count {k}")
+    require("HEAD", pos == len(payload), f"{len(payload) - pos} bytes after the last field")
+    _check_counts(counts)
     return {"profile": PROFILES[profile],
-            "grid": {"origin": [origin_x, origin_y], "scale": [scale_x, scale_y], "crs": crs},
+            "grid": {"origin": list(grid[:2]), "scale": list(grid[2:]), "crs": crs},
             "counts": counts}
 
 
+def _check_grid(grid: tuple[float, ...]) -> None:
+    """Finite origin, finite nonzero scales, and every grid point finite in the CRS."""
+    x0, y0, sx, sy = grid
+    require("HEAD", all(np.isfinite(grid)), f"the grid {list(grid)} is not finite")
+    require("HEAD", sx != 0 and sy != 0, f"the grid scale ({sx}, {sy}) is zero")
+    with np.errstate(over="ignore"):
+        far = np.array([x0 + sx * (2.0**30 - 1), y0 + sy * (2.0**30 - 1)])
+    require("HEAD", bool(np.all(np.isfinite(far))), "grid points overflow the CRS's numbers")
+
+
+def _check_counts(c: dict[str, int]) -> None:
+    """What every triangulation of N nodes satisfies (section 2 of docs/format.md)."""
+    n = c["nodes"]
+    rules = (("original", n), ("triangles", 2 * n), ("edges", 3 * n),
+             ("map_edges", c["edges"]), ("constraints", c["edges"]),
+             ("regions", c["triangles"]))
+    for key, most in rules:
+        require("HEAD", c[key] <= most, f"{key} {c[key]:,} exceeds {most:,}, impossible with "
+                                        f"{n:,} nodes and {c['edges']:,} edges")
+
+
 def _read_seeds(raw: bytes, P: NDArray, tri: NDArray, region: NDArray, n_regions: int):
+    """Paper FACE records: each seed the vertex sum of one triangle of its face (6.3)."""
     require("FACE", len(raw) % _SEED.size == 0, "truncated seed list")
     seeds = np.frombuffer(raw, dtype=np.dtype([("x", "<i8"), ("y", "<i8"), ("f", "<i4")]))
     sums = P[tri].sum(axis=1)
     lookup = {(int(x), int(y)): t for t, (x, y) in enumerate(sums.tolist())}
     rfeat = np.full(n_regions, -1, dtype=np.int64)
-    for x, y, f in seeds.tolist():
+    for k, (x, y, f) in enumerate(seeds.tolist()):
         t = lookup.get((x, y))
-        if t is None:
-            t = _locate(P, tri, x, y)
+        require("FACE", t is not None,
+                f"seed {k} ({x}, {y}) is not the vertex sum of a triangle")
         r = region[t]
         require("FACE", rfeat[r] in (-1, f), f"two seeds in one face ({rfeat[r]} and {f})")
         require("FACE", f >= 0, "negative feature index in a seed")
         rfeat[r] = f
     return rfeat
-
-
-def _locate(P: NDArray, tri: NDArray, x3: int, y3: int) -> int:
-    """Triangle strictly containing the point (x3 / 3, y3 / 3), exactly (general seeds)."""
-    a, b, c = (P[tri[:, k]] * 3 for k in range(3))
-    q = np.array([x3, y3], dtype=object)
-
-    def side(u, v):
-        u, v = u.astype(object), v.astype(object)
-        return (v[:, 0] - u[:, 0]) * (q[1] - u[:, 1]) - (v[:, 1] - u[:, 1]) * (q[0] - u[:, 0])
-
-    inside = np.flatnonzero((side(a, b) > 0) & (side(b, c) > 0) & (side(c, a) > 0))
-    require("FACE", len(inside) == 1, f"seed ({x3}/3, {y3}/3) is not strictly inside a triangle")
-    return int(inside[0])

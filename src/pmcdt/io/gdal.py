@@ -64,8 +64,11 @@ def read_gdal(path: Path, layer: str | None = None) -> Layer:
         info = pyogrio.read_info(path, layer=layer)
     except (DataLayerError, DataSourceError) as e:
         raise ValueError(f"{path}: {e}") from None
+    if wkb is None:
+        raise ValueError(f"{path}: layer {meta.get('layer_name') or layer or names[0]!r} has no "
+                         "geometry (a CSV needs a WKT column or X/Y columns GDAL recognises)")
     geoms = np.empty(len(wkb), dtype=object)
-    geoms[:] = list(shapely.from_wkb(wkb)) if len(wkb) else []
+    geoms[:] = list(_from_wkb(wkb, fids, path)) if len(wkb) else []
     columns: dict[str, np.ndarray] = {}
     fid_column = info.get("fid_column") or ""
     if fid_column and fid_column not in meta["fields"]:
@@ -84,6 +87,25 @@ def read_gdal(path: Path, layer: str | None = None) -> Layer:
     return Layer(geometries=geoms, columns=columns, crs=crs, source=str(path),
                  layer=layer if layer is not None else (names[0] if names else None),
                  notes=notes)
+
+
+def _from_wkb(wkb: np.ndarray, fids: np.ndarray, path: Path) -> np.ndarray:
+    """Shapely geometries; ValueError naming the features GEOS cannot read (a ring of two
+    points, say)."""
+    try:
+        return shapely.from_wkb(wkb)
+    except shapely.errors.GEOSException:
+        geoms = shapely.from_wkb(wkb, on_invalid="ignore")
+        bad = [k for k, (g, b) in enumerate(zip(geoms, wkb)) if g is None and b is not None]
+        if not bad:
+            raise
+        try:
+            shapely.from_wkb(wkb[bad[0]])
+        except shapely.errors.GEOSException as e:
+            why = str(e)
+        raise ValueError(f"{path}: {len(bad)} feature(s) have geometries GEOS cannot read, "
+                         f"first feature {bad[0]} (fid {fids[bad[0]]}): {why}; fix or remove "
+                         "them in the source") from None
 
 
 def from_geodataframe(frame) -> Layer:

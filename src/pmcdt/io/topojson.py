@@ -20,6 +20,12 @@ from .layer import Layer, TopoGrid
 
 _TOPOLOGY_RE = re.compile(rb'"type"\s*:\s*"Topology"')
 _PEEK = 1 << 16
+#: Coordinates (and quantized positions) beyond this are rejected: doubles lose integers there.
+_COORD_LIMIT = 2.0**53
+#: GeometryCollections nested deeper than this are rejected.
+_MAX_NESTING = 32
+_ARC_KINDS = {"Polygon": 2, "MultiPolygon": 3, "LineString": 1, "MultiLineString": 2}
+_POINT_KINDS = {"Point": 0, "MultiPoint": 1}
 
 
 def is_topojson(path: Path) -> bool:
@@ -48,6 +54,10 @@ def _crs_member(topo: dict) -> str | None:
         if isinstance(name, str):
             return name
     return None
+
+
+def _no_constant(name: str):
+    raise ValueError(f"{name} is not JSON (TopoJSON numbers are finite)")
 
 
 def _column(values: list) -> np.ndarray:
@@ -134,6 +144,145 @@ def _line(arcs: _Arcs, indices: list[int]) -> np.ndarray:
     return np.concatenate(parts).astype(np.float64)
 
 
+def _number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def validate_topology(topo, where: str) -> None:
+    """Check a whole TopoJSON document before anything is built from it: its members' types,
+    every arc's positions (numbers, finite, within ±2^53; integers when quantized), the
+    transform, and in every object every geometry's type, arc indices (integers within the
+    arcs) and coordinates.
+
+    Raises
+    ------
+    ValueError
+        One line naming `where` (the file), and the arc, or the object and geometry, at fault.
+    """
+    if not isinstance(topo, dict) or topo.get("type") != "Topology":
+        raise ValueError(f"{where}: not a TopoJSON topology")
+    transform = topo.get("transform")
+    if transform is not None:
+        _check_transform(transform, where)
+    arcs = topo.get("arcs", [])
+    if not isinstance(arcs, list):
+        raise ValueError(f"{where}: TopoJSON 'arcs' must be a list, not {type(arcs).__name__}")
+    for k, a in enumerate(arcs):
+        problem = _arc_problem(a, transform is not None)
+        if problem:
+            raise ValueError(f"{where}: TopoJSON arc {k} {problem}")
+    objects = topo.get("objects")
+    if not isinstance(objects, dict):
+        raise ValueError(f"{where}: TopoJSON 'objects' must be an object")
+    for name, obj in objects.items():
+        stack = [(obj, "", 0)]
+        while stack:
+            g, label, depth = stack.pop()
+            at = f"{where}: TopoJSON object {name!r}" + (f", geometry {label}" if label else "")
+            if not isinstance(g, dict):
+                raise ValueError(f"{at}: a geometry must be an object")
+            if "id" in g and not (g["id"] is None or isinstance(g["id"], str) or _number(g["id"])):
+                raise ValueError(f"{at}: id must be a string or a number")
+            if not (g.get("properties") is None or isinstance(g.get("properties"), dict)):
+                raise ValueError(f"{at}: properties must be an object")
+            kind = g.get("type")
+            if kind == "GeometryCollection":
+                members = g.get("geometries", [])
+                if not isinstance(members, list):
+                    raise ValueError(f"{at}: geometries must be a list")
+                if depth >= _MAX_NESTING:
+                    raise ValueError(f"{at}: GeometryCollections nested more than "
+                                     f"{_MAX_NESTING} deep")
+                stack.extend((m, f"{label}.{i}" if label else str(i), depth + 1)
+                             for i, m in enumerate(members))
+                continue
+            problem = _geometry_problem(g, kind, len(arcs))
+            if problem:
+                who = f" (id {g['id']!r})" if g.get("id") is not None else ""
+                raise ValueError(f"{at}{who}: {problem}")
+
+
+def _check_transform(t, where: str) -> None:
+    if not isinstance(t, dict):
+        raise ValueError(f"{where}: TopoJSON transform must be an object")
+    for key in ("scale", "translate"):
+        v = t.get(key)
+        if not (isinstance(v, list) and len(v) == 2 and all(_number(x) for x in v)
+                and all(abs(x) < _COORD_LIMIT for x in v)):
+            raise ValueError(f"{where}: TopoJSON transform {key} must be two finite numbers, "
+                             f"got {v!r}")
+    if 0 in t["scale"]:
+        raise ValueError(f"{where}: TopoJSON transform scale {t['scale']!r} has a zero")
+
+
+def _arc_problem(a, quantized: bool) -> str | None:
+    """Why an arc is malformed, or None."""
+    if not isinstance(a, list) or not a:
+        return "must be a non-empty list of positions"
+    try:
+        arr = np.asarray(a)
+    except ValueError:
+        return "has positions of different lengths"
+    if arr.dtype.kind == "O" and arr.ndim == 2 and all(_number(v) for v in arr.flat):
+        return "holds a coordinate beyond ±2^53"  # integers too large for int64
+    if arr.ndim != 2 or arr.shape[1] < 2 or arr.dtype.kind not in "iuf":
+        return "must hold positions of two or more numbers"
+    xy = arr[:, :2].astype(np.float64)
+    if quantized:
+        if arr.dtype.kind == "f" and not np.all(xy == np.round(xy)):
+            return "holds a quantized position that is not an integer"
+        xy = np.cumsum(xy, axis=0)
+    if not np.all(np.abs(xy) < _COORD_LIMIT):
+        return "holds a coordinate beyond ±2^53 (or not finite)"
+    return None
+
+
+def _geometry_problem(g: dict, kind, n_arcs: int) -> str | None:
+    """Why a (non-collection) geometry is malformed, or None."""
+    if kind is None:
+        return None
+    if kind in _ARC_KINDS:
+        return _nested_problem(g.get("arcs"), _ARC_KINDS[kind], "arcs", _index_ok(n_arcs))
+    if kind in _POINT_KINDS:
+        return _nested_problem(g.get("coordinates"), _POINT_KINDS[kind] + 1, "coordinates",
+                               _coordinate_ok)
+    return f"geometry type {kind!r} is not supported"
+
+
+def _index_ok(n_arcs: int):
+    def ok(i) -> str | None:
+        if type(i) is not int:
+            return f"arc index {i!r} is not an integer"
+        if not -n_arcs <= i < n_arcs:
+            return f"arc index {i} is out of range (the topology has {n_arcs} arcs)"
+        return None
+    return ok
+
+
+def _coordinate_ok(v) -> str | None:
+    if not _number(v) or not abs(v) < _COORD_LIMIT:
+        return f"coordinate {v!r} is not a finite number within ±2^53"
+    return None
+
+
+def _nested_problem(v, depth: int, what: str, leaf) -> str | None:
+    """Check lists nested `depth` deep whose leaves pass `leaf` (iteratively)."""
+    if v is None:
+        return None
+    stack = [(v, depth)]
+    while stack:
+        x, d = stack.pop()
+        if d == 0:
+            problem = leaf(x)
+            if problem:
+                return problem
+            continue
+        if not isinstance(x, list):
+            return f"{what} must be lists nested {depth} deep, found {type(x).__name__}"
+        stack.extend((y, d - 1) for y in x)
+    return None
+
+
 def read_topojson(path: Path, layer: str | None = None) -> Layer:
     """Read one object of a TopoJSON topology as a layer.
 
@@ -152,12 +301,13 @@ def read_topojson(path: Path, layer: str | None = None) -> Layer:
     """
     with open(path, encoding="utf-8") as f:
         try:
-            topo = json.load(f)
-        except json.JSONDecodeError as e:
+            topo = json.load(f, parse_constant=_no_constant)
+        except ValueError as e:  # JSONDecodeError, UnicodeDecodeError, NaN
             raise ValueError(f"{path}: not valid JSON ({e})") from None
-    if topo.get("type") != "Topology":
-        raise ValueError(f"{path}: not a TopoJSON topology")
-    objects = topo.get("objects") or {}
+        except RecursionError:
+            raise ValueError(f"{path}: JSON nested too deep to be TopoJSON") from None
+    validate_topology(topo, str(path))
+    objects = topo["objects"]
     names = list(objects)
     if layer is None:
         if len(names) != 1:
@@ -194,9 +344,7 @@ def read_topojson(path: Path, layer: str | None = None) -> Layer:
 
     grid = None
     if transform is not None:
-        s, t = transform.get("scale"), transform.get("translate")
-        if not (isinstance(s, list) and isinstance(t, list) and len(s) == 2 and len(t) == 2):
-            raise ValueError(f"{path}: malformed TopoJSON transform {transform!r}")
+        s, t = transform["scale"], transform["translate"]
         grid = TopoGrid(translate=(float(t[0]), float(t[1])), scale=(float(s[0]), float(s[1])))
     return Layer(geometries=geoms, columns=columns, crs=_crs_member(topo), source=str(path),
                  layer=layer, topo_grid=grid, topo_ids=topo_ids)

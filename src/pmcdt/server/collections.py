@@ -150,10 +150,6 @@ def _is_lonlat_crs(crs: str) -> bool:
                                         ignore_axis_order=True)
 
 
-def _lonlat_range(b: tuple[float, float, float, float]) -> bool:
-    return -180.0 <= b[0] and b[2] <= 180.0 and -90.0 <= b[1] and b[3] <= 90.0
-
-
 def collection_from_layer(cid: str, lay: Layer, fingerprint: str,
                           id_field: str | None = None, title: str | None = None) -> Collection:
     """Prepare a collection from a layer read by :func:`pmcdt.io.read_layer`.
@@ -191,20 +187,13 @@ def collection_from_layer(cid: str, lay: Layer, fingerprint: str,
     else:
         geoms_crs = geoms
     crs = lay.crs
-    b = _bounds(geoms_crs)
     crs84 = True
     if crs is None:
-        if _lonlat_range(b):
-            # TopoJSON (us-atlas, world-atlas) and CRS-less shapefiles in
-            # degrees: lon/lat WGS 84 is the only reading that makes sense.
-            notes.append("source names no CRS; coordinates in lon/lat range taken as CRS84")
-            crs = "OGC:CRS84"
-            geoms84 = geoms_crs
-        else:
-            notes.append("source names no CRS and is not lon/lat: items are served in the "
-                         "source's own coordinates, not CRS84")
-            crs84 = False
-            geoms84 = geoms_crs
+        # pmcdt.io.assume_lonlat has read a file in lon/lat range as CRS84 already.
+        notes.append("source names no CRS and is not lon/lat: items are served in the "
+                     "source's own coordinates, not CRS84")
+        crs84 = False
+        geoms84 = geoms_crs
     elif _is_lonlat_crs(crs):
         geoms84 = geoms_crs
     else:
