@@ -62,7 +62,12 @@ const GRID_LIMIT = 2 ** 30;
  * const map = await decode(bytes);
  * map.triangles.length / 3 === map.header.counts.triangles;  // true
  */
-export async function decode(data, {maxNodes = MAX_NODES, maxInflated = MAX_INFLATED} = {}) {
+export async function decode(data, limits = {}) {
+    return decodeSync(data, limits);
+}
+
+/** `decode`, synchronously: the same map, or the same StreamError thrown. */
+export function decodeSync(data, {maxNodes = MAX_NODES, maxInflated = MAX_INFLATED} = {}) {
     const bytes = data instanceof ArrayBuffer ? new Uint8Array(data)
         : new Uint8Array(data.buffer, data.byteOffset, data.byteLength);
     const s = unpack(bytes);
@@ -74,7 +79,7 @@ export async function decode(data, {maxNodes = MAX_NODES, maxInflated = MAX_INFL
 
     // Nodes.
     const nodes = profile === 'compact' ? decodeNodesCompact(s.NODE, n)
-        : decodeNodesPaper(await inflate('NODE', s.NODE, {size: 8 * n, limit}), n, c.original);
+        : decodeNodesPaper(inflate('NODE', s.NODE, {size: 8 * n, limit}), n, c.original);
     const {X, Y, steiner} = nodes;
     let nOriginal = 0;
     for (let k = 0; k < n; k++) nOriginal += steiner[k] ? 0 : 1;
@@ -101,7 +106,7 @@ export async function decode(data, {maxNodes = MAX_NODES, maxInflated = MAX_INFL
     } else if (profile === 'compact') {
         pairs = decodeConstraintsCompact(s.CONS, c.constraints, triangles, halfedges, n);
     } else {
-        const raw = await inflate('CONS', s.CONS, {size: 8 * c.constraints, limit});
+        const raw = inflate('CONS', s.CONS, {size: 8 * c.constraints, limit});
         const cv = new DataView(raw.buffer, raw.byteOffset, raw.byteLength);
         pairs = new Uint32Array(2 * c.constraints);
         for (let i = 0; i < pairs.length; i++) {
@@ -141,7 +146,7 @@ export async function decode(data, {maxNodes = MAX_NODES, maxInflated = MAX_INFL
         for (const e of consEdge) known[e] = 1;
         bits = decodeEdgeBitsCompact(s.EDGE, edges, steiner, n, known);
     } else {
-        bits = decodeEdgeBitsPaper(await inflate('EDGE', s.EDGE, {size: Math.ceil(E / 8), limit}), E);
+        bits = decodeEdgeBitsPaper(inflate('EDGE', s.EDGE, {size: Math.ceil(E / 8), limit}), E);
     }
     let K = 0;
     for (let e = 0; e < E; e++) K += bits[e];
@@ -152,7 +157,7 @@ export async function decode(data, {maxNodes = MAX_NODES, maxInflated = MAX_INFL
 
     // Faces.
     const faces = profile === 'compact' ? decodeFacesCompact(s.FACE, R)
-        : decodeFacesPaper(await inflate('FACE', s.FACE, {atMost: 20 * R, limit}), X, Y, triangles, region, R);
+        : decodeFacesPaper(inflate('FACE', s.FACE, {atMost: 20 * R, limit}), X, Y, triangles, region, R);
     let maxFeature = -1;
     for (let r = 0; r < R; r++) if (faces[r] > maxFeature) maxFeature = faces[r];
     require('FACE', maxFeature < c.features, 'a face refers to a feature that does not exist');
@@ -160,7 +165,7 @@ export async function decode(data, {maxNodes = MAX_NODES, maxInflated = MAX_INFL
     for (let t = 0; t < M; t++) triangleFace[t] = faces[region[t]];
 
     // Attributes.
-    const {features, types: columnTypes} = parseTable(await readAttributeText(s.ATTR, minor, limit));
+    const {features, types: columnTypes} = parseTable(readAttributeText(s.ATTR, minor, limit));
     require('ATTR', features.length === c.features,
         `${features.length} features, the header says ${c.features}`);
 
@@ -173,6 +178,73 @@ export async function decode(data, {maxNodes = MAX_NODES, maxInflated = MAX_INFL
         header, profile, grid: header.grid, points, steiner, nOriginal, triangles, halfedges,
         triangleRegion: region, triangleFace, edges, edgeIsMap: bits, faces, features, columnTypes,
     };
+}
+
+// ---------------------------------------------------------------- off the main thread
+
+let worker = null, nextId = 0;
+const pending = new Map();
+
+function sharedWorker() {
+    if (worker) return worker;
+    worker = new Worker(new URL('./src/worker.js', import.meta.url), {type: 'module'});
+    worker.onmessage = (event) => {
+        const {id, map, error} = event.data;
+        const p = pending.get(id);
+        if (!p) return;
+        pending.delete(id);
+        if (!error) {
+            p.resolve(map);
+        } else if (error.name === 'StreamError') {
+            const e = new StreamError(error.section, '');
+            e.message = error.message; // the worker's message, section prefix included
+            p.reject(e);
+        } else {
+            const e = new Error(error.message);
+            e.name = error.name;
+            p.reject(e);
+        }
+    };
+    worker.onerror = (event) => { // the worker itself failed (it could not load, say)
+        const e = new Error(`pmcdt decoder worker: ${event.message || 'failed to start'}`);
+        for (const p of pending.values()) p.reject(e);
+        pending.clear();
+        worker = null;
+    };
+    return worker;
+}
+
+/**
+ * `decode` in a module Web Worker, so that a large stream never blocks the page: the same map
+ * (its typed arrays transferred back, not copied) or the same StreamError.  One worker serves
+ * every call, started on the first.
+ *
+ * @param {ArrayBuffer | ArrayBufferView} data  the whole stream
+ * @param {{transfer?: boolean}} [options]  `transfer` (default true): hand `data`'s buffer to
+ *   the worker instead of copying it; the caller's buffer is then detached (empty).
+ * @returns {Promise<object>} the map, as `decode` returns it
+ *
+ * @example
+ * const map = await decodeInWorker(await (await fetch(url)).arrayBuffer());
+ */
+export function decodeInWorker(data, {transfer = true} = {}) {
+    const w = sharedWorker();
+    const id = nextId++;
+    return new Promise((resolve, reject) => {
+        pending.set(id, {resolve, reject});
+        const buffer = data instanceof ArrayBuffer ? data : data.buffer;
+        w.postMessage({id, data}, transfer ? [buffer] : []);
+    });
+}
+
+/** Stops the decoder worker (a later decodeInWorker starts a new one); pending calls fail. */
+export function closeWorker() {
+    if (!worker) return;
+    worker.terminate();
+    worker = null;
+    const e = new Error('pmcdt decoder worker closed');
+    for (const p of pending.values()) p.reject(e);
+    pending.clear();
 }
 
 /**

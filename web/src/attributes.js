@@ -9,16 +9,16 @@ import {readVarint, inflate} from './container.js';
 export const COLUMN_TYPES = new Set(['float', 'datetime', 'date', 'bytes', 'int']);
 export const MAX_DEPTH = 64;
 const SAFE_INT = 2n ** 53n;
-const utf8 = new TextDecoder('utf-8', {fatal: true});
+const utf8 = new TextDecoder('utf-8', {fatal: true, ignoreBOM: true}); // a BOM is kept, as in Python
 
 /** The JSON text of ATTR: since 2.2 its inflated size (a varint) comes first. */
-export async function readAttributeText(payload, minor, limit) {
+export function readAttributeText(payload, minor, limit) {
     let raw;
     if (minor < 2) {
-        raw = await inflate('ATTR', payload, {limit});
+        raw = inflate('ATTR', payload, {limit});
     } else {
         const [size, pos] = readVarint(payload, 0, 'ATTR', 'the attribute size');
-        raw = await inflate('ATTR', payload.subarray(pos), {size, limit});
+        raw = inflate('ATTR', payload.subarray(pos), {size, limit});
     }
     try {
         return utf8.decode(raw);

@@ -3,6 +3,7 @@
 // in that order, nothing after END.
 
 import {StreamError, require} from './errors.js';
+import {Inflate} from '../vendor/fflate/browser.js';
 
 export const MAGIC = Uint8Array.of(0x89, 0x50, 0x4d, 0x43, 0x0d, 0x0a, 0x1a, 0x0a);
 export const VERSION_MAJOR = 2;
@@ -115,72 +116,85 @@ export function readVarint(bytes, pos, section, what = 'a varint') {
     throw new StreamError(section, `${what} runs over ${VARINT_BYTES} bytes`);
 }
 
-// Inflates at most `cap` bytes: the output, or null beyond `cap`.
-async function inflateAtMost(payload, cap) {
-    const reader = new Blob([payload]).stream().pipeThrough(new DecompressionStream('deflate'))
-        .getReader();
-    const chunks = [];
-    let total = 0;
-    for (;;) {
-        const {done, value} = await reader.read();
-        if (done) break;
-        total += value.length;
-        if (total > cap) {
-            await reader.cancel().catch(() => {});
-            return null;
-        }
-        chunks.push(value);
-    }
-    const out = new Uint8Array(total);
-    let at = 0;
-    for (const c of chunks) {
-        out.set(c, at);
-        at += c.length;
-    }
-    return out;
-}
-
 /**
- * zlib (RFC 1950) decompression of one complete zlib stream filling the whole payload, with
- * the platform's DecompressionStream (browsers, Node >= 18).  Nothing beyond the smallest of
- * `size` (the exact size the format knows), `atMost` (the most it allows), `limit` (this
- * decoder's own) and 1032 x the payload is inflated: a zlib bomb stops there.
+ * zlib (RFC 1950) decompression, synchronous (fflate's inflater), so that the whole decoder
+ * can run synchronously where an API needs it (OpenLayers' formats).  The payload must be
+ * exactly one complete zlib stream: header, deflate data to its final block, Adler-32 of the
+ * output, nothing after.  Nothing beyond the smallest of `size` (the exact size the format
+ * knows), `atMost` (the most it allows), `limit` (this decoder's own) and 1032 x the payload
+ * is kept: the input goes in by slices, so a zlib bomb stops within a slice's output of it.
  * @param {string} section  named in the error on bad data
  * @param {Uint8Array} payload
  * @param {{size?: number, atMost?: number, limit?: number}} [opts]
- * @returns {Promise<Uint8Array>}
+ * @returns {Uint8Array}
  */
-export async function inflate(section, payload, {size, atMost, limit = MAX_INFLATED} = {}) {
+export function inflate(section, payload, {size, atMost, limit = MAX_INFLATED} = {}) {
+    const bad = (why) => new StreamError(section, `bad deflate data (${why})`);
+    const n = payload.length;
     if (size !== undefined) {
-        require(section, size <= DEFLATE_RATIO * payload.length,
-            `${payload.length} deflate bytes cannot inflate to the ${size} bytes declared`);
+        require(section, size <= DEFLATE_RATIO * n,
+            `${n} deflate bytes cannot inflate to the ${size} bytes declared`);
         require(section, size <= limit,
             `declares ${size} inflated bytes, beyond this decoder's limit of ${limit} (maxInflated)`);
     }
-    let allowed = DEFLATE_RATIO * payload.length;
+    let allowed = DEFLATE_RATIO * n;
     if (atMost !== undefined) allowed = Math.min(allowed, atMost);
     const cap = size !== undefined ? size : Math.min(allowed, limit);
-    let out;
-    try {
-        out = await inflateAtMost(payload, cap);
-    } catch (e) {
-        throw new StreamError(section, `bad deflate data (${e && e.message ? e.message : e})`);
+    if (n < 6) throw bad('shorter than a zlib stream');
+    const cmf = payload[0], flg = payload[1];
+    if ((cmf & 0x0f) !== 8 || cmf >> 4 > 7 || ((cmf << 8) | flg) % 31 !== 0 || flg & 0x20) {
+        throw bad('not a zlib header');
     }
-    require(section, out !== null, `inflates to more than ${cap} bytes` +
+    const parts = [];
+    let total = 0;
+    const inflater = new Inflate((chunk) => {
+        parts.push(chunk);
+        total += chunk.length;
+    });
+    const SLICE = 1 << 14; // at most 16.5 MB of output per slice
+    try {
+        for (let at = 2; at < n && total <= cap; at += SLICE) {
+            inflater.push(payload.subarray(at, Math.min(at + SLICE, n)), at + SLICE >= n);
+        }
+    } catch (e) {
+        throw bad(e && e.message ? e.message : String(e));
+    }
+    require(section, total <= cap, `inflates to more than ${cap} bytes` +
         (size === undefined && cap < allowed ? ' (this decoder\'s limit, maxInflated)' : ''));
-    // Bytes after the zlib stream: some platforms ignore them; then the payload without its
-    // last byte still holds the whole stream and inflates too.
-    let whole = true;
-    if (payload.length > 0) {
-        try {
-            whole = (await inflateAtMost(payload.subarray(0, payload.length - 1), cap)) === null;
-        } catch {
-            whole = true;
+    // fflate 0.8's Inflate keeps the unread input in `p` and the bit offset into its first
+    // byte in `s.p`: what is left after the final block must be the 4 bytes of the checksum.
+    const rest = inflater.p, bit = inflater.s && inflater.s.p;
+    if (!(rest instanceof Uint8Array) || typeof bit !== 'number') throw bad('unknown inflater state');
+    const left = rest.length - (bit & 7 ? 1 : 0);
+    if (left < 4) throw bad('truncated');
+    if (left > 4) throw bad(`${left - 4} bytes after the end of the zlib stream`);
+    let out = parts.length === 1 ? parts[0] : new Uint8Array(total);
+    if (parts.length !== 1) {
+        let at = 0;
+        for (const p of parts) {
+            out.set(p, at);
+            at += p.length;
         }
     }
-    require(section, whole, 'bytes after the deflate data');
+    if (parts.length === 0) out = new Uint8Array(0);
+    const want = ((payload[n - 4] << 24) | (payload[n - 3] << 16) | (payload[n - 2] << 8) | payload[n - 1]) >>> 0;
+    if (adler32(out) !== want) throw bad('Adler-32 mismatch');
     if (size !== undefined) {
         require(section, out.length === size, `inflates to ${out.length} bytes, ${size} expected`);
     }
     return out;
+}
+
+function adler32(bytes) {
+    let a = 1, b = 0;
+    for (let i = 0; i < bytes.length;) {
+        const end = Math.min(i + 5552, bytes.length); // no overflow before the modulo
+        for (; i < end; i++) {
+            a += bytes[i];
+            b += a;
+        }
+        a %= 65521;
+        b %= 65521;
+    }
+    return ((b << 16) | a) >>> 0;
 }

@@ -15,7 +15,7 @@ export const RANGE_DECISIONS = 2 ** 14;
 // limit, not a rule of the format.
 export const MAX_NODES = 2 ** 24;
 
-const utf8 = new TextDecoder('utf-8', {fatal: true});
+const utf8 = new TextDecoder('utf-8', {fatal: true, ignoreBOM: true}); // a BOM is kept, as in Python
 // Control characters a CRS may not hold (tab, line feed and carriage return may: WKT).
 const CRS_CONTROL = /[\u0000-\u0008\u000b\u000c\u000e-\u001f\u007f]/;
 
