@@ -38,7 +38,8 @@ const map = new maplibregl.Map({container: 'map', bounds: BOUNDS, fadeDuration: 
     canvasContextAttributes: {preserveDrawingBuffer: true, antialias: false},
     style: {version: 8, sources: {}, layers: [{id: 'bg', type: 'background',
         paint: {'background-color': '#ffffff'}}]}});
-window.test = {map, featureRgb, ready: false, streams: () => 0};
+window.test = {map, featureRgb, ready: false, streams: () => 0,
+    lonLatToPixel: (lon, lat) => { const p = map.project([lon, lat]); return [p.x, p.y]; }};
 map.on('load', () => {
     if (mode === 'layer') {
         const layer = new PmcdtLayer({id: 'nl', url: '/collections/COLLECTION/map'});
@@ -131,13 +132,15 @@ def municipalities(app, step: int = 29) -> list[tuple[object, str, float, float,
     return out
 
 
-def check_drawn_and_picked(page, app, colour_of) -> int:
-    """Pixels and picks at the interior points big enough on screen; returns how many."""
+def check_drawn_and_picked(page, app, colour_of, project: str = "test.lonLatToPixel") -> int:
+    """Pixels and picks at the interior points big enough on screen; returns how many.
+
+    ``project`` names the page's function from lon/lat to pixels ([x, y]).
+    """
     checked = 0
     for fid, code, x, y, r in municipalities(app):
-        px, py = page.evaluate(f"(() => {{ const p = test.map.project([{x}, {y}]); "
-                               "return [p.x, p.y]; })()")
-        edge = page.evaluate(f"test.map.project([{x}, {y + r}]).y")
+        px, py = page.evaluate(f"{project}({x}, {y})")
+        edge = page.evaluate(f"{project}({x}, {y + r})")[1]
         if abs(edge - py) < 6 or not (0 <= px < VIEW["width"] and 0 <= py < VIEW["height"]):
             continue  # too small on screen, or outside the view
         got = page.evaluate(f"test.pixel({px}, {py})")
@@ -231,6 +234,71 @@ def test_worker_decode_equals_main_thread(gl_context, live):
             assert got["detached"] == 0  # the buffer was transferred, not copied
             assert got["error"]["isStreamError"], got
             assert got["error"]["message"] == got["mainError"], got
+        assert errors == []
+    finally:
+        page.close()
+
+
+OPENLAYERS_PAGE = """<!doctype html><html><head><meta charset="utf-8">
+<link rel="stylesheet" href="/__web/node_modules/ol/ol.css">
+<script type="importmap">{"imports": {"ol/": "/__web/node_modules/ol/",
+    "rbush": "/__web/node_modules/rbush/index.js",
+    "quickselect": "/__web/node_modules/quickselect/index.js",
+    "earcut": "/__web/node_modules/earcut/src/earcut.js"}}</script>
+<style>html, body, #map {margin: 0; width: 100%; height: 100%}</style></head>
+<body><div id="map"></div><script type="module">
+import Map from 'ol/Map.js';
+import View from 'ol/View.js';
+import VectorLayer from 'ol/layer/Vector.js';
+import VectorSource from 'ol/source/Vector.js';
+import {bbox} from 'ol/loadingstrategy.js';
+import {fromLonLat, toLonLat} from 'ol/proj.js';
+import {Fill, Style} from 'ol/style.js';
+import {PmcdtFormat, bboxUrl, featureColor, ID_PROPERTY} from '/__web/adapters/openlayers.js';
+import {featureRgb} from '/__web/src/geometry.js';
+let streams = 0;
+const source = new VectorSource({format: new PmcdtFormat(),
+    url: bboxUrl('/collections/COLLECTION/map'), strategy: bbox});
+source.on('featuresloadend', () => streams++);
+const styles = {};
+const layer = new VectorLayer({source, style: (f) => {
+    const c = featureColor(f);
+    return styles[c] ??= new Style({fill: new Fill({color: c})});
+}});
+const map = new Map({target: 'map', layers: [layer], view: new View({center: [0, 0], zoom: 2})});
+map.getView().fit([...fromLonLat(BOUNDS.slice(0, 2)), ...fromLonLat(BOUNDS.slice(2))]);
+window.test = {ready: true, map, streams: () => streams, colour: (id) => featureRgb(id),
+    project: (lon, lat) => map.getPixelFromCoordinate(fromLonLat([lon, lat])),
+    pick: (x, y) => { const f = map.forEachFeatureAtPixel([x, y], (f) => f);
+        return f ? {id: f.get(ID_PROPERTY), properties: {code: f.get('code')}} : null; },
+    pixel: (x, y) => { const c = document.querySelector('#map canvas'), r = devicePixelRatio;
+        const d = c.getContext('2d').getImageData(Math.round(x * r), Math.round(y * r), 1, 1).data;
+        return Array.from(d.slice(0, 3)); },
+    pan: (dx, dy) => { const v = map.getView(), p = map.getPixelFromCoordinate(v.getCenter());
+        v.setCenter(map.getCoordinateFromPixel([p[0] + dx, p[1] + dy])); }};
+</script></body></html>"""
+
+
+def test_openlayers(gl_context, live):
+    base, app = live
+    html = OPENLAYERS_PAGE.replace("BOUNDS", json.dumps(NL_BOUNDS))
+    html = html.replace("COLLECTION", COLLECTION)
+    page, requests, errors = open_page(gl_context, base, html, "")
+    try:
+        page.wait_for_function("test.streams() >= 1", timeout=60_000)
+        page.wait_for_timeout(500)
+        assert requests and "bbox=" in requests[0]
+
+        def colour(fid):
+            return page.evaluate(f"test.colour({json.dumps(fid)})")
+
+        assert check_drawn_and_picked(page, app, colour, project="test.project") >= 5
+        n, r = page.evaluate("test.streams()"), len(requests)
+        page.evaluate("test.pan(250, -150)")
+        page.wait_for_function(f"test.streams() > {n}", timeout=60_000)
+        assert len(requests) > r and "bbox=" in requests[-1]
+        page.wait_for_timeout(500)
+        assert check_drawn_and_picked(page, app, colour, project="test.project") >= 3
         assert errors == []
     finally:
         page.close()
