@@ -40,10 +40,11 @@ def test_geoparquet_crs_rules(tmp_path):
                                                    shapely.box(1, 0, 2, 1)], crs="EPSG:28992")
     df.to_parquet(tmp_path / "rd.parquet")
     assert pmcdt.read(tmp_path / "rd.parquet").grid.crs == "EPSG:28992"
-    # No "crs" member: OGC:CRS84 by the specification; null: unknown.
+    # No "crs" member: OGC:CRS84 by the specification; null: unknown, and then the one CRS
+    # rule of every reader applies (coordinates in lon/lat range: OGC:CRS84, with a note).
     table = pq.read_table(tmp_path / "rd.parquet")
     geo = json.loads(table.schema.metadata[b"geo"])
-    for crs, want in (("absent", "OGC:CRS84"), (None, None)):
+    for crs, want in (("absent", "OGC:CRS84"), (None, "OGC:CRS84")):
         col = dict(geo["columns"]["geometry"])
         col.pop("crs")
         if crs is None:
@@ -51,7 +52,9 @@ def test_geoparquet_crs_rules(tmp_path):
         meta = {**table.schema.metadata, b"geo": json.dumps({**geo, "columns": {
             "geometry": col}}).encode()}
         pq.write_table(table.replace_schema_metadata(meta), tmp_path / "x.parquet")
-        assert pmcdt.read(tmp_path / "x.parquet").grid.crs == want
+        m = pmcdt.read(tmp_path / "x.parquet")
+        assert m.grid.crs == want
+        assert (crs is None) == any("lon/lat range" in n for n in m.report.notes)
 
 
 def test_parquet_without_geo_metadata_is_named(tmp_path):
