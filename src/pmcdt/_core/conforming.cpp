@@ -473,12 +473,27 @@ class Conformer {
                 make_constraint(w.s);
                 continue;
             }
-            if (inserted >= bound)
+            if (plain_[w.s] && apex_[w.s] && used_[w.s] >= wedge_cap(w.s)) {
+                if (budget_of(w.s) >= 0) {
+                    make_constraint(w.s);
+                    continue;
+                }
+                throw_thin_wedge(w.s);
+            }
+            if (inserted >= bound) {
+                // Thin wedges are what usually runs into the bound: name the worst one.
+                i32 worst = -1;
+                for (i32 t = 0; t < S_; ++t)
+                    if (plain_[t] && apex_[t] && used_[t] > wedge_cap(t) / 2 &&
+                        (worst < 0 || used_[t] > used_[worst]))
+                        worst = t;
+                if (worst >= 0) throw_thin_wedge(worst);
                 throw std::runtime_error(
                     "conforming: more than max_steiner=" + std::to_string(bound) +
                     " Steiner points needed (segment " + std::to_string(w.s) +
                     " still unconformed); the input has thin corridors: raise max_steiner or "
                     "use a budget");
+            }
             const i32 p = split(w.s, w.u, v);
             if (p < 0) {
                 if (reset_around(w.s, w.u, v)) {
@@ -538,6 +553,10 @@ class Conformer {
     std::vector<i32> nxt_, prv_, sseg_;             // per Steiner point (index - N)
     std::vector<char> alive_;                       // per Steiner point
     std::vector<char> plain_;                       // per segment: reset, split without projection
+    std::vector<char> apex_;                        // per segment: bit 0 (1) its first (second)
+                                                    // endpoint is the apex of a small angle
+    std::vector<double> wedge_;                     // per segment: its smallest such angle
+    std::vector<i32> wedge_with_;                   // per segment: the other side of that angle
     std::vector<char> constrained_;                 // per segment: kept as a constraint
     std::vector<i64> used_;                         // per segment: Steiner points inserted
     std::vector<i32> inc_off_, inc_seg_;            // CSR: segments at each input point
@@ -689,7 +708,18 @@ class Conformer {
             for (i32 i = 0; i < d; ++i) {
                 const Dir& x = dirs[i];
                 const Dir& y = dirs[(i + 1) % d];
-                if (small_gap(x, y)) plain_[x.s] = plain_[y.s] = 1;
+                if (small_gap(x, y)) {
+                    plain_[x.s] = plain_[y.s] = 1;
+                    const double angle = std::atan2(double(x.x * y.y - x.y * y.x),
+                                                    double(x.x * y.x + x.y * y.y));
+                    for (const auto& [t, o] : {std::pair{x.s, y.s}, std::pair{y.s, x.s}}) {
+                        apex_[t] |= seg_[2 * t] == v ? 1 : 2;
+                        if (angle < wedge_[t]) {
+                            wedge_[t] = angle;
+                            wedge_with_[t] = o;
+                        }
+                    }
+                }
             }
         }
     }
@@ -698,6 +728,9 @@ class Conformer {
         grid_items_ = std::size_t(N_) + S_;
         frame_.resize(S_);
         plain_.assign(S_, 0);
+        apex_.assign(S_, 0);
+        wedge_.assign(S_, M_PI);
+        wedge_with_.assign(S_, -1);
         constrained_.assign(S_, 0);
         used_.assign(S_, 0);
         flipped_.assign(S_, 0);
@@ -816,7 +849,15 @@ class Conformer {
             }
         }
         const bool uo = u < N_, vo = v < N_;
-        if (uo != vo && piece >= 3.0) {
+        if (plain_[s] && apex_[s]) {
+            // Concentric shells around the apex of the small angle: the split lies at the
+            // coarsest dyadic radius in the middle third of the piece, so the splits of the
+            // segments in one thin wedge fall on common circles whatever their lengths.
+            const bool from_a = from_apex_a(s, tu, tv);
+            const double ru = (from_a ? tu : 1 - tv) * len, rv = (from_a ? tv : 1 - tu) * len;
+            const double r = dyadic_between(ru + (rv - ru) / 3, ru + 2 * (rv - ru) / 3);
+            if (r > ru && r < rv) out.push_back(from_a ? r / len : 1 - r / len);
+        } else if (uo != vo && piece >= 3.0) {
             // Concentric shells: the power of two in (piece / 3, 2 piece / 3]
             // from the input vertex.
             const double r = std::exp2(std::floor(std::log2(piece * 2.0 / 3.0)));
@@ -824,6 +865,39 @@ class Conformer {
         }
         for (const double l : {0.5, 1.0 / 3, 2.0 / 3, 0.25, 0.75, 0.125, 0.875})
             out.push_back(tu + l * (tv - tu));
+    }
+
+    // Shells around an apex cost about one point per halving of the segment; a segment
+    // in a thin wedge that needs far more is one the grid cannot conform: its splits
+    // and its neighbours' would have to lie on common circles to a fraction of a cell.
+    i64 wedge_cap(i32 s) const { return 16 + 4 * i64(std::ceil(std::log2(std::sqrt(double(frame_[s].L2()))))); }
+
+    [[noreturn]] void throw_thin_wedge(i32 s) const {
+        const i32 t = wedge_with_[s];
+        const i32 v = seg_[2 * s] == seg_[2 * t] || seg_[2 * s] == seg_[2 * t + 1] ? seg_[2 * s]
+                                                                                  : seg_[2 * s + 1];
+        char angle[32];
+        std::snprintf(angle, sizeof angle, "%.4g", wedge_[s] * 180 / M_PI);
+        throw std::runtime_error(
+            "conforming: segments " + std::to_string(std::min(s, t)) + " and " +
+            std::to_string(std::max(s, t)) + " cannot be conformed on the grid: they meet at " +
+            angle + " degrees at point " + std::to_string(v) + " " + pt_str(dt_.P[v]) +
+            ", too thin a wedge for the grid (the splits of the segments there would have to "
+            "lie on common circles to a fraction of a cell); refine the grid or keep such "
+            "segments as constraints (a budget)");
+    }
+
+    // The apex a shell split of piece (tu, tv) of segment s is measured from: the first
+    // endpoint when it is an apex and the piece lies in the first half (or only it is one).
+    bool from_apex_a(i32 s, double tu, double tv) const {
+        return (apex_[s] & 1) && (!(apex_[s] & 2) || tu + tv <= 1.0);
+    }
+
+    // The multiple of the largest power of two that has one in [lo, hi] (0 < lo < hi).
+    static double dyadic_between(double lo, double hi) {
+        double p = std::exp2(std::floor(std::log2(hi)));
+        while (std::ceil(lo / p) * p > hi) p *= 0.5;
+        return std::ceil(lo / p) * p;
     }
 
     // Among the vertices of the triangles that segment uv crosses (uv is not
@@ -906,8 +980,13 @@ class Conformer {
             Pt p;
         };
         std::vector<Cand> cands;
+        const bool shells = plain_[s] && apex_[s];
+        const double len = std::sqrt(double(f.L2()));
+        const bool from_a = shells && from_apex_a(s, double(Du) / double(L2), double(Dv) / double(L2));
+        const Pt apex = dt_.P[seg_[from_a ? 2 * s : 2 * s + 1]];
         for (const double t : ts) {
             const double X = f.a.x + t * double(f.dx), Y = f.a.y + t * double(f.dy);
+            const double r = (from_a ? t : 1 - t) * len;
             const i64 ix = i64(std::floor(X)), iy = i64(std::floor(Y));
             cands.clear();
             for (i64 ox = -1; ox <= 2; ++ox)
@@ -918,7 +997,12 @@ class Conformer {
                     const i64 D = f.D(p), H = f.H(p);
                     if (D <= Du || D >= Dv) continue;
                     if (i128(H) * H > L2) continue;  // farther than one cell from the segment
-                    cands.push_back({(x - X) * (x - X) + (y - Y) * (y - Y), p});
+                    double d2 = (x - X) * (x - X) + (y - Y) * (y - Y);
+                    if (shells) {  // on the shell's circle first: the wedge's splits line up
+                        const double ex = double(x) - apex.x, ey = double(y) - apex.y;
+                        d2 = std::fabs(std::sqrt(ex * ex + ey * ey) - r) * 16 + d2;
+                    }
+                    cands.push_back({d2, p});
                 }
             std::sort(cands.begin(), cands.end(),
                       [](const Cand& a, const Cand& b) { return a.d2 < b.d2; });
