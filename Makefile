@@ -7,7 +7,7 @@ BIN := $(VENV)/bin
 SOURCES := pyproject.toml CMakeLists.txt $(shell find src -type f -not -path '*/__pycache__/*') \
            $(wildcard web/*.js web/*.html web/*.css web/src/*.js)
 
-.PHONY: demo test build lint bench clean chromium
+.PHONY: demo test cpptest build lint bench clean chromium
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -35,7 +35,18 @@ chromium:
 	  if [ "$$(id -u)" = 0 ]; then apt-get update -qq && apt-get install -y -qq chromium >/dev/null; \
 	  else echo "chromium is missing: install Debian's chromium (browser tests will fail)"; fi; }
 
-test: $(VENV)/.installed-test web/node_modules/.installed chromium
+# The C++ unit tests of the core (tests/cpp), compiled without Python.
+CXX ?= g++
+CORE := src/pmcdt/_core
+CORE_CPP := $(filter-out $(CORE)/bind%.cpp,$(wildcard $(CORE)/*.cpp))
+build/test_core: tests/cpp/test_core.cpp $(CORE_CPP) $(wildcard $(CORE)/*.hpp)
+	mkdir -p build
+	$(CXX) -std=c++17 -O1 -Wall -Wextra -I$(CORE) tests/cpp/test_core.cpp $(CORE_CPP) -o $@
+
+cpptest: build/test_core
+	build/test_core
+
+test: $(VENV)/.installed-test web/node_modules/.installed chromium cpptest
 	$(BIN)/ruff check src tests bench
 	cd web && PMCDT_PYTHON=../$(BIN)/python node --test
 	PMCDT_NO_SKIPS=1 $(BIN)/python -m pytest -q --doctest-modules --pyargs pmcdt $(CURDIR)/tests

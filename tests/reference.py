@@ -1,6 +1,6 @@
 """Independent, exact reference checker for canonical Delaunay triangulations.
 
-Written from the text of DESIGN.md section 3 only: nothing here imports pmcdt,
+Written from the text of docs/design.md only: nothing here imports pmcdt,
 and every geometric *decision* is taken on exact integers (Python ``int``, or
 numpy ``int64`` where a comment proves the value cannot overflow).  Floats are
 never used.
@@ -30,7 +30,7 @@ import numpy as np
 Point = tuple[int, int]
 Triangle = tuple[int, int, int]
 
-#: Exclusive upper bound of a grid coordinate (DESIGN.md section 4).
+#: Exclusive upper bound of a grid coordinate (docs/design.md).
 GRID_LIMIT = 1 << 30
 
 #: Quads whose coordinate spread is below this use the int64 in-circle path.
@@ -57,7 +57,7 @@ class TriangulationError(AssertionError):
 
 
 # --------------------------------------------------------------------------
-# Exact predicates (DESIGN.md section 3), pure Python integers.
+# Exact predicates (docs/design.md), pure Python integers.
 
 
 def orient(a: Point, b: Point, c: Point) -> int:
@@ -94,7 +94,7 @@ def incircle_det(a: Point, b: Point, c: Point, d: Point) -> int:
 
 
 def perturbed_side(a: Point, b: Point, c: Point, d: Point) -> bool:
-    """Decide a cocircular quad by the symbolic perturbation of DESIGN.md section 3.
+    """Decide a cocircular quad by the symbolic perturbation of docs/design.md.
 
     Takes the four points from the lexicographically largest down: the largest
     being `d` means outside; otherwise replace it by `d` in (a, b, c) and the sign

@@ -1,7 +1,7 @@
 """Cross-check against CGAL's Delaunay_triangulation_2, an independent implementation of the rule.
 
 CGAL breaks cocircular ties by the same lexicographic symbolic perturbation
-(DESIGN.md section 3), so on every point set the two must produce identical
+(docs/design.md), so on every point set the two must produce identical
 triangles, and the degenerate sets are where a wrong tie-break would show.
 """
 

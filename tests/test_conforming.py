@@ -634,7 +634,7 @@ def test_thin_wedge_fan_terminates():
 # every map of ../shared/data
 
 
-#: Steiner points of "a simple prototype on the grid" (issue 3); ours must be fewer.
+#: Steiner points of a simple prototype conformer on the grid; ours must be fewer.
 PROTOTYPE = {"counties-10m.json": 5493, "countries-50m.json": 2039,
              "nl-gemeenten.topo.json": 139, "states-10m.json": 1178}
 @pytest.mark.parametrize("name", REAL_MAPS)

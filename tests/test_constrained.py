@@ -2,7 +2,7 @@
 
 The checker below is pure Python on exact integers and does not import the
 core: it re-implements the canonical perturbed in-circle test from the text of
-DESIGN.md section 3 and checks the definition of the canonical constrained
+docs/design.md and checks the definition of the canonical constrained
 Delaunay triangulation directly (a triangulation of the convex hull using every
 point, containing every constraint, every other interior edge locally
 Delaunay).  The constrained Delaunay triangulation under a consistent lifting
@@ -48,7 +48,7 @@ def incircle_det(a, b, c, d) -> int:
 
 
 def inside_perturbed(a, b, c, d) -> bool:
-    """DESIGN.md section 3: is d inside the circumcircle of CCW (a, b, c)?"""
+    """docs/design.md: is d inside the circumcircle of CCW (a, b, c)?"""
     det = incircle_det(a, b, c, d)
     if det != 0:
         return det > 0

@@ -146,7 +146,7 @@ def test_grid_choices():
 def test_counties_known_defects():
     m = load("counties")
     r = m.report
-    assert r.noded_vertices == 33411  # DESIGN.md section 10: vertices after noding
+    assert r.noded_vertices == 33411  # vertices after noding
     assert r.noding == "snap rounding"
     assert [d.feature for d in r.dropped] == ["51610"]  # Falls Church collapses on the grid
     assert sum(c.rings for c in r.collapsed) >= 10

@@ -1,7 +1,7 @@
 """Conforming Delaunay triangulation of planar straight-line graphs on the grid.
 
 Every input segment becomes a chain of edges of the canonical Delaunay
-triangulation (DESIGN.md sections 3 and 4): the server side of the pmcdt
+triangulation (docs/design.md): the server side of the pmcdt
 codec.  The compiled core does the work; this module validates the arrays
 and wraps the result.
 """

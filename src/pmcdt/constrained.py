@@ -2,7 +2,7 @@
 
 Where conforming a map edge would cost more than naming it, the stream sends
 the edge explicitly and both sides triangulate with the canonical
-*constrained* Delaunay triangulation (DESIGN.md section 2).  Like
+*constrained* Delaunay triangulation (docs/design.md).  Like
 `pmcdt.delaunay`, it is defined mathematically, so every correct
 implementation produces the same triangles, and every decision is an exact
 integer predicate.
@@ -74,7 +74,7 @@ def constrained_delaunay(points: ArrayLike, constraints: ArrayLike) -> NDArray[n
     Definition: the unique triangulation of the convex hull of the points,
     using every point, containing every constraint as an edge, in which every
     non-constraint edge is locally Delaunay under the canonical perturbed
-    in-circle test of DESIGN.md section 3 (exact in-circle determinant,
+    in-circle test of docs/design.md (exact in-circle determinant,
     cocircular ties broken by the lexicographic symbolic perturbation).  With
     no constraints, or constraints that are already Delaunay edges, it is
     `pmcdt.delaunay`.  It depends only on the geometry, never on the order of

@@ -1,6 +1,6 @@
 """Validated geometry API over the compiled core: numpy in, numpy out.
 
-Every function takes points on the integer grid of DESIGN.md section 4: an
+Every function takes points on the integer grid of docs/design.md: an
 ``(N, 2)`` array of integers in ``[0, 2**30)``.  Coordinates of that size keep
 every predicate exact in 64- and 128-bit integer arithmetic, so no decision in
 pmcdt ever depends on floating-point rounding.
@@ -109,7 +109,7 @@ def as_index_pairs(pairs: ArrayLike, n_points: int, name: str = "segments",
 def delaunay(points: ArrayLike) -> NDArray[np.int32]:
     """Canonical Delaunay triangulation of distinct grid points.
 
-    The triangulation is the unique one of DESIGN.md section 3: every edge is
+    The triangulation is the unique one of docs/design.md: every edge is
     locally Delaunay under the exact in-circle test, with cocircular ties
     broken by the lexicographic symbolic perturbation (the rule of CGAL's
     ``Delaunay_triangulation_2``).  It depends only on the point set, never on

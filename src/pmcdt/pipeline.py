@@ -50,7 +50,7 @@ def resolve_budget(budget: Any, profile: str) -> int | None:
 PAPER_BUDGET = 64
 
 
-def triangulate(planar_map, budget: Any = None, progress: bool = False):
+def triangulate(planar_map, budget: Any = None):
     """The conforming Delaunay triangulation of a planar map's segments."""
     from .conforming import conforming_delaunay
 
@@ -58,7 +58,7 @@ def triangulate(planar_map, budget: Any = None, progress: bool = False):
 
 
 def encode(source: Any, profile: str = "compact", budget: Any = "auto", verify: bool = True,
-           progress: bool = False, **read_options: Any) -> bytes:
+           **read_options: Any) -> bytes:
     """Encode a planar map (or a GIS file / GeoDataFrame) as a .pmcdt stream.
 
     Parameters
@@ -80,7 +80,7 @@ def encode(source: Any, profile: str = "compact", budget: Any = "auto", verify: 
     bytes
     """
     pm = planar_map_of(source, **read_options)
-    cf = triangulate(pm, budget=resolve_budget(budget, profile), progress=progress)
+    cf = triangulate(pm, budget=resolve_budget(budget, profile))
     return encode_stream(embed(pm, cf), profile=profile, verify=verify)
 
 

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "bind_util.hpp"
 #include "conforming.hpp"
 
 namespace nb = nanobind;
@@ -13,8 +14,8 @@ using namespace pmcdt;
 
 namespace {
 
-using PointsIn = nb::ndarray<const std::int32_t, nb::shape<-1, 2>, nb::c_contig, nb::device::cpu>;
-using SegmentsIn = nb::ndarray<const std::int32_t, nb::shape<-1, 2>, nb::c_contig, nb::device::cpu>;
+using PointsIn = PairsIn;
+using SegmentsIn = PairsIn;
 using TrianglesIn = nb::ndarray<const std::int32_t, nb::shape<-1, 3>, nb::c_contig, nb::device::cpu>;
 using IndexIn = nb::ndarray<const std::int32_t, nb::shape<-1>, nb::c_contig, nb::device::cpu>;
 
@@ -25,25 +26,6 @@ std::vector<i32> flat(const A& a) {
     return std::vector<i32>(a.data(), a.data() + n);
 }
 
-template <class T>
-nb::ndarray<nb::numpy, T> owned_array(std::vector<T>&& v, std::size_t rows, std::size_t cols) {
-    auto* owned = new std::vector<T>(std::move(v));
-    nb::capsule owner(owned, [](void* p) noexcept { delete static_cast<std::vector<T>*>(p); });
-    if (cols == 0) {
-        const std::size_t shape[1] = {rows};
-        return nb::ndarray<nb::numpy, T>(owned->data(), 1, shape, owner);
-    }
-    const std::size_t shape[2] = {rows, cols};
-    return nb::ndarray<nb::numpy, T>(owned->data(), 2, shape, owner);
-}
-
-std::vector<Pt> points_of(const PointsIn& a) {
-    std::vector<Pt> P(a.shape(0));
-    const std::int32_t* d = a.data();
-    for (std::size_t i = 0; i < P.size(); ++i) P[i] = {d[2 * i], d[2 * i + 1]};
-    return P;
-}
-
 }  // namespace
 
 void bind_conforming(nb::module_& m) {
@@ -52,7 +34,7 @@ void bind_conforming(nb::module_& m) {
         [](PointsIn points, TrianglesIn triangles, IndexIn chain_offsets, IndexIn chain_nodes,
            IndexIn steiner_segment, IndexIn constrained, SegmentsIn segments) {
             ConformingResult r;
-            r.points = points_of(points);
+            r.points = to_points(points);
             r.triangles = flat(triangles);
             r.chain_offsets = flat(chain_offsets);
             r.chain_nodes = flat(chain_nodes);
@@ -70,8 +52,8 @@ void bind_conforming(nb::module_& m) {
     m.def(
         "validate_pslg",
         [](PointsIn points, SegmentsIn segments) {
-            const std::vector<Pt> P = points_of(points);
-            const std::vector<i32> seg(segments.data(), segments.data() + 2 * segments.shape(0));
+            const std::vector<Pt> P = to_points(points);
+            const std::vector<i32> seg = to_pairs(segments);
             nb::gil_scoped_release release;
             validate_pslg(P, seg);
         },
@@ -80,12 +62,12 @@ void bind_conforming(nb::module_& m) {
 
     m.def(
         "conforming",
-        [](PointsIn points, SegmentsIn segments, std::int64_t max_steiner, bool remove_pass,
-           bool verify, bool project, std::int64_t budget, double small_angle,
+        [](PointsIn points, SegmentsIn segments, std::int64_t max_steiner, bool verify,
+           std::int64_t budget,
            nb::ndarray<const std::int64_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>
                segment_budget) {
-            const std::vector<Pt> P = points_of(points);
-            const std::vector<i32> seg(segments.data(), segments.data() + 2 * segments.shape(0));
+            const std::vector<Pt> P = to_points(points);
+            const std::vector<i32> seg = to_pairs(segments);
             if (segment_budget.shape(0) != 0 && segment_budget.shape(0) != segments.shape(0))
                 throw std::invalid_argument("conforming: segment_budget needs one entry per segment");
             ConformingResult r;
@@ -93,13 +75,10 @@ void bind_conforming(nb::module_& m) {
                 nb::gil_scoped_release release;
                 ConformingOptions opt;
                 opt.max_steiner = max_steiner;
-                opt.remove_pass = remove_pass;
                 opt.verify = verify;
-                opt.project = project;
                 opt.budget = budget;
                 opt.segment_budget.assign(segment_budget.data(),
                                           segment_budget.data() + segment_budget.shape(0));
-                opt.small_angle = small_angle;
                 r = conforming_mesh(P, seg, opt);
             }
             const std::size_t n = r.points.size();
@@ -108,20 +87,15 @@ void bind_conforming(nb::module_& m) {
                 pts[2 * i] = r.points[i].x;
                 pts[2 * i + 1] = r.points[i].y;
             }
-            const std::size_t nt = r.triangles.size() / 3, no = r.chain_offsets.size(),
-                              nc = r.chain_nodes.size(), ns = r.steiner_segment.size(),
-                              nk = r.constrained.size();
-            return nb::make_tuple(owned_array(std::move(pts), n, 2),
-                                  owned_array(std::move(r.triangles), nt, 3),
-                                  owned_array(std::move(r.chain_offsets), no, 0),
-                                  owned_array(std::move(r.chain_nodes), nc, 0),
-                                  owned_array(std::move(r.steiner_segment), ns, 0),
-                                  owned_array(std::move(r.constrained), nk, 0), r.inserted);
+            return nb::make_tuple(to_numpy(std::move(pts), 2),
+                                  to_numpy(std::move(r.triangles), 3),
+                                  to_numpy(std::move(r.chain_offsets), 0),
+                                  to_numpy(std::move(r.chain_nodes), 0),
+                                  to_numpy(std::move(r.steiner_segment), 0),
+                                  to_numpy(std::move(r.constrained), 0), r.inserted);
         },
         nb::arg("points"), nb::arg("segments"), nb::arg("max_steiner") = -1,
-        nb::arg("remove_pass") = true, nb::arg("verify") = false, nb::arg("project") = true,
-        nb::arg("budget") = -1, nb::arg("small_angle") = 0.017453292519943295,
-        nb::arg("segment_budget"),
+        nb::arg("verify") = false, nb::arg("budget") = -1, nb::arg("segment_budget"),
         "Conforming Delaunay triangulation: (points, triangles, chain_offsets, chain_nodes, "
         "steiner_segment, constrained, inserted).");
 }

@@ -17,28 +17,7 @@ using namespace pmcdt;
 
 namespace {
 
-using PairsIn = nb::ndarray<const std::int32_t, nb::shape<-1, 2>, nb::c_contig, nb::device::cpu>;
-using Array2 = nb::ndarray<nb::numpy, std::int32_t, nb::ndim<2>>;
 using Flags = nb::ndarray<nb::numpy, bool, nb::ndim<1>>;
-
-std::vector<Pt> to_points(const PairsIn& a) {
-    std::vector<Pt> P(a.shape(0));
-    const std::int32_t* d = a.data();
-    for (std::size_t i = 0; i < P.size(); ++i) P[i] = {d[2 * i], d[2 * i + 1]};
-    return P;
-}
-
-template <class T, class Out>
-Out owned_array(std::vector<T>&& v, std::size_t ndim, const std::size_t* shape) {
-    auto* owned = new std::vector<T>(std::move(v));
-    nb::capsule owner(owned, [](void* p) noexcept { delete static_cast<std::vector<T>*>(p); });
-    return Out(owned->data(), ndim, shape, owner);
-}
-
-Array2 to_array(std::vector<std::int32_t>&& v, std::size_t cols) {
-    const std::size_t shape[2] = {v.size() / cols, cols};
-    return owned_array<std::int32_t, Array2>(std::move(v), 2, shape);
-}
 
 Flags to_flags(const std::vector<bool>& flags) {
     std::vector<char> f(flags.begin(), flags.end());
@@ -95,7 +74,7 @@ void bind_constrained(nb::module_& m) {
         .def(nb::init<PairsIn>(), nb::arg("points"))
         .def("triangles", [](const MeshHandle& h) {
             std::vector<std::int32_t> tri(h.M.tri);
-            return to_array(std::move(tri), 3);
+            return to_numpy(std::move(tri), 3);
         }, "Triangles (M, 3), as `delaunay` (or `constrained_delaunay` once constrained).")
         .def("halfedges", [](const MeshHandle& h) {
             std::vector<std::int32_t> opp(h.M.opp);
@@ -103,8 +82,7 @@ void bind_constrained(nb::module_& m) {
         }, "Per half-edge 3t + i (from vertex i of triangle t to the next), its twin, or -1 "
            "on the hull.")
         .def("constrain", [](MeshHandle& h, PairsIn constraints) {
-            std::vector<std::int32_t> C(constraints.data(),
-                                        constraints.data() + 2 * constraints.shape(0));
+            std::vector<std::int32_t> C = to_pairs(constraints);
             nb::gil_scoped_release release;
             constrain_mesh(h.M, h.P, C, &h.on);
             return h.M.n_triangles();
@@ -119,7 +97,7 @@ void bind_constrained(nb::module_& m) {
                 edges = std::move(r.first);
                 flags = std::move(r.second);
             }
-            return std::make_pair(to_array(std::move(edges), 2), to_flags(flags));
+            return std::make_pair(to_numpy(std::move(edges), 2), to_flags(flags));
         }, "Edges (E, 2), from < to, sorted by (from, to), and per edge whether it lies on a "
            "constraint.");
 
@@ -127,14 +105,13 @@ void bind_constrained(nb::module_& m) {
         "constrained_delaunay",
         [](PairsIn points, PairsIn constraints) {
             const std::vector<Pt> P = to_points(points);
-            std::vector<std::int32_t> C(constraints.data(),
-                                        constraints.data() + 2 * constraints.shape(0));
+            std::vector<std::int32_t> C = to_pairs(constraints);
             std::vector<std::int32_t> tri;
             {
                 nb::gil_scoped_release release;
                 tri = std::move(constrained_mesh(P, C).tri);
             }
-            return to_array(std::move(tri), 3);
+            return to_numpy(std::move(tri), 3);
         },
         nb::arg("points"), nb::arg("constraints"),
         "Canonical constrained Delaunay triangles (M, 3) of distinct int32 grid points.");
@@ -143,8 +120,7 @@ void bind_constrained(nb::module_& m) {
         "constrained_delaunay_edges",
         [](PairsIn points, PairsIn constraints) {
             const std::vector<Pt> P = to_points(points);
-            std::vector<std::int32_t> C(constraints.data(),
-                                        constraints.data() + 2 * constraints.shape(0));
+            std::vector<std::int32_t> C = to_pairs(constraints);
             std::vector<std::int32_t> edges;
             std::vector<bool> flags;
             {
@@ -155,7 +131,7 @@ void bind_constrained(nb::module_& m) {
                 edges = std::move(r.first);
                 flags = std::move(r.second);
             }
-            return std::make_pair(to_array(std::move(edges), 2), to_flags(flags));
+            return std::make_pair(to_numpy(std::move(edges), 2), to_flags(flags));
         },
         nb::arg("points"), nb::arg("constraints"),
         "Constrained Delaunay edges (E, 2), from < to, sorted by (from, to), and a bool flag "

@@ -7,6 +7,7 @@
 
 #include "bind_util.hpp"
 #include "entropy.hpp"
+#include "topology.hpp"
 
 namespace nb = nanobind;
 using namespace pmcdt;

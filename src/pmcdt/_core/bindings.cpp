@@ -22,31 +22,8 @@ void bind_order(nanobind::module_&);        // bind_order.cpp
 
 namespace {
 
-using PointsIn = nb::ndarray<const std::int32_t, nb::shape<-1, 2>, nb::c_contig, nb::device::cpu>;
+using PointsIn = PairsIn;
 using TrianglesIn = nb::ndarray<const std::int32_t, nb::shape<-1, 3>, nb::c_contig, nb::device::cpu>;
-using Array2 = nb::ndarray<nb::numpy, std::int32_t>;
-
-std::vector<Pt> to_points(const PointsIn& a) {
-    std::vector<Pt> P(a.shape(0));
-    const std::int32_t* d = a.data();
-    for (std::size_t i = 0; i < P.size(); ++i) P[i] = {d[2 * i], d[2 * i + 1]};
-    return P;
-}
-
-Array2 to_array(std::vector<std::int32_t>&& v, std::size_t cols) { return to_numpy(std::move(v), cols); }
-
-void check_distinct(const std::vector<Pt>& P) {
-    std::vector<std::int32_t> idx(P.size());
-    for (std::size_t i = 0; i < idx.size(); ++i) idx[i] = std::int32_t(i);
-    std::sort(idx.begin(), idx.end(), [&](std::int32_t a, std::int32_t b) {
-        return lex_less(P[a], P[b]) || (P[a] == P[b] && a < b);
-    });
-    for (std::size_t i = 1; i < idx.size(); ++i)
-        if (P[idx[i]] == P[idx[i - 1]])
-            throw std::invalid_argument(
-                "duplicate points: " + std::to_string(idx[i - 1]) + " and " + std::to_string(idx[i]) +
-                " are both (" + std::to_string(P[idx[i]].x) + ", " + std::to_string(P[idx[i]].y) + ")");
-}
 
 }  // namespace
 
@@ -64,7 +41,7 @@ NB_MODULE(_core, m) {
                 nb::gil_scoped_release release;
                 tri = std::move(delaunay_mesh(P).tri);
             }
-            return to_array(std::move(tri), 3);
+            return to_numpy(std::move(tri), 3);
         },
         nb::arg("points"), "Canonical Delaunay triangles (M, 3) of distinct int32 grid points.");
 
@@ -78,7 +55,7 @@ NB_MODULE(_core, m) {
                 const Mesh mesh = delaunay_mesh(P);
                 edges = sorted_edges(mesh, std::int32_t(P.size()));
             }
-            return to_array(std::move(edges), 2);
+            return to_numpy(std::move(edges), 2);
         },
         nb::arg("points"), "Canonical Delaunay edges (E, 2), from < to, sorted by (from, to).");
 
@@ -97,7 +74,7 @@ NB_MODULE(_core, m) {
                 nb::gil_scoped_release release;
                 edges = sorted_edges(t, nt, n);
             }
-            return to_array(std::move(edges), 2);
+            return to_numpy(std::move(edges), 2);
         },
         nb::arg("triangles"), nb::arg("n_points"),
         "Undirected edges (E, 2) of a triangle list, from < to, sorted by (from, to).");
@@ -112,7 +89,7 @@ NB_MODULE(_core, m) {
                 check_distinct(P);
                 tri = std::move(canonicalize(P, std::move(tri)).tri);
             }
-            return to_array(std::move(tri), 3);
+            return to_numpy(std::move(tri), 3);
         },
         nb::arg("points"), nb::arg("triangles"),
         "Validates a triangulation and flips it into the canonical Delaunay triangulation.");

@@ -10,6 +10,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "csr.hpp"
+
 namespace pmcdt {
 
 namespace {
@@ -60,11 +62,12 @@ std::vector<i32> hull_successor(const std::vector<Pt>& P, i128& twice_area) {
 // Fills mesh.opp by matching each half-edge a -> b with b -> a.
 void match_halfedges(Mesh& mesh, i32 n) {
     const i32 m = i32(mesh.tri.size());
-    std::vector<i32> start(std::size_t(n) + 1, 0), out(m);
-    for (i32 e = 0; e < m; ++e) ++start[mesh.tri[e] + 1];
-    for (i32 v = 0; v < n; ++v) start[v + 1] += start[v];
-    std::vector<i32> fill(start.begin(), start.end() - 1);
-    for (i32 e = 0; e < m; ++e) out[fill[mesh.tri[e]]++] = e;
+    // Half-edges by their first vertex.
+    const Csr<i32> from(std::size_t(n), [&](auto&& add) {
+        for (i32 e = 0; e < m; ++e) add(std::size_t(mesh.tri[e]), e);
+    });
+    const std::vector<i32>& start = from.start;
+    const std::vector<i32>& out = from.items;
     mesh.opp.assign(m, -1);
     for (i32 e = 0; e < m; ++e) {
         const i32 a = mesh.tri[e], b = mesh.tri[next_he(e)];

@@ -48,216 +48,25 @@
 #include "conforming.hpp"
 
 #include <algorithm>
-#include <array>
-#include <ctime>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <deque>
 #include <stdexcept>
 #include <string>
-#include <unordered_map>
-#include <unordered_set>
 #include <utility>
 
+#include "bucket_grid.hpp"
+#include "conforming_detail.hpp"
 #include "constrained.hpp"
+#include "csr.hpp"
 #include "delaunay.hpp"
 #include "locate.hpp"
+#include "pslg.hpp"
+#include "topology.hpp"
 
 namespace pmcdt {
 
 namespace {
-
-using u64 = std::uint64_t;
-
-// Phase timings on stderr when PMCDT_DEBUG is set (development aid): thread
-// CPU time, steadier than wall time on a shared machine.
-struct PhaseClock {
-    bool on = std::getenv("PMCDT_DEBUG") != nullptr;
-    double t = now();
-    static double now() {
-        timespec ts;
-        clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-        return double(ts.tv_sec) * 1e3 + double(ts.tv_nsec) * 1e-6;
-    }
-    void lap(const char* what) {
-        if (!on) return;
-        const double n = now();
-        std::fprintf(stderr, "  %-12s %8.2f ms\n", what, n - t);
-        t = n;
-    }
-};
-using u32 = std::uint32_t;
-
-inline u64 edge_key(i32 a, i32 b) {
-    if (a > b) std::swap(a, b);
-    return (u64(u32(a)) << 32) | u32(b);
-}
-inline u64 point_key(Pt p) { return (u64(u32(p.x)) << 32) | u32(p.y); }
-
-std::string pt_str(Pt p) { return "(" + std::to_string(p.x) + ", " + std::to_string(p.y) + ")"; }
-
-// Exact coordinates along segment (a, b): D is the dot product with b - a (the
-// position along the segment, scaled by |b - a|), H the cross product (the
-// signed offset, scaled the same way).  Both fit in 62 bits.
-struct Frame {
-    Pt a;
-    i64 dx, dy;
-    i64 D(Pt w) const { return (i64(w.x) - a.x) * dx + (i64(w.y) - a.y) * dy; }
-    i64 H(Pt w) const { return dx * (i64(w.y) - a.y) - dy * (i64(w.x) - a.x); }
-    i64 L2() const { return dx * dx + dy * dy; }
-};
-
-// Is w in the closed quad of piece (u, v) (D(u) < D(v)): between the
-// perpendiculars through u and v, and between the segment and the piece?
-// The piece's offset at w's position is Hu + (Hv - Hu) (Dw - Du) / (Dv - Du);
-// comparing without the division keeps it exact in 128 bits (< 2^125).
-bool in_quad(const Frame& f, Pt u, Pt v, Pt w) {
-    const i64 Du = f.D(u), Dv = f.D(v), Dw = f.D(w);
-    if (Dw < Du || Dw > Dv) return false;
-    const i64 Hu = f.H(u), Hv = f.H(v), Hw = f.H(w);
-    const i128 den = i128(Dv - Du);
-    const i128 L = i128(Hu) * den + i128(Hv - Hu) * i128(Dw - Du);
-    const i128 R = i128(Hw) * den;
-    return L >= 0 ? (R >= 0 && R <= L) : (R <= 0 && R >= L);
-}
-
-// A uniform bucket grid over the bounding box (points slightly outside are
-// clamped into the border cells, consistently for insertion and query).  Only
-// used to find candidates; every decision is an exact test.
-struct Grid {
-    double x0 = 0, y0 = 0, B = 1;
-    i32 nx = 1, ny = 1;
-
-    void init(const std::vector<Pt>& P, std::size_t n_items) {
-        if (P.empty()) return;
-        i64 xmin = P[0].x, xmax = P[0].x, ymin = P[0].y, ymax = P[0].y;
-        for (const Pt& p : P) {
-            xmin = std::min<i64>(xmin, p.x);
-            xmax = std::max<i64>(xmax, p.x);
-            ymin = std::min<i64>(ymin, p.y);
-            ymax = std::max<i64>(ymax, p.y);
-        }
-        x0 = double(xmin);
-        y0 = double(ymin);
-        const double W = double(xmax - xmin + 1), H = double(ymax - ymin + 1);
-        const double n = double(std::max<std::size_t>(1, n_items));
-        B = std::max(1.0, std::ceil(std::sqrt(W * H / n)));
-        for (;;) {
-            nx = i32(std::floor(W / B)) + 1;
-            ny = i32(std::floor(H / B)) + 1;
-            if (double(nx) * ny <= 4 * n + 64) break;
-            B *= 1.5;
-        }
-    }
-    std::size_t size() const { return std::size_t(nx) * ny; }
-    i32 cx(double x) const {
-        const double c = std::floor((x - x0) / B);
-        return c < 0 ? 0 : c >= nx ? nx - 1 : i32(c);
-    }
-    i32 cy(double y) const {
-        const double c = std::floor((y - y0) / B);
-        return c < 0 ? 0 : c >= ny ? ny - 1 : i32(c);
-    }
-    std::size_t cell(Pt p) const { return std::size_t(cy(p.y)) * nx + cx(p.x); }
-
-    // Calls f(cell) for every cell within distance r of segment uv (and maybe
-    // a few more).
-    template <class F>
-    void visit_strip(Pt u, Pt v, double r, F&& f) const {
-        double ux = u.x, uy = u.y, vx = v.x, vy = v.y;
-        if (ux > vx) {
-            std::swap(ux, vx);
-            std::swap(uy, vy);
-        }
-        const i32 c0 = cx(ux - r), c1 = cx(vx + r);
-        for (i32 c = c0; c <= c1; ++c) {
-            double xa = std::max(ux, x0 + c * B - r), xb = std::min(vx, x0 + (c + 1) * B + r);
-            if (c == 0) xa = ux;
-            if (c == nx - 1) xb = vx;
-            if (xa > xb) xa = xb = std::min(std::max(xa, ux), vx);
-            double ya = uy, yb = vy;
-            if (vx != ux) {
-                ya = uy + (vy - uy) * (xa - ux) / (vx - ux);
-                yb = uy + (vy - uy) * (xb - ux) / (vx - ux);
-            }
-            const i32 r0 = cy(std::min(ya, yb) - r), r1 = cy(std::max(ya, yb) + r);
-            for (i32 rr = r0; rr <= r1; ++rr) f(std::size_t(rr) * nx + c);
-        }
-    }
-};
-
-// Exact test of two segments without a common endpoint: proper crossing or a
-// collinear overlap.  (An endpoint on the other's interior is reported by the
-// point check, which names the point.)
-int segment_conflict(Pt a, Pt b, Pt c, Pt d) {
-    const int o1 = sign(orient(a, b, c)), o2 = sign(orient(a, b, d));
-    const int o3 = sign(orient(c, d, a)), o4 = sign(orient(c, d, b));
-    if (o1 == 0 && o2 == 0) {
-        // Collinear: do the projections on the common line overlap?
-        const bool usex = a.x != b.x;
-        const i64 a0 = usex ? a.x : a.y, a1 = usex ? b.x : b.y;
-        const i64 c0 = usex ? c.x : c.y, c1 = usex ? d.x : d.y;
-        const i64 lo = std::max(std::min(a0, a1), std::min(c0, c1));
-        const i64 hi = std::min(std::max(a0, a1), std::max(c0, c1));
-        return lo < hi ? 2 : 0;
-    }
-    if (o1 * o2 < 0 && o3 * o4 < 0) return 1;
-    return 0;
-}
-
-// Is p strictly inside segment ab?
-bool on_interior(Pt a, Pt b, Pt p) {
-    if (orient(a, b, p) != 0) return false;
-    const i64 t = (i64(p.x) - a.x) * (i64(b.x) - a.x) + (i64(p.y) - a.y) * (i64(b.y) - a.y);
-    const i64 l2 = (i64(b.x) - a.x) * (i64(b.x) - a.x) + (i64(b.y) - a.y) * (i64(b.y) - a.y);
-    return t > 0 && t < l2;
-}
-
-// Each triangle rotated to start at its smallest index, the triangles sorted:
-// a counting sort on the first index, then an insertion sort within each
-// bucket (a vertex starts a few triangles) on the second index alone: two
-// counter-clockwise triangles of one triangulation never share a directed
-// edge a -> b.  (For a set that is not a triangulation, ties fall back to
-// the third index, so the order stays a total one.)
-std::vector<i32> normalized_triangles(const std::vector<i32>& tri) {
-    const std::size_t m = tri.size() / 3;
-    i32 n = 0;
-    for (const i32 v : tri) n = std::max(n, v + 1);
-    std::vector<i32> start(std::size_t(n) + 1, 0);
-    auto rotated = [&](std::size_t t) {
-        const i32 a = tri[3 * t], b = tri[3 * t + 1], c = tri[3 * t + 2];
-        if (a < b && a < c) return std::array<i32, 3>{a, b, c};
-        if (b < c) return std::array<i32, 3>{b, c, a};
-        return std::array<i32, 3>{c, a, b};
-    };
-    for (std::size_t t = 0; t < m; ++t) ++start[rotated(t)[0] + 1];
-    for (i32 v = 0; v < n; ++v) start[v + 1] += start[v];
-    std::vector<i32> out(3 * m);
-    for (std::size_t t = 0; t < m; ++t) {
-        const std::array<i32, 3> r = rotated(t);
-        i32* o = &out[3 * std::size_t(start[r[0]]++)];
-        o[0] = r[0];
-        o[1] = r[1];
-        o[2] = r[2];
-    }
-    // start[v] now ends v's bucket, which begins at start[v - 1].
-    for (i32 v = 0, lo = 0; v < n; lo = start[v++]) {
-        for (i32 i = lo + 1; i < start[v]; ++i) {
-            const i32 b = out[3 * std::size_t(i) + 1], c = out[3 * std::size_t(i) + 2];
-            i32 j = i;
-            for (; j > lo; --j) {
-                const i32 pb = out[3 * std::size_t(j) - 2], pc = out[3 * std::size_t(j) - 1];
-                if (pb < b || (pb == b && pc <= c)) break;
-                out[3 * std::size_t(j) + 1] = pb;
-                out[3 * std::size_t(j) + 2] = pc;
-            }
-            out[3 * std::size_t(j) + 1] = b;
-            out[3 * std::size_t(j) + 2] = c;
-        }
-    }
-    return out;
-}
 
 // Some pieces found no usable grid point.
 struct Unconformable : std::runtime_error {
@@ -272,19 +81,15 @@ class Conformer {
    public:
     Conformer(const std::vector<Pt>& P, const std::vector<i32>& seg, const ConformingOptions& opt)
         : N_(i32(P.size())), S_(i32(seg.size() / 2)), seg_(seg), opt_(opt),
-          clock_(), dt_(P, delaunay_mesh(P)) {
-        clock_.lap("delaunay");
-    }
-    void lap(const char* what) { clock_.lap(what); }
+          dt_(P, delaunay_mesh(P)) {}
 
     // Segments per input point (CSR); the indices must have been checked.
     void build_incidence() {
-        inc_off_.assign(std::size_t(N_) + 1, 0);
-        for (const i32 v : seg_) ++inc_off_[v + 1];
-        for (i32 i = 0; i < N_; ++i) inc_off_[i + 1] += inc_off_[i];
-        inc_seg_.resize(seg_.size());
-        std::vector<i32> fill(inc_off_.begin(), inc_off_.end() - 1);
-        for (i32 k = 0; k < i32(seg_.size()); ++k) inc_seg_[fill[seg_[k]]++] = k / 2;
+        Csr<i32> inc(std::size_t(N_), [&](auto&& add) {
+            for (i32 k = 0; k < i32(seg_.size()); ++k) add(std::size_t(seg_[k]), k / 2);
+        });
+        inc_off_ = std::move(inc.start);
+        inc_seg_ = std::move(inc.items);
     }
 
     // Validation of a graph whose points are triangulated (distinct, indices
@@ -301,38 +106,8 @@ class Conformer {
                 walk_check(s);
                 unsafe.push_back(s);
             }
-        if (unsafe.size() < 2) return;
-        const std::vector<Pt>& P = dt_.P;
-        Grid g;
-        std::vector<Pt> ends;
-        for (const i32 s : unsafe) {
-            ends.push_back(P[seg_[2 * s]]);
-            ends.push_back(P[seg_[2 * s + 1]]);
-        }
-        g.init(ends, ends.size());
-        std::vector<i32> start(g.size() + 1, 0), item;
-        for (const i32 s : unsafe)
-            g.visit_strip(P[seg_[2 * s]], P[seg_[2 * s + 1]], 0.5, [&](std::size_t c) { ++start[c + 1]; });
-        for (std::size_t c = 0; c < g.size(); ++c) start[c + 1] += start[c];
-        item.resize(start.back());
-        {
-            std::vector<i32> fill(start.begin(), start.end() - 1);
-            for (const i32 s : unsafe)
-                g.visit_strip(P[seg_[2 * s]], P[seg_[2 * s + 1]], 0.5,
-                              [&](std::size_t c) { item[fill[c]++] = s; });
-        }
-        for (std::size_t c = 0; c < g.size(); ++c)
-            for (i32 x = start[c]; x < start[c + 1]; ++x)
-                for (i32 y = x + 1; y < start[c + 1]; ++y) {
-                    const i32 s = item[x], t = item[y];
-                    const i32 a = seg_[2 * s], b = seg_[2 * s + 1], cc = seg_[2 * t], d = seg_[2 * t + 1];
-                    // Common endpoints and overlaps were found by the walks.
-                    if (a == cc || a == d || b == cc || b == d) continue;
-                    if (segment_conflict(P[a], P[b], P[cc], P[d]))
-                        throw std::invalid_argument(
-                            "segments " + std::to_string(std::min(s, t)) + " and " +
-                            std::to_string(std::max(s, t)) + " cross (use node_segments to node them)");
-                }
+        // Two segments that are not edges can cross inside the triangles.
+        check_crossings(dt_.P, seg_, unsafe);
     }
 
     void walk_check(i32 s) const {
@@ -438,9 +213,7 @@ class Conformer {
     }
 
     ConformingResult run() {
-        clock_.lap("validate");
         setup();
-        clock_.lap("setup");
         if (dt_.m.tri.empty() && S_ > 0)
             throw std::invalid_argument(
                 "conforming: the points are all collinear (or fewer than 3): there is no "
@@ -534,11 +307,8 @@ class Conformer {
                     "segment keeps the topology); refine the grid or keep them as constraints");
             }
         }
-        clock_.lap("split");
         if (opt_.remove_pass) removal_pass();
-        clock_.lap("removal");
         ConformingResult r = output(inserted);
-        clock_.lap("output");
         return r;
     }
 
@@ -546,7 +316,6 @@ class Conformer {
     const i32 N_, S_;
     const std::vector<i32>& seg_;
     const ConformingOptions& opt_;
-    PhaseClock clock_;
     DynamicDelaunay dt_;
     std::vector<Frame> frame_;
     std::vector<i32> head_, tail_;                  // per segment: node after a, node before b
@@ -563,7 +332,7 @@ class Conformer {
     std::vector<char> initial_;                     // per segment: an initial Delaunay edge
                                                     // (empty: not computed)
     std::vector<char> flipped_;                     // per segment: a piece of it was flipped away
-    Grid grid_;
+    BucketGrid grid_;
     // Vertices per cell: the input points (never deleted) in a CSR with their
     // coordinates inline, scanned sequentially; the Steiner points in linked
     // lists in flat arrays (cheap to grow and shrink).
@@ -611,23 +380,18 @@ class Conformer {
 
     // Every current piece referenced in the cells its quad may touch (CSR).
     void build_static_pieces() {
-        std::vector<std::pair<i32, PieceBox>> refs;
-        refs.reserve(4 * std::size_t(S_) + 1024);
-        for (i32 s = 0; s < S_; ++s)
-            for (i32 y = seg_[2 * s]; y != seg_[2 * s + 1]; y = next(s, y)) {
-                const i32 z = next(s, y);
-                const Box b = box_of(dt_.P[y], dt_.P[z]);
-                grid_.visit_strip(dt_.P[y], dt_.P[z], 2.0, [&](std::size_t c) {
-                    refs.push_back({i32(c), {s, y, -1, b.x0, b.y0, b.x1, b.y1}});
-                });
-            }
-        pstart_.assign(grid_.size() + 1, 0);
-        for (const auto& r : refs) ++pstart_[r.first + 1];
-        for (std::size_t c = 0; c < grid_.size(); ++c) pstart_[c + 1] += pstart_[c];
-        pstatic_.resize(refs.size());
-        for (const auto& r : refs) pstatic_[pstart_[r.first]++] = r.second;
-        for (std::size_t c = grid_.size(); c > 0; --c) pstart_[c] = pstart_[c - 1];
-        pstart_[0] = 0;
+        Csr<PieceBox> pieces(grid_.size(), [&](auto&& add) {
+            for (i32 s = 0; s < S_; ++s)
+                for (i32 y = seg_[2 * s]; y != seg_[2 * s + 1]; y = next(s, y)) {
+                    const i32 z = next(s, y);
+                    const Box b = box_of(dt_.P[y], dt_.P[z]);
+                    grid_.visit_strip(dt_.P[y], dt_.P[z], 2.0, [&](std::size_t c) {
+                        add(c, PieceBox{s, y, -1, b.x0, b.y0, b.x1, b.y1});
+                    });
+                }
+        });
+        pstart_ = std::move(pieces.start);
+        pstatic_ = std::move(pieces.items);
     }
 
     // Empty cells, then the input points bucketed (counting sort).
@@ -636,14 +400,11 @@ class Conformer {
         vlink_.assign(dt_.P.size(), -1);
         phead_.assign(grid_.size(), -1);
         pref_.clear();
-        istart_.assign(grid_.size() + 1, 0);
-        std::vector<i32> cell(N_);
-        for (i32 i = 0; i < N_; ++i) ++istart_[(cell[i] = i32(grid_.cell(dt_.P[i]))) + 1];
-        for (std::size_t c = 0; c < grid_.size(); ++c) istart_[c + 1] += istart_[c];
-        ipts_.resize(N_);
-        for (i32 i = 0; i < N_; ++i) ipts_[istart_[cell[i]]++] = {dt_.P[i], i};
-        for (std::size_t c = grid_.size(); c > 0; --c) istart_[c] = istart_[c - 1];
-        istart_[0] = 0;
+        Csr<CellPt> cells(grid_.size(), [&](auto&& add) {
+            for (i32 i = 0; i < N_; ++i) add(grid_.cell(dt_.P[i]), CellPt{dt_.P[i], i});
+        });
+        istart_ = std::move(cells.start);
+        ipts_ = std::move(cells.items);
     }
     // Calls f(id, point) for the vertices in cell c until f returns true;
     // returns whether it did.
@@ -738,10 +499,8 @@ class Conformer {
         tail_.resize(S_);
         grid_.init(dt_.P, std::size_t(N_) + S_);
         reset_cells();
-        clock_.lap(" s:grid");
         if (inc_off_.empty()) build_incidence();
         if (opt_.small_angle > 0) mark_small_angles();
-        clock_.lap(" s:angles");
         for (i32 s = 0; s < S_; ++s) {
             const i32 a = seg_[2 * s], b = seg_[2 * s + 1];
             const Pt A = dt_.P[a], B = dt_.P[b];
@@ -753,6 +512,14 @@ class Conformer {
     }
 
     i32 next(i32 s, i32 u) const { return u < N_ ? head_[s] : nxt_[u - N_]; }
+
+    // Makes v follow u on the chain of segment s.
+    void join(i32 s, i32 u, i32 v) {
+        if (u < N_) head_[s] = v;
+        else nxt_[u - N_] = v;
+        if (v < N_) tail_[s] = u;
+        else prv_[v - N_] = u;
+    }
     i32 prev(i32 s, i32 v) const { return v < N_ ? tail_[s] : prv_[v - N_]; }
 
     // A box around every quad of piece (u, v) and of the pieces it splits
@@ -1044,10 +811,8 @@ class Conformer {
         sseg_.push_back(s);
         alive_.push_back(1);
         dt_.insert(p, loc, [this](i32 a, i32 b) { on_flip(a, b); });
-        if (u < N_) head_[s] = p;
-        else nxt_[u - N_] = p;
-        if (v < N_) tail_[s] = p;
-        else prv_[v - N_] = p;
+        join(s, u, p);
+        join(s, p, v);
         add_vertex_cell(p);
         register_piece(s, u, p);
         register_piece(s, p, v);
@@ -1098,11 +863,7 @@ class Conformer {
             if (quad_empty(t, last, nx, x) && dt_.remove(x)) {
                 alive_[k] = 0;
                 remove_vertex_cell(x);
-                // relink last -> nx
-                if (last < N_) head_[t] = nx;
-                else nxt_[last - N_] = nx;
-                if (nx < N_) tail_[t] = last;
-                else prv_[nx - N_] = last;
+                join(t, last, nx);
             } else {
                 last = x;
             }
@@ -1189,10 +950,7 @@ class Conformer {
                 ++removed;
                 for (const i32 x : ring_)  // p's link, from removable(p)
                     if (x >= N_) settled[x - N_] = 0;
-                if (u < N_) head_[s] = v;
-                else nxt_[u - N_] = v;
-                if (v < N_) tail_[s] = u;
-                else prv_[v - N_] = u;
+                join(s, u, v);
                 remove_vertex_cell(p);
                 register_piece(s, u, v);
             }
@@ -1238,325 +996,18 @@ class Conformer {
 
 }  // namespace
 
-namespace {
-
-// Indices in range, no zero-length and no duplicate segments.
-void check_indices(const std::vector<Pt>& P, const std::vector<i32>& seg) {
-    const i32 n = i32(P.size()), S = i32(seg.size() / 2);
-    for (i32 s = 0; s < S; ++s)
-        for (int k = 0; k < 2; ++k)
-            if (seg[2 * s + k] < 0 || seg[2 * s + k] >= n)
-                throw std::invalid_argument("segment " + std::to_string(s) + " has point index " +
-                                            std::to_string(seg[2 * s + k]) + " outside [0, " +
-                                            std::to_string(n) + ")");
-    for (i32 s = 0; s < S; ++s)
-        if (seg[2 * s] == seg[2 * s + 1])
-            throw std::invalid_argument("segment " + std::to_string(s) +
-                                        " has zero length (both ends are point " +
-                                        std::to_string(seg[2 * s]) + ")");
-    {
-        std::vector<std::pair<u64, i32>> keys(S);
-        for (i32 s = 0; s < S; ++s) keys[s] = {edge_key(seg[2 * s], seg[2 * s + 1]), s};
-        std::sort(keys.begin(), keys.end());
-        for (i32 i = 1; i < S; ++i)
-            if (keys[i].first == keys[i - 1].first)
-                throw std::invalid_argument(
-                    "segments " + std::to_string(keys[i - 1].second) + " and " +
-                    std::to_string(keys[i].second) + " are duplicates (points " +
-                    std::to_string(seg[2 * keys[i].second]) + " and " +
-                    std::to_string(seg[2 * keys[i].second + 1]) + ")");
-    }
-}
-
-// Distinct points (unless `safe` is given: the triangulation has checked
-// them), no crossing or overlapping segments, no point on a segment.
-void check_geometry(const std::vector<Pt>& P, const std::vector<i32>& seg,
-                    const std::vector<char>* safe) {
-    const i32 n = i32(P.size()), S = i32(seg.size() / 2);
-    if (!safe) {
-        std::unordered_map<u64, i32> seen;
-        seen.reserve(P.size());
-        for (i32 i = 0; i < n; ++i) {
-            const auto [it, fresh] = seen.emplace(point_key(P[i]), i);
-            if (!fresh)
-                throw std::invalid_argument("duplicate points: " + std::to_string(it->second) +
-                                            " and " + std::to_string(i) + " are both " +
-                                            pt_str(P[i]));
-        }
-    }
-    if (S == 0) return;
-    Grid g;
-    g.init(P, std::size_t(n) + S);
-    // Segments per cell, CSR (two passes over the strips).
-    std::vector<i32> cstart(g.size() + 1, 0), citem;
-    for (i32 s = 0; s < S; ++s)
-        g.visit_strip(P[seg[2 * s]], P[seg[2 * s + 1]], 0.5, [&](std::size_t c) { ++cstart[c + 1]; });
-    for (std::size_t c = 0; c < g.size(); ++c) cstart[c + 1] += cstart[c];
-    citem.resize(cstart.back());
-    {
-        std::vector<i32> fill(cstart.begin(), cstart.end() - 1);
-        for (i32 s = 0; s < S; ++s)
-            g.visit_strip(P[seg[2 * s]], P[seg[2 * s + 1]], 0.5,
-                          [&](std::size_t c) { citem[fill[c]++] = s; });
-    }
-    // Points per cell, CSR.
-    std::vector<i32> pstart(g.size() + 1, 0), pitem(n);
-    for (i32 i = 0; i < n; ++i) ++pstart[g.cell(P[i]) + 1];
-    for (std::size_t c = 0; c < g.size(); ++c) pstart[c + 1] += pstart[c];
-    {
-        std::vector<i32> fill(pstart.begin(), pstart.end() - 1);
-        for (i32 i = 0; i < n; ++i) pitem[fill[g.cell(P[i])]++] = i;
-    }
-    auto is_safe = [&](i32 s) { return safe && (*safe)[s]; };
-    // A segment that is an edge of a triangulation of the points has no point
-    // on its interior and crosses no other such edge: only the others are checked.
-    for (i32 s = 0; s < S; ++s) {
-        if (is_safe(s)) continue;
-        const i32 a = seg[2 * s], b = seg[2 * s + 1];
-        g.visit_strip(P[a], P[b], 0.5, [&](std::size_t c) {
-            for (i32 j = pstart[c]; j < pstart[c + 1]; ++j) {
-                const i32 i = pitem[j];
-                if (i != a && i != b && on_interior(P[a], P[b], P[i]))
-                    throw std::invalid_argument("point " + std::to_string(i) + " " + pt_str(P[i]) +
-                                                " lies on the interior of segment " +
-                                                std::to_string(s) + " (points " + std::to_string(a) +
-                                                " and " + std::to_string(b) + ")");
-            }
-        });
-    }
-    for (std::size_t c = 0; c < g.size(); ++c)
-        for (i32 x = cstart[c]; x < cstart[c + 1]; ++x)
-            for (i32 y = x + 1; y < cstart[c + 1]; ++y) {
-                const i32 s = citem[x], t = citem[y];
-                if (is_safe(s) && is_safe(t)) continue;
-                i32 a = seg[2 * s], b = seg[2 * s + 1], c = seg[2 * t], d = seg[2 * t + 1];
-                int kind = 0;
-                if (a == c || a == d || b == c || b == d) {
-                    // Common endpoint: overlapping when the other ends go the same way.
-                    if (b == c || b == d) std::swap(a, b);
-                    if (d == a) std::swap(c, d);
-                    if (orient(P[a], P[b], P[d]) == 0 &&
-                        (i64(P[b].x) - P[a].x) * (i64(P[d].x) - P[a].x) +
-                                (i64(P[b].y) - P[a].y) * (i64(P[d].y) - P[a].y) >
-                            0)
-                        kind = 2;
-                } else {
-                    kind = segment_conflict(P[a], P[b], P[c], P[d]);
-                }
-                if (kind)
-                    throw std::invalid_argument("segments " + std::to_string(std::min(s, t)) +
-                                                " and " + std::to_string(std::max(s, t)) +
-                                                (kind == 1 ? " cross" : " overlap") +
-                                                " (use node_segments to node them)");
-            }
-}
-
-// The chain pieces of the constrained segments.
-std::vector<i32> constraint_edges(const ConformingResult& r, const std::vector<char>& cons) {
-    std::vector<i32> e;
-    for (i32 s = 0; s + 1 < i32(r.chain_offsets.size()); ++s)
-        if (cons[s])
-            for (i32 i = r.chain_offsets[s]; i + 1 < r.chain_offsets[s + 1]; ++i) {
-                e.push_back(r.chain_nodes[i]);
-                e.push_back(r.chain_nodes[i + 1]);
-            }
-    return e;
-}
-
-// The result without the Steiner points of the segments marked in `drop`.
-ConformingResult drop_steiner(const ConformingResult& r, const std::vector<i32>& seg, i32 n_input,
-                              const std::vector<char>& drop) {
-    const i32 S = i32(seg.size() / 2), n = i32(r.points.size());
-    std::vector<i32> id(n, -1);
-    ConformingResult q;
-    q.inserted = r.inserted;
-    q.constrained = r.constrained;
-    for (i32 i = 0; i < n; ++i) {
-        if (i >= n_input && drop[r.steiner_segment[i - n_input]]) continue;
-        id[i] = i32(q.points.size());
-        q.points.push_back(r.points[i]);
-        if (i >= n_input) q.steiner_segment.push_back(r.steiner_segment[i - n_input]);
-    }
-    q.chain_offsets.push_back(0);
-    for (i32 s = 0; s < S; ++s) {
-        for (i32 i = r.chain_offsets[s]; i < r.chain_offsets[s + 1]; ++i)
-            if (id[r.chain_nodes[i]] >= 0) q.chain_nodes.push_back(id[r.chain_nodes[i]]);
-        q.chain_offsets.push_back(i32(q.chain_nodes.size()));
-    }
-    return q;
-}
-
-// With constrained segments, the triangles are the canonical constrained
-// Delaunay triangulation of all points with those segments.  Every chain
-// edge of a conformed segment is a Delaunay edge, hence an edge of that
-// triangulation unless it crosses a constraint; a segment whose chain does
-// becomes a constraint too (its Steiner points are dropped: deleting points
-// keeps the other chains Delaunay), until all chains are edges.
-void apply_constraints(ConformingResult& r, const std::vector<i32>& seg, i32 n_input) {
-    const i32 S = i32(seg.size() / 2);
-    std::vector<char> cons(S, 0);
-    for (const i32 s : r.constrained) cons[s] = 1;
-    if (r.steiner_segment.empty()) {
-        // No Steiner point (a budget of 0, the compact profile's default): every chain is
-        // its own segment, which crosses no constraint (the input's segments do not cross),
-        // and the constrained triangulation keeps every Delaunay edge that crosses no
-        // constraint: no propagation, no chain can fail (check_chain_edges still checks).
-        PhaseClock c;
-        r.triangles = normalized_triangles(constrained_mesh(r.points, constraint_edges(r, cons)).tri);
-        r.constrained.clear();
-        for (i32 s = 0; s < S; ++s)
-            if (cons[s]) r.constrained.push_back(s);
-        c.lap("constrain");
-        return;
-    }
-    {
-        // Propagate first, without triangulating: a chain edge that crosses a
-        // constraint makes its segment a constraint, whose straight segment
-        // may cross further chains.  Chain edges per cell, CSR.
-        const std::vector<Pt>& P = r.points;
-        Grid g;
-        g.init(P, P.size());
-        std::vector<i32> start(g.size() + 1, 0), item;
-        std::vector<i32> owner(r.chain_nodes.size(), -1);
-        for (i32 s = 0; s < S; ++s)
-            for (i32 i = r.chain_offsets[s]; i + 1 < r.chain_offsets[s + 1]; ++i) owner[i] = s;
-        auto each_piece = [&](auto&& f) {
-            for (i32 i = 0; i + 1 < i32(r.chain_nodes.size()); ++i)
-                if (owner[i] >= 0 && !cons[owner[i]]) f(i);
-        };
-        each_piece([&](i32 i) {
-            g.visit_strip(P[r.chain_nodes[i]], P[r.chain_nodes[i + 1]], 0.5,
-                          [&](std::size_t c) { ++start[c + 1]; });
-        });
-        for (std::size_t c = 0; c < g.size(); ++c) start[c + 1] += start[c];
-        item.resize(start.back());
-        {
-            std::vector<i32> fill(start.begin(), start.end() - 1);
-            each_piece([&](i32 i) {
-                g.visit_strip(P[r.chain_nodes[i]], P[r.chain_nodes[i + 1]], 0.5,
-                              [&](std::size_t c) { item[fill[c]++] = i; });
-            });
-        }
-        std::vector<i32> queue(r.constrained.begin(), r.constrained.end());
-        while (!queue.empty()) {
-            const i32 t = queue.back();
-            queue.pop_back();
-            const Pt A = P[seg[2 * t]], B = P[seg[2 * t + 1]];
-            g.visit_strip(A, B, 0.5, [&](std::size_t c) {
-                for (i32 j = start[c]; j < start[c + 1]; ++j) {
-                    const i32 i = item[j], s = owner[i];
-                    if (cons[s]) continue;
-                    const Pt X = P[r.chain_nodes[i]], Y = P[r.chain_nodes[i + 1]];
-                    if (sign(orient(A, B, X)) * sign(orient(A, B, Y)) < 0 &&
-                        sign(orient(X, Y, A)) * sign(orient(X, Y, B)) < 0) {
-                        cons[s] = 1;
-                        queue.push_back(s);
-                    }
-                }
-            });
-        }
-        // Drop the Steiner points of the segments made constraints here.
-        bool dropped = false;
-        for (i32 k = 0; k < i32(r.steiner_segment.size()) && !dropped; ++k)
-            dropped = cons[r.steiner_segment[k]];
-        if (dropped) r = drop_steiner(r, seg, n_input, cons);
-    }
-    for (;;) {
-        const Mesh cm = constrained_mesh(r.points, constraint_edges(r, cons));
-        std::vector<i32> tri = normalized_triangles(cm.tri);
-        std::unordered_set<u64> edges;
-        edges.reserve(tri.size());
-        for (std::size_t e = 0; e < tri.size(); ++e)
-            edges.insert(edge_key(tri[e], tri[e % 3 == 2 ? e - 2 : e + 1]));
-        std::vector<char> fail(S, 0);
-        bool any = false;
-        for (i32 s = 0; s < S; ++s) {
-            if (cons[s]) continue;
-            for (i32 i = r.chain_offsets[s]; i + 1 < r.chain_offsets[s + 1]; ++i)
-                if (!edges.count(edge_key(r.chain_nodes[i], r.chain_nodes[i + 1]))) {
-                    fail[s] = 1;
-                    any = true;
-                    break;
-                }
-        }
-        if (!any) {
-            r.triangles = std::move(tri);
-            r.constrained.clear();
-            for (i32 s = 0; s < S; ++s)
-                if (cons[s]) r.constrained.push_back(s);
-            return;
-        }
-        for (i32 s = 0; s < S; ++s)
-            if (fail[s]) cons[s] = 1;
-        r = drop_steiner(r, seg, n_input, cons);
-    }
-}
-
-// The cheap half of verify_conforming, always run before a result is
-// returned: every pair of consecutive chain nodes is an edge of the output
-// triangles.  Linear, and light: the triangles are normalized (each starts at
-// its smallest vertex, sorted), so the edges (a, b) and (a, c) of a triangle
-// (a, b, c) are found among the triangles starting at a, a contiguous run;
-// only the third edges (b, c) are bucketed by their smaller vertex (CSR).
-void check_chain_edges(const ConformingResult& r) {
-    const i32 n = i32(r.points.size()), S = i32(r.chain_offsets.size()) - 1;
-    const std::vector<i32>& T = r.triangles;
-    const i32 m = i32(T.size() / 3);
-    std::vector<i32> first(std::size_t(n) + 1, 0), start(std::size_t(n) + 1, 0), other(m);
-    for (i32 t = 0; t < m; ++t) {
-        ++first[T[3 * t] + 1];
-        ++start[std::min(T[3 * t + 1], T[3 * t + 2]) + 1];
-    }
-    for (i32 v = 0; v < n; ++v) {
-        first[v + 1] += first[v];
-        start[v + 1] += start[v];
-    }
-    for (i32 t = 0; t < m; ++t) {
-        const i32 b = T[3 * t + 1], c = T[3 * t + 2];
-        other[start[std::min(b, c)]++] = std::max(b, c);
-    }
-    // start[v] now ends v's bucket, which begins at start[v - 1].
-    auto joined = [&](i32 x, i32 y) {  // x < y
-        for (i32 t = first[x]; t < first[x + 1]; ++t)
-            if (T[3 * t + 1] == y || T[3 * t + 2] == y) return true;
-        for (i32 k = x > 0 ? start[x - 1] : 0; k < start[x]; ++k)
-            if (other[k] == y) return true;
-        return false;
-    };
-    for (i32 s = 0; s < S; ++s)
-        for (i32 i = r.chain_offsets[s]; i + 1 < r.chain_offsets[s + 1]; ++i) {
-            const i32 x = r.chain_nodes[i], y = r.chain_nodes[i + 1];
-            if (!joined(std::min(x, y), std::max(x, y)))
-                throw std::runtime_error(
-                    "conforming: internal error, segment " + std::to_string(s) + ": chain nodes " +
-                    std::to_string(x) + " and " + std::to_string(y) +
-                    " are not joined by a triangle edge (please report this input)");
-        }
-}
-
-}  // namespace
-
-void validate_pslg(const std::vector<Pt>& P, const std::vector<i32>& seg,
-                   const std::vector<char>* safe) {
-    check_indices(P, seg);
-    check_geometry(P, seg, safe);
-}
-
 ConformingResult conforming_mesh(const std::vector<Pt>& P, const std::vector<i32>& seg,
                                  const ConformingOptions& opt) {
     ConformingResult r;
     bool constrained_already = false;  // without_steiner() built the constrained triangulation
     try {
         Conformer c(P, seg, opt);  // the Delaunay triangulation names duplicate points
-        check_indices(P, seg);
-        c.lap(" v:indices");
+        check_segment_indices(P, seg);
         // Segments that already are Delaunay edges need no geometric check.
         const std::vector<char>& safe = c.initial_edges();
-        c.lap(" v:initial");
         c.build_incidence();
-        c.lap(" v:incid");
         if (c.has_triangles()) c.check_against_mesh(safe);
-        else check_geometry(P, seg, nullptr);
+        else validate_pslg(P, seg);
         if (opt.budget == 0 && opt.segment_budget.empty() && c.has_triangles()) {
             r = c.without_steiner();
             constrained_already = true;
@@ -1574,111 +1025,9 @@ ConformingResult conforming_mesh(const std::vector<Pt>& P, const std::vector<i32
     if (!r.constrained.empty() && !constrained_already) apply_constraints(r, seg, i32(P.size()));
     // Never return a wrong result silently: the chain edges are always checked
     // (linear: about 1 ms of 40 on counties-10m); the rest with `verify`.
-    {
-        PhaseClock c;
-        check_chain_edges(r);
-        c.lap("chaincheck");
-    }
+    check_chain_edges(r);
     if (opt.verify) verify_conforming(r, seg, i32(P.size()));
     return r;
-}
-
-void verify_conforming(const ConformingResult& r, const std::vector<i32>& seg, i32 n_input) {
-    auto fail = [](const std::string& what) {
-        throw std::runtime_error("conforming verify: " + what);
-    };
-    const std::vector<Pt>& P = r.points;
-    const i32 n = i32(P.size()), S = i32(seg.size() / 2), K = n - n_input;
-    // 0. Shapes and index ranges (the result may come from outside).
-    if (K < 0 || i32(r.steiner_segment.size()) != K) fail("steiner_segment has the wrong length");
-    for (const i32 v : seg)
-        if (v < 0 || v >= n_input) fail("segment index out of range");
-    for (const i32 s : r.steiner_segment)
-        if (s < 0 || s >= S) fail("steiner_segment out of range");
-    for (const i32 v : r.triangles)
-        if (v < 0 || v >= n) fail("triangle vertex out of range");
-    if (r.triangles.size() % 3) fail("triangles are not triples");
-    if (i32(r.chain_offsets.size()) != S + 1 || r.chain_offsets[0] != 0 ||
-        r.chain_offsets[S] != i32(r.chain_nodes.size()))
-        fail("chain_offsets do not describe chain_nodes");
-    for (i32 s = 0; s < S; ++s)
-        if (r.chain_offsets[s + 1] < r.chain_offsets[s]) fail("chain_offsets decrease");
-    for (const i32 v : r.chain_nodes)
-        if (v < 0 || v >= n) fail("chain node out of range");
-    // 1. The triangles are the canonical Delaunay triangulation of the points.
-    std::vector<char> cons(S, 0);
-    for (const i32 s : r.constrained) {
-        if (s < 0 || s >= S) fail("constrained segment out of range");
-        cons[s] = 1;
-    }
-    // Compared as sets of counter-clockwise triangles (rotations and order free).
-    const std::vector<i32> mine = normalized_triangles(r.triangles);
-    if (r.constrained.empty()) {
-        const Mesh ref = delaunay_mesh(P);
-        if (normalized_triangles(ref.tri) != mine)
-            fail("triangles differ from the canonical Delaunay triangulation of the points");
-    } else {
-        const Mesh ref = constrained_mesh(P, constraint_edges(r, cons));
-        if (normalized_triangles(ref.tri) != mine)
-            fail("triangles differ from the canonical constrained Delaunay triangulation");
-    }
-    // 2. Chains: endpoints, every Steiner point on exactly its own chain, strictly
-    //    advancing along the segment, within one cell of it, consecutive nodes
-    //    joined by a triangle edge.
-    std::unordered_set<u64> edges;
-    edges.reserve(r.triangles.size());
-    for (std::size_t e = 0; e < r.triangles.size(); ++e)
-        edges.insert(edge_key(r.triangles[e], r.triangles[e % 3 == 2 ? e - 2 : e + 1]));
-    std::vector<char> used(std::max(K, 0), 0);
-    if (i32(r.chain_offsets.size()) != S + 1) fail("chain_offsets has the wrong length");
-    for (i32 s = 0; s < S; ++s) {
-        const i32 lo = r.chain_offsets[s], hi = r.chain_offsets[s + 1];
-        const std::string name = "segment " + std::to_string(s);
-        if (hi - lo < 2 || r.chain_nodes[lo] != seg[2 * s] || r.chain_nodes[hi - 1] != seg[2 * s + 1])
-            fail(name + ": chain does not run from its first to its second endpoint");
-        const Pt A = P[seg[2 * s]], B = P[seg[2 * s + 1]];
-        const Frame f{A, i64(B.x) - A.x, i64(B.y) - A.y};
-        i64 lastD = -1;
-        for (i32 i = lo; i < hi; ++i) {
-            const i32 x = r.chain_nodes[i];
-            if (x < 0 || x >= n) fail(name + ": chain node out of range");
-            if (i > lo && i < hi - 1) {
-                if (x < n_input) fail(name + ": an input point inside the chain");
-                if (used[x - n_input]++) fail(name + ": Steiner point on two chains");
-                if (r.steiner_segment[x - n_input] != s) fail(name + ": steiner_segment mismatch");
-                const i64 H = f.H(P[x]);
-                if (i128(H) * H > i128(f.L2()))
-                    fail(name + ": Steiner point " + std::to_string(x) +
-                         " farther than one cell from the segment");
-            }
-            const i64 D = f.D(P[x]);
-            if (D <= lastD) fail(name + ": chain does not advance along the segment");
-            lastD = D;
-            if (i > lo && !edges.count(edge_key(r.chain_nodes[i - 1], x)))
-                fail(name + ": chain nodes " + std::to_string(r.chain_nodes[i - 1]) + " and " +
-                     std::to_string(x) + " are not joined by a triangle edge");
-        }
-    }
-    for (i32 k = 0; k < K; ++k)
-        if (!used[k]) fail("Steiner point " + std::to_string(n_input + k) + " is on no chain");
-    // 3. No vertex in the region between a segment and its chain.
-    Grid g;
-    g.init(P, std::size_t(n));
-    std::vector<std::vector<i32>> cells(g.size());
-    for (i32 i = 0; i < n; ++i) cells[g.cell(P[i])].push_back(i);
-    for (i32 s = 0; s < S; ++s) {
-        const Pt A = P[seg[2 * s]], B = P[seg[2 * s + 1]];
-        const Frame f{A, i64(B.x) - A.x, i64(B.y) - A.y};
-        for (i32 i = r.chain_offsets[s]; i + 1 < r.chain_offsets[s + 1]; ++i) {
-            const i32 x = r.chain_nodes[i], y = r.chain_nodes[i + 1];
-            g.visit_strip(P[x], P[y], 2.0, [&](std::size_t c) {
-                for (const i32 w : cells[c])
-                    if (w != x && w != y && in_quad(f, P[x], P[y], P[w]))
-                        fail("point " + std::to_string(w) + " " + pt_str(P[w]) +
-                             " lies between segment " + std::to_string(s) + " and its chain");
-            });
-        }
-    }
 }
 
 }  // namespace pmcdt

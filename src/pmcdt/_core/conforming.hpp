@@ -1,5 +1,5 @@
 // Conforming Delaunay triangulation of a planar straight-line graph on the
-// integer grid (DESIGN.md sections 3 and 4, issue 3).
+// integer grid (docs/design.md).
 #pragma once
 
 #include <cstdint>
@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "mesh.hpp"
+#include "pslg.hpp"  // validate_pslg
 
 namespace pmcdt {
 
@@ -35,15 +36,6 @@ struct ConformingResult {
                                          // triangulation with those segments
     std::int64_t inserted = 0;           // Steiner points inserted before the removal pass
 };
-
-// Throws std::invalid_argument naming the offending points / segments when the
-// graph is not a valid PSLG: index out of range, zero-length or duplicate
-// segments, duplicate points, crossing or overlapping segments, a point on the
-// interior of a segment.
-// With `safe` (per segment: known to be an edge of a triangulation of P, and P
-// known to be distinct), only the other segments are checked.
-void validate_pslg(const std::vector<Pt>& P, const std::vector<i32>& seg,
-                   const std::vector<char>* safe = nullptr);
 
 // Every segment (seg[2i], seg[2i+1]) becomes a chain of Delaunay edges.
 // Throws std::invalid_argument for invalid input and std::runtime_error naming

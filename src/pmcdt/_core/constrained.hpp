@@ -1,5 +1,5 @@
 // Canonical constrained Delaunay triangulation of grid points with constraint
-// edges (DESIGN.md sections 2 and 3).
+// edges (docs/design.md).
 #pragma once
 
 #include <vector>
@@ -15,7 +15,7 @@ namespace pmcdt {
 // Definition (normative): the unique triangulation of the convex hull of the
 // points, using every point, containing every constraint as an edge, in which
 // every non-constraint edge is locally Delaunay under the canonical perturbed
-// in-circle test (incircle_perturbed, DESIGN.md section 3).  With no
+// in-circle test (incircle_perturbed, docs/design.md).  With no
 // constraints it is delaunay_mesh(P), triangle for triangle.  It does not
 // depend on the order of the points or of the constraints beyond relabelling
 // (the triangle order included: the constraints are inserted in an order

@@ -46,13 +46,6 @@ struct HullHash {
     }
 };
 
-[[noreturn]] void throw_duplicate(const std::vector<Pt>& P, i32 a, i32 b) {
-    if (a > b) std::swap(a, b);
-    throw std::invalid_argument("duplicate points: " + std::to_string(a) + " and " +
-                                std::to_string(b) + " are both (" + std::to_string(P[a].x) +
-                                ", " + std::to_string(P[a].y) + ")");
-}
-
 // Sorts keys by distance: LSD radix sort with 16-bit digits, skipping the
 // digits all keys share (a small or coarse point set needs few passes).
 void radix_sort(std::vector<Key>& keys) {
@@ -95,7 +88,7 @@ std::vector<i32> visiting_order(const std::vector<Pt>& P, i64 cx, i64 cy) {
     for (std::size_t i = 0; i < n; ++i) {
         order[i] = keys[i].idx;
         if (i > 0 && keys[i].dist == keys[i - 1].dist && P[keys[i].idx] == P[keys[i - 1].idx])
-            throw_duplicate(P, keys[i - 1].idx, keys[i].idx);
+            throw_duplicate_points(P, keys[i - 1].idx, keys[i].idx);
     }
     return order;
 }
@@ -227,6 +220,23 @@ class Sweep {
 
 }  // namespace
 
+void throw_duplicate_points(const std::vector<Pt>& P, i32 a, i32 b) {
+    if (a > b) std::swap(a, b);
+    throw std::invalid_argument("duplicate points: " + std::to_string(a) + " and " +
+                                std::to_string(b) + " are both (" + std::to_string(P[a].x) +
+                                ", " + std::to_string(P[a].y) + ")");
+}
+
+void check_distinct(const std::vector<Pt>& P) {
+    std::vector<i32> idx(P.size());
+    for (std::size_t i = 0; i < idx.size(); ++i) idx[i] = i32(i);
+    std::sort(idx.begin(), idx.end(), [&](i32 a, i32 b) {
+        return lex_less(P[a], P[b]) || (P[a] == P[b] && a < b);
+    });
+    for (std::size_t i = 1; i < idx.size(); ++i)
+        if (P[idx[i]] == P[idx[i - 1]]) throw_duplicate_points(P, idx[i - 1], idx[i]);
+}
+
 Mesh delaunay_mesh(const std::vector<Pt>& P) {
     const i32 n = i32(P.size());
     if (n == 0) return {};
@@ -248,59 +258,6 @@ Mesh delaunay_mesh(const std::vector<Pt>& P) {
     for (i32& v : mesh.tri) v = order[v];
     mesh.index_vertices(n);
     return mesh;
-}
-
-namespace {
-
-// Sorts edges (a, b), a < b, by (a, b): counting sort on a, then each bucket
-// (the few neighbours of one vertex) sorted on b.  Duplicates are dropped.
-std::vector<i32> bucket_sort_edges(const std::vector<i32>& lo, const std::vector<i32>& hi, i32 n) {
-    const std::size_t m = lo.size();
-    std::vector<i32> start(std::size_t(n) + 1, 0);
-    for (std::size_t e = 0; e < m; ++e) ++start[std::size_t(lo[e]) + 1];
-    for (i32 v = 0; v < n; ++v) start[v + 1] += start[v];
-    std::vector<i32> to(m), fill(start.begin(), start.end() - 1);
-    for (std::size_t e = 0; e < m; ++e) to[fill[lo[e]]++] = hi[e];
-    std::vector<i32> out;
-    out.reserve(2 * m);
-    for (i32 v = 0; v < n; ++v) {
-        auto b = to.begin() + start[v], end = to.begin() + start[v + 1];
-        std::sort(b, end);
-        for (auto it = b; it != end; ++it) {
-            if (it != b && *it == *(it - 1)) continue;
-            out.push_back(v);
-            out.push_back(*it);
-        }
-    }
-    return out;
-}
-
-}  // namespace
-
-std::vector<i32> sorted_edges(const i32* tri, std::size_t n_triangles, i32 n) {
-    // Interior edges appear twice among the half-edges; the sort drops the copy.
-    const std::size_t m = 3 * n_triangles;
-    std::vector<i32> lo(m), hi(m);
-    for (std::size_t e = 0; e < m; ++e) {
-        const i32 a = tri[e], b = tri[e % 3 == 2 ? e - 2 : e + 1];
-        lo[e] = std::min(a, b);
-        hi[e] = std::max(a, b);
-    }
-    return bucket_sort_edges(lo, hi, n);
-}
-
-std::vector<i32> sorted_edges(const Mesh& mesh, i32 n) {
-    // One half-edge per edge: the hull ones and, inside, the one with the larger index.
-    std::vector<i32> lo, hi;
-    lo.reserve(mesh.tri.size() / 2 + 64);
-    hi.reserve(mesh.tri.size() / 2 + 64);
-    for (i32 e = 0; e < i32(mesh.tri.size()); ++e) {
-        if (mesh.opp[e] > e) continue;
-        const i32 a = mesh.tri[e], b = mesh.tri[next_he(e)];
-        lo.push_back(std::min(a, b));
-        hi.push_back(std::max(a, b));
-    }
-    return bucket_sort_edges(lo, hi, n);
 }
 
 }  // namespace pmcdt

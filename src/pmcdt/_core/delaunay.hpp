@@ -1,10 +1,11 @@
-// Canonical Delaunay triangulation of distinct grid points (DESIGN.md section 3).
+// Canonical Delaunay triangulation of distinct grid points (docs/design.md).
 #pragma once
 
 #include <cstdint>
 #include <vector>
 
 #include "mesh.hpp"
+#include "topology.hpp"  // sorted_edges
 
 namespace pmcdt {
 
@@ -13,11 +14,10 @@ namespace pmcdt {
 // collinear.  Throws std::invalid_argument naming the first duplicate pair.
 Mesh delaunay_mesh(const std::vector<Pt>& P);
 
-// The undirected edges of a triangle list, (from, to) with from < to, sorted
-// by (from, to).  n is the number of vertices.  Returns them flattened.
-std::vector<i32> sorted_edges(const i32* tri, std::size_t n_triangles, i32 n);
+// The one duplicate-point error: "duplicate points: a and b are both (x, y)".
+[[noreturn]] void throw_duplicate_points(const std::vector<Pt>& P, i32 a, i32 b);
 
-// The same for a mesh with its opposite half-edges, reading each edge once.
-std::vector<i32> sorted_edges(const Mesh& mesh, i32 n);
+// Throws it for the first duplicate pair (by coordinates), if any.
+void check_distinct(const std::vector<Pt>& P);
 
 }  // namespace pmcdt

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "rangecoder.hpp"
+#include "topology.hpp"
 
 namespace pmcdt {
 
@@ -268,13 +269,7 @@ inline int edge_context(i32 from, i32 to, const std::vector<u8>& deg, const u8* 
 constexpr int kEdgeContexts = 2 * 4 * 3 * 2 * 2 * 2;
 
 // Helpers over a sorted edge list ((from, to), from < to, sorted as from
-// sorted_edges): start[v] is the first edge from v (CSR by `from`) ...
-std::vector<std::size_t> edge_starts(const i32* edges, std::size_t n_edges, std::size_t n_nodes) {
-    std::vector<std::size_t> start(n_nodes + 1, 0);
-    for (std::size_t e = 0; e < n_edges; ++e) ++start[std::size_t(edges[2 * e]) + 1];
-    for (std::size_t v = 0; v < n_nodes; ++v) start[v + 1] += start[v];
-    return start;
-}
+// sorted_edges): edge_offsets (topology.hpp) ...
 
 // ... and joins[v] = 1 when (v - 1, v) is an edge (n_nodes + 1 entries, 0 at both ends).
 std::vector<u8> consecutive_edges(const i32* edges, std::size_t n_edges, std::size_t n_nodes) {
@@ -369,7 +364,7 @@ bool has_edge(const i32* edges, const std::vector<std::size_t>& start, i32 a, i3
 
 std::vector<u8> encode_constraints(const i32* cons, std::size_t n_cons, const i32* edges,
                                    std::size_t n_edges, std::size_t n_nodes) {
-    const auto start = edge_starts(edges, n_edges, n_nodes);
+    const auto start = edge_offsets(edges, n_edges, n_nodes);
     const auto joins = consecutive_edges(edges, n_edges, n_nodes);
     std::vector<u8> is_next(n_nodes, 0);
     std::vector<std::pair<i32, i32>> others;
@@ -407,7 +402,7 @@ std::vector<u8> encode_constraints(const i32* cons, std::size_t n_cons, const i3
 
 std::vector<i32> decode_constraints(const u8* data, std::size_t size, std::size_t n_cons,
                                     const i32* edges, std::size_t n_edges, std::size_t n_nodes) {
-    const auto start = edge_starts(edges, n_edges, n_nodes);
+    const auto start = edge_offsets(edges, n_edges, n_nodes);
     const auto joins = consecutive_edges(edges, n_edges, n_nodes);
     RangeDecoder rc(data, size);
     auto m = std::make_unique<ConstraintModels>();
@@ -521,70 +516,6 @@ std::vector<std::int64_t> decode_regions(const u8* data, std::size_t size, std::
     }
     check_payload_end(rc, "regions");
     return out;
-}
-
-std::vector<i32> label_regions(const i32* tri, std::size_t n_triangles, const i32* edges,
-                               const u8* marked, std::size_t n_edges, i32 n_nodes,
-                               i32* n_regions) {
-    // Edge index of (a, b): bucket of min(a, b) in the sorted edge list.
-    const auto start = edge_starts(edges, n_edges, std::size_t(n_nodes));
-    auto edge_of = [&](i32 a, i32 b) -> i32 {
-        const i32 lo = std::min(a, b), hi = std::max(a, b);
-        for (std::size_t j = start[lo]; j < start[lo + 1]; ++j)
-            if (edges[2 * j + 1] == hi) return i32(j);
-        throw std::invalid_argument("triangle edge (" + std::to_string(lo) + ", " +
-                                    std::to_string(hi) + ") is not in the edge list");
-    };
-    // The (at most two) triangles on each edge.
-    std::vector<i32> side(2 * n_edges, -1), tedge(3 * n_triangles);
-    for (std::size_t t = 0; t < n_triangles; ++t)
-        for (int k = 0; k < 3; ++k) {
-            const i32 e = edge_of(tri[3 * t + k], tri[3 * t + (k + 1) % 3]);
-            tedge[3 * t + k] = e;
-            side[2 * e + (side[2 * e] >= 0 ? 1 : 0)] = i32(t);
-        }
-    // Each triangle's key in the canonical order: rotated to start at its smallest vertex.
-    auto key = [&](std::size_t t) {
-        const i32* v = tri + 3 * t;
-        const int r = v[0] < v[1] ? (v[0] < v[2] ? 0 : 2) : (v[1] < v[2] ? 1 : 2);
-        return std::array<i32, 3>{v[r], v[(r + 1) % 3], v[(r + 2) % 3]};
-    };
-    // Flood fill in index order, keeping each region's least key; then number the regions
-    // by it.  That is the numbering of a fill seeded in canonical triangle order (regions
-    // are disjoint, so each is first met at its least triangle) without sorting every
-    // triangle: there are far fewer regions.
-    std::vector<i32> region(n_triangles, -1), stack;
-    std::vector<std::array<i32, 3>> least;
-    i32 count = 0;
-    for (std::size_t seed = 0; seed < n_triangles; ++seed) {
-        if (region[seed] >= 0) continue;
-        region[seed] = count;
-        stack.push_back(i32(seed));
-        std::array<i32, 3> lo = key(seed);
-        while (!stack.empty()) {
-            const i32 t = stack.back();
-            stack.pop_back();
-            lo = std::min(lo, key(std::size_t(t)));
-            for (int k = 0; k < 3; ++k) {
-                const i32 e = tedge[3 * t + k];
-                if (marked[e]) continue;
-                const i32 u = side[2 * e] == t ? side[2 * e + 1] : side[2 * e];
-                if (u >= 0 && region[u] < 0) {
-                    region[u] = count;
-                    stack.push_back(u);
-                }
-            }
-        }
-        least.push_back(lo);
-        ++count;
-    }
-    std::vector<i32> by_key(count), rank(count);
-    std::iota(by_key.begin(), by_key.end(), 0);
-    std::sort(by_key.begin(), by_key.end(), [&](i32 a, i32 b) { return least[a] < least[b]; });
-    for (i32 r = 0; r < count; ++r) rank[by_key[r]] = r;
-    for (auto& r : region) r = rank[r];
-    *n_regions = count;
-    return region;
 }
 
 }  // namespace pmcdt

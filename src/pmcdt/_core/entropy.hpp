@@ -39,14 +39,4 @@ std::vector<i32> decode_constraints(const u8* data, std::size_t size, std::size_
 std::vector<u8> encode_regions(const std::int64_t* feature, std::size_t n_regions);
 std::vector<std::int64_t> decode_regions(const u8* data, std::size_t size, std::size_t n_regions);
 
-// Connected regions of triangles, separated by the marked edges.  `edges` are
-// the sorted unique edges of the triangles (as from sorted_edges) and `marked`
-// one flag per edge.  Regions are numbered in the canonical order of their
-// first triangle (each triangle rotated to start at its smallest vertex, then
-// sorted lexicographically), so the numbering depends only on the triangle set
-// and the marks.  Returns the region of every input triangle.
-std::vector<i32> label_regions(const i32* tri, std::size_t n_triangles, const i32* edges,
-                               const u8* marked, std::size_t n_edges, i32 n_nodes,
-                               i32* n_regions);
-
 }  // namespace pmcdt

@@ -14,6 +14,8 @@
 #include <numeric>
 #include <utility>
 
+#include "csr.hpp"
+
 namespace pmcdt {
 
 namespace {
@@ -33,26 +35,25 @@ inline i64 key_of(i64 a, i64 b) { return a < b ? (a << 32) | b : (b << 32) | a; 
 struct Adjacency {
     std::vector<i64> start, nbr;
 
-    Adjacency(i64 n, const i64* edges, i64 ne, const i64* prefer, i64 np) : start(n + 1, 0) {
+    Adjacency(i64 n, const i64* edges, i64 ne, const i64* prefer, i64 np) {
         std::vector<i64> pk(np);
         for (i64 k = 0; k < np; ++k) pk[k] = key_of(prefer[2 * k], prefer[2 * k + 1]);
         std::sort(pk.begin(), pk.end());
-        // (node, later, neighbour) triples; later = 0 for a preferred edge.
-        std::vector<std::pair<i64, i64>> items;  // (node, later << 32 | neighbour)
-        items.reserve(2 * ne);
-        for (i64 k = 0; k < ne; ++k) {
-            const i64 a = edges[2 * k], b = edges[2 * k + 1];
-            const i64 later = std::binary_search(pk.begin(), pk.end(), key_of(a, b)) ? 0 : 1;
-            items.emplace_back(a, (later << 32) | b);
-            items.emplace_back(b, (later << 32) | a);
+        // Per node, (later << 32 | neighbour); later = 0 for a preferred edge.
+        Csr<i64> by_node(std::size_t(n), [&](auto&& add) {
+            for (i64 k = 0; k < ne; ++k) {
+                const i64 a = edges[2 * k], b = edges[2 * k + 1];
+                const i64 later = std::binary_search(pk.begin(), pk.end(), key_of(a, b)) ? 0 : 1;
+                add(std::size_t(a), (later << 32) | b);
+                add(std::size_t(b), (later << 32) | a);
+            }
+        });
+        start.assign(by_node.start.begin(), by_node.start.end());
+        nbr = std::move(by_node.items);
+        for (i64 v = 0; v < n; ++v) {
+            std::sort(nbr.begin() + start[v], nbr.begin() + start[v + 1]);
+            for (i64 j = start[v]; j < start[v + 1]; ++j) nbr[j] &= 0xFFFFFFFF;
         }
-        std::sort(items.begin(), items.end());
-        nbr.resize(items.size());
-        for (std::size_t j = 0; j < items.size(); ++j) {
-            ++start[items[j].first + 1];
-            nbr[j] = items[j].second & 0xFFFFFFFF;
-        }
-        for (i64 v = 0; v < n; ++v) start[v + 1] += start[v];
     }
     i64 degree(i64 v) const { return start[v + 1] - start[v]; }
 };

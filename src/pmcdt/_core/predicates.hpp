@@ -1,5 +1,5 @@
 // Exact geometric predicates on the integer grid, and the one place where the
-// degeneracy policy of pmcdt lives (DESIGN.md section 3).
+// degeneracy policy of pmcdt lives (docs/design.md).
 //
 // Every coordinate is an integer in [0, 2^30).  Differences of two coordinates
 // therefore lie in (-2^30, 2^30), which bounds every intermediate value:
@@ -92,7 +92,7 @@ inline int incircle_sign(Pt a, Pt b, Pt c, Pt d) {
     return (e > 0) - (e < 0);
 }
 
-// The canonical in-circle test of DESIGN.md section 3: is d inside the
+// The canonical in-circle test of docs/design.md: is d inside the
 // circumcircle of the counter-clockwise triangle (a, b, c)?
 //
 // When the four points are exactly cocircular the answer comes from a symbolic

@@ -8,15 +8,13 @@ import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
 
+from ..geometry import GRID_LIMIT  # noqa: F401  (re-exported: 30 bits per axis)
 from .report import Report
-
-#: Exclusive upper bound of a grid index (DESIGN.md section 4: 30 bits per axis).
-GRID_LIMIT = 1 << 30
 
 
 @dataclass(frozen=True)
 class Grid:
-    """The integer grid of DESIGN.md section 4: ``x = origin_x + i * scale_x``.
+    """The integer grid of docs/design.md: ``x = origin_x + i * scale_x``.
 
     Attributes
     ----------

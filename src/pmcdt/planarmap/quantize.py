@@ -1,4 +1,4 @@
-"""Choosing the grid (DESIGN.md section 4) and rounding the polygons onto it."""
+"""Choosing the grid (docs/design.md) and rounding the polygons onto it."""
 
 from __future__ import annotations
 

@@ -12,7 +12,6 @@ from __future__ import annotations
 from functools import cmp_to_key
 
 import numpy as np
-import shapely
 
 from .model import GRID_LIMIT
 
@@ -65,42 +64,10 @@ def _check_arrays(pm) -> None:
 
 
 def _check_noding(pm) -> None:
-    P, S = pm.points, pm.segments
-    lines = shapely.linestrings(P[S].astype(np.float64))
-    tree = shapely.STRtree(lines)
-    # Segment pairs whose bounding boxes meet (exact for integer coordinates).
-    i, j = tree.query(lines)
-    keep = i < j
-    i, j = i[keep], j[keep]
-    shared = (S[i, 0] == S[j, 0]) | (S[i, 0] == S[j, 1]) | (S[i, 1] == S[j, 0]) | \
-        (S[i, 1] == S[j, 1])
-    i, j = i[~shared], j[~shared]
-    a, b, c, d = P[S[i, 0]], P[S[i, 1]], P[S[j, 0]], P[S[j, 1]]
-    o1, o2 = np.sign(orient(a, b, c)), np.sign(orient(a, b, d))
-    o3, o4 = np.sign(orient(c, d, a)), np.sign(orient(c, d, b))
-    # With boxes meeting, two segments meet iff each one's line does not leave
-    # the other's endpoints strictly on one side (collinear: the boxes decide).
-    meet = (o1 * o2 <= 0) & (o3 * o4 <= 0)
-    if meet.any():
-        k = np.flatnonzero(meet)
-        raise ValueError(
-            "segments cross, overlap or touch away from shared endpoints: pairs "
-            + ", ".join(f"({i[m]}, {j[m]})" for m in k[:_MAX_LISTED])
-            + (f" and {len(k) - _MAX_LISTED} more" if len(k) > _MAX_LISTED else "")
-        )
-    # A vertex strictly inside a segment (T-junction); the case of a segment
-    # end doing so is also caught here when it shares the other end.
-    pts = shapely.points(P.astype(np.float64))
-    s, p = shapely.STRtree(pts).query(lines)
-    keep = (S[s, 0] != p) & (S[s, 1] != p)
-    s, p = s[keep], p[keep]
-    on = orient(P[S[s, 0]], P[S[s, 1]], P[p]) == 0
-    if on.any():
-        k = np.flatnonzero(on)
-        raise ValueError(
-            "points lie inside segments (T-junctions): "
-            + ", ".join(f"point {p[m]} on segment {s[m]}" for m in k[:_MAX_LISTED])
-        )
+    """No crossing, overlap or point inside a segment: the core's PSLG validator (exact)."""
+    from ..conforming import validate_segments
+
+    validate_segments(pm.points, pm.segments)
 
 
 def _direction_key(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

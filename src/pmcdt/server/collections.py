@@ -8,8 +8,8 @@ GeoJSON, FlatGeobuf, ...).  Each collection keeps
   CRS differs), an STRtree over them for bbox queries, and every feature
   already serialized as GeoJSON, so that an ``/items`` answer is a join of
   byte strings and costs no geometry work;
-- the same geometries in the units of the map's integer grid (DESIGN.md
-  section 4, chosen exactly as :func:`pmcdt.read` would for the whole
+- the same geometries in the units of the map's integer grid (docs/design.md,
+  chosen exactly as :func:`pmcdt.read` would for the whole
   source), so that a clipped map is built on the same grid as the whole map.
 """
 
