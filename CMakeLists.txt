@@ -21,6 +21,6 @@ install(TARGETS _core LIBRARY DESTINATION pmcdt)
 
 # The viewer page and the browser decoder (web/, with its vendored
 # robust-predicates) ship inside the package and are served at /static.
-install(FILES web/index.html web/viewer.js web/viewer.css web/pmcdt.js
+install(FILES web/index.html web/viewer.js web/viewer.css web/pmcdt.js web/pmcdt.d.ts
         DESTINATION pmcdt/server/static)
-install(DIRECTORY web/src web/vendor DESTINATION pmcdt/server/static)
+install(DIRECTORY web/src web/vendor web/adapters DESTINATION pmcdt/server/static)

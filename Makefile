@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 # Everything the installed package is built from: a change reinstalls it.
 SOURCES := pyproject.toml CMakeLists.txt $(shell find src -type f -not -path '*/__pycache__/*') \
-           $(wildcard web/*.js web/*.html web/*.css web/src/*.js)
+           $(wildcard web/*.js web/*.html web/*.css web/src/*.js web/adapters/*.js)
 
 .PHONY: demo test build lint bench clean chromium
 

@@ -1,4 +1,4 @@
-"""Benchmark of issue 5: the browser decoder's time per map next to delaunator's triangulation.
+"""Benchmark: the browser decoder's time per map next to delaunator's triangulation.
 
 Run from the repository root with the test environment (``make build``, then ``npm ci`` in
 ``web/``, and Debian's chromium at /usr/bin/chromium)::
@@ -47,6 +47,7 @@ from _common import (
 )
 
 sys.path.insert(0, str(ROOT / "tests"))
+import test_adapters as ta  # noqa: E402  (the adapters' page harness: routes, WebGL flags)
 import test_viewer as tv  # noqa: E402  (the browser harness of the viewer tests)
 
 from pmcdt.codec import decode  # noqa: E402
@@ -64,10 +65,100 @@ def chromium_version() -> str:
         return "unknown"
 
 
+FIRST_FRAME_PAGE = """<!doctype html><html><head><meta charset="utf-8">
+<style>html, body, #map {margin: 0; width: 100%; height: 100%}</style></head>
+<body><div id="map"></div><script type="module">
+import * as maplibregl from '/__web/node_modules/maplibre-gl/dist/maplibre-gl.mjs';
+import {PmcdtLayer} from '/__web/adapters/maplibre.js';
+import {decodeInWorker} from '/__web/pmcdt.js';
+const map = new maplibregl.Map({container: 'map', bounds: BOUNDS, fadeDuration: 0,
+    style: {version: 8, sources: {}, layers: [{id: 'bg', type: 'background',
+        paint: {'background-color': '#ffffff'}}]}});
+const idle = () => new Promise((r) => map.once('idle', r));
+const median = (t) => [...t].sort((a, b) => a - b)[t.length >> 1];
+// From the response's body in hand to the first 'idle' (the frame drawn, nothing pending).
+async function pmcdt(url) {
+    const layer = new PmcdtLayer({id: 'p', url, bbox: false, edgeColor: null});
+    layer.refresh = () => {};  // this run hands it the stream itself
+    map.addLayer(layer);
+    await idle();
+    const buf = await (await fetch(url)).arrayBuffer();
+    const t0 = performance.now();
+    const m = await decodeInWorker(buf);
+    const t1 = performance.now();
+    layer.setMap(m);
+    await idle();
+    const t = performance.now() - t0;
+    map.removeLayer('p');
+    return {ms: t, decodeMs: t1 - t0, triangles: m.triangles.length / 3};
+}
+async function geojson(url) {
+    map.addSource('g', {type: 'geojson', data: {type: 'FeatureCollection', features: []}});
+    map.addLayer({id: 'g', type: 'fill', source: 'g', paint: {'fill-color': '#2a7fd4'}});
+    await idle();
+    const text = await (await fetch(url)).text();
+    const t0 = performance.now();
+    map.getSource('g').setData(JSON.parse(text));
+    await idle();
+    const t = performance.now() - t0;
+    map.removeLayer('g');
+    map.removeSource('g');
+    return {ms: t, bytes: text.length};
+}
+window.run = async (mapUrl, itemsUrl, runs) => {
+    await new Promise((r) => (map.loaded() ? r() : map.once('load', r)));
+    const p = [], g = [];
+    let info = {};
+    for (let i = 0; i < runs + 1; i++) {  // alternating; the first of each warms up
+        const a = await pmcdt(mapUrl), b = await geojson(itemsUrl);
+        if (i === 0) continue;
+        p.push(a.ms); g.push(b.ms);
+        info = {triangles: a.triangles, decodeMs: a.decodeMs, geojsonBytes: b.bytes};
+    }
+    return {pmcdtMs: median(p), geojsonMs: median(g), pmcdtAll: p, geojsonAll: g, ...info};
+};
+window.ready = true;
+</script></body></html>"""
+
+
+def first_frame(runs: int) -> dict:
+    """counties-10m, response to first drawn frame: the pmcdt custom layer (decoded in a
+    worker, triangles uploaded as they are) against the same features from ``/items`` in a
+    MapLibre GeoJSON source (tiled and tessellated by MapLibre), alternating in one page."""
+    from live import running
+    from playwright.sync_api import sync_playwright
+
+    from pmcdt.server import create_app
+
+    app = create_app([ROOT / "tests" / "data" / "real" / "counties-10m.json"], precompute=False)
+    cid = next(k for k in app.state.collections if "counties" in k)
+    n = len(app.state.collections[cid])
+    html = FIRST_FRAME_PAGE.replace("BOUNDS", "[-125, 24, -66, 50]")
+    with running(app) as base, sync_playwright() as pw, \
+            tempfile.TemporaryDirectory() as profile:
+        ctx = pw.chromium.launch_persistent_context(
+            profile, executable_path=tv.CHROMIUM, headless=True, args=ta.WEBGL_ARGS,
+            viewport=ta.VIEW)
+        try:
+            page = ctx.new_page()
+            ta.serve_web(page, base, {"page.html": html})
+            page.goto(f"{base}/__test/page.html")
+            page.wait_for_function("window.ready", timeout=60_000)
+            got = page.evaluate("([a, b, r]) => run(a, b, r)",
+                                [f"/collections/{cid}/map", f"/collections/{cid}/items?limit={n}",
+                                 runs])
+        finally:
+            ctx.close()
+    got["features"] = n
+    return got
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=7, help="timed calls per map (after a warm-up)")
     ap.add_argument("--no-write", action="store_true", help="print only")
+    ap.add_argument("--frame-runs", type=int, default=5,
+                    help="alternating first-frame runs of each client (after a warm-up)")
     args = ap.parse_args()
     from playwright.sync_api import sync_playwright
 
@@ -91,6 +182,7 @@ def main() -> int:
                                         drop_first=True)[1:]
         finally:
             ctx.close()
+    frame = first_frame(args.frame_runs)
     load1 = load_average()
     rows = []
     for (name, data), got in zip(streams, results):
@@ -110,11 +202,19 @@ def main() -> int:
               f"{got['decodeMs']:7.1f} ms  delaunator {got['delaunatorMs']:6.1f} ms", flush=True)
     peak = max(load0[0], load1[0])
     table = markdown_table(
-        ["stream", "bytes", "nodes", "triangles", "decode ms", "delaunator ms",
-         "decode / delaunator"], rows, "lrrrrrr")
+        ["stream", "bytes", "nodes", "triangles", "first decode ms", "decode ms",
+         "delaunator ms", "decode / delaunator"], rows, "lrrrrrrr")
+    ratios = [float(r[-1]) for r in rows if r[0].endswith("-compact")]
+    frame_table = markdown_table(
+        ["client", "response to first frame, ms (median)", "each run, ms"],
+        [["pmcdt custom layer (decodeInWorker, triangles uploaded)", f"{frame['pmcdtMs']:.0f}",
+          ", ".join(f"{t:.0f}" for t in frame["pmcdtAll"])],
+         ["GeoJSON source from /items (MapLibre tiles and tessellates)",
+          f"{frame['geojsonMs']:.0f}", ", ".join(f"{t:.0f}" for t in frame["geojsonAll"])]],
+        "lrl")
     note = shared_machine_note(peak).replace(
         "; *min s* is the least disturbed figure", "; medians damp that but do not remove it")
-    body = f"""## The browser decoder (issue 5)
+    body = f"""## The browser decoder
 
 - Date: {utc_now()}; the run took {time.monotonic() - t_start:.0f} s.
 - Machine: {cpu_model()}, {cores()}.
@@ -130,9 +230,28 @@ with features (its exact canonical Delaunay triangulation included, and for the 
 streams, which `pmcdt.encode` makes by default, the constraints forced into it); *delaunator
 ms*: `new Delaunator(coords)` on the same nodes, the plain floating-point triangulation, in the
 same page. `-compact-conformed`: the compact profile on the paper's conforming triangulation.
-Each stream's triangles and faces were checked against the Python decoder.
+*first decode ms*: the first call on that stream (the JIT already warm from the streams
+before it): what a page waits for before its first frame. Each stream's triangles and faces
+were checked against the Python decoder. Default (`-compact`) streams: decode / delaunator
+from {min(ratios):.1f} to {max(ratios):.1f}.
 
 {table}
+
+### Response to first drawn frame, MapLibre GL JS, counties-10m
+
+The whole map ({frame['features']:,} features, {frame['triangles']:,} triangles) in one page
+of the same chromium, alternating {args.frame_runs} runs of each after a warm-up: from the
+response body in hand to MapLibre's next `idle` event (the frame drawn, nothing pending).
+pmcdt: `decodeInWorker` (median decode {frame['decodeMs']:.0f} ms in the last run), then
+`PmcdtLayer.setMap` uploads the decoded triangles; GeoJSON: `JSON.parse` of `/items`
+({frame['geojsonBytes']:,} characters) and `setData` on a GeoJSON source with a fill layer
+(MapLibre's workers tile it and tessellate with earcut). WebGL runs on SwiftShader
+(`--use-angle=swiftshader --enable-unsafe-swiftshader`): headless chromium has no GPU here, so
+drawing costs CPU time that a GPU would take. pmcdt / GeoJSON:
+{frame['pmcdtMs'] / frame['geojsonMs']:.2f}
+(GeoJSON / pmcdt {frame['geojsonMs'] / frame['pmcdtMs']:.1f}x).
+
+{frame_table}
 """
     print(body)
     if not args.no_write:

@@ -16,9 +16,8 @@ import mimetypes
 
 import numpy as np
 import pytest
-from test_viewer import CHROMIUM_ARGS, COLLECTION, WEB, _interior_point, need_chromium
-
-from pmcdt.cli import demo_map_path
+import test_viewer
+from test_viewer import CHROMIUM_ARGS, COLLECTION, WEB, _interior_point, chromium_context
 
 # MapLibre needs WebGL: headless chromium has no GPU here, SwiftShader renders instead.
 WEBGL_ARGS = [a for a in CHROMIUM_ARGS if a != "--disable-gpu"] + [
@@ -95,31 +94,13 @@ def serve_web(page, base: str, pages: dict[str, str]) -> list[str]:
     return requests
 
 
-@pytest.fixture(scope="module")
-def live():
-    from live import running
-
-    from pmcdt.server import create_app
-    from pmcdt.server.viewer import viewer_options
-
-    app = create_app([demo_map_path()], precompute=False, **viewer_options())
-    with running(app) as url:
-        yield url, app
+live = test_viewer.live  # the viewer tests' server (the bundled Dutch map), as a fixture here
 
 
 @pytest.fixture(scope="module")
 def gl_context(tmp_path_factory):
-    need_chromium()
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as pw:
-        ctx = pw.chromium.launch_persistent_context(
-            str(tmp_path_factory.mktemp("chromium-gl")), executable_path="/usr/bin/chromium",
-            headless=True, args=WEBGL_ARGS, viewport=VIEW)
-        try:
-            yield ctx
-        finally:
-            ctx.close()
+    yield from chromium_context(tmp_path_factory.mktemp("chromium-gl"), args=WEBGL_ARGS,
+                                viewport=VIEW)
 
 
 def municipalities(app, step: int = 29) -> list[tuple[object, str, float, float, float]]:

@@ -54,11 +54,24 @@ def need_chromium() -> None:
         pytest.skip(msg)
 
 
-def launch(pw, user_data_dir: Path):
+def launch(pw, user_data_dir: Path, args: list[str] = CHROMIUM_ARGS, viewport=VIEWPORT):
     """Debian's chromium, headless, with a fresh profile and nothing phoning home."""
     return pw.chromium.launch_persistent_context(
-        str(user_data_dir), executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS,
-        viewport=VIEWPORT)
+        str(user_data_dir), executable_path=CHROMIUM, headless=True, args=args,
+        viewport=viewport)
+
+
+def chromium_context(profile: Path, **launch_options):
+    """A browser context for a module's tests (a generator for a fixture)."""
+    need_chromium()
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as pw:
+        ctx = launch(pw, profile, **launch_options)
+        try:
+            yield ctx
+        finally:
+            ctx.close()
 
 
 # ------------------------------------------------------------------ fixtures
@@ -76,15 +89,7 @@ def live():
 
 @pytest.fixture(scope="module")
 def browser_context(tmp_path_factory):
-    need_chromium()
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as pw:
-        ctx = launch(pw, tmp_path_factory.mktemp("chromium-profile"))
-        try:
-            yield ctx
-        finally:
-            ctx.close()
+    yield from chromium_context(tmp_path_factory.mktemp("chromium-profile"))
 
 
 class Page:
@@ -522,7 +527,8 @@ BROWSER_DECODE = """async ({names, runs, drop}) => {
             dl.push(performance.now() - t0); dlTriangles = t.triangles.length / 3;
         }
         out.push({name, bytes: buf.byteLength, nodes: n, triangles: b64(d.triangles),
-                  faces: b64(d.triangleFace), decodeMs: median(times), delaunatorMs: median(dl),
+                  faces: b64(d.triangleFace), decodeMs: median(times), firstMs: times[0],
+                  delaunatorMs: median(dl),
                   dlTriangles});
     }
     return out;
@@ -575,3 +581,71 @@ def test_browser_decode_equals_python_decoder_on_every_shared_map(browser_contex
         assert have.shape == want.shape and (have == want).all(), name
         print(f"  {name:28s} {got['bytes']:>8,} B {got['nodes']:>7,} nodes "
               f"decode {got['decodeMs']:7.1f} ms  delaunator {got['delaunatorMs']:6.1f} ms")
+
+
+def _solid_png(rgb: tuple[int, int, int], side: int = 256) -> bytes:
+    """A solid-colour RGB PNG (the basemap tiles of the test)."""
+    import struct
+    import zlib
+
+    def chunk(tag: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data))
+
+    raw = b"".join(b"\0" + bytes(rgb) * side for _ in range(side))
+    header = struct.pack(">IIBBBBB", side, side, 8, 2, 0, 0, 0)
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(raw))
+            + chunk(b"IEND", b""))
+
+
+def test_web_mercator_and_basemap(browser_context, live):
+    """Lon/lat maps are drawn in Web Mercator, over the basemap tiles of a user-given URL."""
+    import re
+
+    page = Page(browser_context, live[0])
+    p = page.page
+    tiles: list[tuple[int, int, int]] = []
+    sea = (40, 90, 200)
+
+    def tile(route):
+        m = re.search(r"/tiles/(\d+)/(\d+)/(\d+)\.png$", route.request.url)
+        tiles.append(tuple(int(v) for v in m.groups()))
+        route.fulfill(status=200, content_type="image/png", body=_solid_png(sea))
+
+    try:
+        p.route(re.compile(r"/tiles/\d+/\d+/\d+\.png$"), tile)
+        p.goto(f"{live[0]}/#{COLLECTION}&basemap=/tiles/{{z}}/{{x}}/{{y}}.png")
+        page.wait_streams(1)
+        page.wait_idle()
+        assert page.state("mode") == "lonlat"
+        # Mercator: north-south distances on screen grow as 1 / cos(latitude).
+        lon = 5.0
+        ys = [p.evaluate(f"pmcdtViewer.crsToClient({lon}, {lat})")[1] for lat in (51, 52, 53)]
+        xs = [p.evaluate(f"pmcdtViewer.crsToClient({x}, 52)")[0] for x in (4.0, 5.0)]
+        merc = np.log(np.tan(np.pi / 4 + np.radians([51, 52, 53]) / 2))
+        want = (merc[1] - merc[0]) / (merc[2] - merc[1])
+        assert (ys[0] - ys[1]) / (ys[1] - ys[2]) == pytest.approx(want, rel=1e-6)
+        want = (merc[2] - merc[0]) / np.radians(1)  # x: 1 degree of longitude
+        assert (ys[0] - ys[2]) / (xs[1] - xs[0]) == pytest.approx(want, rel=1e-6)
+        # The tiles of the view were asked for, at a zoom where they are about 256 px wide.
+        p.wait_for_function("pmcdtViewer.state.tiles.size > 0 && "
+                            "[...pmcdtViewer.state.tiles.values()].every((i) => i.complete)",
+                            timeout=15_000)
+        p.wait_for_timeout(200)
+        assert tiles and len({z for z, _, _ in tiles}) == 1
+        z = tiles[0][0]
+        ppu = page.state("view.ppu")
+        assert 128 <= ppu * 360 / 2 ** z <= 512
+        pixel = """([x, y]) => { const c = document.getElementById('map'), r = devicePixelRatio,
+            b = c.getBoundingClientRect();
+            return Array.from(c.getContext('2d').getImageData(Math.round((x - b.left) * r),
+                Math.round((y - b.top) * r), 1, 1).data.slice(0, 3)); }"""
+        at_sea = p.evaluate(pixel, p.evaluate("pmcdtViewer.crsToClient(3.6, 53.2)"))  # North Sea
+        assert np.abs(np.subtract(at_sea, sea)).max() <= 2, at_sea
+        c = live[1].state.collections[COLLECTION]
+        k = int(np.flatnonzero(c.columns["code"] == "GM0363")[0])  # Amsterdam
+        x, y, _r = _interior_point(c.geoms84[k])
+        on_land = p.evaluate(pixel, p.evaluate(f"pmcdtViewer.crsToClient({x}, {y})"))
+        assert np.abs(np.subtract(on_land, sea)).max() > 30, on_land  # the face covers the tile
+        assert page.console_errors == []
+    finally:
+        p.close()

@@ -6,6 +6,10 @@
 // shows its feature's attributes; dragging pans, the wheel zooms, and each
 // settled view is a new bbox request.
 //
+// Lon/lat collections are shown in Web Mercator (the map looks like a map), optionally over
+// XYZ basemap tiles whose URL the user gives (?basemap=...{z}/{x}/{y}..., none by default:
+// the viewer needs no internet).
+//
 // Coordinates: the stream's nodes are integers on the collection's grid
 // (every clipped map of a collection shares the whole map's grid); the
 // header's grid maps them to the collection's CRS, where the view lives.
@@ -13,7 +17,8 @@
 // the stream's lowest node, scaled down only for huge grids) so that canvas
 // paths, which browsers keep in single precision, stay exact at any zoom.
 
-import {decode, StreamError, MEDIA_TYPE} from './pmcdt.js';
+import {decode, decodeInWorker, StreamError, MEDIA_TYPE} from './pmcdt.js';
+import {TriangleIndex} from './src/locate.js';
 
 const CRS84_URIS = new Set(['http://www.opengis.net/def/crs/OGC/1.3/CRS84',
     'http://www.opengis.net/def/crs/EPSG/0/4326']);
@@ -30,7 +35,9 @@ const state = {
     collection: null,      // the collection document being shown
     mode: 'lonlat',        // 'lonlat' | 'planar' (bbox in source units) | 'projected'
     toCrs84: null,         // projected collections: linear CRS -> CRS84 estimate
-    view: null,            // {cx, cy, ppu, kx}: CRS point at the centre, pixels per CRS unit
+    view: null,            // {cx, cy, ppu, kx}: plane point at the centre, pixels per plane unit
+    basemap: fromHash().basemap,  // XYZ URL template, '' for none
+    tiles: new Map(),      // basemap tile URL -> Image
     fitPpu: 0,
     map: null,             // the last stream, prepared for drawing (see prepare())
     overview: null,        // the whole map, drawn beneath clipped streams for context
@@ -46,6 +53,19 @@ const state = {
 };
 
 // ----------------------------------------------------------------- helpers
+
+/** The page's fragment: `#collection` or `#collection&basemap=URL` (the server's own URL
+ * takes no viewer parameters). */
+function fromHash() {
+    const h = location.hash.slice(1), i = h.indexOf('&');
+    const q = new URLSearchParams(i < 0 ? '' : h.slice(i + 1));
+    return {id: decodeURIComponent(i < 0 ? h : h.slice(0, i)), basemap: q.get('basemap') ?? ''};
+}
+
+function setHash(id, basemap) {
+    const q = basemap ? `&${new URLSearchParams({basemap})}` : '';
+    history.replaceState(null, '', `#${encodeURIComponent(id ?? '')}${q}`);
+}
 
 const fmtInt = (v) => v.toLocaleString('en-US');
 
@@ -127,14 +147,36 @@ function size() {
     return [stage.clientWidth || 1, stage.clientHeight || 1];
 }
 
-function crsToScreen(x, y) {
+// The plane the view lives in: Web Mercator for lon/lat (y = the Mercator ordinate in degrees
+// at the equator's scale, 180 at latitude 85.05), the CRS itself otherwise.
+const DEG = Math.PI / 180, MAX_LAT = 85.0511287798;
+const mercY = (lat) => Math.log(Math.tan(Math.PI / 4 + Math.max(-MAX_LAT, Math.min(MAX_LAT, lat)) * DEG / 2)) / DEG;
+const mercLat = (y) => (2 * Math.atan(Math.exp(y * DEG)) - Math.PI / 2) / DEG;
+
+function toPlane(x, y) {
+    return state.mode === 'lonlat' ? [x, mercY(y)] : [x, y];
+}
+
+function fromPlane(x, y) {
+    return state.mode === 'lonlat' ? [x, mercLat(y)] : [x, y];
+}
+
+function planeToScreen(x, y) {
     const v = state.view, [w, h] = size();
     return [w / 2 + (x - v.cx) * v.ppu * v.kx, h / 2 - (y - v.cy) * v.ppu];
 }
 
-function screenToCrs(sx, sy) {
+function screenToPlane(sx, sy) {
     const v = state.view, [w, h] = size();
     return [v.cx + (sx - w / 2) / (v.ppu * v.kx), v.cy - (sy - h / 2) / v.ppu];
+}
+
+function crsToScreen(x, y) {
+    return planeToScreen(...toPlane(x, y));
+}
+
+function screenToCrs(sx, sy) {
+    return fromPlane(...screenToPlane(sx, sy));
 }
 
 function viewBbox() {
@@ -144,8 +186,8 @@ function viewBbox() {
 }
 
 function fit(bounds) {
-    const [x0, y0, x1, y1] = bounds, [w, h] = size();
-    const kx = state.mode === 'lonlat' ? Math.max(0.05, Math.cos(((y0 + y1) / 2) * Math.PI / 180)) : 1;
+    const [x0, y0] = toPlane(bounds[0], bounds[1]), [x1, y1] = toPlane(bounds[2], bounds[3]), [w, h] = size();
+    const kx = 1; // Mercator is conformal: no aspect correction
     const dx = Math.max(x1 - x0, 1e-12), dy = Math.max(y1 - y0, 1e-12);
     const ppu = 0.94 * Math.min(w / (dx * kx), h / dy);
     state.view = {cx: (x0 + x1) / 2, cy: (y0 + y1) / 2, ppu, kx};
@@ -198,10 +240,14 @@ function prepare(d) {
     }
     const range = Math.max(hx - gx, hy - gy, 1);
     const k = range > 2 ** 22 ? 2 ** 22 / range : 1;
+    // Local coordinates: the plane relative to the lowest node, in about grid units.
+    const g = d.header.grid, [px0, py0] = toPlane(g.origin[0] + gx * g.scale[0], g.origin[1] + gy * g.scale[1]);
+    const sx = g.scale[0] / k, sy = g.scale[1] / k; // plane units per local unit (about)
     const L = new Float64Array(2 * n);
     for (let i = 0; i < n; i++) {
-        L[2 * i] = (P[2 * i] - gx) * k;
-        L[2 * i + 1] = (P[2 * i + 1] - gy) * k;
+        const [px, py] = toPlane(g.origin[0] + P[2 * i] * g.scale[0], g.origin[1] + P[2 * i + 1] * g.scale[1]);
+        L[2 * i] = (px - px0) / sx;
+        L[2 * i + 1] = (py - py0) / sy;
     }
     const fills = new Map();  // feature index -> Path2D of its triangles
     for (let t = 0; t < M; t++) {
@@ -223,63 +269,15 @@ function prepare(d) {
     }
     const steiner = [];
     for (let i = 0; i < n; i++) if (d.steiner[i]) steiner.push(i);
-    const g = d.header.grid;
     return {
         d, L, k, gx, gy, fills, thin, bold, steiner, meanEdge: E ? lengthSum / E : 0,
         colours: d.features.map((f) => featureColour(f.id)),
-        // local -> CRS: X = ox + (gx + Lx / k) * sx
-        ox: g.origin[0] + gx * g.scale[0], oy: g.origin[1] + gy * g.scale[1],
-        sx: g.scale[0] / k, sy: g.scale[1] / k,
-        index: buildIndex(L, T, hx - gx, hy - gy, k),
+        // local -> plane: X = ox + Lx * sx, Y = oy + Ly * sy
+        ox: px0, oy: py0, sx, sy,
+        index: new TriangleIndex(P, T),
         crsBounds: [g.origin[0] + gx * g.scale[0], g.origin[1] + gy * g.scale[1],
             g.origin[0] + hx * g.scale[0], g.origin[1] + hy * g.scale[1]],
     };
-}
-
-/** A uniform bucket grid over the triangles' bounding boxes (local coordinates). */
-function buildIndex(L, T, wx, wy, k) {
-    const M = T.length / 3;
-    const side = Math.max(1, Math.ceil(Math.sqrt(M / 2)));
-    const w = Math.max(wx * k, 1), h = Math.max(wy * k, 1);
-    const cw = w / side, ch = h / side;
-    const cellOf = (v, c) => Math.min(side - 1, Math.max(0, Math.floor(v / c)));
-    const box = new Int32Array(4 * M);
-    const count = new Int32Array(side * side + 1);
-    for (let t = 0; t < M; t++) {
-        const a = 2 * T[3 * t], b = 2 * T[3 * t + 1], c = 2 * T[3 * t + 2];
-        const i0 = cellOf(Math.min(L[a], L[b], L[c]), cw), i1 = cellOf(Math.max(L[a], L[b], L[c]), cw);
-        const j0 = cellOf(Math.min(L[a + 1], L[b + 1], L[c + 1]), ch);
-        const j1 = cellOf(Math.max(L[a + 1], L[b + 1], L[c + 1]), ch);
-        box.set([i0, j0, i1, j1], 4 * t);
-        for (let j = j0; j <= j1; j++) for (let i = i0; i <= i1; i++) count[j * side + i + 1]++;
-    }
-    for (let c = 1; c <= side * side; c++) count[c] += count[c - 1];
-    const items = new Int32Array(count[side * side]);
-    const fill = count.slice(0, side * side);
-    for (let t = 0; t < M; t++) {
-        for (let j = box[4 * t + 1]; j <= box[4 * t + 3]; j++) {
-            for (let i = box[4 * t]; i <= box[4 * t + 2]; i++) items[fill[j * side + i]++] = t;
-        }
-    }
-    return {side, cw, ch, start: count, items};
-}
-
-/** The triangle containing local point (x, y), or -1: barycentric signs (triangles are CCW). */
-function locate(m, x, y) {
-    const {side, cw, ch, start, items} = m.index, L = m.L, T = m.d.triangles;
-    if (!(x >= 0 && y >= 0 && x <= side * cw && y <= side * ch)) return -1;
-    // Points on the far border belong to the last row / column.
-    const i = Math.min(side - 1, Math.floor(x / cw)), j = Math.min(side - 1, Math.floor(y / ch));
-    const c = j * side + i;
-    for (let s = start[c]; s < start[c + 1]; s++) {
-        const t = items[s];
-        const a = 2 * T[3 * t], b = 2 * T[3 * t + 1], cc = 2 * T[3 * t + 2];
-        const ax = L[a], ay = L[a + 1], bx = L[b], by = L[b + 1], cx = L[cc], cy = L[cc + 1];
-        if ((bx - ax) * (y - ay) - (by - ay) * (x - ax) >= 0 &&
-            (cx - bx) * (y - by) - (cy - by) * (x - bx) >= 0 &&
-            (ax - cx) * (y - cy) - (ay - cy) * (x - cx) >= 0) return t;
-    }
-    return -1;
 }
 
 // ----------------------------------------------------------------- drawing
@@ -330,6 +328,38 @@ function drawLayer(m, dpr, {faceAlpha = 1, edges = true}) {
     }
 }
 
+/** XYZ basemap tiles under the map (lon/lat collections, when the user gave a URL). */
+function drawBasemap(dpr) {
+    const tpl = state.basemap, v = state.view;
+    if (!tpl || state.mode !== 'lonlat') return;
+    const [w, h] = size();
+    const z = Math.max(0, Math.min(20, Math.round(Math.log2((v.ppu * 360) / 256))));
+    const n = 2 ** z, span = 360 / n; // a tile's side in plane units
+    const [x0, y1] = screenToPlane(0, 0), [x1, y0] = screenToPlane(w, h);
+    const i0 = Math.max(0, Math.floor((x0 + 180) / span)), i1 = Math.min(n - 1, Math.floor((x1 + 180) / span));
+    const j0 = Math.max(0, Math.floor((180 - y1) / span)), j1 = Math.min(n - 1, Math.floor((180 - y0) / span));
+    if ((i1 - i0 + 1) * (j1 - j0 + 1) > 400) return;
+    if (state.tiles.size > 600) state.tiles.clear();
+    ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
+    const side = span * v.ppu * v.kx;
+    for (let j = j0; j <= j1; j++) {
+        for (let i = i0; i <= i1; i++) {
+            const url = tpl.replaceAll('{z}', z).replaceAll('{x}', i).replaceAll('{y}', j);
+            let img = state.tiles.get(url);
+            if (!img) {
+                img = new Image();
+                img.crossOrigin = 'anonymous';
+                img.onload = redraw;
+                img.src = url;
+                state.tiles.set(url, img);
+            }
+            if (!img.complete || !img.naturalWidth) continue;
+            const [sx, sy] = planeToScreen(-180 + i * span, 180 - j * span);
+            ctx.drawImage(img, sx, sy, side, side);
+        }
+    }
+}
+
 function draw() {
     const dpr = window.devicePixelRatio || 1, [w, h] = size();
     if (canvas.width !== Math.round(w * dpr) || canvas.height !== Math.round(h * dpr)) {
@@ -339,6 +369,7 @@ function draw() {
     ctx.setTransform(1, 0, 0, 1, 0, 0);
     ctx.clearRect(0, 0, canvas.width, canvas.height);
     if (!state.view) return;
+    drawBasemap(dpr);
     if (state.overview && state.overview !== state.map) {
         drawLayer(state.overview, dpr, {faceAlpha: 0.35, edges: false});
     }
@@ -403,8 +434,9 @@ async function requestMap() {
         const buffer = await response.arrayBuffer();
         const fetchMs = performance.now() - t0;
         if (seq !== state.seq) return;
-        const t1 = performance.now();
-        const d = await decode(buffer);
+        const t1 = performance.now(), bytes = buffer.byteLength;
+        // Off the main thread: a large stream never blocks panning (decode where no Worker is).
+        const d = await (typeof Worker === 'function' ? decodeInWorker(buffer) : decode(buffer));
         const decodeMs = performance.now() - t1;
         if (seq !== state.seq) return;
         const m = prepare(d);
@@ -426,7 +458,7 @@ async function requestMap() {
             if (state.mode === 'projected') fit(m.crsBounds);
             state.view.ready = true;
         }
-        state.last = {...record, bytes: buffer.byteLength, fetchMs, decodeMs, prepareMs: m.prepareMs,
+        state.last = {...record, bytes, fetchMs, decodeMs, prepareMs: m.prepareMs,
             etag: response.headers.get('ETag')};
         state.streams++;
         clearMessage();
@@ -497,7 +529,8 @@ function updateStats() {
 
 /** The triangle and face (feature index, -1: none) of the stream at CRS point (X, Y). */
 function hitTest(m, X, Y) {
-    const t = locate(m, (X - m.ox) / m.sx, (Y - m.oy) / m.sy);
+    const g = m.d.header.grid;
+    const t = m.index.locate((X - g.origin[0]) / g.scale[0], (Y - g.origin[1]) / g.scale[1]);
     return {triangle: t, face: t >= 0 ? m.d.triangleFace[t] : -1};
 }
 
@@ -562,13 +595,13 @@ canvas.addEventListener('wheel', (ev) => {
     ev.preventDefault();
     const rect = canvas.getBoundingClientRect();
     const sx = ev.clientX - rect.left, sy = ev.clientY - rect.top;
-    const [X, Y] = screenToCrs(sx, sy);
+    const [X, Y] = screenToPlane(sx, sy);
     const v = state.view;
     const unit = ev.deltaMode === 1 ? 33 : ev.deltaMode === 2 ? 400 : 1;
     const factor = Math.exp(-ev.deltaY * unit * 0.0015);
     v.ppu = Math.max(state.fitPpu * MIN_PPU_FACTOR, v.ppu * factor);
-    // Keep the CRS point under the cursor where it is.
-    const [X2, Y2] = screenToCrs(sx, sy);
+    // Keep the point under the cursor where it is.
+    const [X2, Y2] = screenToPlane(sx, sy);
     v.cx += X - X2;
     v.cy += Y - Y2;
     redraw();
@@ -578,6 +611,13 @@ new ResizeObserver(() => {
     draw();
     if (state.view) scheduleRequest();
 }).observe(stage);
+$('basemap').value = state.basemap;
+$('basemap').addEventListener('change', (ev) => {
+    state.basemap = ev.target.value.trim();
+    state.tiles.clear();
+    setHash(state.collection?.id, state.basemap);
+    redraw();
+});
 $('show-edges').addEventListener('change', redraw);
 $('show-steiner').addEventListener('change', redraw);
 $('reset').addEventListener('click', () => {
@@ -585,7 +625,7 @@ $('reset').addEventListener('click', () => {
     requestMap();
 });
 window.addEventListener('hashchange', () => {
-    const id = decodeURIComponent(location.hash.slice(1));
+    const id = fromHash().id;
     if (state.collections.length && id && id !== state.collection?.id) {
         $('collection').value = id;
         selectCollection(id);
@@ -593,7 +633,7 @@ window.addEventListener('hashchange', () => {
 });
 $('collection').addEventListener('change', (ev) => {
     selectCollection(ev.target.value);
-    history.replaceState(null, '', `#${encodeURIComponent(ev.target.value)}`);
+    setHash(ev.target.value, state.basemap);
 });
 
 // ----------------------------------------------------------------- start
@@ -653,7 +693,7 @@ async function start() {
     select.disabled = false;
     // The page's hash names the collection (#gm_features); an unknown one is
     // reported, not silently replaced.
-    const wanted = decodeURIComponent(location.hash.slice(1)) || state.collections[0].id;
+    const wanted = fromHash().id || state.collections[0].id;
     select.value = wanted;
     selectCollection(wanted);
 }

@@ -1,0 +1,74 @@
+// TypeScript declarations of the public API of pmcdt.js (checked by `tsc --noEmit` on
+// types/example.ts in the node tests).
+
+/** Grid of a stream: CRS coordinates of grid point (i, j) = origin + (i, j) * scale. */
+export interface Grid {
+    origin: [number, number];
+    scale: [number, number];
+    /** OGC CRS URI, or null for CRS84 */
+    crs: string | null;
+}
+
+export interface Counts {
+    nodes: number; original: number; triangles: number; edges: number; map_edges: number;
+    constraints: number; regions: number; features: number;
+}
+
+export interface Header {
+    profile: 'compact' | 'paper';
+    grid: Grid;
+    counts: Counts;
+}
+
+export interface Feature {
+    id: unknown;
+    properties?: Record<string, unknown>;
+}
+
+export type ColumnType = 'float' | 'datetime' | 'date' | 'bytes' | 'int';
+
+/** A decoded stream. Node ids are stream positions. */
+export interface DecodedMap {
+    header: Header;
+    profile: 'compact' | 'paper';
+    grid: Grid;
+    /** grid coordinates x0, y0, x1, y1, ... */
+    points: Int32Array;
+    /** 1 for Steiner points */
+    steiner: Uint8Array;
+    nOriginal: number;
+    /** 3 node ids per counter-clockwise triangle (the canonical triangulation) */
+    triangles: Int32Array;
+    /** twin half-edge of each triangle side, -1 on the hull */
+    halfedges: Int32Array;
+    triangleRegion: Int32Array;
+    /** feature index per triangle, -1 outside every feature */
+    triangleFace: Int32Array;
+    /** sorted (from, to) pairs, from < to */
+    edges: Int32Array;
+    edgeIsMap: Uint8Array;
+    /** feature index of each region (-1: none) */
+    faces: Int32Array;
+    features: Feature[];
+    columnTypes: Record<string, ColumnType>;
+}
+
+/** A stream that is corrupt, truncated, foreign or inconsistent. */
+export class StreamError extends Error {
+    constructor(section: string, message: string);
+    /** HEAD, NODE, EDGE, CONS, FACE, ATTR, END or "container" */
+    readonly section: string;
+}
+
+export const PROFILES: readonly ['compact', 'paper'];
+export const MEDIA_TYPE: 'application/vnd.pmcdt';
+
+export function decode(data: ArrayBuffer | ArrayBufferView): Promise<DecodedMap>;
+export function decodeSync(data: ArrayBuffer | ArrayBufferView): DecodedMap;
+/** `decode` in a module Web Worker; `transfer` (default true) detaches the caller's buffer. */
+export function decodeInWorker(data: ArrayBuffer | ArrayBufferView, options?: {transfer?: boolean}): Promise<DecodedMap>;
+export function closeWorker(): void;
+export function parseHeader(payload: Uint8Array | ArrayBuffer): Header;
+export function gridToCrs(grid: Grid, i: number, j: number): [number, number];
+export function crc32(bytes: Uint8Array, crc?: number): number;
+export function delaunay(X: ArrayLike<number>, Y: ArrayLike<number>): {triangles: Int32Array, halfedges: Int32Array};

@@ -1,0 +1,44 @@
+// Compiled by `tsc --noEmit` in the node tests: the declarations must describe the API as a
+// TypeScript user calls it.
+import {decode, decodeInWorker, decodeSync, StreamError, type DecodedMap} from '../pmcdt.js';
+import {PmcdtLayer, addPmcdtProtocol, followView} from '../adapters/maplibre.js';
+import {PmcdtFormat, bboxUrl, featureColor, ID_PROPERTY} from '../adapters/openlayers.js';
+import * as maplibregl from 'maplibre-gl';
+import VectorSource from 'ol/source/Vector.js';
+import VectorLayer from 'ol/layer/Vector.js';
+import {bbox} from 'ol/loadingstrategy.js';
+import {Fill, Style} from 'ol/style.js';
+
+export async function triangles(url: string): Promise<number> {
+    const buffer = await (await fetch(url)).arrayBuffer();
+    const map: DecodedMap = await decodeInWorker(buffer.slice(0), {transfer: true});
+    const again = decodeSync(new Uint8Array(buffer));
+    try {
+        await decode(buffer);
+    } catch (e) {
+        if (e instanceof StreamError) console.log(e.section);
+    }
+    return map.triangles.length / 3 + again.header.counts.triangles;
+}
+
+export function maplibreMap(container: HTMLElement): maplibregl.Map {
+    const map = new maplibregl.Map({container, style: {version: 8, sources: {}, layers: []}});
+    const layer = new PmcdtLayer({url: '/collections/counties/map', opacity: 0.9,
+        color: (f) => (String(f.id).startsWith('0') ? [200, 0, 0] : [0, 0, 200])});
+    map.on('load', () => {
+        map.addLayer(layer);
+        addPmcdtProtocol(maplibregl);
+        map.addSource('c', {type: 'geojson', data: {type: 'FeatureCollection', features: []}});
+        followView(map, 'c', '/collections/counties/map');
+    });
+    map.on('click', (e) => console.log(layer.pick(e.point)?.id));
+    return map;
+}
+
+export function openlayersLayer(): VectorLayer {
+    const source = new VectorSource({format: new PmcdtFormat(), url: bboxUrl('/collections/counties/map'),
+        strategy: bbox});
+    return new VectorLayer({source, style: (f) => new Style({fill: new Fill({color: featureColor(f)})})});
+}
+
+export const idOf = (f: {get(key: string): unknown}) => f.get(ID_PROPERTY);
