@@ -195,7 +195,7 @@ def main() -> int:
                               tv.canonical(ref.triangles, ref.triangle_face)):
             raise SystemExit(f"{name}: the browser decoder differs from the Python decoder")
         rows.append([name, f"{got['bytes']:,}", f"{got['nodes']:,}",
-                     f"{len(ref.triangles):,}", f"{got['decodeMs']:.1f}",
+                     f"{len(ref.triangles):,}", f"{got['firstMs']:.1f}", f"{got['decodeMs']:.1f}",
                      f"{got['delaunatorMs']:.1f}",
                      f"{got['decodeMs'] / max(got['delaunatorMs'], 1e-3):.1f}"])
         print(f"{name:28s} {got['bytes']:>9,} B {got['nodes']:>7,} nodes  decode "

@@ -1,7 +1,7 @@
 """The web-map adapters in a real browser (Debian's chromium, WebGL on SwiftShader).
 
 A live server serves the bundled Dutch municipalities; the test pages, the adapters
-(web/adapters/), the decoder and the map libraries (web/node_modules: maplibre-gl, ol) are
+(web/adapters/), the decoder and the map libraries (web/node_modules: maplibre-gl, ol, leaflet) are
 served from the working tree by a route handler on the same origin, so nothing comes from
 the internet.  For each adapter: the map is drawn (the pixel at the centre of the largest
 inscribed circle of several municipalities has the municipality's colour), picking at that
@@ -280,6 +280,65 @@ def test_openlayers(gl_context, live):
         assert len(requests) > r and "bbox=" in requests[-1]
         page.wait_for_timeout(500)
         assert check_drawn_and_picked(page, app, colour, project="test.project") >= 3
+        assert errors == []
+    finally:
+        page.close()
+
+
+LEAFLET_PAGE = """<!doctype html><html><head><meta charset="utf-8">
+<link rel="stylesheet" href="/__web/node_modules/leaflet/dist/leaflet.css">
+<style>html, body, #map {margin: 0; width: 100%; height: 100%}</style></head>
+<body><div id="map"></div><script type="module">
+import * as L from '/__web/node_modules/leaflet/dist/leaflet-src.esm.js';
+import {pmcdtLayer} from '/__web/adapters/leaflet.js';
+import {featureRgb} from '/__web/src/geometry.js';
+const map = L.map('map', {preferCanvas: true, zoomAnimation: false, fadeAnimation: false});
+map.fitBounds([[BOUNDS[1], BOUNDS[0]], [BOUNDS[3], BOUNDS[2]]]);
+let clicked = null;
+const layer = pmcdtLayer(L, '/collections/COLLECTION/map', {
+    onEachFeature: (f, l) => l.on('click', () => {
+        clicked = {id: f.id, properties: f.properties};
+    })});
+layer.addTo(map);
+window.test = {ready: true, map, layer, streams: () => layer.stats.streams,
+    colour: (id) => featureRgb(id),
+    project: (lon, lat) => { const p = map.latLngToContainerPoint([lat, lon]); return [p.x, p.y]; },
+    clicked: () => clicked, clear: () => { clicked = null; },
+    pixel: (x, y) => { const c = document.querySelector('.leaflet-overlay-pane canvas'),
+        r = c.width / c.getBoundingClientRect().width, b = c.getBoundingClientRect(),
+        m = document.getElementById('map').getBoundingClientRect();
+        const d = c.getContext('2d').getImageData(Math.round((x + m.left - b.left) * r),
+            Math.round((y + m.top - b.top) * r), 1, 1).data;
+        return Array.from(d.slice(0, 3)); }};
+</script></body></html>"""
+
+
+def test_leaflet(gl_context, live):
+    base, app = live
+    html = LEAFLET_PAGE.replace("BOUNDS", json.dumps(NL_BOUNDS)).replace("COLLECTION", COLLECTION)
+    page, requests, errors = open_page(gl_context, base, html, "")
+    try:
+        page.wait_for_function("test.streams() >= 1", timeout=60_000)
+        page.wait_for_timeout(300)
+        assert requests and "bbox=" in requests[0]
+        checked = 0
+        for fid, code, x, y, r in municipalities(app):
+            px, py = page.evaluate(f"test.project({x}, {y})")
+            if abs(page.evaluate(f"test.project({x}, {y + r})")[1] - py) < 6:
+                continue
+            got, want = page.evaluate(f"test.pixel({px}, {py})"), page.evaluate(
+                f"test.colour({json.dumps(fid)})")
+            assert np.abs(np.subtract(got, want)).max() <= 3, (code, got, want)
+            page.evaluate("test.clear()")
+            page.mouse.click(px, py)  # picking: the click lands on the feature's layer
+            page.wait_for_function("test.clicked() !== null", timeout=10_000)
+            assert page.evaluate("test.clicked().id") == fid, code
+            checked += 1
+        assert checked >= 5
+        n, k = page.evaluate("test.streams()"), len(requests)
+        page.evaluate("void test.map.panBy([250, -150], {animate: false})")
+        page.wait_for_function(f"test.streams() > {n}", timeout=60_000)
+        assert len(requests) > k and "bbox=" in requests[-1]
         assert errors == []
     finally:
         page.close()

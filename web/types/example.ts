@@ -3,6 +3,7 @@
 import {decode, decodeInWorker, decodeSync, StreamError, type DecodedMap} from '../pmcdt.js';
 import {PmcdtLayer, addPmcdtProtocol, followView} from '../adapters/maplibre.js';
 import {PmcdtFormat, bboxUrl, featureColor, ID_PROPERTY} from '../adapters/openlayers.js';
+import {featureStyle, pmcdtLayer} from '../adapters/leaflet.js';
 import * as maplibregl from 'maplibre-gl';
 import VectorSource from 'ol/source/Vector.js';
 import VectorLayer from 'ol/layer/Vector.js';
@@ -42,3 +43,7 @@ export function openlayersLayer(): VectorLayer {
 }
 
 export const idOf = (f: {get(key: string): unknown}) => f.get(ID_PROPERTY);
+
+declare const L: {geoJSON(data: unknown, options?: object): {addTo(map: unknown): unknown}};
+export const leafletLayer = (map: unknown) => pmcdtLayer(L, '/collections/counties/map',
+    {worker: false, style: featureStyle}).addTo(map);
