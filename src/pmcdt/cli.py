@@ -1,4 +1,4 @@
-"""Command line: ``pmcdt encode | decode | info | verify | render | demo``.
+"""Command line: ``pmcdt encode | decode | info | verify | render | demo | serve | tiles``.
 
 User errors (a missing file, a bad option, a corrupt stream, an invalid map)
 print one line on stderr and exit with status 2; nothing else prints a traceback.
@@ -311,7 +311,48 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--host", default="127.0.0.1")
     p.add_argument("--port", type=int, default=8000)
     p.set_defaults(func=cmd_serve)
+    _add_tiles_parser(sub)
     return parser
+
+
+def cmd_tiles(args: argparse.Namespace) -> int:
+    from .tiles import tiles
+
+    opts = _read_options(args)
+    if opts.pop("snap", None):
+        raise ValueError("--snap is not available for tiles (snapping a border depends on "
+                         "features beyond any tile): snap with pmcdt encode, or leave it out")
+    t0 = time.perf_counter()
+    res = tiles(args.input, args.output, zoom=args.zoom, tile_size=args.tile_size,
+                scheduler=args.scheduler, archive=args.archive, profile=args.profile,
+                budget=args.budget, **opts)
+    t = res.tiling
+    print(f"{args.input}: {res.features:,} features in {len(res.tiles):,} tiles of zoom "
+          f"{t.zoom} ({t.size:,} cells a side)")
+    print(f"  {res.grid}")
+    if res.dropped:
+        print(f"  dropped {len(res.dropped)} features: {res.dropped[:5]}")
+    print(f"wrote {res.path}: {res.bytes:,} bytes of streams in {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+def _add_tiles_parser(sub) -> None:
+    p = sub.add_parser("tiles", help="GIS file -> a quadtree of .pmcdt tiles, built on Dask")
+    p.add_argument("input")
+    p.add_argument("-o", "--output", required=True,
+                   help="folder for {z}/{x}/{y}.pmcdt and tiles.json (the archive file with "
+                        "--archive)")
+    g = p.add_mutually_exclusive_group(required=True)
+    g.add_argument("--zoom", type=int, help="cut the grid extent into 2^Z x 2^Z tiles")
+    g.add_argument("--tile-size", type=int, help="tiles of this many grid cells a side")
+    p.add_argument("--scheduler", help="address of a running Dask scheduler (default: a "
+                                       "2-worker LocalCluster; 'inline': in this process)")
+    p.add_argument("--archive", action="store_true", help="write one archive file")
+    _add_read_options(p)
+    p.add_argument("--profile", choices=["compact", "paper"], default="compact")
+    p.add_argument("--budget", type=_budget, default="auto",
+                   help="Steiner points allowed per segment (as pmcdt encode)")
+    p.set_defaults(func=cmd_tiles)
 
 
 def _join_negative_values(argv: list[str]) -> list[str]:

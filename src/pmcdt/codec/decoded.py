@@ -49,6 +49,9 @@ class DecodedMap:
         Columns whose JSON values in `features` stand for another type: ``"float"``
         (infinities as text, missing as null), ``"datetime"``, ``"date"`` (ISO text),
         ``"bytes"`` (hex); `to_geodataframe` gives them back as that type.
+    tile : dict or None
+        For a tile of a tiled map: ``z, x, y``, its ``box`` and its ``cuts`` (the nodes the
+        cut added, as an ``(K, 2)`` int64 array), docs/format.md section 7.1.
     """
 
     points: NDArray[np.int64]
@@ -64,6 +67,7 @@ class DecodedMap:
     _steiner: NDArray[np.bool_] | None = None
     _halfedges: NDArray[np.int32] | None = None  # twin of half-edge 3t + i, as the mesh had it
     column_types: dict[str, str] = field(default_factory=dict)
+    tile: dict[str, Any] | None = None
 
     @classmethod
     def from_stream(cls, P, steiner, tri, tri_face, edges, bits, cons, features, grid, profile,

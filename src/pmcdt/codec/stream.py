@@ -26,6 +26,7 @@ from .attributes import attribute_table, encode_table, json_features, read_attri
 from .container import StreamError, deflate, inflate, require
 from .decoded import DecodedMap
 from .order import stream_order
+from .tile import read_tile, with_tile
 
 PROFILES = ("compact", "paper")
 
@@ -53,6 +54,8 @@ class TriangulatedMap:
         Map edges sent explicitly (usually none).
     column_types : dict of str to str
         The type of each attribute column whose JSON values need one (`attributes.TYPES`).
+    tile : dict or None
+        For a tile of a tiled map, its place and cut nodes (docs/format.md, section 7.1).
     """
 
     points: NDArray[np.int64]
@@ -64,6 +67,7 @@ class TriangulatedMap:
     grid: Grid
     constraints: NDArray[np.int64] = field(default_factory=lambda: np.empty((0, 2), np.int64))
     column_types: dict[str, str] = field(default_factory=dict)
+    tile: dict[str, Any] | None = None
 
 
 def _pairs(keys: NDArray[np.int64]) -> NDArray[np.int64]:
@@ -179,7 +183,8 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         "CONS": b"" if len(cons_pairs) == 0 else (
             _core.encode_constraints(cons_pairs.astype(np.int32), dt_edges, n)
             if profile == "compact" else deflate(cons_pairs.astype("<u4").tobytes())),
-        "ATTR": deflate(encode_table(attribute_table(features, tm.column_types))),
+        "ATTR": deflate(encode_table(with_tile(attribute_table(features, tm.column_types),
+                                               tm.tile))),
     }
     if profile == "compact":
         sections["NODE"] = _core.encode_nodes(P, steiner)
@@ -315,8 +320,9 @@ def decode(data: bytes, _stream_order: bool = False) -> DecodedMap:
             "a face refers to a feature that does not exist")
 
     try:
-        features, types = read_attribute_table(
-            json.loads(inflate("ATTR", s["ATTR"]).decode("utf-8")))
+        table = json.loads(inflate("ATTR", s["ATTR"]).decode("utf-8"))
+        features, types = read_attribute_table(table)
+        tile = read_tile(table, P)
     except (ValueError, KeyError, TypeError) as e:
         raise StreamError("ATTR", f"not a valid attribute table ({e})") from None
     require("ATTR", len(features) == c["features"],
@@ -327,7 +333,9 @@ def decode(data: bytes, _stream_order: bool = False) -> DecodedMap:
     dm = DecodedMap.from_stream(P, steiner.astype(bool), tri, rfeat[region], edges,
                                 bits.astype(bool), cons, features, grid, profile,
                                 mesh.halfedges(), types)
-    return dm if _stream_order else dm.originals_first()
+    dm = dm if _stream_order else dm.originals_first()
+    dm.tile = tile
+    return dm
 
 
 def _read_constraints(payload: bytes, count: int, n: int, profile: str,

@@ -37,8 +37,9 @@ def _lonlat_plausible(geoms: np.ndarray) -> bool:
     return -360.0 <= xmin and xmax <= 360.0 and -90.0 <= ymin and ymax <= 90.0
 
 
-def read_gdal(path: Path, layer: str | None = None) -> Layer:
-    """Read one vector layer through pyogrio.
+def read_gdal(path: Path, layer: str | None = None, skip: int = 0,
+              count: int | None = None) -> Layer:
+    """Read one vector layer through pyogrio (rows ``skip`` to ``skip + count``: all by default).
 
     Raises
     ------
@@ -60,7 +61,8 @@ def read_gdal(path: Path, layer: str | None = None) -> Layer:
     if layer is not None and layer not in names:
         raise ValueError(f"{path} has no layer {layer!r} (layers: {names})")
     try:
-        meta, fids, wkb, field_data = pyogrio.raw.read(path, layer=layer, return_fids=True)
+        meta, fids, wkb, field_data = pyogrio.raw.read(path, layer=layer, return_fids=True,
+                                                       skip_features=skip, max_features=count)
         info = pyogrio.read_info(path, layer=layer)
     except (DataLayerError, DataSourceError) as e:
         raise ValueError(f"{path}: {e}") from None

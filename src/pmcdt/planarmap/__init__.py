@@ -115,9 +115,10 @@ def _shape_stats(faces: NDArray[np.object_]) -> tuple[NDArray[np.bool_], NDArray
     return ratio < SLIVER_RATIO, width
 
 
-def _arrange(q: NDArray[np.object_], rule: str, feature_area: NDArray[np.float64]):
+def _arrange(q: NDArray[np.object_], rule: str, feature_area: NDArray[np.float64],
+             noding: str | None = None):
     """Node, polygonize, cover, resolve: the fine arrangement of the polygons."""
-    points, segments, method = node_polygons(q)
+    points, segments, method = node_polygons(q, noding)
     faces, side = polygonize_segments(points, segments)
     fi, gi = coverage(faces, q)
     face_feat = resolve(len(faces), fi, gi, rule, feature_area)
@@ -138,8 +139,9 @@ def _gap_overlap_stats(q, rule, feature_area) -> tuple[int, float, float]:
 def build(lay: Layer, id_field: str | None = None, precision: float | None = None,
           bits: int | None = None, snap: float | None = None, overlap_rule: str = "first",
           on_error: str = "raise", progress: bool | None = None,
-          crs: str | None = None) -> PlanarMap:
-    """Build a planar map from a layer (see :func:`read` for the parameters)."""
+          crs: str | None = None, noding: str | None = None) -> PlanarMap:
+    """Build a planar map from a layer (see :func:`read` for the parameters; ``noding=
+    "snap rounding"`` forces that noding method, as `noding.node_polygons`)."""
     if on_error not in ("raise", "warn"):
         raise ValueError(f"on_error must be 'raise' or 'warn', got {on_error!r}")
     if overlap_rule not in RULES:
@@ -154,12 +156,14 @@ def build(lay: Layer, id_field: str | None = None, precision: float | None = Non
     stages = _Stages(bool(progress), 7, report)
     problem = _Problems(on_error, report, lay.source)
     try:
-        return _build(lay, id_field, precision, bits, snap, overlap_rule, problem, stages, crs)
+        return _build(lay, id_field, precision, bits, snap, overlap_rule, problem, stages, crs,
+                      noding)
     finally:
         stages.close()
 
 
-def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs) -> PlanarMap:
+def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
+           noding=None) -> PlanarMap:
     report = problem.report
     if len(lay) == 0:
         raise ValueError(f"{lay.source}: empty layer" + (f" {lay.layer!r}" if lay.layer else ""))
@@ -259,7 +263,8 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs) -> 
     stages.done("snap")
 
     # --- noding, faces, coverage
-    points, segments, faces, side, fi, gi, fine_feat, method = _arrange(q, rule, feature_area)
+    points, segments, faces, side, fi, gi, fine_feat, method = _arrange(q, rule, feature_area,
+                                                                        noding)
     report.noded_vertices, report.noded_segments = len(points), len(segments)
     report.noding = method
     stages.done("node, polygonize, assign")

@@ -47,7 +47,7 @@ def index_segments(seg: NDArray[np.float64]) -> tuple[NDArray[np.int64], NDArray
     return pts.astype(np.int64), e.astype(np.int64)
 
 
-def node_polygons(polys: NDArray[np.object_]
+def node_polygons(polys: NDArray[np.object_], method: str | None = None
                   ) -> tuple[NDArray[np.int64], NDArray[np.int64], str]:
     """Node the boundaries of polygons (grid coordinates) into a planar segment graph.
 
@@ -69,6 +69,8 @@ def node_polygons(polys: NDArray[np.object_]
     if not len(lines):
         return np.empty((0, 2), np.int64), np.empty((0, 2), np.int64), "exact"
     try:
+        if method == "snap rounding":
+            raise shapely.errors.GEOSException(method)
         noded = shapely.union_all(lines)
         seg = segments_of_lines(noded)
         if np.array_equal(seg, np.rint(seg)):

@@ -20,6 +20,31 @@ DEFAULT_BITS = 29
 ON_GRID_TOL = 1e-6
 
 
+#: The lossless steps tried, coarse to fine: ``(step, 1 / step, kind)``.
+STEPS = [(1.0, 1.0, "integer")] + sorted(
+    [(10.0 ** -d, 10.0 ** d, "decimal") for d in range(1, 16)]
+    + [(2.0 ** -k, 2.0 ** k, "binary") for k in range(1, 60)], key=lambda c: -c[0])
+
+
+def lossless_witnesses(xy: NDArray[np.float64]) -> NDArray[np.float64]:
+    """A few of the coordinates that decide `find_lossless_step`: the extremes, and for each
+    step one coordinate pair not on it.  The step found for the witnesses of several batches
+    together is the step found for all their coordinates (the grid needs no whole map)."""
+    xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+    if not len(xy):
+        return xy
+    rows = [int(np.argmin(xy[:, 0])), int(np.argmax(xy[:, 0])), int(np.argmin(xy[:, 1])),
+            int(np.argmax(xy[:, 1]))]
+    for _step, mult, _kind in STEPS:
+        q = xy * mult
+        off = ~(np.abs(q) < 2.0 ** 44).all(axis=1) | (np.abs(q - np.rint(q)) > ON_GRID_TOL).any(
+            axis=1)
+        hit = np.flatnonzero(off)
+        if len(hit):
+            rows.append(int(hit[0]))
+    return xy[sorted(set(rows))]
+
+
 def _extent_cells(lo: np.ndarray, hi: np.ndarray, step: float) -> float:
     return float(np.max((hi - lo) / step))
 
@@ -55,10 +80,7 @@ def find_lossless_step(xy: NDArray[np.float64], max_cells: int) -> tuple[float, 
     if len(xy) == 0:
         return (1.0, "integer")
     lo, hi = xy.min(axis=0), xy.max(axis=0)
-    cands = [(10.0 ** -d, 10.0 ** d, "decimal") for d in range(1, 16)]
-    cands += [(2.0 ** -k, 2.0 ** k, "binary") for k in range(1, 60)]
-    cands.sort(key=lambda c: -c[0])
-    for step, mult, kind in [(1.0, 1.0, "integer")] + cands:
+    for step, mult, kind in STEPS:
         if _extent_cells(lo, hi, step) >= max_cells:
             return None
         if _on_step(xy[:, 0], mult) and _on_step(xy[:, 1], mult):

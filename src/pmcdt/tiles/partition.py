@@ -1,0 +1,272 @@
+"""Reading a map by batches and sending each feature to every tile its box touches.
+
+No step needs the whole map in one process: the grid comes from a few witness coordinates
+of each batch (`quantize.lossless_witnesses`), the ids from the id column alone, and each
+batch writes its features into one fragment file per tile it touches.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import shapely
+
+from ..io import Layer, read_layer, select_ids
+from ..io.layer import ID_CANDIDATES, TopoGrid
+from ..planarmap.model import Grid
+from ..planarmap.quantize import ON_GRID_TOL, choose_grid, lossless_witnesses, to_grid
+from .scheme import Tiling
+
+#: Features per batch read from a GDAL source.
+BATCH_SIZE = 50_000
+
+
+@dataclass(frozen=True)
+class Batch:
+    """Rows ``start`` to ``start + count`` of a source: a GDAL path, or a layer in memory."""
+
+    start: int
+    count: int
+    path: str | None = None
+    layer_name: str | None = None
+    layer: Layer | None = None
+
+    def read(self) -> Layer:
+        if self.layer is not None:
+            return self.layer
+        from ..io.gdal import read_gdal
+
+        return read_gdal(Path(self.path), self.layer_name, skip=self.start, count=self.count)
+
+
+def _slice(lay: Layer, start: int, stop: int) -> Layer:
+    return Layer(geometries=lay.geometries[start:stop],
+                 columns={k: v[start:stop] for k, v in lay.columns.items()}, crs=lay.crs,
+                 source=lay.source, layer=lay.layer, topo_grid=lay.topo_grid,
+                 topo_ids=None if lay.topo_ids is None else lay.topo_ids[start:stop],
+                 notes=list(lay.notes))
+
+
+def batches(source: Any, layer: str | None = None, batch_size: int = BATCH_SIZE
+            ) -> list[Batch]:
+    """The batches of a source: row ranges of a GDAL file (read where they are processed),
+    or slices of a TopoJSON topology or GeoDataFrame, which are read whole."""
+    if isinstance(source, (str, os.PathLike)):
+        path = Path(source)
+        if not path.exists():
+            raise ValueError(f"{path}: no such file")
+        from ..io.topojson import is_topojson
+
+        if not (path.is_file() and is_topojson(path)):
+            import pyogrio
+
+            from ..io.gdal import read_gdal
+
+            read_gdal(path, layer, count=1)  # the layer exists and is the only one, or an error
+            try:
+                info = pyogrio.read_info(path, layer=layer)
+            except Exception as e:  # noqa: BLE001 - GDAL's errors name the file
+                raise ValueError(f"{path}: {e}") from None
+            n = int(info["features"])
+            if n < 0:
+                n = len(pyogrio.read_dataframe(path, layer=layer, read_geometry=False,
+                                               columns=[]))
+            name = layer if layer is not None else str(pyogrio.list_layers(path)[0, 0])
+            return [Batch(s, min(batch_size, n - s), str(path), name)
+                    for s in range(0, n, batch_size)] or [Batch(0, 0, str(path), name)]
+    lay = read_layer(source, layer)
+    n = len(lay)
+    return [Batch(s, min(batch_size, n - s), layer=_slice(lay, s, s + batch_size))
+            for s in range(0, n, batch_size)] or [Batch(0, 0, layer=lay)]
+
+
+def _coords(lay: Layer) -> np.ndarray:
+    geoms = np.asarray(lay.geometries, dtype=object)
+    ok = np.array([g is not None for g in geoms], dtype=bool)
+    return shapely.get_coordinates(geoms[ok]) if ok.any() else np.empty((0, 2))
+
+
+def scan(batch: Batch, id_field: str | None) -> dict:
+    """What the grid and the ids need from one batch (run on a worker)."""
+    lay = batch.read()
+    xy = _coords(lay)
+    names = [id_field] if id_field is not None else [c for c in ID_CANDIDATES
+                                                      if c in lay.columns]
+    return {"n": len(lay), "witnesses": lossless_witnesses(xy), "crs": lay.crs,
+            "topo_grid": lay.topo_grid, "columns": {c: lay.columns[c] for c in names
+                                                     if c in lay.columns},
+            "topo_ids": lay.topo_ids, "source": lay.source, "layer": lay.layer,
+            "notes": lay.notes}
+
+
+@dataclass
+class Plan:
+    """What every tile needs to build its map the way the whole map would be built."""
+
+    grid: Grid
+    topo: TopoGrid | None      # the grid the batches' coordinates are in, if already integer
+    ids: np.ndarray            # the id of every input row
+    id_field: str | None
+    id_source: str
+    source: str
+    layer: str | None
+    crs: str | None
+
+
+def plan(scans: list[dict], id_field: str | None, precision: float | None, bits: int | None,
+         crs: str | None) -> Plan:
+    """The grid and the ids of the whole map from its batches' scans."""
+    first = scans[0]
+    topo = first["topo_grid"]
+    witnesses = np.concatenate([s["witnesses"] for s in scans])
+    if topo is not None and (precision is not None or bits is not None):
+        t, sc = np.asarray(topo.translate), np.asarray(topo.scale)
+        witnesses, topo = witnesses * sc + t, None  # re-quantizing a topology: CRS first
+    grid = choose_grid(witnesses, topo, precision, bits)
+    grid = replace(grid, crs=crs if crs is not None else first["crs"])
+    n = sum(s["n"] for s in scans)
+    cols = {c: np.concatenate([s["columns"][c] for s in scans])
+            for c in first["columns"] if all(c in s["columns"] for s in scans)}
+    topo_ids = (np.concatenate([s["topo_ids"] for s in scans])
+                if all(s["topo_ids"] is not None for s in scans) else None)
+    lay = Layer(geometries=np.empty(n, dtype=object), columns=cols, crs=grid.crs,
+                source=first["source"], layer=first["layer"], topo_ids=topo_ids)
+    ids, id_source = select_ids(lay, id_field)
+    return Plan(grid, first["topo_grid"] if topo is not None else None, ids, id_field,
+                id_source, first["source"], first["layer"], grid.crs)
+
+
+def grid_geometries(lay: Layer, p: Plan) -> np.ndarray:
+    """A batch's geometries in grid units (floats, not yet rounded), as the whole build has."""
+    geoms = np.asarray(lay.geometries, dtype=object)
+    if lay.topo_grid is not None and p.topo is None:
+        t, s = np.asarray(lay.topo_grid.translate), np.asarray(lay.topo_grid.scale)
+        geoms = shapely.transform(geoms, lambda c: c * s + t)
+    out = np.empty(len(geoms), dtype=object)
+    ok = np.array([g is not None for g in geoms], dtype=bool)
+    if ok.any():
+        out[ok] = to_grid(geoms[ok], p.grid, p.topo is not None)
+        if p.topo is not None:  # a topology moved by whole cells into the grid's range
+            shift = np.rint((np.asarray(p.grid.origin) - np.asarray(p.topo.translate))
+                            / np.asarray(p.topo.scale))
+            if shift.any():
+                out[ok] = shapely.transform(out[ok], lambda c: c - shift)
+    return out
+
+
+def partition(batch: Batch, p: Plan, tiling: Tiling, scratch: str, index: int) -> dict:
+    """Write one batch's features into a fragment per tile their boxes touch (on a worker).
+
+    Returns the tiles written and the batch's largest quantization error (CRS units).
+    """
+    lay = batch.read()
+    g = grid_geometries(lay, p)
+    ok = np.flatnonzero(np.array([x is not None and not x.is_empty for x in g], dtype=bool))
+    rows = batch.start + np.arange(len(lay))
+    written: dict[tuple[int, int], int] = {}
+    reach = {}
+    err, big = 0.0, 0.0
+    if len(ok):
+        b = shapely.bounds(g[ok])
+        xy = _coords(lay)
+        if len(xy) and p.topo is None:
+            back = p.grid.to_crs_coords(p.grid.from_crs_coords(xy))
+            err, big = float(np.max(np.abs(back - xy))), float(np.max(np.abs(xy)))
+        k, tx, ty = tiling.touching(b)
+        order = np.lexsort((k, ty, tx))
+        k, tx, ty = k[order], tx[order], ty[order]
+        cut = np.flatnonzero((np.diff(tx) != 0) | (np.diff(ty) != 0)) + 1
+        reach: dict[tuple[int, int], list[float]] = {}
+        for sel in np.split(np.arange(len(k)), cut):
+            if not len(sel):
+                continue
+            x, y = int(tx[sel[0]]), int(ty[sel[0]])
+            r = ok[k[sel]]
+            bb = b[k[sel]]
+            reach[(x, y)] = [float(bb[:, 0].min()), float(bb[:, 1].min()),
+                             float(bb[:, 2].max()), float(bb[:, 3].max())]
+            frag = {"rows": rows[r], "ids": p.ids[rows[r]], "wkb": shapely.to_wkb(g[r]),
+                    "columns": {c: v[r] for c, v in lay.columns.items()}}
+            d = Path(scratch) / f"{x}_{y}"
+            d.mkdir(parents=True, exist_ok=True)
+            with open(d / f"{index:06d}.pkl", "wb") as fh:
+                pickle.dump(frag, fh, protocol=pickle.HIGHEST_PROTOCOL)
+            written[(x, y)] = len(r)
+    # Rows with no usable geometry go to tile (0, 0), where the build reports or drops them.
+    bad = np.setdiff1d(np.arange(len(lay)), ok)
+    if len(bad):
+        d = Path(scratch) / "0_0"
+        d.mkdir(parents=True, exist_ok=True)
+        frag = {"rows": rows[bad], "ids": p.ids[rows[bad]], "wkb": None,
+                "geometries": np.asarray(lay.geometries, dtype=object)[bad],
+                "columns": {c: v[bad] for c, v in lay.columns.items()}}
+        with open(d / f"{index:06d}-bad.pkl", "wb") as fh:
+            pickle.dump(frag, fh, protocol=pickle.HIGHEST_PROTOCOL)
+        written[(0, 0)] = written.get((0, 0), 0) + len(bad)
+        reach.setdefault((0, 0), [float(v) for v in tiling.box(0, 0)])
+    return {"tiles": written, "reach": reach, "error": err, "largest": big}
+
+
+def finish_grid(grid: Grid, parts: list[dict]) -> Grid:
+    """The grid with its lossless flag and error over every coordinate (as `choose_grid`)."""
+    if grid.method == "topojson":
+        return grid
+    err = max((p["error"] for p in parts), default=0.0)
+    big = max((p["largest"] for p in parts), default=0.0)
+    lossless = err <= ON_GRID_TOL * grid.scale[0] + 8 * np.spacing(big)
+    return replace(grid, lossless=bool(lossless), max_error=0.0 if lossless else err)
+
+
+def reach(parts: list[dict]) -> dict[tuple[int, int], tuple[float, float, float, float]]:
+    """Per tile, the box of every feature that touches it (grid units)."""
+    out: dict[tuple[int, int], list[float]] = {}
+    for part in parts:
+        for t, b in part["reach"].items():
+            o = out.setdefault(t, list(b))
+            o[:] = [min(o[0], b[0]), min(o[1], b[1]), max(o[2], b[2]), max(o[3], b[3])]
+    return {t: tuple(b) for t, b in out.items()}
+
+
+def read_fragments(scratch: str, tiles: list[tuple[int, int]],
+                   within: tuple[float, float, float, float] | None = None) -> dict | None:
+    """The features of some tiles' fragments, each once, in input order; only those whose
+    box touches `within` (grown by a cell) when given.  None when there is none."""
+    frags = []
+    for x, y in tiles:
+        d = Path(scratch) / f"{x}_{y}"
+        if not d.is_dir():
+            continue
+        for f in sorted(d.iterdir()):
+            with open(f, "rb") as fh:
+                frags.append(pickle.load(fh))
+    if not frags:
+        return None
+    geoms = np.concatenate([fr["geometries"] if fr["wkb"] is None else
+                            shapely.from_wkb(fr["wkb"]) for fr in frags])
+    rows = np.concatenate([fr["rows"] for fr in frags])
+    keep = np.ones(len(rows), dtype=bool)
+    if within is not None:
+        has = np.array([g is not None and not g.is_empty for g in geoms], dtype=bool)
+        b = np.full((len(geoms), 4), np.nan)
+        b[has] = shapely.bounds(geoms[has])
+        x0, y0, x1, y1 = within
+        keep = ~has | ((b[:, 0] <= x1 + 1) & (b[:, 2] >= x0 - 1) & (b[:, 1] <= y1 + 1)
+                       & (b[:, 3] >= y0 - 1))
+    _, first = np.unique(rows, return_index=True)
+    sel = first[keep[first]]
+    order = sel[np.argsort(rows[sel], kind="stable")]
+    names = list(frags[0]["columns"])
+    return {"rows": rows[order],
+            "ids": np.concatenate([fr["ids"] for fr in frags])[order],
+            "geometries": geoms[order],
+            "columns": {c: np.concatenate([fr["columns"][c] for fr in frags])[order]
+                        for c in names}}
+
+
+__all__ = ["BATCH_SIZE", "Batch", "Plan", "batches", "finish_grid", "grid_geometries",
+           "partition", "plan", "reach", "read_fragments", "scan"]

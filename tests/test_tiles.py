@@ -1,0 +1,253 @@
+"""Tiles: a map cut on grid lines, each tile a complete stream, stitched back exactly.
+
+The reference is always the whole map's own stream decoded: every feature stitched from its
+tiles must equal it exactly (same point set, same vertices, nothing added or lost).
+"""
+
+from __future__ import annotations
+
+import glob
+import json
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+from strategies import examples
+
+import pmcdt
+from pmcdt.codec import StreamError
+from pmcdt.codec.decoded import _shapely_polygons
+from pmcdt.embed import embed
+from pmcdt.pipeline import triangulate
+from pmcdt.planarmap import build_from_polygons
+from pmcdt.tiles import CutError, Stitcher, StitchError, Tiling, cut_to_box, stitch, tiles
+
+
+def whole_features(data: bytes) -> dict:
+    """Every feature of a stream decoded whole, in grid coordinates, by id."""
+    dm = pmcdt.decode(data)
+    geoms = _shapely_polygons(dm.points.astype(np.float64), dm.feature_polygons())
+    return {f["id"]: g for f, g in zip(dm.features, geoms)}
+
+
+def assert_same(stitched: dict, whole: dict) -> None:
+    assert set(stitched) == set(whole)
+    for fid, g in stitched.items():
+        w = whole[fid]
+        assert shapely.equals_exact(shapely.normalize(g), shapely.normalize(w), 0), (
+            f"feature {fid!r}: stitched {g.wkt[:300]} != whole {w.wkt[:300]}")
+
+
+def tile_streams(pm, tiling: Tiling) -> list[bytes]:
+    """Every tile of a planar map cut from it directly (what each tile's build gives)."""
+    out = []
+    for x in range(tiling.count):
+        for y in range(tiling.count):
+            tc = cut_to_box(pm, tiling.box(x, y))
+            if tc.planar_map is None:
+                continue
+            tm = embed(tc.planar_map, triangulate(tc.planar_map, budget=0))
+            tm.tile = {"z": tiling.zoom, "x": x, "y": y, "box": tiling.box(x, y),
+                       "cuts": tc.cuts}
+            out.append(pmcdt.codec.encode(tm))
+    return out
+
+
+def stitched(streams) -> dict:
+    st_ = Stitcher()
+    for s in streams:
+        st_.add(pmcdt.decode(s))
+    return st_.features()
+
+
+def extent(pm):
+    return pm.points.min(axis=0), pm.points.max(axis=0)
+
+
+@st.composite
+def sloppy_maps(draw):
+    """Voronoi cells of random sites rounded onto a coarse grid (repairs, slivers, snap
+    rounding), a donut with a feature or a gap in its hole, and an island."""
+    seed = draw(st.integers(0, 2**32 - 1))
+    n = draw(st.integers(2, 14))
+    side = draw(st.integers(12, 40))
+    rng = np.random.default_rng(seed)
+    sites = rng.random((n, 2)) * side
+    box = shapely.box(0, 0, side, side)
+    cells = shapely.voronoi_polygons(shapely.MultiPoint(sites), extend_to=box)
+    polys = [shapely.intersection(c, box) for c in shapely.get_parts(cells)]
+    polys = [p for p in polys if p.area > 1]
+    if draw(st.booleans()):  # a feature with a hole, the hole a gap or another feature
+        c = draw(st.integers(4, side - 4))
+        polys = [p.difference(shapely.box(c - 3, c - 3, c + 3, c + 3)) for p in polys]
+        polys.append(shapely.box(c - 3, c - 3, c + 3, c + 3).difference(
+            shapely.box(c - 1, c - 1, c + 1, c + 1)))
+        if draw(st.booleans()):
+            polys.append(shapely.box(c - 1, c - 1, c + 1, c + 1))
+    polys = [p for p in polys if not p.is_empty and p.area > 1]
+    return polys, draw(st.integers(2, side))
+
+
+@settings(max_examples=examples(60))
+@given(sloppy_maps())
+def test_seams_exact_on_random_tilings(case):
+    """Tile sizes down to 2 cells, features crossing many tiles, holes around tile corners:
+    the stitched features are exactly the whole map's."""
+    polys, size = case
+    pm = build_from_polygons(polys, precision=1.0, on_error="warn")
+    lo, hi = extent(pm)
+    tiling = Tiling.of_extent(lo, hi, tile_size=size)
+    try:
+        streams = tile_streams(pm, tiling)
+    except CutError:
+        assume(False)  # too many crossings between two grid points: refused, never wrong
+    assert_same(stitched(streams), whole_features(pmcdt.encode(pm)))
+
+
+def test_a_hole_around_a_tile_corner():
+    """A donut whose hole holds the corner shared by four tiles, with and without an island
+    in the hole (fixture of the case the seams must handle without any map vertex)."""
+    donut = shapely.box(2, 2, 18, 18).difference(shapely.box(7, 7, 13, 13))
+    for polys in ([donut], [donut, shapely.box(8, 8, 12, 12)],
+                  [donut, shapely.box(0, 0, 40, 20).difference(shapely.box(2, 2, 18, 18))]):
+        pm = build_from_polygons(polys)
+        lo, _hi = extent(pm)
+        # Tiles of 12 cells from 2 cells left of and below the map: the corner (10, 10) of
+        # the map's coordinates is in the hole.
+        tiling = Tiling((int(lo[0]) - 2, int(lo[1]) - 2), 12, 2)
+        assert tiling.box(1, 1)[:2] == (int(lo[0]) + 10, int(lo[1]) + 10)
+        streams = tile_streams(pm, tiling)
+        assert len(streams) >= 4
+        assert_same(stitched(streams), whole_features(pmcdt.encode(pm)))
+
+
+def test_segments_crossing_near_a_vertex_get_distinct_cut_nodes():
+    """Two borders leave a vertex one cell from a tile line and cross it within one cell of
+    each other: their cut nodes are two different grid points, in the crossings' order."""
+    polys = [shapely.Polygon([(0, 0), (30, 0), (30, 13), (9, 10)]),
+             shapely.Polygon([(9, 10), (30, 13), (30, 15)]),
+             shapely.Polygon([(0, 0), (9, 10), (30, 13), (30, 30), (0, 30)])]
+    pm = build_from_polygons(polys)
+    o = pm.points.min(axis=0)
+    box = (int(o[0]) + 10, int(o[1]), int(o[0]) + 30, int(o[1]) + 30)
+    tc = cut_to_box(pm, box)
+    on_line = tc.cuts[tc.cuts[:, 0] == box[0]]
+    assert len(on_line) >= 2 and len(np.unique(on_line[:, 1])) == len(on_line)
+    tiling = Tiling((int(o[0]), int(o[1])), 10, 2)
+    assert_same(stitched(tile_streams(pm, tiling)), whole_features(pmcdt.encode(pm)))
+
+
+def test_too_many_crossings_between_two_grid_points_is_refused():
+    """Three borders cross a 2-cell tile side between its corners: there is one free grid
+    point only, and the cut says so instead of changing the map."""
+    polys = [shapely.Polygon([(0, 0), (20, 1), (20, 0)]),
+             shapely.Polygon([(0, 0), (20, 2), (20, 1)]),
+             shapely.Polygon([(0, 0), (20, 3), (20, 2)]),
+             shapely.Polygon([(0, 0), (20, 20), (20, 3)])]
+    pm = build_from_polygons(polys)
+    o = pm.points.min(axis=0)
+    with pytest.raises(CutError, match="too close to give each a cut node"):
+        cut_to_box(pm, (int(o[0]) + 10, int(o[1]), int(o[0]) + 12, int(o[1]) + 2))
+
+
+def test_tile_member_round_trip_and_rejection():
+    pm = build_from_polygons([shapely.box(0, 0, 10, 10), shapely.box(10, 0, 20, 10)])
+    o = pm.points.min(axis=0)
+    box = (int(o[0]) + 5, int(o[1]), int(o[0]) + 15, int(o[1]) + 10)
+    tc = cut_to_box(pm, box)
+    tm = embed(tc.planar_map, triangulate(tc.planar_map, budget=0))
+    tm.tile = {"z": 1, "x": 0, "y": 0, "box": box, "cuts": tc.cuts}
+    dm = pmcdt.decode(pmcdt.codec.encode(tm))
+    assert dm.tile["box"] == box and dm.tile["z"] == 1
+    assert sorted(map(tuple, dm.tile["cuts"].tolist())) == sorted(map(tuple, tc.cuts.tolist()))
+    assert pmcdt.decode(pmcdt.encode(pm)).tile is None
+    tm.tile = {"z": 1, "x": 0, "y": 0, "box": box, "cuts": [[box[0] + 1, box[1] + 1]]}
+    with pytest.raises(StreamError, match="ATTR.*border"):
+        pmcdt.decode(pmcdt.codec.encode(tm, verify=False))
+
+
+def test_missing_tile_is_an_error_when_stitching():
+    pm = build_from_polygons([shapely.box(0, 0, 20, 20)])
+    lo, hi = extent(pm)
+    streams = tile_streams(pm, Tiling.of_extent(lo, hi, zoom=1))
+    assert len(streams) == 4
+    with pytest.raises(StitchError, match="a tile it covers is missing"):
+        stitched(streams[:-1])
+    wedge = shapely.Polygon([(0, 0), (20, 0), (20, 7)])
+    pm = build_from_polygons([shapely.box(0, 0, 20, 20).difference(wedge), wedge])
+    lo, hi = extent(pm)
+    streams = tile_streams(pm, Tiling.of_extent(lo, hi, zoom=1))
+    assert_same(stitched(streams), whole_features(pmcdt.encode(pm)))
+    with pytest.raises(StitchError):
+        stitched(streams[1:])
+
+
+def test_tiles_of_the_bundled_map_stitch_to_the_whole_map(tmp_path):
+    """`pmcdt.tiles` end to end (partition by batches, per-tile builds, folder layout)."""
+    from importlib import resources
+
+    src = resources.files("pmcdt") / "data" / "nl-gemeenten.topo.json"
+    res = tiles(src, tmp_path / "nl", zoom=2, layer="gm_features", scheduler="inline",
+                batch_size=100)
+    meta = json.loads((tmp_path / "nl" / "tiles.json").read_text())
+    files = sorted(glob.glob(str(tmp_path / "nl" / "2" / "*" / "*.pmcdt")))
+    assert len(files) == len(res.tiles) == len(meta["tiles"]) > 4
+    for z, x, y in meta["tiles"]:
+        dm = pmcdt.decode((tmp_path / "nl" / str(z) / str(x) / f"{y}.pmcdt").read_bytes())
+        assert (dm.tile["z"], dm.tile["x"], dm.tile["y"]) == (z, x, y)
+    grid_stitched = stitched([open(f, "rb").read() for f in files])
+    assert_same(grid_stitched, whole_features(pmcdt.encode(src, layer="gm_features")))
+    ids, geoms, props = stitch([open(f, "rb").read() for f in files])
+    whole = pmcdt.decode(pmcdt.encode(src, layer="gm_features")).to_geodataframe()
+    by_id = dict(zip(whole["id"], whole.geometry))
+    assert all(shapely.equals(by_id[i], g) for i, g in zip(ids, geoms))
+    assert props[0] and set(props[0]) <= set(whole.columns)
+
+
+def test_tiles_of_a_sloppy_map_match_its_whole_build(tmp_path, data_dir):
+    """Snap rounding reaches beyond a tile: each tile builds with every feature near the
+    features it holds, and every tile is noded as the whole map is."""
+    src = data_dir / "synthetic" / "sloppy-sids2.geojson"
+    tiles(src, tmp_path / "t", zoom=3, scheduler="inline")
+    files = glob.glob(str(tmp_path / "t" / "3" / "*" / "*.pmcdt"))
+    assert_same(stitched([open(f, "rb").read() for f in files]),
+                whole_features(pmcdt.encode(src)))
+
+
+def test_tiling_boxes_and_options():
+    t = Tiling.of_extent((0, 0), (1000, 10), tile_size=100)
+    assert t.zoom == 4 and t.count * t.size >= 1000
+    assert t.box(1, 0)[0] == t.box(0, 0)[2]  # neighbours share their line
+    k, x, y = t.touching(np.array([[100.0, 0.0, 100.0, 5.0]]), margin=0)
+    assert sorted(zip(x.tolist(), y.tolist())) == [(0, 0), (1, 0)]
+    with pytest.raises(ValueError, match="one of zoom and tile_size"):
+        Tiling.of_extent((0, 0), (10, 10))
+    with pytest.raises(ValueError, match="at least 2 cells"):
+        Tiling.of_extent((0, 0), (10, 10), tile_size=1)
+
+
+def test_cli_tiles_writes_the_folder_and_refuses_a_foreign_one(tmp_path, capsys):
+    from importlib import resources
+
+    from pmcdt.cli import main
+
+    src = str(resources.files("pmcdt") / "data" / "nl-gemeenten.topo.json")
+    out = tmp_path / "t"
+    assert main(["tiles", src, "--object", "gm_features", "-o", str(out), "--zoom", "1",
+                 "--scheduler", "inline"]) == 0
+    assert "352 features in 4 tiles of zoom 1" in capsys.readouterr().out
+    assert len(glob.glob(str(out / "1" / "*" / "*.pmcdt"))) == 4
+    # Written again at another zoom: the old tiles are replaced, not mixed in.
+    assert main(["tiles", src, "--object", "gm_features", "-o", str(out), "--zoom", "0",
+                 "--scheduler", "inline"]) == 0
+    assert not (out / "1").exists() and (out / "0" / "0" / "0.pmcdt").is_file()
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "notes.txt").write_text("mine")
+    assert main(["tiles", src, "--object", "gm_features", "-o", str(tmp_path / "other"),
+                 "--zoom", "1", "--scheduler", "inline"]) == 2
+    assert "not empty" in capsys.readouterr().err
+    assert main(["tiles", src, "--object", "gm_features", "-o", str(out), "--zoom", "1",
+                 "--snap", "1"]) == 2
+    assert "--snap is not available for tiles" in capsys.readouterr().err
