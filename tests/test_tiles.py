@@ -50,7 +50,7 @@ def tile_streams(pm, tiling: Tiling) -> list[bytes]:
                 continue
             tm = embed(tc.planar_map, triangulate(tc.planar_map, budget=0))
             tm.tile = {"z": tiling.zoom, "x": x, "y": y, "box": tiling.box(x, y),
-                       "cuts": tc.cuts}
+                       "cuts": tc.cuts, "border": tc.border}
             out.append(pmcdt.codec.encode(tm))
     return out
 
@@ -173,7 +173,7 @@ def test_missing_tile_is_an_error_when_stitching():
     lo, hi = extent(pm)
     streams = tile_streams(pm, Tiling.of_extent(lo, hi, zoom=1))
     assert len(streams) == 4
-    with pytest.raises(StitchError, match="a tile it covers is missing"):
+    with pytest.raises(StitchError, match="goes on into tile 1/1/1, which is not given"):
         stitched(streams[:-1])
     wedge = shapely.Polygon([(0, 0), (20, 0), (20, 7)])
     pm = build_from_polygons([shapely.box(0, 0, 20, 20).difference(wedge), wedge])
@@ -182,6 +182,20 @@ def test_missing_tile_is_an_error_when_stitching():
     assert_same(stitched(streams), whole_features(pmcdt.encode(pm)))
     with pytest.raises(StitchError):
         stitched(streams[1:])
+
+
+def test_a_feature_crossing_a_tile_line_at_its_own_vertices_only():
+    """A diamond whose corners lie on the tile line: no cut node, yet the tile's border splits
+    it; without the neighbour the stitch must say so (regression: it gave half a diamond)."""
+    diamond = shapely.Polygon([(10, 0), (20, 10), (10, 20), (0, 10)])
+    pm = build_from_polygons([diamond, shapely.box(0, 0, 20, 20).difference(diamond)])
+    o = pm.points.min(axis=0)
+    tiling = Tiling((int(o[0]), int(o[1])), 10, 1)  # the line x = 10 through two corners
+    streams = tile_streams(pm, tiling)
+    assert_same(stitched(streams), whole_features(pmcdt.encode(pm)))
+    left = [s for s in streams if pmcdt.decode(s).tile["x"] == 0]
+    with pytest.raises(StitchError, match="which is not given"):
+        stitched(left)
 
 
 def test_tiles_of_the_bundled_map_stitch_to_the_whole_map(tmp_path):
@@ -251,3 +265,79 @@ def test_cli_tiles_writes_the_folder_and_refuses_a_foreign_one(tmp_path, capsys)
     assert main(["tiles", src, "--object", "gm_features", "-o", str(out), "--zoom", "1",
                  "--snap", "1"]) == 2
     assert "--snap is not available for tiles" in capsys.readouterr().err
+
+
+def test_archive_holds_the_same_tiles_with_random_access(tmp_path):
+    from importlib import resources
+
+    from pmcdt.codec.archive import Archive, ArchiveError
+    from pmcdt.tiles.store import TileStore
+
+    src = resources.files("pmcdt") / "data" / "nl-gemeenten.topo.json"
+    tiles(src, tmp_path / "f", zoom=2, layer="gm_features", scheduler="inline")
+    res = tiles(src, tmp_path / "nl.pmtiles", zoom=2, layer="gm_features", scheduler="inline",
+                archive=True)
+    folder, arch = TileStore(tmp_path / "f"), TileStore(tmp_path / "nl.pmtiles")
+    assert sorted(folder.tiles()) == sorted(arch.tiles()) and len(arch.tiles()) == len(res.tiles)
+    for t in folder.tiles():
+        assert folder.tile(*t) == arch.tile(*t)
+    assert arch.tile(2, 99, 99) is None and (2, 99, 99) not in arch
+    assert arch.metadata["tiling"] == folder.metadata["tiling"]
+    assert_same(stitched([arch.tile(*t) for t in arch.tiles()]),
+                whole_features(pmcdt.encode(src, layer="gm_features")))
+    data = bytearray((tmp_path / "nl.pmtiles").read_bytes())
+    data[40] ^= 1  # inside the metadata: the header CRC no longer matches
+    (tmp_path / "bad.pmtiles").write_bytes(bytes(data))
+    with pytest.raises(ArchiveError, match="CRC"):
+        Archive(tmp_path / "bad.pmtiles")
+    (tmp_path / "short.pmtiles").write_bytes(bytes(data[:60]))
+    with pytest.raises(ArchiveError, match="runs past the end"):
+        Archive(tmp_path / "short.pmtiles")
+
+
+def test_serve_tiles_and_client_stitches_a_bbox(tmp_path):
+    """`pmcdt serve` on an archive: tile routes, bbox answered by the tiles it touches, and
+    `Client.tiled_map` fetching the tiles (and the neighbours its features need)."""
+    from importlib import resources
+
+    from starlette.testclient import TestClient
+
+    from pmcdt.server.app import create_app
+
+    src = resources.files("pmcdt") / "data" / "nl-gemeenten.topo.json"
+    tiles(src, tmp_path / "nl.pmtiles", zoom=2, layer="gm_features", scheduler="inline",
+          archive=True)
+    app = create_app([tmp_path / "nl.pmtiles"], precompute=False)
+    with TestClient(app) as http:
+        meta = http.get("/collections/nl/tiles").json()
+        assert meta["numberOfTiles"] == len(meta["tiles"]) > 4
+        t = meta["tiles"][0]
+        r = http.get(f"/collections/nl/tiles/{t['z']}/{t['x']}/{t['y']}")
+        assert r.status_code == 200 and r.headers["content-type"] == pmcdt.codec.MEDIA_TYPE
+        assert http.get(f"/collections/nl/tiles/{t['z']}/{t['x']}/{t['y']}",
+                        headers={"If-None-Match": r.headers["etag"]}).status_code == 304
+        assert http.get("/collections/nl/tiles/2/99/99").status_code == 404
+        assert http.get("/collections/nope/tiles").status_code == 404
+        from starlette.routing import Route
+
+        doc = http.get("/api").json()
+        assert set(doc["paths"]) == {
+            rt.path.replace("{cid}", "{collectionId}").replace("{fid}", "{featureId}")
+            for rt in app.routes if isinstance(rt, Route)}
+        small = http.get("/collections/nl/tiles", params={"bbox": "5.0,52.0,5.1,52.1"}).json()
+        assert 1 <= len(small["tiles"]) < len(meta["tiles"])
+
+    import pmcdt.client as client_mod
+
+    class Local(client_mod.Client):  # the same client over the in-process app
+        def __init__(self):
+            super().__init__("http://testserver")
+            self._http = TestClient(app)
+
+    with Local() as c:
+        gdf = c.tiled_map("nl", bbox=(5.0, 52.0, 5.1, 52.1))
+    whole = pmcdt.decode(pmcdt.encode(src, layer="gm_features")).to_geodataframe()
+    by_id = dict(zip(whole["id"], whole.geometry))
+    assert len(gdf) >= 1
+    for fid, g in zip(gdf["id"], gdf.geometry):
+        assert shapely.equals(g, by_id[fid]), fid

@@ -220,3 +220,46 @@ class Client:
         """
         data = self.map_bytes(collection, bbox, profile)
         return None if data is None else decode(data)
+
+    # -- tiled maps (server/tiles.py)
+    def tileset(self, collection: str, bbox: Sequence[float] | None = None) -> dict:
+        """A tiled collection: its tiling, grid and the tiles held (those `bbox` touches,
+        in the map's own CRS)."""
+        return self._json(f"/collections/{collection}/tiles", _bbox_param(bbox))
+
+    def tile(self, collection: str, z: int, x: int, y: int) -> DecodedMap:
+        """One tile, decoded (its ``tile`` attribute says where it lies)."""
+        r = self._get(f"/collections/{collection}/tiles/{z}/{x}/{y}", None,
+                      {"Accept": MEDIA_TYPE})
+        return decode(r.content)
+
+    def tiled_map(self, collection: str, bbox: Sequence[float] | None = None):
+        """The features of a tiled collection whose tiles `bbox` touches, stitched from the
+        tiles: a GeoDataFrame (id, properties, geometry in the map's CRS).
+
+        A feature cut by a tile line is whole and exact when all of its tiles are fetched;
+        one reaching beyond the tiles of `bbox` brings in the neighbouring tiles it needs.
+        """
+        import geopandas as gpd
+        import numpy as np
+        import shapely
+
+        from .tiles.stitch import Stitcher
+
+        held = {(t["z"], t["x"], t["y"]) for t in self.tileset(collection)["tiles"]}
+        st, got = Stitcher(), set()
+        for t in self.tileset(collection, bbox)["tiles"]:
+            got.add((t["z"], t["x"], t["y"]))
+            st.add(self.tile(collection, t["z"], t["x"], t["y"]))
+        wanted = set(st.tiles_of)
+        while more := sorted((st.needed(wanted) & held) - got):
+            for z, x, y in more:
+                got.add((z, x, y))
+                st.add(self.tile(collection, z, x, y))
+        feats = st.features(only=wanted)
+        geoms = np.empty(len(feats), dtype=object)
+        geoms[:] = list(feats.values())
+        if st.grid is not None and len(geoms):
+            geoms = shapely.transform(geoms, st.grid.to_crs_coords)
+        return gpd.GeoDataFrame([{"id": i, **st.properties[i]} for i in feats], geometry=geoms,
+                                crs=None if st.grid is None else st.grid.crs)

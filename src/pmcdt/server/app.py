@@ -12,6 +12,7 @@ Routes (all GET, HEAD too):
                                             the pmcdt map (``Accept``, ``f=pmcdt``)
 ``/collections/{id}/items/{featureId}``     one feature
 ``/collections/{id}/map``                   the map clipped to bbox, ``application/vnd.pmcdt``
+``/collections/{id}/tiles[/{z}/{x}/{y}]``   tiled maps, tile by tile (``server/tiles.py``)
 ==========================================  =========================================
 """
 
@@ -187,6 +188,7 @@ class Server:
         self._only_json(request)
         doc = openapi_document(_base(request), list(self.collections), __version__,
                                html=self.landing_html is not None)
+        doc["paths"].update(getattr(self, "extra_paths", {}))
         return _json(doc, media_type=OPENAPI_MEDIA_TYPE)
 
     def _only_json(self, request: Request) -> None:
@@ -366,7 +368,15 @@ def create_app(sources: Iterable[str | os.PathLike] | dict[str, Collection], *,
     ...     [c["id"] for c in client.get("/collections").json()["collections"]]
     ['nl_features', 'gm_features']
     """
-    collections = sources if isinstance(sources, dict) else load_collections(sources)
+    from .tiles import is_tiled, load_tilesets, tile_openapi_paths, tile_routes
+
+    tiled: list = []
+    if not isinstance(sources, dict):
+        sources = list(sources)
+        tiled = [p for p in sources if is_tiled(p)]  # tile folders and archives (tiles.py)
+        sources = [p for p in sources if p not in tiled]
+    collections = sources if isinstance(sources, dict) else (
+        load_collections(sources) if sources or not tiled else {})
     maps = MapCache(collections, max_bytes=cache_bytes, verify=verify)
     srv = Server(collections, maps, landing_html)
 
@@ -387,6 +397,9 @@ def create_app(sources: Iterable[str | os.PathLike] | dict[str, Collection], *,
         Route("/collections/{cid}/items/{fid}", _guard(srv.feature)),
         Route("/collections/{cid}/map", _guard(srv.map)),
     ]
+    if tiled:
+        routes += tile_routes(load_tilesets(tiled), _guard)
+        srv.extra_paths = tile_openapi_paths()
     if static_dir is not None:
         from starlette.staticfiles import StaticFiles
 

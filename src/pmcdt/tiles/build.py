@@ -67,7 +67,8 @@ def build_tile(scratch: str, x: int, y: int, reach, p: Plan, tiling: Tiling,
         tpm = tc.planar_map
         cf = triangulate(tpm, budget=resolve_budget(options.get("budget", "auto"), profile))
         tm = embed(tpm, cf)
-        tm.tile = {"z": tiling.zoom, "x": x, "y": y, "box": box, "cuts": tc.cuts}
+        tm.tile = {"z": tiling.zoom, "x": x, "y": y, "box": box, "cuts": tc.cuts,
+                   "border": tc.border}
         data = encode_stream(tm, profile=profile, verify=options.get("verify", True))
         result.update(features=tpm.n_features, bytes=len(data))
         if out is not None:

@@ -45,11 +45,16 @@ class TileCut:
     sides : dict of str to str
         Per side ``W, E, S, N``, a digest of what crosses and lies on it; the tiles on both
         sides of a line must agree on it.
+    border : (B, 4) int64
+        The stretches of the box's border that are map edges of the tile only (a feature
+        inside, the tile's outside beyond), as ``x0, y0, x1, y1``: there the feature goes on
+        into the neighbouring tile.
     """
 
     planar_map: PlanarMap | None
     cuts: NDArray[np.int64]
     sides: dict[str, str] = field(default_factory=dict)
+    border: NDArray[np.int64] = field(default_factory=lambda: np.empty((0, 4), np.int64))
 
 
 def _clip(p, q, box):
@@ -227,7 +232,10 @@ def cut_to_box(pm: PlanarMap, box: tuple[int, int, int, int], check: bool = True
     pkeys = P[:, 0] * (1 << 31) + P[:, 1]
     tkeys = tile.points[:, 0] * (1 << 31) + tile.points[:, 1]
     cuts = tile.points[~np.isin(tkeys, pkeys)]
-    return TileCut(tile, cuts, digests)
+    tseg = tile.points[tile.segments].reshape(-1, 4)
+    kept = {tuple(r) for r in tseg.tolist()} | {(r[2], r[3], r[0], r[1]) for r in tseg.tolist()}
+    rows = [r for r in border[0].tolist() if tuple(r) in kept]
+    return TileCut(tile, cuts, digests, np.asarray(rows, dtype=np.int64).reshape(-1, 4))
 
 
 def _outside_is_empty(seg_xy: NDArray[np.int64], known: NDArray[np.int64], box):

@@ -45,6 +45,9 @@ class Stitcher:
         self.properties: dict[Any, dict] = {}
         self.cuts: set[int] = set()
         self.lines: tuple[set, set] = (set(), set())  # the x and the y of every tile line
+        # Per feature, its edges along a tile's border (not map edges): the neighbouring
+        # tile across must walk them back, each with the (z, x, y) of that neighbour.
+        self.open: dict[Any, dict[tuple[int, int], tuple[int, int, int]]] = defaultdict(dict)
         self.grid = None
 
     def add(self, dm: DecodedMap) -> None:
@@ -62,6 +65,9 @@ class Stitcher:
         self.lines[1].update((y0, y1))
         cuts = _key(np.asarray(dm.tile["cuts"], dtype=np.int64).reshape(-1, 2))
         self.cuts.update(cuts.tolist())
+        b = np.asarray(dm.tile.get("border", []), dtype=np.int64).reshape(-1, 4)
+        bk = _key(b.reshape(-1, 2, 2))
+        border = {(int(u), int(v)) for u, v in bk} | {(int(v), int(u)) for u, v in bk}
         keys = _key(dm.points)
         is_cut = np.isin(keys, cuts)
         geoms = None
@@ -70,7 +76,15 @@ class Stitcher:
             self.properties.setdefault(fid, dm.features[f].get("properties", {}))
             self.tiles_of[fid] += 1
             verts = [np.asarray(r, dtype=np.int64) for r in rings]
-            if self.tiles_of[fid] == 1 and not any(is_cut[v].any() for v in verts):
+            ring_edges = [np.stack([keys[v], keys[np.roll(v, -1)]], axis=1) for v in verts]
+            on_border = [(int(u), int(v)) for e in ring_edges for u, v in e.tolist()
+                         if (int(u), int(v)) in border]
+            if on_border:
+                side = _side_of_tile(dm.tile)
+                for u, v in on_border:
+                    self.open[fid][(u, v)] = side(u, v)
+            if self.tiles_of[fid] == 1 and not on_border and \
+                    not any(is_cut[v].any() for v in verts):
                 if geoms is None:
                     from ..codec.decoded import _shapely_polygons
 
@@ -80,19 +94,43 @@ class Stitcher:
                 continue
             if fid in self.whole:  # a second tile: the first one's piece becomes edges too
                 self.edges[fid].append(_edges_of(self.whole.pop(fid)))
-            for v in verts:
-                self.edges[fid].append(np.stack([keys[v], keys[np.roll(v, -1)]], axis=1))
+            self.edges[fid].extend(ring_edges)
 
     def feature(self, fid) -> Any:
         """The geometry of one feature (grid coordinates)."""
         if fid in self.whole:
             return self.whole[fid]
-        e = np.concatenate(self.edges[fid])
-        return _polygons(_straighten(_cancel(e), self.cuts, self.lines, fid))
+        e = _cancel(np.concatenate(self.edges[fid]))
+        left = [self.open[fid][(a, b)] for a, b in e.tolist() if (a, b) in self.open[fid]]
+        if left:
+            z, x, y = left[0]
+            raise StitchError(f"feature {fid!r} goes on into tile {z}/{x}/{y}, which is not "
+                              "given")
+        return _polygons(_straighten(e, self.cuts, self.lines, fid))
 
-    def features(self) -> dict[Any, Any]:
-        """Every feature's geometry (grid coordinates), by id."""
-        return {fid: self.feature(fid) for fid in self.tiles_of}
+    def needed(self, features=None) -> set[tuple[int, int, int]]:
+        """The tiles the features (default: all) go on into, given or not."""
+        fids = self.tiles_of if features is None else features
+        return {t for f in fids for t in self.open.get(f, {}).values()}
+
+    def features(self, only=None) -> dict[Any, Any]:
+        """Every feature's geometry (grid coordinates), by id (or those of `only`)."""
+        return {fid: self.feature(fid) for fid in self.tiles_of
+                if only is None or fid in only}
+
+
+def _side_of_tile(tile: dict):
+    """The neighbour across the side of a tile that an edge along its border lies on."""
+    z, x, y = tile["z"], tile["x"], tile["y"]
+    x0, y0, x1, y1 = tile["box"]
+
+    def side(u: int, v: int) -> tuple[int, int, int]:
+        (ux, uy), (vx, _vy) = _xy(u), _xy(v)
+        if ux == vx:
+            return (z, x - 1, y) if ux == x0 else (z, x + 1, y)
+        return (z, x, y - 1) if uy == y0 else (z, x, y + 1)
+
+    return side
 
 
 def _edges_of(geom) -> NDArray[np.int64]:
