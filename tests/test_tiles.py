@@ -341,3 +341,23 @@ def test_serve_tiles_and_client_stitches_a_bbox(tmp_path):
     assert len(gdf) >= 1
     for fid, g in zip(gdf["id"], gdf.geometry):
         assert shapely.equals(g, by_id[fid]), fid
+
+
+def test_geoparquet_is_read_by_row_groups(tmp_path, data_dir):
+    """A GeoParquet file goes in by row groups (each a batch) and gives the same tiles."""
+    import geopandas as gpd
+
+    from pmcdt.io.gdal import crs_string
+    from pmcdt.tiles.partition import batches
+
+    src = data_dir / "synthetic" / "voronoi.geojson"
+    gdf = gpd.read_file(src)
+    gdf.to_parquet(tmp_path / "v.parquet", row_group_size=700)
+    refs = batches(tmp_path / "v.parquet")
+    assert len(refs) == -(-len(gdf) // 700) and refs[1].start == 700
+    lay = refs[1].read()
+    assert len(lay) == 700 and lay.crs == crs_string(gdf.crs) == "EPSG:4326"
+    tiles(tmp_path / "v.parquet", tmp_path / "t", zoom=2, scheduler="inline")
+    files = glob.glob(str(tmp_path / "t" / "2" / "*" / "*.pmcdt"))
+    assert_same(stitched([open(f, "rb").read() for f in files]),
+                whole_features(pmcdt.encode(src)))

@@ -7,6 +7,7 @@ batch writes its features into one fragment file per tile it touches.
 
 from __future__ import annotations
 
+import json
 import os
 import pickle
 from dataclasses import dataclass, replace
@@ -36,12 +37,48 @@ class Batch:
     layer_name: str | None = None
     layer: Layer | None = None
 
+    row_group: int | None = None  # a GeoParquet row group
+
     def read(self) -> Layer:
         if self.layer is not None:
             return self.layer
+        if self.row_group is not None:
+            return read_parquet_group(Path(self.path), self.row_group)
         from ..io.gdal import read_gdal
 
         return read_gdal(Path(self.path), self.layer_name, skip=self.start, count=self.count)
+
+
+PARQUET = (".parquet", ".geoparquet")
+
+
+def read_parquet_group(path: Path, group: int) -> Layer:
+    """One row group of a GeoParquet file (WKB geometry column, its CRS from the ``geo``
+    metadata), as a layer."""
+    import pyarrow.parquet as pq
+
+    from ..io.gdal import crs_string
+
+    f = pq.ParquetFile(path)
+    geo = json.loads((f.schema_arrow.metadata or {}).get(b"geo", b"{}"))
+    gcol = geo.get("primary_column", "geometry")
+    info = geo.get("columns", {}).get(gcol, {})
+    if info.get("encoding", "WKB").upper() != "WKB":
+        raise ValueError(f"{path}: geometry column {gcol!r} is encoded as {info['encoding']!r};"
+                         " only WKB GeoParquet is read")
+    table = f.read_row_group(group)
+    if gcol not in table.column_names:
+        raise ValueError(f"{path}: no geometry column {gcol!r} (columns: {table.column_names})")
+    geoms = np.empty(table.num_rows, dtype=object)
+    geoms[:] = list(shapely.from_wkb(table.column(gcol).to_numpy(zero_copy_only=False)))
+    columns = {c: table.column(c).to_numpy(zero_copy_only=False)
+               for c in table.column_names if c != gcol}
+    crs = info.get("crs", "OGC:CRS84")
+    if crs is not None:
+        import pyproj
+
+        crs = crs_string(pyproj.CRS.from_user_input(crs))
+    return Layer(geometries=geoms, columns=columns, crs=crs, source=str(path), layer=None)
 
 
 def _slice(lay: Layer, start: int, stop: int) -> Layer:
@@ -54,14 +91,22 @@ def _slice(lay: Layer, start: int, stop: int) -> Layer:
 
 def batches(source: Any, layer: str | None = None, batch_size: int = BATCH_SIZE
             ) -> list[Batch]:
-    """The batches of a source: row ranges of a GDAL file (read where they are processed),
-    or slices of a TopoJSON topology or GeoDataFrame, which are read whole."""
+    """The batches of a source: the row groups of a GeoParquet file or row ranges of a GDAL
+    file (each read where it is processed), or slices of a TopoJSON topology or GeoDataFrame,
+    which are read whole."""
     if isinstance(source, (str, os.PathLike)):
         path = Path(source)
         if not path.exists():
             raise ValueError(f"{path}: no such file")
         from ..io.topojson import is_topojson
 
+        if path.suffix.lower() in PARQUET:
+            import pyarrow.parquet as pq
+
+            md = pq.ParquetFile(path).metadata
+            starts = np.cumsum([0] + [md.row_group(i).num_rows for i in range(md.num_row_groups)])
+            return [Batch(int(starts[i]), int(starts[i + 1] - starts[i]), str(path),
+                          row_group=i) for i in range(md.num_row_groups)]
         if not (path.is_file() and is_topojson(path)):
             import pyogrio
 
