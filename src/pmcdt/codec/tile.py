@@ -41,20 +41,20 @@ def read_tile(table: dict[str, Any], nodes: np.ndarray) -> dict[str, Any] | None
     if not (ints and grid_ints(box) and len(box) == 4 and box[0] < box[2] and box[1] < box[3]
             and grid_ints(cuts) and len(cuts) % 2 == 0 and len(cuts) // 2 <= len(nodes)
             and grid_ints(border) and len(border) % 4 == 0):
-        raise TypeError("tile must be {z, x, y, box: [x0, y0, x1, y1], cuts: [x, y, ...], "
+        raise ValueError("tile must be {z, x, y, box: [x0, y0, x1, y1], cuts: [x, y, ...], "
                         "border: [x0, y0, x1, y1, ...]}")
     xy = np.asarray(cuts, dtype=np.int64).reshape(-1, 2)
     x0, y0, x1, y1 = box
     on_border = (((xy[:, 0] == x0) | (xy[:, 0] == x1)) & (xy[:, 1] >= y0) & (xy[:, 1] <= y1)) | \
         (((xy[:, 1] == y0) | (xy[:, 1] == y1)) & (xy[:, 0] >= x0) & (xy[:, 0] <= x1))
     if not on_border.all():
-        raise TypeError("a cut node does not lie on the tile's border")
+        raise ValueError("a cut node does not lie on the tile's border")
     keys = np.asarray(nodes, dtype=np.int64) @ np.array([1 << 31, 1], dtype=np.int64)
     if not np.isin(xy @ np.array([1 << 31, 1], dtype=np.int64), keys).all():
-        raise TypeError("a cut node is not a node of the stream")
+        raise ValueError("a cut node is not a node of the stream")
     b = np.asarray(border, dtype=np.int64).reshape(-1, 4)
     along = ((b[:, 0] == b[:, 2]) & np.isin(b[:, 0], [x0, x1])) | \
         ((b[:, 1] == b[:, 3]) & np.isin(b[:, 1], [y0, y1]))
     if not along.all():
-        raise TypeError("a border stretch does not lie along the tile's border")
+        raise ValueError("a border stretch does not lie along the tile's border")
     return {"z": t["z"], "x": t["x"], "y": t["y"], "box": tuple(box), "cuts": xy, "border": b}

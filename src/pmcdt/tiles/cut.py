@@ -21,7 +21,7 @@ import shapely
 from numpy.typing import NDArray
 
 from ..planarmap.model import Features, PlanarMap
-from ..planarmap.polygonize import polygonize_segments
+from .faces import polygonize_segments
 
 #: The four sides of a box: the line's fixed axis, which end of the box, and on which hand
 #: of the side walked in increasing coordinate the tile's inside lies (0: left, 1: right).
