@@ -57,8 +57,9 @@ def _crs(path: Path, column: dict) -> str | None:
         raise ValueError(f"{path}: GeoParquet CRS cannot be read ({e})") from None
 
 
-def read_parquet(path: Path, layer: str | None = None) -> Layer:
-    """Read the primary geometry column and every other column of a GeoParquet file.
+def read_parquet(path: Path, layer: str | None = None, row_group: int | None = None) -> Layer:
+    """Read the primary geometry column and every other column of a GeoParquet file (or of
+    one of its row groups: the batches of `pmcdt.tiles`).
 
     Raises
     ------
@@ -85,7 +86,8 @@ def read_parquet(path: Path, layer: str | None = None) -> Layer:
     names = [n for n in pf.schema_arrow.names if n != gcol]
     geoms, parts = [], {n: [] for n in names}
     row = 0
-    for batch in pf.iter_batches(batch_size=BATCH_ROWS):
+    groups = None if row_group is None else [row_group]
+    for batch in pf.iter_batches(batch_size=BATCH_ROWS, row_groups=groups):
         wkb = batch.column(gcol).to_numpy(zero_copy_only=False)
         try:
             geoms.append(shapely.from_wkb(wkb))

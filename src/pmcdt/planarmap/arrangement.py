@@ -95,7 +95,8 @@ def rings_of(polys: NDArray[np.object_]):
 
 
 def arrange(polys: NDArray[np.object_], rule: str,
-            feature_area: NDArray[np.float64] | None = None) -> Arrangement:
+            feature_area: NDArray[np.float64] | None = None, snap: bool = False
+            ) -> Arrangement:
     """Build the planar map of valid polygons with integer grid vertices.
 
     Parameters
@@ -106,6 +107,9 @@ def arrange(polys: NDArray[np.object_], rule: str,
         One of `RULES`.
     feature_area : ndarray, optional
         Per feature, for the largest / smallest rules (default: their areas).
+    snap : bool
+        Snap-round even when every crossing is a grid point (the tiles of a map whose
+        noding needed snap rounding somewhere are noded alike).
 
     Examples
     --------
@@ -118,7 +122,7 @@ def arrange(polys: NDArray[np.object_], rule: str,
         raise ValueError(f"unknown overlap_rule {rule!r}; choose one of {sorted(RULES)}")
     if feature_area is None:
         feature_area = shapely.area(polys)
-    h = _core.planar_arrangement(*rings_of(polys), len(polys))
+    h = _core.planar_arrangement(*rings_of(polys), len(polys), snap)
     fine = h.fine()
     cover_off, cover_feature = fine["cover_off"], fine["cover_feature"]
     if h.snapped and fine["suspect"].any():
