@@ -7,7 +7,7 @@ BIN := $(VENV)/bin
 SOURCES := pyproject.toml CMakeLists.txt $(shell find src -type f -not -path '*/__pycache__/*') \
            $(wildcard web/*.js web/*.html web/*.css web/src/*.js)
 
-.PHONY: demo test build lint bench clean chromium
+.PHONY: demo test build lint bench clean chromium fuzz
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -39,6 +39,15 @@ test: $(VENV)/.installed-test web/node_modules/.installed chromium
 	$(BIN)/ruff check src tests bench
 	cd web && PMCDT_PYTHON=../$(BIN)/python node --test
 	PMCDT_NO_SKIPS=1 $(BIN)/python -m pytest -q --doctest-modules --pyargs pmcdt $(CURDIR)/tests
+
+# Longer fuzzing of both stream decoders than `make test` does: FUZZ_SECONDS of coverage-guided
+# atheris on the Python decoder, then long runs of the hypothesis, differential and node targets.
+FUZZ_SECONDS ?= 600
+fuzz: $(VENV)/.installed-test web/node_modules/.installed
+	$(BIN)/pip install --quiet ".[fuzz]"
+	$(BIN)/python tests/fuzz_streams.py -max_total_time=$(FUZZ_SECONDS)
+	PMCDT_FUZZ_EXAMPLES=5000 PMCDT_FUZZ_CORPUS=5000 $(BIN)/python -m pytest -q tests/test_fuzz_streams.py
+	cd web && PMCDT_PYTHON=../$(BIN)/python PMCDT_FUZZ_ITERS=20000 node --test test/fuzz.test.js
 
 # Developer build: editable, no isolation (fast rebuilds).
 build: $(BIN)/python

@@ -15,13 +15,16 @@ def free_port() -> int:
 
 
 @contextlib.contextmanager
-def running(app, port: int | None = None):
-    """Run an ASGI app with uvicorn in a thread; yield its base URL."""
+def running(app, port: int | None = None, **options):
+    """Run an ASGI app with uvicorn in a thread, configured as `pmcdt serve` does (options:
+    those of `pmcdt.server.guard.server_config`); yield its base URL."""
     import uvicorn
 
+    from pmcdt.server.guard import server_config
+
     port = port or free_port()
-    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning",
-                                           access_log=False, lifespan="on"))
+    server = uvicorn.Server(server_config(app, "127.0.0.1", port, log_level="warning",
+                                          access_log=False, lifespan="on", **options))
     th = threading.Thread(target=server.run, daemon=True)
     th.start()
     t0 = time.monotonic()

@@ -103,3 +103,17 @@ def test_unknown_column_types_are_kept_as_json_and_bad_ones_rejected(stream):
     sections["ATTR"] = _payload(table)
     with pytest.raises(StreamError, match="ATTR"):
         pmcdt.decode(container.pack({k: v for k, v in sections.items() if k != "END "}))
+
+
+@pytest.mark.parametrize("unit", ["D", "s", "ms", "ns"])
+def test_datetime64_columns_of_every_unit_are_written_as_iso_datetimes(unit):
+    """A nanosecond datetime64's .item() is an int, a day one's a date: both must come out
+    as ISO datetimes, which decoders check against the column's type."""
+    import geopandas as gpd
+
+    t = np.array(["2020-01-02T03:04:05", "NaT"], dtype="datetime64[s]").astype(f"M8[{unit}]")
+    gdf = gpd.GeoDataFrame({"t": t}, geometry=[shapely.box(0, 0, 1, 1), shapely.box(1, 0, 2, 1)])
+    d = pmcdt.decode(pmcdt.encode(gdf, precision=0.5))
+    assert d.column_types["t"] == "datetime"
+    got = d.to_geodataframe()["t"]
+    assert got[0] == pd.Timestamp(t[0]) and pd.isna(got[1])

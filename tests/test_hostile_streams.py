@@ -61,8 +61,7 @@ def test_edge_of_the_rules_read_alike_by_both_decoders(js_results, name):
 
 def test_hostile_streams_stay_within_memory():
     """All the cases in one process, at the default limits but the inflation one: the peak
-    resident size stays far below what the lying counts ask for (2^27 nodes: gigabytes;
-    2^27 nodes alone would need gigabytes)."""
+    resident size stays far below what the lying counts ask for (2^27 nodes: gigabytes)."""
     # The high-water mark is reset first: a child inherits its parent's (pytest's) peak.
     code = (
         "import re, sys; sys.path.insert(0, sys.argv[1]); import hostile\n"

@@ -241,7 +241,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 def cmd_serve(args: argparse.Namespace) -> int:
     from .server import serve
 
-    serve(args.paths, host=args.host, port=args.port)
+    serve(args.paths, host=args.host, port=args.port, workers=args.workers)
     return 0
 
 
@@ -350,6 +350,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("paths", nargs="+", metavar="PATH", help="GIS files (each layer: a collection)")
     p.add_argument("--host", default="127.0.0.1")
     p.add_argument("--port", type=int, default=8000)
+    p.add_argument("--workers", type=int, default=None,
+                   help="processes that encode maps (default: one per CPU; 0: threads of the "
+                        "server process)")
     p.set_defaults(func=cmd_serve)
     return parser
 

@@ -50,7 +50,10 @@ def json_value(v: Any) -> Any:
     ('2024-02-29', '01ff')
     """
     if isinstance(v, np.datetime64):  # .item() of a nanosecond one is an int
-        return None if np.isnat(v) else np.datetime_as_string(v)
+        if np.isnat(v):
+            return None
+        coarse = np.datetime_data(v.dtype)[0] in ("Y", "M", "W", "D", "h", "m")
+        return np.datetime_as_string(v, unit="s" if coarse else None)
     if isinstance(v, np.generic):
         v = v.item()
     if isinstance(v, float) and not math.isfinite(v):

@@ -18,6 +18,7 @@ Routes (all GET, HEAD too):
 from __future__ import annotations
 
 import asyncio
+import hashlib
 import json
 import logging
 import os
@@ -37,7 +38,8 @@ from ..codec import MEDIA_TYPE, PROFILES
 from .collections import CRS84, Collection, load_collections
 from .errors import ApiError, api_error, error_response, http_error, server_error
 from .features import items_body, parse_bbox, parse_int, parse_limit
-from .maps import MapCache, MapKey, etag_of, region_of
+from .guard import HEADER_TIMEOUT, server_config
+from .maps import MapCache, MapKey, etag_of, region_of, start_workers
 from .openapi import OPENAPI_MEDIA_TYPE, openapi_document
 
 log = logging.getLogger("pmcdt.server")
@@ -332,7 +334,8 @@ class Server:
 def create_app(sources: Iterable[str | os.PathLike] | dict[str, Collection], *,
                landing_html: LandingHook | None = None,
                static_dir: str | os.PathLike | None = None, verify: bool = True,
-               precompute: bool = True, cache_bytes: int = 256 << 20) -> Starlette:
+               precompute: bool = True, cache_bytes: int = 256 << 20, workers: int = 0,
+               max_queue: int | None = None) -> Starlette:
     """The ASGI application serving maps as OGC API Features collections and pmcdt streams.
 
     Parameters
@@ -352,6 +355,12 @@ def create_app(sources: Iterable[str | os.PathLike] | dict[str, Collection], *,
         Encode every whole map (no bbox) in the background at startup.
     cache_bytes : int
         Size of the encoded-map LRU cache.
+    workers : int
+        Worker processes for the encodes (forked at startup, so that CPU-bound encodes never
+        stall the event loop); 0: threads of this process.
+    max_queue : int, optional
+        Encodes waiting for a worker beyond which requests get 503 with ``Retry-After``
+        (default: 4 per worker).
 
     Returns
     -------
@@ -367,15 +376,21 @@ def create_app(sources: Iterable[str | os.PathLike] | dict[str, Collection], *,
     ['nl_features', 'gm_features']
     """
     collections = sources if isinstance(sources, dict) else load_collections(sources)
-    maps = MapCache(collections, max_bytes=cache_bytes, verify=verify)
+    maps = MapCache(collections, max_bytes=cache_bytes, verify=verify,
+                    max_builds=workers or None, max_queue=max_queue)
     srv = Server(collections, maps, landing_html)
 
     @asynccontextmanager
     async def lifespan(app: Starlette):
+        if workers:
+            maps.executor = start_workers(collections, workers)
         task = asyncio.create_task(_precompute(maps, list(collections))) if precompute else None
         yield
         if task is not None:
             task.cancel()
+        if maps.executor is not None:
+            maps.executor.shutdown(wait=False, cancel_futures=True)
+            maps.executor = None
 
     routes = [
         Route("/", _guard(srv.landing)),
@@ -404,9 +419,9 @@ def _guard(handler: Callable[[Request], Awaitable[Response]]):
     error middleware (which re-raises, and the client may see a reset connection)."""
     async def endpoint(request: Request) -> Response:
         try:
-            return await handler(request)
+            return _conditional(request, await handler(request))
         except ApiError as e:
-            return error_response(e.status, e.code, e.description)
+            return error_response(e.status, e.code, e.description, e.headers)
         except Exception as e:
             log.exception("unexpected error on %s %s", request.method, request.url)
             return error_response(500, "ServerError", f"unexpected server error "
@@ -414,6 +429,22 @@ def _guard(handler: Callable[[Request], Awaitable[Response]]):
 
     endpoint.__name__ = getattr(handler, "__name__", "endpoint")
     return endpoint
+
+
+def _conditional(request: Request, response: Response) -> Response:
+    """A 200 answer gets an ETag (weak, of its body, when the handler set none); a GET or HEAD
+    whose ``If-None-Match`` matches it, or is ``*`` (the resource exists), gets 304."""
+    if response.status_code != 200 or not isinstance(getattr(response, "body", None), bytes):
+        return response
+    etag = response.headers.get("etag")
+    if etag is None:
+        etag = 'W/"' + hashlib.sha1(response.body).hexdigest()[:24] + '"'
+        response.headers["ETag"] = etag
+    if request.method in ("GET", "HEAD") and _etag_matches(request, etag.removeprefix("W/")):
+        keep = {k: v for k, v in response.headers.items()
+                if k.lower() in ("etag", "cache-control", "vary", "content-crs")}
+        return Response(status_code=304, headers=keep)
+    return response
 
 
 async def _precompute(maps: MapCache, ids: list[str]) -> None:
@@ -428,18 +459,23 @@ async def _precompute(maps: MapCache, ids: list[str]) -> None:
 
 
 def serve(paths: Iterable[str | os.PathLike], host: str = "127.0.0.1", port: int = 8000,
-          access_log: bool = False, **options: Any) -> None:
+          access_log: bool = False, workers: int | None = None,
+          header_timeout: float = HEADER_TIMEOUT, **options: Any) -> None:
     """Load the sources and run the server with uvicorn until interrupted.
 
-    ``options`` go to :func:`create_app`.  The access log is off by default
-    (it costs about a tenth of the throughput under load).
+    ``options`` go to :func:`create_app`; `workers` encode processes (default: one per CPU);
+    a client has `header_timeout` seconds to send each request head.  The access log is off by
+    default (it costs about a tenth of the throughput under load).
     """
     import uvicorn
 
     logging.basicConfig(level=logging.INFO, format="%(levelname)s: %(name)s: %(message)s")
     from .viewer import viewer_options  # the viewer page at / for browsers, /static
 
-    app = create_app([Path(p) for p in paths], **{**viewer_options(), **options})
+    workers = max(1, os.cpu_count() or 1) if workers is None else workers
+    app = create_app([Path(p) for p in paths], workers=workers,
+                     **{**viewer_options(), **options})
     for c in app.state.collections.values():
         log.info("collection %s: %d features (%s)", c.id, len(c), c.source)
-    uvicorn.run(app, host=host, port=port, log_level="info", access_log=access_log)
+    uvicorn.Server(server_config(app, host, port, header_timeout, log_level="info",
+                                 access_log=access_log)).run()

@@ -17,7 +17,7 @@ from starlette.responses import JSONResponse
 log = logging.getLogger("pmcdt.server")
 
 _CODES = {400: "InvalidParameterValue", 404: "NotFound", 405: "MethodNotAllowed",
-          406: "NotAcceptable", 500: "ServerError"}
+          406: "NotAcceptable", 500: "ServerError", 503: "ServiceUnavailable"}
 
 
 class ApiError(Exception):
@@ -30,20 +30,24 @@ class ApiError(Exception):
     (400, 'InvalidParameterValue')
     """
 
-    def __init__(self, status: int, description: str, code: str | None = None):
+    def __init__(self, status: int, description: str, code: str | None = None,
+                 headers: dict[str, str] | None = None):
         super().__init__(description)
         self.status = status
         self.code = code or _CODES.get(status, "Error")
         self.description = description
+        self.headers = headers or {}
 
 
-def error_response(status: int, code: str, description: str) -> JSONResponse:
-    return JSONResponse({"code": code, "description": description}, status_code=status)
+def error_response(status: int, code: str, description: str,
+                   headers: dict[str, str] | None = None) -> JSONResponse:
+    return JSONResponse({"code": code, "description": description}, status_code=status,
+                        headers=headers)
 
 
 async def api_error(request: Request, exc: Exception) -> JSONResponse:
     assert isinstance(exc, ApiError)
-    return error_response(exc.status, exc.code, exc.description)
+    return error_response(exc.status, exc.code, exc.description, exc.headers)
 
 
 async def http_error(request: Request, exc: Exception) -> JSONResponse:

@@ -21,6 +21,8 @@ from .errors import ApiError
 
 DEFAULT_LIMIT = 10
 MAX_LIMIT = 10_000
+#: limit and offset beyond this many digits are refused (no collection holds 10^15 features).
+MAX_DIGITS = 15
 
 
 def parse_bbox(text: str | None, geographic: bool = True
@@ -66,6 +68,8 @@ def parse_bbox(text: str | None, geographic: bool = True
                             "this server does not support that: send two boxes")
     if geographic and (y0 < -90 or y1 > 90):
         raise ApiError(400, f"bbox latitudes must lie within [-90, 90], got {y0}, {y1}")
+    if geographic and (x0 < -180 or x1 > 180):
+        raise ApiError(400, f"bbox longitudes must lie within [-180, 180], got {x0}, {x1}")
     return (x0, y0, x1, y1)
 
 
@@ -84,8 +88,13 @@ def parse_int(name: str, text: str | None, default: int, minimum: int) -> int:
     if text is None:
         return default
     t = text.strip()
-    if not (t.isdigit() or (t.startswith("+") and t[1:].isdigit())) or int(t) < minimum:
-        raise ApiError(400, f"{name} must be an integer >= {minimum}, got {text!r}")
+    shown = text if len(text) <= 40 else text[:40] + "..."
+    if not (t.isdigit() or (t.startswith("+") and t[1:].isdigit())):
+        raise ApiError(400, f"{name} must be an integer >= {minimum}, got {shown!r}")
+    if len(t.lstrip("+0")) > MAX_DIGITS:
+        raise ApiError(400, f"{name} {shown!r} is too large (at most {MAX_DIGITS} digits)")
+    if int(t) < minimum:
+        raise ApiError(400, f"{name} must be an integer >= {minimum}, got {shown!r}")
     return int(t)
 
 

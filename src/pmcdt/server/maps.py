@@ -26,6 +26,7 @@ import os
 import time
 import warnings
 from collections import OrderedDict
+from concurrent.futures import Executor
 from dataclasses import dataclass
 
 import numpy as np
@@ -84,8 +85,10 @@ def region_of(c: Collection, bbox: tuple[float, float, float, float] | None
     hi_x, hi_y = math.ceil(ex[2]), math.ceil(ex[3])
     if not c.crs84 or c.crs is None or c.lonlat:
         # The box itself, rounded outwards so the map covers all of it.
-        g0 = (np.asarray(bbox[:2]) - o) / s
-        g1 = (np.asarray(bbox[2:]) - o) / s
+        # Clipped to just around the data first: a huge box (1e308) is the whole map.
+        with np.errstate(over="ignore", invalid="ignore"):
+            g0 = np.clip((np.asarray(bbox[:2]) - o) / s, [lo_x - 1, lo_y - 1], [hi_x + 1, hi_y + 1])
+            g1 = np.clip((np.asarray(bbox[2:]) - o) / s, [lo_x - 1, lo_y - 1], [hi_x + 1, hi_y + 1])
         x0, y0 = max(math.floor(g0[0]), lo_x), max(math.floor(g0[1]), lo_y)
         x1, y1 = min(math.ceil(g1[0]), hi_x), min(math.ceil(g1[1]), hi_y)
         if x0 <= lo_x and y0 <= lo_y and x1 >= hi_x and y1 >= hi_y:
@@ -239,8 +242,15 @@ class MapCache:
     """
 
     def __init__(self, collections: dict[str, Collection], max_bytes: int = 256 << 20,
-                 verify: bool = True, max_builds: int | None = None):
+                 verify: bool = True, max_builds: int | None = None,
+                 max_queue: int | None = None, executor: Executor | None = None):
         self.collections = collections
+        # Builds waiting for a slot beyond this answer 503 at once (with Retry-After).
+        self.max_queue = max_queue if max_queue is not None else 4 * (max_builds or
+                                                                      os.cpu_count() or 1)
+        self.queued = 0
+        # A process pool (`start_workers`): encodes then never hold the event loop's GIL.
+        self.executor = executor
         # Builds are CPU-bound: more at once than cores only adds memory and
         # latency, while cache hits and items must stay quick meanwhile.
         self.max_builds = max_builds or max(1, os.cpu_count() or 1)
@@ -252,6 +262,13 @@ class MapCache:
         self._pending: dict[MapKey, asyncio.Future] = {}
         self.hits = 0
         self.builds = 0
+
+    async def _build(self, key: MapKey) -> MapResult:
+        if self.executor is None:
+            return await run_in_threadpool(build_map, self.collections[key.collection], key,
+                                           self.verify)
+        return await asyncio.get_running_loop().run_in_executor(
+            self.executor, _build_in_worker, key, self.verify)
 
     def peek(self, key: MapKey) -> MapResult | None:
         r = self._lru.get(key)
@@ -281,10 +298,20 @@ class MapCache:
         try:
             if self._slots is None:
                 self._slots = asyncio.Semaphore(self.max_builds)
-            async with self._slots:
+            if self._slots.locked() and self.queued >= self.max_queue:
+                raise ApiError(503, f"{self.queued} map encodings are waiting already; retry "
+                                    f"in {RETRY_AFTER} s",
+                               headers={"Retry-After": str(RETRY_AFTER)})
+            self.queued += 1
+            try:
+                await self._slots.acquire()
+            finally:
+                self.queued -= 1
+            try:
                 self.builds += 1
-                r = await run_in_threadpool(build_map, self.collections[key.collection], key,
-                                            self.verify)
+                r = await self._build(key)
+            finally:
+                self._slots.release()
         except BaseException as e:
             fut.set_exception(e)
             fut.exception()  # mark retrieved: waiters, if any, get it re-raised
@@ -294,3 +321,31 @@ class MapCache:
         self._put(key, r)
         fut.set_result(r)
         return r
+
+
+#: Seconds a client told 503 (queue full) should wait before asking again.
+RETRY_AFTER = 2
+
+#: The collections, as the worker processes inherit them (`start_workers`).
+_WORKER_COLLECTIONS: dict[str, Collection] = {}
+
+
+def _build_in_worker(key: MapKey, verify: bool) -> MapResult:
+    return build_map(_WORKER_COLLECTIONS[key.collection], key, verify)
+
+
+def _ready() -> int:
+    return os.getpid()
+
+
+def start_workers(collections: dict[str, Collection], n: int) -> Executor:
+    """A pool of `n` forked worker processes that build maps of `collections` (inherited, not
+    pickled); every worker is started at once, before the server takes requests."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, wait
+
+    _WORKER_COLLECTIONS.clear()
+    _WORKER_COLLECTIONS.update(collections)
+    pool = ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("fork"))
+    wait([pool.submit(_ready) for _ in range(n)])
+    return pool
