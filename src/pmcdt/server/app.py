@@ -39,7 +39,7 @@ from .collections import CRS84, Collection, load_collections
 from .errors import ApiError, api_error, error_response, http_error, server_error
 from .features import items_body, parse_bbox, parse_int, parse_limit
 from .guard import HEADER_TIMEOUT, server_config
-from .maps import MapCache, MapKey, etag_of, region_of, start_workers
+from .maps import MapCache, MapKey, etag_of, region_of, start_workers, stop_workers
 from .openapi import OPENAPI_MEDIA_TYPE, openapi_document
 
 log = logging.getLogger("pmcdt.server")
@@ -389,7 +389,7 @@ def create_app(sources: Iterable[str | os.PathLike] | dict[str, Collection], *,
         if task is not None:
             task.cancel()
         if maps.executor is not None:
-            maps.executor.shutdown(wait=False, cancel_futures=True)
+            stop_workers(maps.executor)
             maps.executor = None
 
     routes = [
@@ -477,5 +477,8 @@ def serve(paths: Iterable[str | os.PathLike], host: str = "127.0.0.1", port: int
                      **{**viewer_options(), **options})
     for c in app.state.collections.values():
         log.info("collection %s: %d features (%s)", c.id, len(c), c.source)
-    uvicorn.Server(server_config(app, host, port, header_timeout, log_level="info",
-                                 access_log=access_log)).run()
+    try:
+        uvicorn.Server(server_config(app, host, port, header_timeout, log_level="info",
+                                     access_log=access_log)).run()
+    except KeyboardInterrupt:  # uvicorn re-raises Ctrl-C once it has shut down, as uvicorn.run
+        pass

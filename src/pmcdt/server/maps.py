@@ -338,6 +338,15 @@ def _ready() -> int:
     return os.getpid()
 
 
+def _worker_init() -> None:
+    """Ctrl-C stops the server, which then stops its workers: they ignore it themselves, and
+    die of SIGTERM (not of the server's handler, which the fork copied)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
 def start_workers(collections: dict[str, Collection], n: int) -> Executor:
     """A pool of `n` forked worker processes that build maps of `collections` (inherited, not
     pickled); every worker is started at once, before the server takes requests."""
@@ -346,6 +355,16 @@ def start_workers(collections: dict[str, Collection], n: int) -> Executor:
 
     _WORKER_COLLECTIONS.clear()
     _WORKER_COLLECTIONS.update(collections)
-    pool = ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("fork"))
+    pool = ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("fork"),
+                               initializer=_worker_init)
     wait([pool.submit(_ready) for _ in range(n)])
     return pool
+
+
+def stop_workers(pool: Executor) -> None:
+    """Stop the pool now: its workers are terminated, not waited for (an encode of a whole
+    map would otherwise hold the server's exit for as long as it takes)."""
+    procs = list(getattr(pool, "_processes", {}).values())  # the stdlib keeps no public list
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        p.terminate()
