@@ -40,10 +40,11 @@ def test_geoparquet_crs_rules(tmp_path):
                                                    shapely.box(1, 0, 2, 1)], crs="EPSG:28992")
     df.to_parquet(tmp_path / "rd.parquet")
     assert pmcdt.read(tmp_path / "rd.parquet").grid.crs == "EPSG:28992"
-    # No "crs" member: OGC:CRS84 by the specification; null: unknown.
+    # No "crs" member: OGC:CRS84 by the specification; null: unknown, and then the one rule
+    # for files that name no CRS (pmcdt.io.assume_lonlat): within lon/lat range, CRS84.
     table = pq.read_table(tmp_path / "rd.parquet")
     geo = json.loads(table.schema.metadata[b"geo"])
-    for crs, want in (("absent", "OGC:CRS84"), (None, None)):
+    for crs, want in (("absent", "OGC:CRS84"), (None, "OGC:CRS84")):
         col = dict(geo["columns"]["geometry"])
         col.pop("crs")
         if crs is None:
