@@ -26,6 +26,13 @@ def live(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("cli")
     app = create_app([COUNTIES, VIRGINIA, utm_copy(tmp)], precompute=True)
     with running(app) as url:
+        # The tests count builds: let the startup's precomputation of the whole maps finish.
+        import time
+
+        maps, t0 = app.state.maps, time.monotonic()
+        while (maps._pending or maps.builds < len(app.state.collections)) \
+                and time.monotonic() - t0 < 300:
+            time.sleep(0.1)
         yield url, app
 
 
