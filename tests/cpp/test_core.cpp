@@ -189,7 +189,9 @@ void test_pslg_validator_names_the_fault() {
 void test_constrained_mesh_contains_its_constraints() {
     // The Delaunay triangulation of this quadrilateral uses 1-3; the constraint forces 0-2.
     const std::vector<Pt> P{{0, 0}, {4, 1}, {5, 5}, {1, 4}};
-    CHECK(delaunay_mesh(P).has_edge(1, 3));
+    Mesh d = delaunay_mesh(P);
+    d.index_vertices(4);
+    CHECK(d.has_edge(1, 3));
     std::vector<char> on;
     const Mesh m = constrained_mesh(P, {0, 2}, &on);
     check_topology(m);

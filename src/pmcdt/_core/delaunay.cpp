@@ -256,7 +256,6 @@ Mesh delaunay_mesh(const std::vector<Pt>& P) {
     if (!sweep.run()) return {};
     Mesh mesh = sweep.take();
     for (i32& v : mesh.tri) v = order[v];
-    mesh.index_vertices(n);
     return mesh;
 }
 

@@ -12,6 +12,8 @@ namespace pmcdt {
 // Triangulates P (distinct points, coordinates in [0, 2^30)).  Returns the
 // mesh over the indices of P; empty when fewer than three points or all are
 // collinear.  Throws std::invalid_argument naming the first duplicate pair.
+// The vertex index (Mesh::vhe) is left to callers that walk around vertices
+// (Mesh::index_vertices): most only read the triangles.
 Mesh delaunay_mesh(const std::vector<Pt>& P);
 
 // The one duplicate-point error: "duplicate points: a and b are both (x, y)".

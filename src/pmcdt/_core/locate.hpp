@@ -29,7 +29,7 @@ class DynamicDelaunay {
     Mesh m;
 
     DynamicDelaunay(std::vector<Pt> pts, Mesh mesh) : P(std::move(pts)), m(std::move(mesh)) {
-        m.index_vertices(i32(P.size()));
+        if (m.vhe.size() != P.size()) m.index_vertices(i32(P.size()));
     }
 
     i32 add_point(Pt p) {
