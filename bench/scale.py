@@ -117,6 +117,11 @@ def voronoi_parcels(n: int, seed: int = 1) -> np.ndarray:
     return shapely.set_precision(cells, GRID)
 
 
+def snap_to_grid(geoms: np.ndarray) -> np.ndarray:
+    """Coordinates rounded to the 0.01 m grid (no repair: what a GIS export writes)."""
+    return shapely.transform(geoms, lambda c: np.round(c / GRID) * GRID)
+
+
 def cadastre(n: int, seed: int = 2, block: int = 200):
     """Yield blocks of parcels: a jittered lattice's Voronoi cells, streets as gaps, a few
     sloppy borders.  About n parcels in all."""
@@ -153,12 +158,12 @@ def cadastre(n: int, seed: int = 2, block: int = 200):
                                     x1 + cell, k * street_every * cell + street_w / 2)
                         for k in range(int(y0 // (street_every * cell)),
                                        int(y1 // (street_every * cell)) + 2)]
-            parcels = shapely.difference(parcels, shapely.union_all(streets))
-            parcels = shapely.set_precision(parcels, GRID)
+            hit = np.unique(shapely.STRtree(parcels).query(streets, predicate="intersects")[1])
+            parcels[hit] = shapely.difference(parcels[hit], shapely.union_all(streets))
+            parcels = snap_to_grid(parcels)
             # a few sloppy borders: one parcel in 500 moved by 3 cm
             sloppy = local.random(len(parcels)) < 0.002
-            parcels[sloppy] = shapely.set_precision(
-                shapely.transform(parcels[sloppy], lambda c: c + 0.03), GRID)
+            parcels[sloppy] = snap_to_grid(shapely.transform(parcels[sloppy], lambda c: c + 0.03))
             yield parcels[~shapely.is_empty(parcels)]
 
 

@@ -82,10 +82,11 @@ def test_user_errors_exit_2_with_a_message_and_no_traceback(tmp_path, args, mess
     assert "Traceback" not in r.stderr
 
 
-def test_a_collapsing_feature_stops_the_encoder_unless_drops_are_allowed(tmp_path):
+def test_a_collapsing_feature_is_kept_empty_unless_drops_are_allowed(tmp_path):
     counties = DATA / "real" / "counties-10m.json"
     r = pmcdt("encode", counties, "--object", "counties", "-o", tmp_path / "c.pmcdt")
-    assert r.returncode == 2 and "51610" in r.stderr and "collapses" in r.stderr
+    assert r.returncode == 0 and "51610" in r.stderr and "collapses" in r.stderr
+    assert "kept with an empty geometry '51610'" in r.stdout
     r = pmcdt("encode", counties, "--object", "counties", "-o", tmp_path / "c.pmcdt",
               "--allow-drops")
     assert r.returncode == 0, r.stderr

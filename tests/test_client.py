@@ -93,9 +93,24 @@ def test_map_equals_source_clipped_to_bbox(client, live, reference, bbox):
     assert len(dm.triangles) and (dm.triangle_face >= -1).all()
 
 
+def _wait_for_precompute(maps, timeout: float = 900.0) -> None:
+    """The background builds of the whole maps count as builds too: let them finish first
+    (on a loaded machine they may still run when this module's later tests start)."""
+    import time
+
+    from pmcdt.server.maps import MapKey
+
+    t = time.monotonic()
+    while maps._pending or any(maps.peek(MapKey(cid, None, "compact")) is None
+                               for cid in maps.collections):
+        assert time.monotonic() - t < timeout, "whole-map precompute did not finish"
+        time.sleep(0.2)
+
+
 def test_repeated_request_is_304_and_cache_hit(client, live):
     bbox = (-90.0, 38.0, -87.0, 41.0)
     maps = live[1].state.maps
+    _wait_for_precompute(maps)
     builds0 = maps.builds
     a = client.map_bytes("states", bbox=bbox)
     assert maps.builds == builds0 + 1

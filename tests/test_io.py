@@ -68,26 +68,45 @@ def test_empty_layer(tmp_path):
 
 def test_point_layer_and_empty_geometry():
     df = _frame([shapely.box(0, 0, 1, 1), shapely.Point(5, 5)], id=["ok", "pt"])
+    # Nothing lost by default: the row stays, with an empty geometry and a warning naming it.
+    with pytest.warns(UserWarning, match="feature 'pt' is a Point.*kept with an empty geometry"):
+        m = pmcdt.read(df)
+    assert list(m.features.ids) == ["ok", "pt"] and m.feature_polygons()[1].is_empty
+    assert [d.feature for d in m.report.emptied] == ["pt"] and not m.report.dropped
+    m.check()
     with pytest.raises(ValueError, match="feature 'pt' is a Point, not a polygon"):
-        pmcdt.read(df)
+        pmcdt.read(df, on_error="raise")
     with pytest.warns(UserWarning, match="feature 'pt' is a Point"):
         m = pmcdt.read(df, on_error="warn")
     assert [d.feature for d in m.report.dropped] == ["pt"] and list(m.features.ids) == ["ok"]
     df = _frame([shapely.box(0, 0, 1, 1), shapely.Polygon()], id=["ok", "void"])
     with pytest.raises(ValueError, match="feature 'void' has an empty geometry"):
-        pmcdt.read(df)
-    with pytest.raises(ValueError, match="no polygon features"):
+        pmcdt.read(df, on_error="raise")
+    with pytest.raises(ValueError, match="no polygon features.*is a Point"):
         pmcdt.read(_frame([shapely.Point(0, 0)], id=[1]), on_error="warn")
 
 
 def test_collapsing_feature():
     polys = [shapely.box(0, 0, 100, 100), shapely.box(100, 0, 100.2, 0.3)]
     with pytest.raises(ValueError, match="feature 'tiny' collapses on the grid"):
-        build_from_polygons(polys, ids=["big", "tiny"], precision=1.0)
+        build_from_polygons(polys, ids=["big", "tiny"], precision=1.0, on_error="raise")
     with pytest.warns(UserWarning, match="'tiny' collapses"):
         m = build_from_polygons(polys, ids=["big", "tiny"], precision=1.0, on_error="warn")
     assert m.report.dropped[0].feature == "tiny"
     assert m.grid.method == "precision" and not m.grid.lossless
+    with pytest.warns(UserWarning, match="'tiny' collapses.*kept with an empty geometry"):
+        m = build_from_polygons(polys, ids=["big", "tiny"], precision=1.0)
+    assert list(m.features.ids) == ["big", "tiny"] and m.report.emptied[0].feature == "tiny"
+
+
+def test_feature_kept_empty_travels_in_the_stream_with_its_attributes():
+    df = _frame([shapely.box(0, 0, 4, 4), shapely.box(8, 0, 8.2, 0.2)], id=["a", "speck"],
+                name=["A", "S"])
+    with pytest.warns(UserWarning, match="'speck' collapses"):
+        d = pmcdt.decode(pmcdt.encode(df, precision=1.0))
+    gdf = d.to_geodataframe()
+    assert list(gdf["id"]) == ["a", "speck"] and list(gdf["name"]) == ["A", "S"]
+    assert gdf.geometry.iloc[1].is_empty and gdf.geometry.iloc[0].area == 16
 
 
 def test_overlap_rules_and_gaps():
@@ -111,8 +130,18 @@ def test_overlap_rules_and_gaps():
 
 
 def test_swallowed_feature_not_silent():
+    big, small = shapely.box(0, 0, 10, 10), shapely.box(2, 2, 4, 4)
+    # A feature entirely inside another is an enclave drawn on top: it wins its area.
+    m = build_from_polygons([big, small])
+    m.check()
+    assert shapely.area(m.feature_polygons()).tolist() == [96.0, 4.0]
+    assert m.report.overlaps[0].winner == 1
+    # A duplicate still gets nothing under 'first': kept as an empty row, or an error.
+    with pytest.warns(UserWarning, match="1 is entirely covered.*kept with an empty geometry"):
+        m = build_from_polygons([big, big])
+    assert m.n_features == 2 and m.feature_polygons()[1].is_empty
     with pytest.raises(ValueError, match="entirely covered"):
-        build_from_polygons([shapely.box(0, 0, 10, 10), shapely.box(2, 2, 4, 4)])
+        build_from_polygons([big, big], on_error="raise")
 
 
 def test_grid_options():

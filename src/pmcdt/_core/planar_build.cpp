@@ -7,7 +7,10 @@
 #include "planar_build.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <numeric>
 #include <stdexcept>
 #include <string>
@@ -68,7 +71,16 @@ struct Windings {
 
 Arrangement arrange_rings(std::vector<DirSeg> segs) {
     Arrangement A;
+    const bool timing = std::getenv("PMCDT_PLANAR_TIMING") != nullptr;
+    auto t0 = std::chrono::steady_clock::now();
+    auto lap = [&](const char* what) {
+        if (!timing) return;
+        const auto t = std::chrono::steady_clock::now();
+        std::fprintf(stderr, "planar %s: %.3f s\n", what, std::chrono::duration<double>(t - t0).count());
+        t0 = t;
+    };
     A.N = node_segments(std::move(segs));
+    lap("noding");
     const Noded& N = A.N;
     const std::size_t E = N.edges.size() / 2;
     A.left.assign(E, -1);
@@ -80,6 +92,7 @@ Arrangement arrange_rings(std::vector<DirSeg> segs) {
     } catch (const std::invalid_argument& e) {
         throw std::runtime_error(std::string("noding left the segments unnoded: ") + e.what());
     }
+    lap("constrained triangulation");
     const Mesh& M = A.M;
     const std::vector<char>& on = A.on;
     const std::size_t H = M.tri.size(), T = H / 3;

@@ -153,11 +153,10 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
     region, n_regions = _core.label_regions(np.ascontiguousarray(tri), edges, bits_u8, n)
     rfeat = _region_features(region, n_regions, np.asarray(tm.triangle_feature, np.int64))
 
-    # Number features in order of first appearance over the regions.
+    # Number features in order of first appearance over the regions; features with no area
+    # (rows kept with an empty geometry) follow, in the table only.
     first = [int(f) for f in dict.fromkeys(rfeat.tolist()) if f >= 0]
-    absent = sorted(set(range(len(tm.features))) - set(first))
-    if absent:
-        raise ValueError(f"features {absent[:5]} cover no triangle (they would be lost)")
+    first += sorted(set(range(len(tm.features))) - set(first))
     renum = np.full(len(tm.features) + 1, -1, dtype=np.int64)
     renum[first] = np.arange(len(first))
     rfeat_new = np.where(rfeat >= 0, renum[rfeat], -1)

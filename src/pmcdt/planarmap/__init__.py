@@ -91,15 +91,44 @@ def _polygonal(g) -> tuple[object | None, str | None]:
 
 
 class _Problems:
+    """Feature problems: raise, warn and drop, or (the default) warn and keep an empty row."""
+
     def __init__(self, on_error: str, report: Report, source: str):
         self.on_error, self.report, self.source = on_error, report, source
+        self.kept_rows: list[int] = []
 
-    def __call__(self, fid, reason: str) -> None:
+    def __call__(self, fid, row: int, reason: str) -> None:
         msg = f"{self.source}: feature {fid!r} {reason}"
         if self.on_error == "raise":
-            raise ValueError(msg)
-        warnings.warn(msg + " (dropped)", stacklevel=4)
-        self.report.dropped.append(Dropped(feature=fid, reason=reason))
+            raise ValueError(msg + " (on_error='keep' keeps it as an empty row, 'warn' drops it)")
+        if self.on_error == "keep":
+            warnings.warn(msg + " (kept with an empty geometry)", stacklevel=4)
+            self.report.emptied.append(Dropped(feature=fid, reason=reason))
+            self.kept_rows.append(int(row))
+        else:
+            warnings.warn(msg + " (dropped)", stacklevel=4)
+            self.report.dropped.append(Dropped(feature=fid, reason=reason))
+
+
+#: What a feature problem does (see :func:`read`).
+ON_ERROR = ("keep", "warn", "raise")
+
+
+def _first_problems(report: Report) -> str:
+    probs = report.emptied + report.dropped
+    return ("; e.g. " + "; ".join(f"feature {p.feature!r} {p.reason}" for p in probs[:3])
+            if probs else "")
+
+
+def _with_empty_rows(rows, q, ids, seg_faces, face_feature, kept_rows):
+    """Put the rows kept with an empty geometry back among the features, in source order."""
+    all_rows = np.union1d(rows, np.asarray(kept_rows, dtype=np.int64))
+    new_index = np.r_[np.searchsorted(all_rows, rows), -1]  # index -1 stays -1
+    polys = np.empty(len(all_rows), dtype=object)
+    polys[:] = [shapely.Polygon()] * len(all_rows)
+    polys[new_index[:-1]] = q
+    return (all_rows, polys, ids[all_rows], new_index[seg_faces].astype(np.int32),
+            new_index[face_feature].astype(np.int32))
 
 
 def _gap_overlap_stats(q, rule, feature_area) -> tuple[int, float, float]:
@@ -127,11 +156,11 @@ def _gap_neighbours(sf: NDArray[np.int32], sfe: NDArray[np.int32],
 
 def build(lay: Layer, id_field: str | None = None, precision: float | None = None,
           bits: int | None = None, snap: float | None = None, overlap_rule: str = "first",
-          on_error: str = "raise", progress: bool | None = None,
+          on_error: str = "keep", progress: bool | None = None,
           crs: str | None = None) -> PlanarMap:
     """Build a planar map from a layer (see :func:`read` for the parameters)."""
-    if on_error not in ("raise", "warn"):
-        raise ValueError(f"on_error must be 'raise' or 'warn', got {on_error!r}")
+    if on_error not in ON_ERROR:
+        raise ValueError(f"on_error must be one of {list(ON_ERROR)}, got {on_error!r}")
     if overlap_rule not in RULES:
         raise ValueError(f"unknown overlap_rule {overlap_rule!r}; choose one of {sorted(RULES)}")
     snap = 0.0 if snap is None else float(snap)
@@ -161,12 +190,13 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs) -> 
     for row, g in enumerate(lay.geometries):
         poly, reason = _polygonal(g)
         if reason:
-            problem(ids[row], reason)
+            problem(ids[row], row, reason)
             continue
         rows.append(row)
         polys.append(poly)
     if not rows:
-        raise ValueError(f"{lay.source}: no polygon features to build a map from")
+        raise ValueError(f"{lay.source}: no polygon features to build a map from"
+                         + _first_problems(report))
     rows = np.asarray(rows, dtype=np.int64)
     geoms = np.empty(len(polys), dtype=object)
     geoms[:] = polys
@@ -182,6 +212,7 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs) -> 
     report.input_vertices = len(xy)
     report.z_dropped = int(np.count_nonzero(shapely.has_z(geoms)))
     grid = choose_grid(xy, topo, precision, bits)
+    del xy  # every array that is no longer needed goes: peak memory is the map's
     grid = replace(grid, crs=crs if crs is not None else lay.crs)
     report.grid = str(grid)
     g_grid = to_grid(geoms, grid, topo is not None)
@@ -216,7 +247,8 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs) -> 
         keep = np.ones(len(q), dtype=bool)
         gone = shapely.is_empty(q) | (shapely.area(q) <= 0)
         for k in np.flatnonzero(gone):
-            problem(ids[rows[k]], f"collapses on the grid {what}(cell {grid.scale[0]:.6g})")
+            problem(ids[rows[k]], rows[k], f"collapses on the grid {what}"
+                                           f"(cell {grid.scale[0]:.6g})")
             keep[k] = False
         lost = (count_rings(q) < count_rings(before)) & keep
         for k in np.flatnonzero(lost):
@@ -227,9 +259,11 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs) -> 
         return keep
 
     keep = collapse_check(q, g_grid, "")
-    rows, q, g_grid = rows[keep], q[keep], g_grid[keep]
+    rows, q = rows[keep], q[keep]
+    del g_grid, geoms, polys
     if not len(rows):
-        raise ValueError(f"{lay.source}: every feature collapsed on the grid")
+        raise ValueError(f"{lay.source}: every feature collapsed on the grid"
+                         + _first_problems(report))
     feature_area = shapely.area(q)
 
     # --- snapping
@@ -249,7 +283,7 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs) -> 
     stages.done("snap")
 
     # --- noding, faces, coverage, rule, dissolve: the compiled build
-    arr = arrange(q, rule, feature_area)
+    arr = arrange(q, rule, feature_area, enclaves=True)
     report.noded_vertices, report.noded_segments = arr.noded_vertices, arr.noded_segments
     report.noding = arr.method
     stages.done("node, polygonize, assign")
@@ -277,8 +311,8 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs) -> 
     present[face_feature[face_feature >= 0]] = True
     if not present.all():
         for k in np.flatnonzero(~present):
-            problem(fid[k], f"is entirely covered by other features and gets no area under"
-                            f" overlap_rule={rule!r}")
+            problem(fid[k], rows[k], f"is entirely covered by other features and gets no area"
+                                     f" under overlap_rule={rule!r}")
         remap = np.cumsum(present) - 1
         remap = np.r_[remap, -1]  # index -1 stays -1
         seg_faces = remap[seg_faces].astype(np.int32)
@@ -301,6 +335,9 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs) -> 
             [o.width for o in report.overlaps if o.sliver]
         report.suggested_snap = float(math.ceil(np.percentile(widths, 90)))
 
+    if problem.kept_rows:  # the rows kept with an empty geometry, in source order
+        rows, q, fid, seg_faces, face_feature = _with_empty_rows(
+            rows, q, ids, seg_faces, face_feature, problem.kept_rows)
     columns = {k: v[rows] for k, v in lay.columns.items()}
     features = Features(ids=fid, columns=columns, id_field=id_field, id_source=report.id_source,
                         rows=rows, input_polygons=q, source=lay.source, layer=lay.layer)
@@ -313,7 +350,7 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs) -> 
 
 def read(source, layer: str | None = None, id_field: str | None = None,
          precision: float | None = None, bits: int | None = None, snap: float | None = None,
-         overlap_rule: str = "first", on_error: str = "raise",
+         overlap_rule: str = "first", on_error: str = "keep",
          progress: bool | None = None, crs: str | None = None) -> PlanarMap:
     """Read a polygon layer and build its planar map on the integer grid.
 
@@ -321,7 +358,8 @@ def read(source, layer: str | None = None, id_field: str | None = None,
     ----------
     source : str, os.PathLike or GeoDataFrame
         GeoPackage, Shapefile, GeoJSON, FlatGeobuf (anything GDAL reads), a
-        TopoJSON topology (recognised by content), or a GeoDataFrame.
+        TopoJSON topology or a GeoParquet file (both recognised by content),
+        or a GeoDataFrame.
     layer : str, optional
         GDAL layer or TopoJSON object; required when the source has several.
     id_field : str, optional
@@ -342,13 +380,17 @@ def read(source, layer: str | None = None, id_field: str | None = None,
         digitized twice by neighbours before noding; ``map.report.snapping``
         says what moved.  The report suggests a value when it finds many slivers.
     overlap_rule : {"first", "last", "largest", "smallest", "error"}
-        Who gets a region that several features cover (see ``RULES``).
+        Who gets a region that several features cover (see ``RULES``).  A
+        feature that the rule would leave with no area at all (an enclave drawn
+        on top of its surroundings) wins the regions it covers instead.
         Regions no feature covers (gaps) stay faces of feature -1.
-    on_error : {"raise", "warn"}
+    on_error : {"keep", "warn", "raise"}
         A feature with no, an empty or a non-polygon geometry, one that
-        collapses on the grid or gets no area under the overlap rule: raise
-        ValueError naming it (default), or warn, drop it and list it in
-        ``map.report.dropped``.
+        collapses on the grid or still gets no area under the overlap rule:
+        keep it as a row with an empty geometry and warn, naming it (default;
+        ``map.report.emptied`` lists them, their attributes are encoded); warn,
+        drop it and list it in ``map.report.dropped``; or raise ValueError
+        naming it.
     progress : bool, optional
         Show progress bars (tqdm); default: when stderr is a terminal.
     crs : str, optional
@@ -363,7 +405,8 @@ def read(source, layer: str | None = None, id_field: str | None = None,
     ------
     ValueError
         Missing file, unknown layer, empty layer, duplicate ids, bad options,
-        and (with ``on_error="raise"``) every feature problem above.
+        a layer where no feature is usable, and (with ``on_error="raise"``)
+        every feature problem above.
 
     Examples
     --------

@@ -26,6 +26,7 @@ RULES = {
     "last": "the feature that comes last in the source wins (painter's order)",
     "largest": "the feature with the largest total area wins (ties: first)",
     "smallest": "the feature with the smallest total area wins (ties: first)",
+    # (with every rule but "error", a feature left with no area at all wins what it covers)
     "error": "any overlap raises ValueError",
 }
 #: Isoperimetric ratio ``4 pi A / P^2`` under which a gap or overlap counts as a sliver.
@@ -95,7 +96,8 @@ def rings_of(polys: NDArray[np.object_]):
 
 
 def arrange(polys: NDArray[np.object_], rule: str,
-            feature_area: NDArray[np.float64] | None = None) -> Arrangement:
+            feature_area: NDArray[np.float64] | None = None,
+            enclaves: bool = False) -> Arrangement:
     """Build the planar map of valid polygons with integer grid vertices.
 
     Parameters
@@ -106,6 +108,10 @@ def arrange(polys: NDArray[np.object_], rule: str,
         One of `RULES`.
     feature_area : ndarray, optional
         Per feature, for the largest / smallest rules (default: their areas).
+    enclaves : bool
+        A feature that the rule leaves with no area at all (entirely covered by
+        others: an enclave drawn on top) wins the regions it covers instead
+        (among several such features, by the rule).
 
     Examples
     --------
@@ -121,12 +127,19 @@ def arrange(polys: NDArray[np.object_], rule: str,
     h = _core.planar_arrangement(*rings_of(polys), len(polys))
     fine = h.fine()
     cover_off, cover_feature = fine["cover_off"], fine["cover_feature"]
-    if h.snapped and fine["suspect"].any():
-        cover_off, cover_feature = _settle_thin_faces(h, polys, fine)
+    # A face with more area than perimeter (in cells) has a point farther than one cell from
+    # its border, where the rounded rings' winding numbers are the input's: only thinner ones
+    # next to a moved edge need settling.
+    thin = fine["suspect"].astype(bool) & (fine["area2"] <= 2 * fine["perimeter"])
+    if h.snapped and thin.any():
+        cover_off, cover_feature = _settle_thin_faces(h, polys, fine, thin)
     n_fine = len(fine["area2"])
     face_idx = np.repeat(np.arange(n_fine), np.diff(cover_off))
-    winner = resolve(n_fine, face_idx, cover_feature.astype(np.int64), rule,
-                     np.asarray(feature_area, dtype=np.float64))
+    feat_idx = cover_feature.astype(np.int64)
+    feature_area = np.asarray(feature_area, dtype=np.float64)
+    winner = resolve(n_fine, face_idx, feat_idx, rule, feature_area)
+    if enclaves:
+        winner = _enclaves_win(winner, face_idx, feat_idx, rule, feature_area, len(polys))
     r = h.dissolve(winner)
     return Arrangement(
         method="snap rounding" if h.snapped else "exact",
@@ -140,11 +153,28 @@ def arrange(polys: NDArray[np.object_], rule: str,
         face_perimeter=r["face_perimeter"])
 
 
+def _enclaves_win(winner, face_idx, feat_idx, rule, feature_area, n_features):
+    """Give the features that won no face the faces they cover."""
+    won = np.zeros(n_features, dtype=bool)
+    won[winner[winner >= 0]] = True
+    lost = ~won[feat_idx]
+    if not lost.any():
+        return winner
+    enclave = resolve(len(winner), face_idx[lost], feat_idx[lost], rule, feature_area)
+    out = np.where(enclave >= 0, enclave, winner).astype(np.int32)
+    # Never at the cost of the surrounding feature's whole area (a duplicate is no enclave).
+    still = np.zeros(n_features + 1, dtype=bool)
+    still[out] = True  # out == -1 marks the last slot, never a feature
+    revert = (enclave >= 0) & (winner >= 0) & ~still[np.maximum(winner, 0)]
+    out[revert] = winner[revert]
+    return out
+
+
 #: Distance (grid cells) from the face boundary beyond which a point test is conclusive.
 SAFE_DISTANCE = 1.0
 
 
-def _settle_thin_faces(h, polys, fine):
+def _settle_thin_faces(h, polys, fine, thin):
     """Features covering the fine faces next to edges that snap rounding moved, decided
     against the polygons before rounding: by a point farther than one cell from the face's
     border (rounding moves borders by less), or else by the larger part of the face's area.
@@ -155,7 +185,7 @@ def _settle_thin_faces(h, polys, fine):
     input gives it to the one covering most of it.
     """
     pts, edges, ids = h.noded()
-    sus = np.flatnonzero(fine["suspect"])
+    sus = np.flatnonzero(thin)
     faces = face_polygons(pts.astype(np.int64), edges, ids, len(fine["area2"]))[sus]
     tree = shapely.STRtree(polys)
     rp = shapely.point_on_surface(faces)
@@ -175,7 +205,7 @@ def _settle_thin_faces(h, polys, fine):
     off, feat = fine["cover_off"], fine["cover_feature"]
     n = len(off) - 1
     face = np.repeat(np.arange(n), np.diff(off))
-    keep = ~fine["suspect"].astype(bool)[face]
+    keep = ~thin[face]
     face = np.r_[face[keep], sus[fi]]
     feat = np.r_[feat[keep], gi].astype(np.int32)
     order = np.lexsort((feat, face))

@@ -206,15 +206,17 @@ class PlanarMap:
         Returns
         -------
         ndarray of shapely geometries, one per feature (a Polygon when the
-        feature is one face, else a MultiPolygon of its faces).
+        feature is one face, else a MultiPolygon of its faces; an empty Polygon
+        for a row kept with an empty geometry).
         """
         faces = self.face_polygons()
         out = np.empty(self.n_features, dtype=object)
+        out[:] = [shapely.Polygon()] * self.n_features  # rows kept with an empty geometry
         order = np.argsort(self.face_feature, kind="stable")
         ff = self.face_feature[order]
         starts = np.searchsorted(ff, np.arange(self.n_features))
         ends = np.searchsorted(ff, np.arange(self.n_features), side="right")
-        for k in range(self.n_features):
+        for k in np.flatnonzero(ends > starts):
             parts = faces[order[starts[k]:ends[k]]]
             out[k] = parts[0] if len(parts) == 1 else shapely.multipolygons(list(parts))
         if crs:

@@ -79,7 +79,9 @@ class Repaired:
 
 @dataclass
 class Dropped:
-    """A feature left out of the map (only with ``on_error="warn"``), and why."""
+    """A feature kept as an empty row (``on_error="keep"``, the default, in
+    ``Report.emptied``) or left out of the map (``on_error="warn"``, in
+    ``Report.dropped``), and why."""
 
     feature: object
     reason: str
@@ -140,6 +142,7 @@ class Report:
     repaired: list[Repaired] = field(default_factory=list)
     z_dropped: int = 0
     dropped: list[Dropped] = field(default_factory=list)
+    emptied: list[Dropped] = field(default_factory=list)
     snapping: Snapping | None = None
     suggested_snap: float | None = None
     input_vertices: int = 0
@@ -187,7 +190,7 @@ class Report:
         lines = [f"planar map of {self.source}" + (f" [{self.layer}]" if self.layer else ""),
                  f"  {self.grid}",
                  f"  features: {self.n_input} read, ids from {self.id_source},"
-                 f" {len(self.dropped)} dropped",
+                 f" {len(self.emptied)} kept empty, {len(self.dropped)} dropped",
                  f"  vertices: {self.input_vertices:,} in, {self.noded_vertices:,} after noding;"
                  f" segments: {self.noded_segments:,} ({self.noding})"
                  + (f" ({self.segments_dissolved:,} inside one feature dissolved)"
@@ -224,6 +227,8 @@ class Report:
         if self.z_dropped:
             lines.append(f"  Z coordinates dropped on {self.z_dropped} features (the map is "
                          f"planar)")
+        for d in self.emptied[:10]:
+            lines.append(f"  kept with an empty geometry {d.feature!r}: {d.reason}")
         for d in self.dropped[:10]:
             lines.append(f"  dropped {d.feature!r}: {d.reason}")
         for n in self.notes:

@@ -205,6 +205,10 @@ def _check_labels(pm) -> None:
             raise ValueError(f"face {k}: recorded area {pm.face_area[k]} but boundary gives {t}/2")
     have = np.zeros(nf, dtype=bool)
     have[ff[ff >= 0]] = True
+    index = {fid: k for k, fid in enumerate(pm.features.ids)}
+    for d in pm.report.emptied:  # rows kept with an empty geometry have no face
+        if d.feature in index:
+            have[index[d.feature]] = True
     if not have.all():
         raise ValueError(f"features with no face: {_listed(np.flatnonzero(~have))}")
 
