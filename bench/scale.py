@@ -56,6 +56,7 @@ MAPSHAPER = "mapshaper@0.8.14"
 WORLD_ATLAS = "world-atlas@2.0.2"
 SIDE = 10_000.0  # metres
 GRID = 0.01      # metres
+TIMEOUT = 1200   # seconds per command
 
 
 # ------------------------------------------------------------------------------ inputs
@@ -208,7 +209,12 @@ def cadastre_input(n: int) -> tuple[Path, int]:
 def timed(cmd: list[str]) -> dict:
     """Run a command under /usr/bin/time -v: wall seconds, peak RSS bytes, exit status."""
     t = time.perf_counter()
-    p = subprocess.run(["/usr/bin/time", "-v", *cmd], capture_output=True, text=True)
+    try:
+        p = subprocess.run(["/usr/bin/time", "-v", *cmd], capture_output=True, text=True,
+                           timeout=TIMEOUT)
+    except subprocess.TimeoutExpired:
+        return {"seconds": TIMEOUT, "peak": 0, "ok": False, "load": load_average()[0],
+                "error": f"stopped after {TIMEOUT} s"}
     wall = time.perf_counter() - t
     m = re.search(r"Maximum resident set size \(kbytes\): (\d+)", p.stderr)
     load = load_average()[0]
@@ -265,63 +271,62 @@ def main(argv: list[str] | None = None) -> int:
     sizes = [10_000] if args.quick else [int(s) for s in args.sizes.split(",")]
     loads = [load_average()[0]]
 
-    rows = []
+    rows: list[list[str]] = []
+    curve: list[tuple[int, dict]] = []
+
+    def add(name: str, verts: int, r: dict) -> None:
+        rows.append(fmt_row(name, verts, r))
+        loads.append(r["load"])
+        print(" | ".join(rows[-1]), flush=True)
+        if not args.quick:  # the section is rewritten after every row: nothing lost on a stop
+            write_section(rows, curve, max(loads))
+
     if not args.quick:
         topo, gj = countries_10m()
         from pmcdt.io import read_layer
 
         lay = read_layer(topo, "countries")
         verts = len(shapely.get_coordinates(lay.geometries))
-        rows.append(fmt_row("countries-10m, pmcdt encode (TopoJSON)", verts,
-                            r := pmcdt_encode(topo, ["--object", "countries"])))
-        loads.append(r["load"])
-        rows.append(fmt_row("countries-10m, mapshaper (GeoJSON)", verts, r := mapshaper_run(gj)))
-        loads.append(r["load"])
+        add("countries-10m, pmcdt encode (TopoJSON)", verts,
+            pmcdt_encode(topo, ["--object", "countries"]))
+        add("countries-10m, mapshaper (GeoJSON)", verts, mapshaper_run(gj))
     n_vor = 10_000 if args.quick else 100_000
     gpkg, gjv, verts = voronoi_inputs(n_vor, with_geojson=True)
-    rows.append(fmt_row(f"{n_vor:,} Voronoi parcels, pmcdt encode (GPKG)", verts,
-                        r := pmcdt_encode(gpkg)))
-    loads.append(r["load"])
-    rows.append(fmt_row(f"{n_vor:,} Voronoi parcels, mapshaper (GeoJSON)", verts,
-                        r := mapshaper_run(gjv)))
-    loads.append(r["load"])
-
-    curve = []
+    add(f"{n_vor:,} Voronoi parcels, pmcdt encode (GPKG)", verts, pmcdt_encode(gpkg))
+    add(f"{n_vor:,} Voronoi parcels, mapshaper (GeoJSON)", verts, mapshaper_run(gjv))
     if not args.skip_cadastre:
         for n in sizes:
             src, v = cadastre_input(n)
             r = pmcdt_encode(src)
-            loads.append(r["load"])
-            rows.append(fmt_row(f"cadastre {n:,} parcels, pmcdt encode (GPKG)", v, r))
             if r["ok"]:
                 curve.append((n, r))
+            add(f"cadastre {n:,} parcels, pmcdt encode (GPKG)", v, r)
+    return 0
 
-    header = ["input, command", "ring vertices", "s", "peak MiB", "bytes / vertex",
-              "load (1 min)"]
-    table = markdown_table(header, rows, "lrrrrr")
-    print(table)
-    if args.quick:
-        return 0
+
+HEADER = ["input, command", "ring vertices", "s", "peak MiB", "bytes / vertex", "load (1 min)"]
+
+
+def write_section(rows: list[list[str]], curve: list[tuple[int, dict]], peak_load: float) -> None:
     if len(curve) >= 2:
         plot_scaling(curve, ROOT / "docs" / "scale.png")
-    note = shared_machine_note(max(loads))
+    node = subprocess.run(["node", "--version"], capture_output=True, text=True).stdout.strip()
     body = f"""## Big maps: pmcdt encode against mapshaper, and the scaling curve
 
 Measured {utc_now()} on {cpu_model()}, {total_memory()}, at revision {git_revision()};
 pmcdt {package_version('pmcdt')}, shapely {package_version('shapely')}, {MAPSHAPER} (node
-{subprocess.run(['node', '--version'], capture_output=True, text=True).stdout.strip()}).
-Command: `{command_line()}`.  Each row is one process under `/usr/bin/time -v`: wall time and
-peak RSS of the whole command, reading and writing included; bytes per vertex = peak RSS /
-ring vertices read.  `pmcdt encode` verifies its stream by decoding it (the default).
+{node}).  Command: `{command_line()}`.  Each row is one process under `/usr/bin/time -v`: wall
+time and peak RSS of the whole command, interpreter start, imports, reading and writing included;
+bytes per vertex = peak RSS / ring vertices read.  `pmcdt encode` verifies its stream by decoding
+it (the default).
 
-{note}
+{shared_machine_note(peak_load)}
 
-{table}
+{markdown_table(HEADER, rows, "lrrrrr")}
 
 Scaling curve of the synthetic cadastre: `docs/scale.png`.
 """
     write_doc_section("scale", body)
-    return 0
 
 
 if __name__ == "__main__":
