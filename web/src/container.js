@@ -3,10 +3,20 @@
 // in that order, nothing after END.
 
 import {StreamError, require} from './errors.js';
+import {Inflate} from '../vendor/fflate/browser.js';
 
 export const MAGIC = Uint8Array.of(0x89, 0x50, 0x4d, 0x43, 0x0d, 0x0a, 0x1a, 0x0a);
 export const VERSION_MAJOR = 2;
 export const SECTIONS = ['HEAD', 'NODE', 'EDGE', 'CONS', 'FACE', 'ATTR', 'END '];
+
+// Varints (section 2) are below 2^40: at most 6 bytes, never over-long.
+const VARINT_LIMIT = 2 ** 40, VARINT_BYTES = 6;
+// A deflate stream of L bytes inflates to at most 1032 L bytes (a 258-byte match takes at
+// least two bits): a larger declared size is a lie, rejected before inflating.
+export const DEFLATE_RATIO = 1032;
+// What this decoder inflates per section unless told otherwise (its own resource limit,
+// not a rule of the format): the `maxInflated` option of decode().
+export const MAX_INFLATED = 2 ** 28;
 
 // CRC-32/ISO-HDLC (zlib's crc32): reflected polynomial 0xEDB88320.
 const CRC_TABLE = (() => {
@@ -79,18 +89,112 @@ export function unpack(bytes) {
     return sections;
 }
 
+/** (major, minor) of a stream whose container `unpack` accepted. */
+export function version(bytes) {
+    const view = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
+    return [view.getUint16(8, true), view.getUint16(10, true)];
+}
+
 /**
- * zlib (RFC 1950) decompression with the platform's DecompressionStream,
- * available in browsers and in Node >= 18.
+ * The unsigned LEB128 integer at `pos` (section 2): at most 6 bytes, no over-long
+ * encoding (a zero last byte), below 2^40.
+ * @returns {[number, number]} the value and the position after it
+ */
+export function readVarint(bytes, pos, section, what = 'a varint') {
+    let v = 0, scale = 1;
+    for (let k = 0; k < VARINT_BYTES; k++) {
+        if (pos + k >= bytes.length) throw new StreamError(section, `${what} is truncated`);
+        const b = bytes[pos + k];
+        v += (b & 0x7f) * scale;
+        scale *= 128;
+        if (!(b & 0x80)) {
+            require(section, !(b === 0 && k > 0), `${what} is over-long (a zero last byte)`);
+            require(section, v < VARINT_LIMIT, `${what} of ${v} is 2^40 or more`);
+            return [v, pos + k + 1];
+        }
+    }
+    throw new StreamError(section, `${what} runs over ${VARINT_BYTES} bytes`);
+}
+
+/**
+ * zlib (RFC 1950) decompression, synchronous (fflate's inflater), so that the whole decoder
+ * can run synchronously where an API needs it (OpenLayers' formats).  The payload must be
+ * exactly one complete zlib stream: header, deflate data to its final block, Adler-32 of the
+ * output, nothing after.  Nothing beyond the smallest of `size` (the exact size the format
+ * knows), `atMost` (the most it allows), `limit` (this decoder's own) and 1032 x the payload
+ * is kept: the input goes in by slices, so a zlib bomb stops within a slice's output of it.
  * @param {string} section  named in the error on bad data
  * @param {Uint8Array} payload
- * @returns {Promise<Uint8Array>}
+ * @param {{size?: number, atMost?: number, limit?: number}} [opts]
+ * @returns {Uint8Array}
  */
-export async function inflate(section, payload) {
-    try {
-        const stream = new Blob([payload]).stream().pipeThrough(new DecompressionStream('deflate'));
-        return new Uint8Array(await new Response(stream).arrayBuffer());
-    } catch (e) {
-        throw new StreamError(section, `bad deflate data (${e && e.message ? e.message : e})`);
+export function inflate(section, payload, {size, atMost, limit = MAX_INFLATED} = {}) {
+    const bad = (why) => new StreamError(section, `bad deflate data (${why})`);
+    const n = payload.length;
+    if (size !== undefined) {
+        require(section, size <= DEFLATE_RATIO * n,
+            `${n} deflate bytes cannot inflate to the ${size} bytes declared`);
+        require(section, size <= limit,
+            `declares ${size} inflated bytes, beyond this decoder's limit of ${limit} (maxInflated)`);
     }
+    let allowed = DEFLATE_RATIO * n;
+    if (atMost !== undefined) allowed = Math.min(allowed, atMost);
+    const cap = size !== undefined ? size : Math.min(allowed, limit);
+    if (n < 6) throw bad('shorter than a zlib stream');
+    const cmf = payload[0], flg = payload[1];
+    if ((cmf & 0x0f) !== 8 || cmf >> 4 > 7 || ((cmf << 8) | flg) % 31 !== 0 || flg & 0x20) {
+        throw bad('not a zlib header');
+    }
+    const parts = [];
+    let total = 0;
+    const inflater = new Inflate((chunk) => {
+        parts.push(chunk);
+        total += chunk.length;
+    });
+    const SLICE = 1 << 14; // at most 16.5 MB of output per slice
+    try {
+        for (let at = 2; at < n && total <= cap; at += SLICE) {
+            inflater.push(payload.subarray(at, Math.min(at + SLICE, n)), at + SLICE >= n);
+        }
+    } catch (e) {
+        throw bad(e && e.message ? e.message : String(e));
+    }
+    require(section, total <= cap, `inflates to more than ${cap} bytes` +
+        (size === undefined && cap < allowed ? ' (this decoder\'s limit, maxInflated)' : ''));
+    // fflate 0.8's Inflate keeps the unread input in `p` and the bit offset into its first
+    // byte in `s.p`: what is left after the final block must be the 4 bytes of the checksum.
+    const rest = inflater.p, bit = inflater.s && inflater.s.p;
+    if (!(rest instanceof Uint8Array) || typeof bit !== 'number') throw bad('unknown inflater state');
+    const left = rest.length - (bit & 7 ? 1 : 0);
+    if (left < 4) throw bad('truncated');
+    if (left > 4) throw bad(`${left - 4} bytes after the end of the zlib stream`);
+    let out = parts.length === 1 ? parts[0] : new Uint8Array(total);
+    if (parts.length !== 1) {
+        let at = 0;
+        for (const p of parts) {
+            out.set(p, at);
+            at += p.length;
+        }
+    }
+    if (parts.length === 0) out = new Uint8Array(0);
+    const want = ((payload[n - 4] << 24) | (payload[n - 3] << 16) | (payload[n - 2] << 8) | payload[n - 1]) >>> 0;
+    if (adler32(out) !== want) throw bad('Adler-32 mismatch');
+    if (size !== undefined) {
+        require(section, out.length === size, `inflates to ${out.length} bytes, ${size} expected`);
+    }
+    return out;
+}
+
+function adler32(bytes) {
+    let a = 1, b = 0;
+    for (let i = 0; i < bytes.length;) {
+        const end = Math.min(i + 5552, bytes.length); // no overflow before the modulo
+        for (; i < end; i++) {
+            a += bytes[i];
+            b += a;
+        }
+        a %= 65521;
+        b %= 65521;
+    }
+    return ((b << 16) | a) >>> 0;
 }

@@ -30,7 +30,7 @@ struct Arrangement {
     std::vector<char> suspect;  // per fine face: next to an edge snap rounding moved
 };
 
-Arrangement arrange_rings(std::vector<DirSeg> segs);
+Arrangement arrange_rings(std::vector<DirSeg> segs, bool snap = false);
 
 // The map once every fine face has its feature (`fine_winner`, -1: none):
 // fine faces with one feature on both sides of a segment merged.

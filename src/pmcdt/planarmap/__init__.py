@@ -157,8 +157,10 @@ def _gap_neighbours(sf: NDArray[np.int32], sfe: NDArray[np.int32],
 def build(lay: Layer, id_field: str | None = None, precision: float | None = None,
           bits: int | None = None, snap: float | None = None, overlap_rule: str = "first",
           on_error: str = "keep", progress: bool | None = None,
-          crs: str | None = None) -> PlanarMap:
-    """Build a planar map from a layer (see :func:`read` for the parameters)."""
+          crs: str | None = None, noding: str | None = None) -> PlanarMap:
+    """Build a planar map from a layer (see :func:`read` for the parameters; ``noding=
+    "snap rounding"`` snap-rounds even where noding could be exact, as `arrangement.arrange`
+    with ``snap``)."""
     if on_error not in ON_ERROR:
         raise ValueError(f"on_error must be one of {list(ON_ERROR)}, got {on_error!r}")
     if overlap_rule not in RULES:
@@ -173,12 +175,14 @@ def build(lay: Layer, id_field: str | None = None, precision: float | None = Non
     stages = _Stages(bool(progress), 5, report)
     problem = _Problems(on_error, report, lay.source)
     try:
-        return _build(lay, id_field, precision, bits, snap, overlap_rule, problem, stages, crs)
+        return _build(lay, id_field, precision, bits, snap, overlap_rule, problem, stages, crs,
+                      noding)
     finally:
         stages.close()
 
 
-def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs) -> PlanarMap:
+def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
+           noding=None) -> PlanarMap:
     report = problem.report
     if len(lay) == 0:
         raise ValueError(f"{lay.source}: empty layer" + (f" {lay.layer!r}" if lay.layer else ""))
@@ -283,7 +287,7 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs) -> 
     stages.done("snap")
 
     # --- noding, faces, coverage, rule, dissolve: the compiled build
-    arr = arrange(q, rule, feature_area, enclaves=True)
+    arr = arrange(q, rule, feature_area, snap=noding == "snap rounding", enclaves=True)
     report.noded_vertices, report.noded_segments = arr.noded_vertices, arr.noded_segments
     report.noding = arr.method
     stages.done("node, polygonize, assign")

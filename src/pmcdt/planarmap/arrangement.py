@@ -96,7 +96,7 @@ def rings_of(polys: NDArray[np.object_]):
 
 
 def arrange(polys: NDArray[np.object_], rule: str,
-            feature_area: NDArray[np.float64] | None = None,
+            feature_area: NDArray[np.float64] | None = None, snap: bool = False,
             enclaves: bool = False) -> Arrangement:
     """Build the planar map of valid polygons with integer grid vertices.
 
@@ -108,6 +108,9 @@ def arrange(polys: NDArray[np.object_], rule: str,
         One of `RULES`.
     feature_area : ndarray, optional
         Per feature, for the largest / smallest rules (default: their areas).
+    snap : bool
+        Snap-round even when every crossing is a grid point (the tiles of a map whose
+        noding needed snap rounding somewhere are noded alike).
     enclaves : bool
         A feature that the rule leaves with no area at all (entirely covered by
         others: an enclave drawn on top) wins the regions it covers instead
@@ -124,7 +127,7 @@ def arrange(polys: NDArray[np.object_], rule: str,
         raise ValueError(f"unknown overlap_rule {rule!r}; choose one of {sorted(RULES)}")
     if feature_area is None:
         feature_area = shapely.area(polys)
-    h = _core.planar_arrangement(*rings_of(polys), len(polys))
+    h = _core.planar_arrangement(*rings_of(polys), len(polys), snap)
     fine = h.fine()
     cover_off, cover_feature = fine["cover_off"], fine["cover_feature"]
     # A face with more area than perimeter (in cells) has a point farther than one cell from
