@@ -63,10 +63,17 @@ export class StreamError extends Error {
 export const PROFILES: readonly ['compact', 'paper'];
 export const MEDIA_TYPE: 'application/vnd.pmcdt';
 
-export function decode(data: ArrayBuffer | ArrayBufferView): Promise<DecodedMap>;
-export function decodeSync(data: ArrayBuffer | ArrayBufferView): DecodedMap;
+/** This decoder's resource limits (a stream beyond them is rejected before it is decoded). */
+export interface Limits {
+    maxNodes?: number;
+    maxInflated?: number;
+}
+
+export function decode(data: ArrayBuffer | ArrayBufferView, limits?: Limits): Promise<DecodedMap>;
+export function decodeSync(data: ArrayBuffer | ArrayBufferView, limits?: Limits): DecodedMap;
 /** `decode` in a module Web Worker; `transfer` (default true) detaches the caller's buffer. */
-export function decodeInWorker(data: ArrayBuffer | ArrayBufferView, options?: {transfer?: boolean}): Promise<DecodedMap>;
+export function decodeInWorker(data: ArrayBuffer | ArrayBufferView,
+    options?: {transfer?: boolean, limits?: Limits}): Promise<DecodedMap>;
 export function closeWorker(): void;
 export function parseHeader(payload: Uint8Array | ArrayBuffer): Header;
 export function gridToCrs(grid: Grid, i: number, j: number): [number, number];

@@ -9,6 +9,15 @@ export const MAGIC = Uint8Array.of(0x89, 0x50, 0x4d, 0x43, 0x0d, 0x0a, 0x1a, 0x0
 export const VERSION_MAJOR = 2;
 export const SECTIONS = ['HEAD', 'NODE', 'EDGE', 'CONS', 'FACE', 'ATTR', 'END '];
 
+// Varints (section 2) are below 2^40: at most 6 bytes, never over-long.
+const VARINT_LIMIT = 2 ** 40, VARINT_BYTES = 6;
+// A deflate stream of L bytes inflates to at most 1032 L bytes (a 258-byte match takes at
+// least two bits): a larger declared size is a lie, rejected before inflating.
+export const DEFLATE_RATIO = 1032;
+// What this decoder inflates per section unless told otherwise (its own resource limit,
+// not a rule of the format): the `maxInflated` option of decode().
+export const MAX_INFLATED = 2 ** 28;
+
 // CRC-32/ISO-HDLC (zlib's crc32): reflected polynomial 0xEDB88320.
 const CRC_TABLE = (() => {
     const t = new Uint32Array(256);
@@ -80,18 +89,57 @@ export function unpack(bytes) {
     return sections;
 }
 
+/** (major, minor) of a stream whose container `unpack` accepted. */
+export function version(bytes) {
+    const view = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
+    return [view.getUint16(8, true), view.getUint16(10, true)];
+}
+
+/**
+ * The unsigned LEB128 integer at `pos` (section 2): at most 6 bytes, no over-long
+ * encoding (a zero last byte), below 2^40.
+ * @returns {[number, number]} the value and the position after it
+ */
+export function readVarint(bytes, pos, section, what = 'a varint') {
+    let v = 0, scale = 1;
+    for (let k = 0; k < VARINT_BYTES; k++) {
+        if (pos + k >= bytes.length) throw new StreamError(section, `${what} is truncated`);
+        const b = bytes[pos + k];
+        v += (b & 0x7f) * scale;
+        scale *= 128;
+        if (!(b & 0x80)) {
+            require(section, !(b === 0 && k > 0), `${what} is over-long (a zero last byte)`);
+            require(section, v < VARINT_LIMIT, `${what} of ${v} is 2^40 or more`);
+            return [v, pos + k + 1];
+        }
+    }
+    throw new StreamError(section, `${what} runs over ${VARINT_BYTES} bytes`);
+}
+
 /**
  * zlib (RFC 1950) decompression, synchronous (fflate's inflater), so that the whole decoder
  * can run synchronously where an API needs it (OpenLayers' formats).  The payload must be
  * exactly one complete zlib stream: header, deflate data to its final block, Adler-32 of the
- * output, nothing after.
+ * output, nothing after.  Nothing beyond the smallest of `size` (the exact size the format
+ * knows), `atMost` (the most it allows), `limit` (this decoder's own) and 1032 x the payload
+ * is kept: the input goes in by slices, so a zlib bomb stops within a slice's output of it.
  * @param {string} section  named in the error on bad data
  * @param {Uint8Array} payload
+ * @param {{size?: number, atMost?: number, limit?: number}} [opts]
  * @returns {Uint8Array}
  */
-export function inflate(section, payload) {
+export function inflate(section, payload, {size, atMost, limit = MAX_INFLATED} = {}) {
     const bad = (why) => new StreamError(section, `bad deflate data (${why})`);
     const n = payload.length;
+    if (size !== undefined) {
+        require(section, size <= DEFLATE_RATIO * n,
+            `${n} deflate bytes cannot inflate to the ${size} bytes declared`);
+        require(section, size <= limit,
+            `declares ${size} inflated bytes, beyond this decoder's limit of ${limit} (maxInflated)`);
+    }
+    let allowed = DEFLATE_RATIO * n;
+    if (atMost !== undefined) allowed = Math.min(allowed, atMost);
+    const cap = size !== undefined ? size : Math.min(allowed, limit);
     if (n < 6) throw bad('shorter than a zlib stream');
     const cmf = payload[0], flg = payload[1];
     if ((cmf & 0x0f) !== 8 || cmf >> 4 > 7 || ((cmf << 8) | flg) % 31 !== 0 || flg & 0x20) {
@@ -103,11 +151,16 @@ export function inflate(section, payload) {
         parts.push(chunk);
         total += chunk.length;
     });
+    const SLICE = 1 << 14; // at most 16.5 MB of output per slice
     try {
-        inflater.push(payload.subarray(2), true);
+        for (let at = 2; at < n && total <= cap; at += SLICE) {
+            inflater.push(payload.subarray(at, Math.min(at + SLICE, n)), at + SLICE >= n);
+        }
     } catch (e) {
         throw bad(e && e.message ? e.message : String(e));
     }
+    require(section, total <= cap, `inflates to more than ${cap} bytes` +
+        (size === undefined && cap < allowed ? ' (this decoder\'s limit, maxInflated)' : ''));
     // fflate 0.8's Inflate keeps the unread input in `p` and the bit offset into its first
     // byte in `s.p`: what is left after the final block must be the 4 bytes of the checksum.
     const rest = inflater.p, bit = inflater.s && inflater.s.p;
@@ -126,6 +179,9 @@ export function inflate(section, payload) {
     if (parts.length === 0) out = new Uint8Array(0);
     const want = ((payload[n - 4] << 24) | (payload[n - 3] << 16) | (payload[n - 2] << 8) | payload[n - 1]) >>> 0;
     if (adler32(out) !== want) throw bad('Adler-32 mismatch');
+    if (size !== undefined) {
+        require(section, out.length === size, `inflates to ${out.length} bytes, ${size} expected`);
+    }
     return out;
 }
 

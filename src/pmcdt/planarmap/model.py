@@ -8,15 +8,13 @@ import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
 
+from ..geometry import GRID_LIMIT  # noqa: F401  (re-exported: 30 bits per axis)
 from .report import Report
-
-#: Exclusive upper bound of a grid index (DESIGN.md section 4: 30 bits per axis).
-GRID_LIMIT = 1 << 30
 
 
 @dataclass(frozen=True)
 class Grid:
-    """The integer grid of DESIGN.md section 4: ``x = origin_x + i * scale_x``.
+    """The integer grid of docs/design.md: ``x = origin_x + i * scale_x``.
 
     Attributes
     ----------
@@ -188,11 +186,11 @@ class PlanarMap:
         return len(self.features)
 
     def face_polygons(self) -> NDArray[np.object_]:
-        """Each face as a shapely Polygon in grid coordinates (holes included)."""
-        from .polygonize import polygonize_segments
+        """Each face as a shapely Polygon in grid coordinates (holes included), in face order."""
+        from .arrangement import face_polygons
 
-        polys, _ = polygonize_segments(self.points, self.segments)
-        return polys
+        return face_polygons(self.points, self.segments, self.segment_face_ids,
+                             len(self.face_feature))
 
     def feature_polygons(self, crs: bool = False) -> NDArray[np.object_]:
         """Each feature's (multi)polygon after the overlap rule.

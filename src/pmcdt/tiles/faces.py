@@ -1,4 +1,8 @@
-"""Faces of a noded segment graph and, per segment, the face on each side."""
+"""Faces of a noded segment graph and, per segment, the face on each side (GEOS polygonize).
+
+The tiles cut maps into new segment graphs whose faces they need; the planar-map build does
+this in its compiled core for rings, not for a graph of segments with known sides.
+"""
 
 from __future__ import annotations
 
