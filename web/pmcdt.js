@@ -220,20 +220,21 @@ function sharedWorker() {
  * every call, started on the first.
  *
  * @param {ArrayBuffer | ArrayBufferView} data  the whole stream
- * @param {{transfer?: boolean}} [options]  `transfer` (default true): hand `data`'s buffer to
- *   the worker instead of copying it; the caller's buffer is then detached (empty).
+ * @param {{transfer?: boolean, limits?: {maxNodes?: number, maxInflated?: number}}} [options]
+ *   `transfer` (default true): hand `data`'s buffer to the worker instead of copying it; the
+ *   caller's buffer is then detached (empty).  `limits`: as `decode`'s.
  * @returns {Promise<object>} the map, as `decode` returns it
  *
  * @example
  * const map = await decodeInWorker(await (await fetch(url)).arrayBuffer());
  */
-export function decodeInWorker(data, {transfer = true} = {}) {
+export function decodeInWorker(data, {transfer = true, limits = {}} = {}) {
     const w = sharedWorker();
     const id = nextId++;
     return new Promise((resolve, reject) => {
         pending.set(id, {resolve, reject});
         const buffer = data instanceof ArrayBuffer ? data : data.buffer;
-        w.postMessage({id, data}, transfer ? [buffer] : []);
+        w.postMessage({id, data, limits}, transfer ? [buffer] : []);
     });
 }
 
