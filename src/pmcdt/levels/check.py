@@ -63,7 +63,9 @@ def far_vertices(level: Level, exact: PlanarMap) -> tuple[NDArray[np.int64], NDA
     S, side = exact.segments[kept], side[kept]
     v = np.concatenate([S[:, 0], S[:, 0], S[:, 1], S[:, 1]])
     f = np.concatenate([side[:, 0], side[:, 1], side[:, 0], side[:, 1]])
-    pairs = np.unique(np.stack([v[f >= 0], f[f >= 0]], axis=1), axis=0)
+    nf = np.int64(exact.n_features)
+    key = np.unique(v[f >= 0] * nf + f[f >= 0])
+    pairs = np.stack([key // nf, key % nf], axis=1)
     m = level.map
     lside = np.where(m.segment_faces >= 0, level.feature_index[np.maximum(m.segment_faces, 0)],
                      -1)

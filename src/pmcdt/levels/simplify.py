@@ -57,12 +57,19 @@ class VertexGrid:
         o = (vx - ux) * (wy - uy) - (vy - uy) * (wx - ux)
         if o < 0:  # make it counter-clockwise
             vx, vy, wx, wy = wx, wy, vx, vy
-        tri = ((ux, uy), (vx, vy), (wx, wy))
         x0, x1 = min(ux, vx, wx), max(ux, vx, wx)
-        for cx in range(x0 // c, x1 // c + 1):
-            lo, hi = max(x0, cx * c), min(x1, cx * c + c - 1)
-            ylo, yhi = _y_range(tri, lo, hi)
-            for cy in range(math.floor(ylo) // c, math.floor(yhi) // c + 1):
+        cx0, cx1 = x0 // c, x1 // c
+        if cx1 - cx0 < 2:  # a column or two: the bounding box's cells
+            ranges = [(cx, min(uy, vy, wy) // c, max(uy, vy, wy) // c)
+                      for cx in range(cx0, cx1 + 1)]
+        else:  # a long triangle: in each column, the cells its strip covers
+            tri = ((ux, uy), (vx, vy), (wx, wy))
+            ranges = []
+            for cx in range(cx0, cx1 + 1):
+                ylo, yhi = _y_range(tri, max(x0, cx * c), min(x1, cx * c + c - 1))
+                ranges.append((cx, math.floor(ylo) // c, math.floor(yhi) // c))
+        for cx, cy0, cy1 in ranges:
+            for cy in range(cy0, cy1 + 1):
                 bucket = self.buckets.get((cx << 32) | cy)
                 if not bucket:
                     continue

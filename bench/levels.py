@@ -1,0 +1,151 @@
+"""Multi-scale levels (docs/levels.md) on the real maps, next to shapely.coverage_simplify.
+
+    python bench/levels.py [--maps counties-10m,countries-50m,nl-gemeenten] [--no-write]
+
+Per map: the time and peak memory of `pmcdt.levels.build_levels` (default tolerances), then per
+level its tolerance (grid cells), vertices, features, faces, whether `check_level` passes (exact
+validity, nesting, every exact boundary vertex within the tolerance of its feature's level
+boundary), and the bytes of the level encoded on its own as a single-level stream (geometry and
+attributes). Their sum against the exact stream is what a pyramid of independent streams costs:
+the figure a progressive stream has to beat. Side by side at the same tolerance:
+`shapely.coverage_simplify` of the exact features (distinct vertices, whether the result is
+still a valid coverage with every feature present, seconds).
+
+The table goes to the `levels` section of docs/benchmarks.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import shapely
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _common import (  # noqa: E402
+    DATA,
+    DOC,
+    PeakMeter,
+    command_line,
+    cores,
+    cpu_model,
+    git_revision,
+    load_average,
+    markdown_table,
+    package_version,
+    shared_machine_note,
+    total_memory,
+    utc_now,
+    write_doc_section,
+)
+from sizes import MAPS, add_maps_option  # noqa: E402
+
+import pmcdt  # noqa: E402
+from pmcdt.codec.container import section_sizes  # noqa: E402
+from pmcdt.levels import build_levels, check_level  # noqa: E402
+
+SECTION = "levels"
+DEFAULT_MAPS = ("counties-10m", "countries-50m", "nl-gemeenten")
+
+
+def coverage_row(polys: np.ndarray, tolerance: float) -> tuple[int, bool, float]:
+    """Distinct vertices, validity as a coverage (every feature kept), seconds."""
+    t = time.perf_counter()
+    out = shapely.coverage_simplify(polys, tolerance) if tolerance > 0 else polys
+    dt = time.perf_counter() - t
+    xy = shapely.get_coordinates(out)
+    distinct = len(np.unique(xy, axis=0))
+    ok = bool(shapely.coverage_is_valid(out) and shapely.is_valid(out).all()
+              and not shapely.is_empty(out).any())
+    return distinct, ok, dt
+
+
+def measure(spec) -> dict:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        pm = pmcdt.read(DATA / spec.path, layer=spec.layer, on_error="warn")
+    with PeakMeter() as mem:
+        t, c = time.perf_counter(), time.process_time()
+        levels = build_levels(pm, progress=False)
+        wall, cpu = time.perf_counter() - t, time.process_time() - c
+    polys = pm.feature_polygons()
+    rows = []
+    for lv in levels:
+        check_level(lv, pm)
+        data = pmcdt.encode(lv.map)
+        attr = section_sizes(data)["ATTR"]
+        cov = coverage_row(polys, lv.tolerance)
+        rows.append({"tolerance": lv.tolerance, "vertices": len(lv.map.points),
+                     "features": lv.map.n_features, "faces": len(lv.map.face_feature),
+                     "bytes": len(data), "attr": attr, "coverage": cov})
+        print(f"  {spec.name} tol {lv.tolerance:.3g}: {len(lv.map.points):,} vertices,"
+              f" {len(data):,} B; coverage_simplify {cov[0]:,} vertices", flush=True)
+    return {"spec": spec, "wall": wall, "cpu": cpu, "peak": mem.peak_increase,
+            "rows": rows, "n_levels": len(levels)}
+
+
+def render(results, started, seconds, loads) -> str:
+    peak_load = max(loads[0][0], loads[1][0])
+    out = [
+        "## Multi-scale levels (issue 10)", "",
+        f"Measured {started} in {seconds:.0f} s: `{command_line()}`, revision {git_revision()};"
+        f" {cpu_model()}, {cores()}, {total_memory()}; load average {loads[0][0]:.2f} before,"
+        f" {loads[1][0]:.2f} after; numpy {package_version('numpy')}, shapely"
+        f" {package_version('shapely')} (GEOS {shapely.geos_version_string}).", "",
+    ]
+    note = shared_machine_note(peak_load)
+    if note:
+        out += [note, ""]
+    out += ["*vertices*: of the level; *stream*: the level alone as a single-level stream"
+            " (compact profile), attributes included (*attr*); *valid*: `check_level`; the"
+            " coverage columns: `shapely.coverage_simplify` of the exact features at the same"
+            " tolerance (distinct vertices; *valid*: a valid coverage with every feature). Its"
+            " tolerance drives Visvalingam areas, not a Hausdorff bound, and it merges nothing.",
+            ""]
+    for r in results:
+        rows = r["rows"]
+        exact = rows[-1]["bytes"]
+        total = sum(x["bytes"] for x in rows)
+        out += [f"### {r['spec'].name}", "",
+                f"{r['n_levels']} levels built in {r['wall']:.2f} s wall ({r['cpu']:.2f} s CPU),"
+                f" peak memory +{r['peak'] / 2**20:.0f} MiB. Every level standalone:"
+                f" {total:,} bytes = {total / exact:.2f}x the exact stream ({exact:,}).", ""]
+        table = [[f"{x['tolerance']:.3g}", f"{x['vertices']:,}", f"{x['features']:,}",
+                  f"{x['faces']:,}", f"{x['bytes']:,}", f"{x['attr']:,}", "yes",
+                  f"{x['coverage'][0]:,}", "yes" if x["coverage"][1] else "**no**",
+                  f"{x['coverage'][2]:.2f}"] for x in rows]
+        out += [markdown_table(["tolerance (cells)", "vertices", "features", "faces", "stream B",
+                                "attr B", "valid", "coverage vertices", "coverage valid",
+                                "coverage s"], table, "rrrrrrlrlr"), ""]
+    return "\n".join(out)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    add_maps_option(ap)
+    ap.add_argument("--write", action=argparse.BooleanOptionalAction, default=True,
+                    help="rewrite the levels section of docs/benchmarks.md (default: yes)")
+    args = ap.parse_args(argv)
+    wanted = args.maps.split(",") if args.maps else list(DEFAULT_MAPS)
+    unknown = set(wanted) - {m.name for m in MAPS}
+    if unknown:
+        ap.error(f"unknown maps {sorted(unknown)}")
+    if not DATA.is_dir():
+        print(f"no data folder {DATA}", file=sys.stderr)
+        return 2
+    started, t0, load0 = utc_now(), time.perf_counter(), load_average()
+    results = [measure(m) for m in MAPS if m.name in wanted]
+    body = render(results, started, time.perf_counter() - t0, (load0, load_average()))
+    print(body)
+    if args.write:
+        print(f"wrote {write_doc_section(SECTION, body, DOC)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
