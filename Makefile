@@ -56,6 +56,7 @@ bench: $(VENV)/.installed-test web/node_modules/.installed chromium
 	$(BIN)/python bench/codec.py
 	$(BIN)/python bench/load.py
 	$(BIN)/python bench/browser.py
+	$(BIN)/python bench/levels.py
 
 clean:
 	rm -rf $(VENV) build

@@ -30,6 +30,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import (  # noqa: E402
     DATA,
     DOC,
+    ROOT,
     PeakMeter,
     command_line,
     cores,
@@ -50,6 +51,8 @@ from pmcdt.codec.container import section_sizes  # noqa: E402
 from pmcdt.levels import build_levels, check_level  # noqa: E402
 
 SECTION = "levels"
+#: The shared maps, or the repository's copy of them when run from a worktree elsewhere.
+MAPS_DIR = DATA if DATA.is_dir() else ROOT / "tests" / "data"
 DEFAULT_MAPS = ("counties-10m", "countries-50m", "nl-gemeenten")
 
 
@@ -68,7 +71,7 @@ def coverage_row(polys: np.ndarray, tolerance: float) -> tuple[int, bool, float]
 def measure(spec) -> dict:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        pm = pmcdt.read(DATA / spec.path, layer=spec.layer, on_error="warn")
+        pm = pmcdt.read(MAPS_DIR / spec.path, layer=spec.layer, on_error="warn")
     with PeakMeter() as mem:
         t, c = time.perf_counter(), time.process_time()
         levels = build_levels(pm, progress=False)
@@ -98,7 +101,8 @@ def render(results, started, seconds, loads) -> str:
         f" {loads[1][0]:.2f} after; numpy {package_version('numpy')}, shapely"
         f" {package_version('shapely')} (GEOS {shapely.geos_version_string}).", "",
     ]
-    note = shared_machine_note(peak_load)
+    # The shared note's last clause speaks of a *min s* column this table does not have.
+    note = shared_machine_note(peak_load).replace("; *min s* is the least disturbed figure", "")
     if note:
         out += [note, ""]
     out += ["*vertices*: of the level; *stream*: the level alone as a single-level stream"
@@ -135,8 +139,8 @@ def main(argv: list[str] | None = None) -> int:
     unknown = set(wanted) - {m.name for m in MAPS}
     if unknown:
         ap.error(f"unknown maps {sorted(unknown)}")
-    if not DATA.is_dir():
-        print(f"no data folder {DATA}", file=sys.stderr)
+    if not MAPS_DIR.is_dir():
+        print(f"no data folder {MAPS_DIR}", file=sys.stderr)
         return 2
     started, t0, load0 = utc_now(), time.perf_counter(), load_average()
     results = [measure(m) for m in MAPS if m.name in wanted]

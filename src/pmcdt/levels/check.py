@@ -7,18 +7,12 @@ import shapely
 from numpy.typing import NDArray
 
 from ..planarmap.model import PlanarMap
-from ..planarmap.polygonize import polygonize_segments
 from .hierarchy import Level
 
 
 def exact_faces(pm: PlanarMap) -> NDArray[np.object_]:
     """The exact map's faces as polygons, indexed by the map's own face ids."""
-    polys, side = polygonize_segments(pm.points, pm.segments)
-    out = np.empty(len(pm.face_feature), dtype=object)
-    sid = pm.segment_face_ids
-    has = sid >= 0
-    out[sid[has]] = polys[side[has]]
-    return out
+    return pm.face_polygons()
 
 
 def shown_shapes(level: Level, faces: NDArray[np.object_]) -> NDArray[np.object_]:

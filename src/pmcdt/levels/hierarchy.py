@@ -7,11 +7,9 @@ import sys
 from dataclasses import dataclass
 
 import numpy as np
-import shapely
 from numpy.typing import NDArray
 
 from ..planarmap.model import Features, PlanarMap
-from ..planarmap.polygonize import polygonize_segments
 from ..planarmap.report import Report
 from .chains import Chains, find_chains
 from .merge import FaceMerger
@@ -175,20 +173,20 @@ def build_levels(pm: PlanarMap, tolerances=None, levels: int | None = None,
         steps = tqdm(list(steps), desc="levels", unit="level")
     for t in steps:
         merger.merge_small(t)
-        keep, side = merger.kept_segments()
+        keep = merger.kept_segments()
         on_map = np.zeros(len(pm.points), dtype=bool)
         on_map[pm.segments[keep].ravel()] = True
         alive &= on_map
         chains = find_chains(len(pm.points), pm.segments, keep, anchor_ok=alive)
         alive, slot_alive = simplify_chains(pm.points, chains, alive, t)
-        level_map, index = assemble(pm, chains, slot_alive, side, t)
+        level_map, index = assemble(pm, chains, slot_alive, merger, t)
         out.append(Level(t, level_map, index, merger.face_features()[:-1]))
     return out[::-1]
 
 
 def assemble(pm: PlanarMap, chains: Chains, slot_alive: NDArray[np.bool_],
-             side: NDArray[np.int64], tolerance: float) -> tuple[PlanarMap, NDArray[np.int64]]:
-    """The planar map of the current vertices of `chains` (features: exact indices in `side`).
+             merger: FaceMerger, tolerance: float) -> tuple[PlanarMap, NDArray[np.int64]]:
+    """The planar map of the current vertices of `chains`, its faces those of `merger`.
 
     Returns the map and, per feature of it, the exact feature index.
     """
@@ -197,7 +195,9 @@ def assemble(pm: PlanarMap, chains: Chains, slot_alive: NDArray[np.bool_],
     same = cid[:-1] == cid[1:]
     a, b = chains.seq[live[:-1][same]], chains.seq[live[1:][same]]
     c = cid[:-1][same]
-    lr = side[chains.first_segment[c]]
+    # Faces left and right of every chain (union-find roots; the outside is merger.outside).
+    root = np.array([merger.find(f) for f in range(merger.outside + 1)], dtype=np.int64)
+    lr = root[merger.sides[chains.first_segment[c]]]
     lr = np.where(chains.forward[c][:, None], lr, lr[:, ::-1])
     flip = a > b
     a, b = np.where(flip, b, a), np.where(flip, a, b)
@@ -206,24 +206,38 @@ def assemble(pm: PlanarMap, chains: Chains, slot_alive: NDArray[np.bool_],
     a, b = np.searchsorted(used, a), np.searchsorted(used, b)
     order = np.lexsort((b, a))
     segments = np.stack([a[order], b[order]], axis=1).astype(np.int64)
-    index = np.unique(lr[lr >= 0])
-    seg_faces = np.where(lr >= 0, np.searchsorted(index, lr), -1)[order].astype(np.int32)
+    lr = lr[order]
+    faces = np.unique(lr[lr != merger.outside])
+    face_ids = np.where(lr != merger.outside, np.searchsorted(faces, lr), -1).astype(np.int32)
+    face_exact_feature = np.array([merger.feature[f] for f in faces.tolist()], dtype=np.int64)
+    index = np.unique(face_exact_feature[face_exact_feature >= 0])
+    face_feature = np.where(face_exact_feature >= 0,
+                            np.searchsorted(index, face_exact_feature), -1).astype(np.int32)
+    seg_faces = np.where(face_ids >= 0, face_feature[np.maximum(face_ids, 0)], -1)
     points = pm.points[used]
-    faces, side2 = polygonize_segments(points, segments)
-    face_feature = np.full(len(faces), -2, dtype=np.int32)
-    for col in (0, 1):
-        has = side2[:, col] >= 0
-        face_feature[side2[has, col]] = seg_faces[has, col]
-    if (face_feature == -2).any():
-        raise RuntimeError("a level face has no labelled boundary segment (internal error)")
     f = pm.features
     features = Features(ids=f.ids[index], columns={k: v[index] for k, v in f.columns.items()},
                         id_field=f.id_field, id_source=f.id_source, rows=f.rows[index],
                         input_polygons=f.input_polygons[index], source=f.source, layer=f.layer)
     report = Report(source=pm.report.source, layer=pm.report.layer, grid=pm.report.grid,
                     notes=[f"level of tolerance {tolerance:g} grid cells"])
-    level = PlanarMap(grid=pm.grid, points=points, segments=segments, segment_faces=seg_faces,
-                      segment_face_ids=side2, face_feature=face_feature,
-                      face_area=shapely.area(faces).astype(np.float64), features=features,
-                      report=report)
+    level = PlanarMap(grid=pm.grid, points=points, segments=segments,
+                      segment_faces=seg_faces.astype(np.int32), segment_face_ids=face_ids,
+                      face_feature=face_feature,
+                      face_area=face_areas(points, segments, face_ids, len(faces)),
+                      features=features, report=report)
     return level, index.astype(np.int64)
+
+
+def face_areas(points: NDArray[np.int64], segments: NDArray[np.int64], face_ids: NDArray,
+               n_faces: int) -> NDArray[np.float64]:
+    """Area of every face in grid cells, from exact integer sums over its boundary."""
+    base = points.min(axis=0)
+    p, q = points[segments[:, 0]] - base, points[segments[:, 1]] - base
+    cross = (p[:, 0] * q[:, 1] - p[:, 1] * q[:, 0]).astype(object)  # twice the signed area
+    twice = [0] * n_faces
+    for col, sign in ((0, 1), (1, -1)):  # the face on the left of a -> b gains +cross
+        for k, x in zip(face_ids[:, col].tolist(), cross.tolist(), strict=True):
+            if k >= 0:
+                twice[k] += sign * x
+    return np.array([t / 2 for t in twice], dtype=np.float64)

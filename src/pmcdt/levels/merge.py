@@ -130,8 +130,7 @@ class FaceMerger:
         return np.array([self.feature[self.find(f)] for f in range(self.outside + 1)],
                         dtype=np.int64)
 
-    def kept_segments(self) -> tuple[NDArray[np.bool_], NDArray[np.int64]]:
-        """Which exact segments still separate two features, and the feature on each side."""
-        ff = self.face_features()
-        side = ff[self.sides]
-        return side[:, 0] != side[:, 1], side
+    def kept_segments(self) -> NDArray[np.bool_]:
+        """Which exact segments still separate two features."""
+        side = self.face_features()[self.sides]
+        return side[:, 0] != side[:, 1]
