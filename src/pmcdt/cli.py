@@ -40,7 +40,7 @@ def _add_read_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--allow-drops", action="store_true",
                    help="drop features that cannot be kept (collapsed on the grid, not polygons) "
                         "with a warning naming each, instead of stopping with an error")
-    from .planarmap.assign import RULES
+    from .planarmap.arrangement import RULES
 
     p.add_argument("--overlap-rule", choices=sorted(RULES),
                    help="which feature gets an area that several cover: "
