@@ -116,7 +116,7 @@ void bind_planar(nb::module_& m) {
     m.def(
         "planar_arrangement",
         [](In<std::int32_t, 2> xy, In<std::int64_t, 1> ring_off, In<std::int32_t, 1> ring_feature,
-           In<std::uint8_t, 1> ring_hole, std::int32_t n_features) {
+           In<std::uint8_t, 1> ring_hole, std::int32_t n_features, bool snap) {
             std::vector<DirSeg> segs = ring_segments(xy, ring_off, ring_feature, ring_hole);
             for (const DirSeg& s : segs)
                 if (s.feature < 0 || s.feature >= n_features)
@@ -124,7 +124,7 @@ void bind_planar(nb::module_& m) {
             auto* h = new ArrangementHandle();
             try {
                 nb::gil_scoped_release release;
-                h->A = arrange_rings(std::move(segs));
+                h->A = arrange_rings(std::move(segs), snap);
             } catch (...) {
                 delete h;
                 throw;
@@ -132,7 +132,7 @@ void bind_planar(nb::module_& m) {
             return h;
         },
         nb::arg("xy"), nb::arg("ring_offsets"), nb::arg("ring_feature"), nb::arg("ring_hole"),
-        nb::arg("n_features"), nb::rv_policy::take_ownership,
+        nb::arg("n_features"), nb::arg("snap") = false, nb::rv_policy::take_ownership,
         "Arrangement of closed rings (int32 grid coordinates): noding, faces, windings.");
 
     m.def(

@@ -66,9 +66,9 @@ struct Windings {
 
 }  // namespace
 
-Arrangement arrange_rings(std::vector<DirSeg> segs) {
+Arrangement arrange_rings(std::vector<DirSeg> segs, bool snap) {
     Arrangement A;
-    A.N = node_segments(std::move(segs));
+    A.N = node_segments(std::move(segs), snap);
     const Noded& N = A.N;
     const std::size_t E = N.edges.size() / 2;
     A.left.assign(E, -1);

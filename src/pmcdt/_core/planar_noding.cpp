@@ -251,13 +251,13 @@ Pass node_pass(const std::vector<DirSeg>& segs, bool snap, bool& non_grid_crossi
 
 }  // namespace
 
-Noded node_segments(std::vector<DirSeg> segs) {
+Noded node_segments(std::vector<DirSeg> segs, bool snap) {
     Noded N;
     segs.erase(std::remove_if(segs.begin(), segs.end(), [](const DirSeg& s) { return s.a == s.b; }),
                segs.end());
     bool non_grid = false;
     Pass p = node_pass(segs, false, non_grid);
-    if (!non_grid) {
+    if (!non_grid && !snap) {
         segs = std::move(p.out);
     } else {
         // Snap rounding (one pass, as Hobby's), then exact splitting at any

@@ -35,7 +35,8 @@ struct Noded {
 // (every vertex and rounded crossing is a hot pixel, each segment is routed
 // through the centres of the hot pixels whose closed unit square it meets,
 // repeated on the fragments until nothing changes).  Throws std::runtime_error
-// if that does not settle (never seen).
-Noded node_segments(std::vector<DirSeg> segs);
+// if that does not settle (never seen).  `snap` forces snap rounding (a tile of
+// a map whose noding needed it elsewhere is noded alike).
+Noded node_segments(std::vector<DirSeg> segs, bool snap = false);
 
 }  // namespace pmcdt

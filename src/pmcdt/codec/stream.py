@@ -9,6 +9,7 @@ each face and the attributes; the decoder rebuilds the triangulation itself.
 
 from __future__ import annotations
 
+import json
 import struct
 from dataclasses import dataclass, field
 from typing import Any
@@ -25,6 +26,7 @@ from .attributes import attribute_table, encode_table, json_features, parse_tabl
 from .container import MAX_INFLATED, StreamError, deflate, inflate, read_varint, require
 from .decoded import DecodedMap
 from .order import stream_order
+from .tile import read_tile, with_tile
 
 PROFILES = ("compact", "paper")
 
@@ -61,6 +63,8 @@ class TriangulatedMap:
         Map edges sent explicitly (usually none).
     column_types : dict of str to str
         The type of each attribute column whose JSON values need one (`attributes.TYPES`).
+    tile : dict or None
+        For a tile of a tiled map, its place and cut nodes (docs/format.md, section 7.1).
     """
 
     points: NDArray[np.int64]
@@ -72,6 +76,7 @@ class TriangulatedMap:
     grid: Grid
     constraints: NDArray[np.int64] = field(default_factory=lambda: np.empty((0, 2), np.int64))
     column_types: dict[str, str] = field(default_factory=dict)
+    tile: dict[str, Any] | None = None
 
 
 def _pairs(keys: NDArray[np.int64]) -> NDArray[np.int64]:
@@ -187,7 +192,8 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         "CONS": b"" if len(cons_pairs) == 0 else (
             _core.encode_constraints(cons_pairs.astype(np.int32), dt_edges, n)
             if profile == "compact" else deflate(cons_pairs.astype("<u4").tobytes())),
-        "ATTR": attribute_payload(encode_table(attribute_table(features, tm.column_types))),
+        "ATTR": attribute_payload(encode_table(with_tile(
+            attribute_table(features, tm.column_types), tm.tile))),
     }
     if profile == "compact":
         sections["NODE"] = _core.encode_nodes(P, steiner)
@@ -343,6 +349,7 @@ def decode(data: bytes, _stream_order: bool = False, *, max_nodes: int = MAX_NOD
     raw = attribute_text(s["ATTR"], minor, max_inflated)
     try:
         features, types = parse_table(raw)
+        tile = read_tile(json.loads(raw), P) if b'"tile"' in raw else None
     except ValueError as e:
         raise StreamError("ATTR", f"not a valid attribute table ({e})") from None
     require("ATTR", len(features) == c["features"],
@@ -353,7 +360,9 @@ def decode(data: bytes, _stream_order: bool = False, *, max_nodes: int = MAX_NOD
     dm = DecodedMap.from_stream(P, steiner.astype(bool), tri, rfeat[region], edges,
                                 bits.astype(bool), cons, features, grid, profile,
                                 mesh.halfedges(), types)
-    return dm if _stream_order else dm.originals_first()
+    dm = dm if _stream_order else dm.originals_first()
+    dm.tile = tile
+    return dm
 
 
 def _check_lengths(c: dict, s: dict[str, bytes], profile: str, max_nodes: int) -> None:
