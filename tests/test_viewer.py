@@ -330,6 +330,10 @@ def test_zoom_and_pan_request_new_maps(page):
     for _ in range(3):
         p.mouse.wheel(0, -300)
     page.wait_streams(n0 + 1)
+    # Under load a late stream of the first view can arrive first: wait for the zoomed one.
+    p.wait_for_function("w => { const b = pmcdtViewer.state.last.bbox;"
+                        " return b[2] - b[0] < 0.5 * w; }", arg=whole[2] - whole[0],
+                        timeout=30_000)
     page.wait_idle()
     assert len(page.map_requests) > r0 and "bbox=" in page.map_requests[-1]
     zoomed = page.state("last.bbox")
