@@ -120,7 +120,7 @@ def _gamma_bits(v: NDArray[np.int64]) -> NDArray[np.int64]:
 
 
 def arc_figures(arcs: list[NDArray[np.int64]]) -> dict[str, float]:
-    """The two "bare arcs" anchors of issue 4 for arcs given in absolute grid coordinates.
+    """The two "bare arcs" anchors for arcs given in absolute grid coordinates.
 
     ``entropy``: static order-0 entropy of the zigzag deltas inside the arcs, with one model
     for x and one for y, plus that of the arc starts, each coded as the zigzag delta from the

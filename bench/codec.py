@@ -112,7 +112,7 @@ def render(rows: list[dict], started: str, elapsed: float, loads: tuple, runs: i
     la = ", ".join(f"{x:.2f}" for x in loads[0])
     lb = ", ".join(f"{x:.2f}" for x in loads[1])
     return "\n".join([
-        "## Encode and decode times (issue 4)",
+        "## Encode and decode times",
         "",
         f"- Date: {started}; the run took {elapsed:.0f} s; git {git_revision()}.",
         f"- Machine: {cpu_model()}, {cores()}, {total_memory()} RAM.",

@@ -1,4 +1,4 @@
-"""Benchmark of issue 3: pmcdt's conforming Delaunay triangulation against Triangle and CGAL.
+"""Benchmark: pmcdt's conforming Delaunay triangulation against Triangle and CGAL.
 
 Run from the repository root with the test environment (``make build`` creates it)::
 
@@ -22,7 +22,7 @@ call itself.  CGAL and Triangle place Steiner points at arbitrary doubles, so th
 on the grid (rounded, it is no longer conforming); pmcdt's are grid points.
 
 The synthetic comb (``synthetic/comb.geojson``, thin corridors) makes every conformer explode
-(issue 3 measured 12.4 million Steiner points for CGAL, 23.6 million for Triangle); it runs
+(a first measurement found 12.4 million Steiner points for CGAL, 23.6 million for Triangle); it runs
 only for pmcdt, with a cap on the Steiner points, to show that the call stops cleanly.
 """
 
@@ -64,7 +64,7 @@ METHODS = {
     "cgal-delaunay": "CGAL `make_conforming_Delaunay_2`",
     "cgal-gabriel": "CGAL `make_conforming_Gabriel_2`",
 }
-#: Issue 3's prototype column (Steiner points; "+ n left" = segments it could not conform).
+#: The first prototype's column (Steiner points; "+ n left" = segments it could not conform).
 PROTOTYPE = {"counties-10m.json": "5,493 + 20 left", "countries-50m.json": "2,039",
              "nl-gemeenten.topo.json": "139 + 1 left", "states-10m.json": "1,178 + 1 left"}
 COMB_CAP = 200_000
@@ -263,7 +263,7 @@ def main() -> None:
         peak_load = max(peak_load, *load_average())
 
     mins = (time.time() - started) / 60
-    body = ["## Conforming Delaunay triangulation (issue 3)", "",
+    body = ["## Conforming Delaunay triangulation", "",
             f"- Date: {utc_now()}; the run took {mins:.1f} min; git {git_revision()}.",
             f"- Machine: {cpu_model()}, {cores()}; peak 1-min load average {peak_load:.1f}.",
             f"- Versions: pmcdt {package_version('pmcdt')}, triangle "
@@ -300,7 +300,7 @@ def main() -> None:
                 if comb.get("steiner", -1) < 0 else f"{comb['steiner']:,} Steiner points")
         body += [f"Thin corridors: `synthetic/comb` ({n:,} / {s:,}) with "
                  f"`max_steiner={COMB_CAP:,}` {what}. Triangle and CGAL are not run on it "
-                 "(issue 3: 23.6 million and 12.4 million Steiner points).", ""]
+                 "(measured once: 23.6 million and 12.4 million Steiner points).", ""]
         for b in COMB_BUDGETS:
             rb = results.get((f"pmcdt-budget-{b}", "synthetic/comb"), {})
             if "steiner" in rb:

@@ -1,4 +1,4 @@
-"""Benchmark of issue 2: pmcdt's Delaunay triangulation against Triangle, CGAL, scipy, delaunator.
+"""Benchmark: pmcdt's Delaunay triangulation against Triangle, CGAL, scipy, delaunator.
 
 Run from the repository root with the test environment (``make test`` or ``make build`` creates
 it; delaunator needs ``node``/``npm`` and ``npm ci`` in ``bench/js``)::
@@ -517,7 +517,7 @@ def main(argv: list[str] | None = None) -> int:
     la = ", ".join(f"{x:.2f}" for x in load_start)
     lb = ", ".join(f"{x:.2f}" for x in load_end)
     header = [
-        "## Delaunay triangulation (issue 2)",
+        "## Delaunay triangulation",
         "",
         f"- Date: {started}; the run took {elapsed / 60:.1f} min.",
         f"- Machine: {cpu_model()}, {cores()}, {total_memory()} RAM, "

@@ -95,7 +95,7 @@ def measure(spec) -> dict:
 def render(results, started, seconds, loads) -> str:
     peak_load = max(loads[0][0], loads[1][0])
     out = [
-        "## Multi-scale levels (issue 10)", "",
+        "## Multi-scale levels", "",
         f"Measured {started} in {seconds:.0f} s: `{command_line()}`, revision {git_revision()};"
         f" {cpu_model()}, {cores()}, {total_memory()}; load average {loads[0][0]:.2f} before,"
         f" {loads[1][0]:.2f} after; numpy {package_version('numpy')}, shapely"

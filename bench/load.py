@@ -1,4 +1,4 @@
-"""Load benchmark of the map server (issue 5): pmcdt serve vs pygeoapi on us-atlas counties.
+"""Load benchmark of the map server: pmcdt serve vs pygeoapi on us-atlas counties.
 
 Both servers run as subprocesses on loopback with one worker each and serve
 counties-10m.  Clients keep ``C`` HTTP/1.1 keep-alive connections busy for a
@@ -421,7 +421,7 @@ def main(argv: list[str] | None = None) -> int:
                      "wheel); the issue's 35-43 requests/s were measured with GeoPackage.")
 
     body = [
-        "## Map server under load (issue 5)",
+        "## Map server under load",
         "",
         f"{utc_now()}, {cpu_model()}, {cores()}, {total_memory()}; pmcdt {git_revision()}, "
         f"uvicorn {package_version('uvicorn')}, starlette {package_version('starlette')}. "

@@ -1,4 +1,4 @@
-"""Benchmark of issue 4: bytes of the .pmcdt stream against the formats a map is sent in today.
+"""Benchmark: bytes of the .pmcdt stream against the formats a map is sent in today.
 
 Run from the repository root in the environment with the ``bench`` extra (``pip install -e
 ".[test,bench]"``: geobuf, DracoPy, brotli)::
@@ -379,7 +379,7 @@ def render(results: list[Result], started: str, elapsed: float, loads: tuple) ->
         f"numpy {np.__version__}, Python {sys.version.split()[0]}",
     ]
     lines = [
-        "## Sizes (issue 4)",
+        "## Sizes",
         "",
         f"- Date: {started}; the run took {elapsed:.0f} s.",
         f"- Machine: {cpu_model()}, {cores()}, {total_memory()} RAM (sizes do not depend on it).",
@@ -387,7 +387,7 @@ def render(results: list[Result], started: str, elapsed: float, loads: tuple) ->
         "- Versions: " + "; ".join(versions) + ".",
         f"- Command: `{command_line()}` (from the repository root).",
         "",
-        "**Target** (issue 4): the compact profile's geometry (everything but the ATTR section: "
+        "**Target**: the compact profile's geometry (everything but the ATTR section: "
         "nodes, Steiner points, edge bits, constraints, faces, header, framing) smaller than "
         "the smallest exact anchor, raw or compressed, on every real map. V = distinct "
         "vertices of the map, K = Steiner points of the conforming triangulation (the paper "
