@@ -1,4 +1,4 @@
-// Decoder of the .pmcdt planar-map stream, version 1.x, written from
+// Decoder of the .pmcdt planar-map stream, version 2.x (2.0 to 2.2), written from
 // docs/format.md (normative).  An ES module for browsers and Node >= 20:
 //
 //   import {decode} from './pmcdt.js';
