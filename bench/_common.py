@@ -20,8 +20,10 @@ from pathlib import Path
 
 #: Repository root (the parent of ``bench/``).
 ROOT = Path(__file__).resolve().parents[1]
-#: Shared data folder: ``../shared/data`` next to the repository (see the common brief).
-DATA = ROOT.parent / "shared" / "data"
+#: The maps: ``../shared/data`` when it stands beside the repository, else the repository's
+#: own copy of the same maps in ``tests/data``.
+DATA = next((d for d in (ROOT.parent / "shared" / "data", ROOT / "tests" / "data") if d.is_dir()),
+            ROOT / "tests" / "data")
 #: The document that every benchmark writes its marked section into.
 DOC = ROOT / "docs" / "benchmarks.md"
 

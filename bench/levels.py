@@ -30,7 +30,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import (  # noqa: E402
     DATA,
     DOC,
-    ROOT,
     PeakMeter,
     command_line,
     cores,
@@ -52,7 +51,6 @@ from pmcdt.levels import build_levels, check_level  # noqa: E402
 
 SECTION = "levels"
 #: The shared maps, or the repository's copy of them when run from a worktree elsewhere.
-MAPS_DIR = DATA if DATA.is_dir() else ROOT / "tests" / "data"
 DEFAULT_MAPS = ("counties-10m", "countries-50m", "nl-gemeenten")
 
 
@@ -71,7 +69,7 @@ def coverage_row(polys: np.ndarray, tolerance: float) -> tuple[int, bool, float]
 def measure(spec) -> dict:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        pm = pmcdt.read(MAPS_DIR / spec.path, layer=spec.layer, on_error="warn")
+        pm = pmcdt.read(DATA / spec.path, layer=spec.layer, on_error="warn")
     with PeakMeter() as mem:
         t, c = time.perf_counter(), time.process_time()
         levels = build_levels(pm, progress=False)
@@ -139,8 +137,8 @@ def main(argv: list[str] | None = None) -> int:
     unknown = set(wanted) - {m.name for m in MAPS}
     if unknown:
         ap.error(f"unknown maps {sorted(unknown)}")
-    if not MAPS_DIR.is_dir():
-        print(f"no data folder {MAPS_DIR}", file=sys.stderr)
+    if not DATA.is_dir():
+        print(f"no data folder {DATA}", file=sys.stderr)
         return 2
     started, t0, load0 = utc_now(), time.perf_counter(), load_average()
     results = [measure(m) for m in MAPS if m.name in wanted]

@@ -33,9 +33,7 @@ from _common import (  # noqa: E402
 )
 
 CHEAP = ["/collections", "/collections/counties/items/01001"]
-#: The shared copy when it is beside the repository, else the tests' copy.
-COUNTIES = next(p for p in (load.COUNTIES, Path(__file__).resolve().parents[1] / "tests" / "data"
-                            / "real" / "counties-10m.json") if p.exists())
+COUNTIES = load.COUNTIES
 
 
 def cheap_paths(k: int):

@@ -1,4 +1,4 @@
-"""Shared test configuration: the hypothesis profiles and the shared data folder."""
+"""Shared test configuration: the hypothesis profiles and the test data folder."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Test helpers: turn the maps of ``../shared/data`` into noded segment graphs.
+"""Test helpers: turn the maps of ``tests/data`` into noded segment graphs.
 
 A planar map is read as its linework (TopoJSON arcs delta-decoded on their own
 quantized grid, shapefile / GeoJSON polygon boundaries scaled onto an integer

@@ -631,7 +631,7 @@ def test_thin_wedge_fan_terminates():
 
 
 # --------------------------------------------------------------------------
-# every map of ../shared/data
+# every map of tests/data
 
 
 #: Steiner points of a simple prototype conformer on the grid; ours must be fewer.

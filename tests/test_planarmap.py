@@ -1,4 +1,4 @@
-"""pmcdt.read on every map of shared/data: exact planar maps that keep the input."""
+"""pmcdt.read on every map of tests/data: exact planar maps that keep the input."""
 
 from __future__ import annotations
 

@@ -181,6 +181,16 @@ def edge_keys(edges: ArrayLike) -> NDArray[np.int64]:
     return (e[:, 0] << 32) | e[:, 1]
 
 
+def point_keys(points: ArrayLike) -> NDArray[np.int64]:
+    """One int64 per grid point, ``x * 2**31 + y``: sorted points give sorted keys.
+
+    >>> point_keys([[0, 5], [1, 0]]).tolist()
+    [5, 2147483648]
+    """
+    p = np.asarray(points, dtype=np.int64).reshape(-1, 2)
+    return p[:, 0] * (1 << 31) + p[:, 1]
+
+
 def unique_keys(keys: ArrayLike) -> NDArray[np.int64]:
     """Sorted distinct int64 keys: `np.unique` by sorting (numpy 2.4's hash-based unique took
     about 80 ms for 300,000 edge keys, a radix sort 2 ms).

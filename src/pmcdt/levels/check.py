@@ -6,6 +6,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
+from ..geometry import point_keys
 from ..planarmap.model import PlanarMap
 from .hierarchy import Level
 
@@ -99,7 +100,7 @@ def check_level(level: Level, exact: PlanarMap, faces: NDArray[np.object_] | Non
     except ValueError as e:
         raise ValueError(f"{what}: invalid planar map: {e}") from None
     P, Q = exact.points, level.map.points
-    kp, kq = P[:, 0] * (1 << 31) + P[:, 1], Q[:, 0] * (1 << 31) + Q[:, 1]
+    kp, kq = point_keys(P), point_keys(Q)
     pos = np.clip(np.searchsorted(kp, kq), 0, len(kp) - 1)
     bad = np.flatnonzero(kp[pos] != kq)
     if len(bad):

@@ -20,6 +20,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
+from ..geometry import point_keys
 from ..planarmap.model import Features, PlanarMap
 from .faces import polygonize_segments
 
@@ -229,8 +230,7 @@ def cut_to_box(pm: PlanarMap, box: tuple[int, int, int, int], check: bool = True
         except ValueError as e:
             raise CutError(f"the cut of tile box {box} is not a valid planar map ({e}): use "
                            "another tile size (--tile-size or --zoom)") from None
-    pkeys = P[:, 0] * (1 << 31) + P[:, 1]
-    tkeys = tile.points[:, 0] * (1 << 31) + tile.points[:, 1]
+    pkeys, tkeys = point_keys(P), point_keys(tile.points)
     cuts = tile.points[~np.isin(tkeys, pkeys)]
     tseg = tile.points[tile.segments].reshape(-1, 4)
     kept = {tuple(r) for r in tseg.tolist()} | {(r[2], r[3], r[0], r[1]) for r in tseg.tolist()}

@@ -10,9 +10,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
-
-def _point_keys(p: NDArray[np.int64]) -> NDArray[np.int64]:
-    return p[:, 0] * (1 << 31) + p[:, 1]
+from ..geometry import point_keys
 
 
 def polygonize_segments(points: NDArray[np.int64], segments: NDArray[np.int64]
@@ -59,8 +57,8 @@ def polygonize_segments(points: NDArray[np.int64], segments: NDArray[np.int64]
     rings, ring_face = shapely.get_rings(faces, return_index=True)
     c, ring_idx = shapely.get_coordinates(rings, return_index=True)
     same = ring_idx[1:] == ring_idx[:-1]
-    keys = _point_keys(points)
-    ci = np.searchsorted(keys, _point_keys(np.rint(c).astype(np.int64)))
+    keys = point_keys(points)
+    ci = np.searchsorted(keys, point_keys(np.rint(c)))
     a, b = ci[:-1][same], ci[1:][same]
     fa = ring_face[ring_idx[:-1][same]]
     n = np.int64(len(points))
