@@ -117,3 +117,92 @@ def test_datetime64_columns_of_every_unit_are_written_as_iso_datetimes(unit):
     assert d.column_types["t"] == "datetime"
     got = d.to_geodataframe()["t"]
     assert got[0] == pd.Timestamp(t[0]) and pd.isna(got[1])
+
+
+def _columns_of(frame) -> dict:
+    """A frame's columns as `pmcdt.read` hands them over (numpy arrays, objects as read)."""
+    return {c: frame[c].to_numpy() for c in frame.columns if c != "geometry"}
+
+
+def test_columns_converted_per_column_equal_the_values_converted_one_by_one(awkward):
+    """`json_column` (numpy per column) gives what `json_property` gives value by value, then
+    through JSON: the ATTR text of the by-columns table is the same byte for byte."""
+    from pmcdt.codec.attributes import (
+        FeatureTable,
+        attribute_table,
+        column_types,
+        encode_table,
+        json_column,
+        json_property,
+    )
+
+    cols = _columns_of(awkward)
+    cols["when64"] = np.array(["2020-01-02T03:04", "NaT"] * 2, dtype="datetime64[m]")
+    cols["ns"] = np.array(["2020-01-02T03:04:05.123456789", "NaT"] * 2, dtype="datetime64[ns]")
+    cols["f32"] = np.array([0.1, np.nan, -np.inf, 3], dtype=np.float32)
+    cols["u"] = np.array(["x", "ÿ", "", "a\"b"])
+    cols["tup"] = np.array([(1, 2), None, (3,), ()] , dtype=object)
+    cols["npint"] = np.array([np.int64(BIG), np.int32(1), None, 7], dtype=object)
+    types = column_types(cols)
+    assert types["ns"] == "datetime" and types["big"] == "int"
+    for name, col in cols.items():
+        one_by_one = json.loads(encode_table([json_property(v, types.get(name)) for v in col]))
+        assert json_column(col, types.get(name)) == one_by_one, name
+    ids = np.array(["a", "b", 3, 4], dtype=object)
+    rows = [{"id": ids[k], "properties": {c: v[k] for c, v in cols.items()}}
+            for k in range(len(ids))]
+    by_rows = encode_table(attribute_table(rows, types))
+    assert encode_table(FeatureTable(ids, cols).table(types)) == by_rows
+    # The column equal to the ids (same values, same types) is stored once.
+    table = FeatureTable(np.arange(4), {"k": np.arange(4), "j": np.arange(4.0)}).table()
+    assert table["id_column"] == "k" and set(table["columns"]) == {"j"}
+
+
+@pytest.mark.parametrize("text", [
+    b'{"features":[{"id":9007199254740993}]}', b'{"features":[{"id":-9007199254740993}]}',
+    b'{"features":[{"id":9007199254740992}]}', b'{"features":[{"id":1234567890123456}]}',
+    b'{"features":[{"id":1e400}]}', b'{"features":[{"id":1E+0400}]}',
+    b'{"features":[{"id":-1e-400}]}', b'{"features":[{"id":1' + b"0" * 320 + b'.5}]}',
+    b'{"features":[{"id":0.12345678901234567890}]}', b'{"features":[{"id":NaN}]}',
+    b'{"features":[{"id":"9007199254740993"}]}', b'{"features":[{"id":1}]} x',
+    b'{"features":[{"id":12345678901234567e2}]}', b'[' * 70 + b']' * 70,
+    b'{"features":[{"id":1,"properties":{"a":' + b'[' * 63 + b']' * 63 + b'}}]}',
+])
+def test_the_fast_table_parse_accepts_and_rejects_exactly_as_the_checked_one(text):
+    """The plain C parse is used only where no number can break a rule; every other text is
+    read again with a check per number: the same tables accepted, the same errors."""
+    from pmcdt.codec import attributes as A
+
+    def checked(raw):  # every number checked, as before the fast path
+        try:
+            t = json.loads(raw.decode(), parse_constant=A._no_constant, parse_int=A._safe_int,
+                           parse_float=A._finite_float)
+        except (ValueError, RecursionError) as e:
+            return type(e).__name__
+        return "deep" if A._depth(A._STRING.sub(b'""', raw)) > A.MAX_DEPTH else t
+
+    def fast(raw):
+        try:
+            return A.load_table(raw)
+        except ValueError as e:
+            return "deep" if "nested" in str(e) else type(e).__name__
+
+    want, got = checked(text), fast(text)
+    assert (got == want) or (want == "JSONDecodeError" and got == "ValueError"), (want, got)
+
+
+def test_decoded_features_by_columns_read_as_rows(stream, awkward):
+    """A by-columns table decodes to `FeatureRows`: each feature made when asked for, equal to
+    the rows it stands for, and the same GeoDataFrame as from those rows."""
+    from pmcdt.codec.attributes import FeatureRows
+
+    dm = pmcdt.decode(stream)
+    assert isinstance(dm.features, FeatureRows)
+    rows = list(dm.features)
+    assert dm.features == rows and len(rows) == len(awkward)
+    assert rows[1] == dm.features[1] and dm.features[1:3] == rows[1:3]
+    a = dm.to_geodataframe()
+    dm.features = rows
+    b = dm.to_geodataframe()
+    pd.testing.assert_frame_equal(pd.DataFrame(a.drop(columns="geometry")),
+                                  pd.DataFrame(b.drop(columns="geometry")))

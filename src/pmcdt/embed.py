@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 from . import _core
 from .codec import TriangulatedMap
-from .codec.attributes import column_types, json_value
+from .codec.attributes import FeatureTable, column_types
 from .geometry import edge_keys, keys_in, triangle_edges, unique_keys
 
 
@@ -79,10 +79,7 @@ def embed(planar_map, conforming) -> TriangulatedMap:
         pair_faces = np.concatenate([pair_faces, faces[constrained]])
     tri_feature = triangle_features(cf.points, cf.triangles, pairs, pair_faces)
     feats = pm.features
-    names = list(feats.columns)
-    features = [{"id": json_value(feats.ids[k]),
-                 "properties": {c: json_value(feats.columns[c][k]) for c in names}}
-                for k in range(len(feats))]
     return TriangulatedMap(np.asarray(cf.points, dtype=np.int64), len(pm.points), pairs,
-                           np.asarray(cf.triangles, dtype=np.int32), tri_feature, features,
-                           pm.grid, cons, column_types(feats.columns))
+                           np.asarray(cf.triangles, dtype=np.int32), tri_feature,
+                           FeatureTable(feats.ids, dict(feats.columns)), pm.grid, cons,
+                           column_types(feats.columns))

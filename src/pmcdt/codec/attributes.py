@@ -16,6 +16,8 @@ import datetime as _dt
 import json
 import math
 import re
+from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -110,6 +112,104 @@ def json_property(v: Any, kind: str | None = None) -> Any:
     return out
 
 
+_PLAIN = frozenset((int, str, bool, type(None)))
+
+
+def json_column(values: Any, kind: str | None = None) -> list[Any]:
+    """A whole column (or the ids) as `json_property` gives each value, built per column:
+    numeric, string and datetime arrays are converted by numpy, object columns of plain
+    ints and strings are taken as they are; only other values go one by one (and then
+    through JSON, so that tuples become lists as a decoder reads them).
+
+    Examples
+    --------
+    >>> json_column(np.array([1.5, np.nan, np.inf])), json_column(np.array([3, 4]), "int")
+    ([1.5, None, 'Infinity'], ['3', '4'])
+    >>> json_column(np.array(["2020-01-02", "NaT"], dtype="datetime64[D]"))
+    ['2020-01-02T00:00:00', None]
+    """
+    col = values if isinstance(values, np.ndarray) else None
+    kindc = col.dtype.kind if col is not None else "O"
+    if kindc in "iub":
+        out = col.tolist()
+        return list(map(str, out)) if kind == "int" and kindc != "b" else out
+    if kindc == "f":
+        out = col.tolist()
+        for k in np.flatnonzero(~np.isfinite(col)).tolist():
+            v = out[k]
+            out[k] = None if v != v else ("Infinity" if v > 0 else "-Infinity")
+        return out
+    if kindc == "U":
+        return col.tolist()
+    if kindc == "M":
+        coarse = np.datetime_data(col.dtype)[0] in ("Y", "M", "W", "D", "h", "m")
+        text = np.datetime_as_string(col, unit="s" if coarse else None).tolist()
+        nat = np.flatnonzero(np.isnat(col)).tolist()
+        for k in nat:
+            text[k] = None
+        return text
+    out = values.tolist() if col is not None else list(values)
+    if _PLAIN.issuperset(map(type, out)):
+        return out if kind != "int" else [
+            str(v) if isinstance(v, int) and not isinstance(v, bool) else v for v in out]
+    out = [json_property(v, kind) for v in out]
+    if not _PLAIN.union((float,)).issuperset(map(type, out)):
+        out = json.loads(encode_table(out))  # as a decoder reads them: tuples become lists
+    return out
+
+
+@dataclass
+class FeatureTable:
+    """Feature ids and attribute columns, one array (or list) per column: the encoder's
+    features, converted to JSON per column (`json_column`), never per feature.
+
+    Attributes
+    ----------
+    ids : ndarray or list
+        One id per feature index.
+    columns : dict of str to ndarray or list
+        Every property, in order, each as long as `ids`.
+    """
+
+    ids: Any
+    columns: dict[str, Any]
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+    @classmethod
+    def from_rows(cls, features: list[dict[str, Any]]) -> FeatureTable | None:
+        """The table of ``{"id", "properties"}`` rows; None unless every row has the same
+        property names in the same order (then only the by-rows form holds them)."""
+        names = list(features[0].get("properties", {})) if features else []
+        if any(list(f.get("properties", {})) != names for f in features):
+            return None
+        return cls([f["id"] for f in features],
+                   {c: [f["properties"][c] for f in features] for c in names})
+
+    def take(self, rows: NDArray[np.int64]) -> FeatureTable:
+        """The features `rows`, in that order."""
+        def pick(col):
+            return col[rows] if isinstance(col, np.ndarray) else [col[k] for k in rows.tolist()]
+        return FeatureTable(pick(self.ids), {c: pick(v) for c, v in self.columns.items()})
+
+    def table(self, types: dict[str, str] | None = None) -> dict[str, Any]:
+        """The by-columns ATTR table (section 7) of the features, typed by `types` (the
+        same table `attribute_table` gives for the rows `json_features` makes of them)."""
+        types = types or {}
+        ids = json_column(self.ids)
+        cols = {c: json_column(v, types.get(c)) for c, v in self.columns.items()}
+        id_types = list(map(type, ids))
+        id_column = next((c for c, v in cols.items()
+                          if v == ids and list(map(type, v)) == id_types), None)
+        table = {"names": list(cols), "id_column": id_column, "ids": ids,
+                 "columns": {c: v for c, v in cols.items() if c != id_column}}
+        typed = {c: t for c, t in types.items() if c in table["columns"] and t in TYPES}
+        if typed:
+            table["types"] = typed
+        return table
+
+
 def json_features(features: list[dict[str, Any]], types: dict[str, str] | None = None
                   ) -> list[dict[str, Any]]:
     """Features as a decoder reads them back: every id and property value through
@@ -124,23 +224,11 @@ def json_features(features: list[dict[str, Any]], types: dict[str, str] | None =
 
 def attribute_table(features: list[dict[str, Any]], types: dict[str, str] | None = None
                     ) -> dict[str, Any]:
-    """The ATTR table of features as `json_features` gives them (with the same `types`): by
-    columns when every feature has the same properties (it compresses far better; the id
-    column stored once, the column types named), else one object per feature."""
-    names = list(features[0]["properties"]) if features else []
-    if any(list(f["properties"]) != names for f in features):
-        return {"features": features}
-    ids = [f["id"] for f in features]
-    id_column = next((c for c in names if all(f["properties"][c] == f["id"] and
-                                              type(f["properties"][c]) is type(f["id"])
-                                              for f in features)), None)
-    table = {"names": names, "id_column": id_column, "ids": ids,
-             "columns": {c: [f["properties"][c] for f in features]
-                         for c in names if c != id_column}}
-    typed = {c: t for c, t in (types or {}).items() if c in table["columns"] and t in TYPES}
-    if typed:
-        table["types"] = typed
-    return table
+    """The ATTR table of ``{"id", "properties"}`` rows: by columns when every feature has the
+    same properties (`FeatureTable.table`: it compresses far better; the id column stored
+    once, the column types named), else one object per feature (`json_features`)."""
+    ft = FeatureTable.from_rows(features)
+    return ft.table(types) if ft is not None else {"features": json_features(features, types)}
 
 
 def encode_table(table: Any) -> bytes:
@@ -163,32 +251,59 @@ def parse_table(raw: bytes) -> tuple[list[dict[str, Any]], dict[str, str]]:
     ValueError
         Naming what is wrong (and the column and row of a value).
     """
+    return read_table(raw)[1:]
+
+
+def read_table(raw: bytes) -> tuple[Any, list[dict[str, Any]], dict[str, str]]:
+    """`parse_table`, with the JSON value of the whole text first (its ``tile`` member too)."""
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as e:
         raise ValueError(f"not UTF-8 ({e})") from None
-    try:
-        table = json.loads(text, parse_constant=_no_constant, parse_int=_safe_int,
-                           parse_float=_finite_float)
-    except json.JSONDecodeError as e:
-        raise ValueError(f"not strict JSON ({e})") from None
-    except RecursionError:
-        table = None
-    # Measured on valid JSON only: every string is then closed, and the scan linear.
-    depth = MAX_DEPTH + 1 if table is None else _depth(raw)
-    if depth > MAX_DEPTH:
-        raise ValueError(f"JSON nested more than {MAX_DEPTH} deep")
+    table = load_table(raw, text)
     features, types = read_attribute_table(table)
     for name, kind in types.items():
         check_column(name, table["columns"][name], kind)
-    return features, types
+    return table, features, types
 
 
-def _depth(raw: bytes) -> int:
-    """How deep arrays and objects nest in a JSON text (brackets inside strings aside)."""
-    import numpy as np
+def load_table(raw: bytes, text: str | None = None) -> Any:
+    """The JSON value of an ATTR text, checked as `parse_table` says (numbers, nesting).
 
-    bare = np.frombuffer(_STRING.sub(b'""', raw), dtype=np.uint8)
+    The plain C parser reads it first; only a text holding a number that might break a rule
+    (an integer of 16 digits or more, an exponent of three digits or more, 200 digits in a
+    row) or that does not parse is read again with a check on every number, which names the
+    number at fault.
+    """
+    text = raw.decode("utf-8") if text is None else text
+    try:
+        table = json.loads(text, parse_constant=_no_constant)
+    except (ValueError, RecursionError):
+        table = None
+    # Measured on valid JSON only: every string is then closed, and the scans linear.
+    bare = None if table is None else _STRING.sub(b'""', raw)
+    if bare is None or _RISKY.search(bare):
+        try:
+            table = json.loads(text, parse_constant=_no_constant, parse_int=_safe_int,
+                               parse_float=_finite_float)
+        except json.JSONDecodeError as e:
+            raise ValueError(f"not strict JSON ({e})") from None
+        except RecursionError:
+            raise ValueError(f"JSON nested more than {MAX_DEPTH} deep") from None
+        bare = _STRING.sub(b'""', raw)
+    if _depth(bare) > MAX_DEPTH:
+        raise ValueError(f"JSON nested more than {MAX_DEPTH} deep")
+    return table
+
+
+#: Numbers (strings blanked out) that a rule of section 7 might reject: integer literals of
+#: 16 digits or more, exponents of three digits or more, long digit runs (a huge mantissa).
+_RISKY = re.compile(rb"(?<![0-9.eE+\-])-?[0-9]{16,}(?![0-9.eE])|[eE][+\-]?[0-9]{3,}|[0-9]{200}")
+
+
+def _depth(bare: bytes) -> int:
+    """How deep arrays and objects nest in a JSON text whose strings are blanked out."""
+    bare = np.frombuffer(bare, dtype=np.uint8)
     step = np.isin(bare, (91, 123)).astype(np.int32) - np.isin(bare, (93, 125))
     return int(np.cumsum(step).max(initial=0))
 
@@ -214,10 +329,17 @@ def _finite_float(text: str) -> float:
 
 def check_column(name: str, values: list[Any], kind: str) -> None:
     """Raise ValueError unless every value of a column is of its named type (section 7)."""
+    allowed = _NUMBER_TYPES.get(kind)
+    if allowed is not None and allowed.issuperset(map(type, values)):
+        return
     for k, v in enumerate(values):
         if v is not None and not _of_type(v, kind):
             raise ValueError(f"column {name!r} of type {kind}: row {k} holds "
                              f"{json.dumps(v)[:60]}")
+
+
+#: Per numeric type, the value types that are always of it (a column of only these passes).
+_NUMBER_TYPES = {"float": frozenset((int, float, type(None))), "int": frozenset((int, type(None)))}
 
 
 def _of_type(v: Any, kind: str) -> bool:
@@ -276,10 +398,42 @@ def read_attribute_table(attrs: Any) -> tuple[list[dict[str, Any]], dict[str, st
     if not (isinstance(types, dict) and set(types) <= set(columns)
             and all(isinstance(t, str) for t in types.values())):
         raise ValueError("types must map column names to type names")
-    features = [{"id": fid, "properties": {c: fid if c == id_column else columns[c][k]
-                                           for c in names}}
-                for k, fid in enumerate(ids)]
+    features = FeatureRows(ids, {c: ids if c == id_column else columns[c] for c in names})
     return features, {c: t for c, t in types.items() if t in TYPES}
+
+
+class FeatureRows(Sequence):
+    """The features of a by-columns table as the list of ``{"id", "properties"}`` objects it
+    stands for (section 7), each made when asked for: the columns are kept as they are.
+
+    Examples
+    --------
+    >>> rows = FeatureRows([7, 8], {"name": ["a", "b"], "pk": [7, 8]})
+    >>> rows[1], len(rows), rows == [rows[0], rows[1]]
+    ({'id': 8, 'properties': {'name': 'b', 'pk': 8}}, 2, True)
+    """
+
+    def __init__(self, ids: list[Any], columns: dict[str, list[Any]]):
+        self.ids = ids
+        self.columns = columns
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+    def __getitem__(self, k):
+        if isinstance(k, slice):
+            return [self[i] for i in range(*k.indices(len(self)))]
+        return {"id": self.ids[k], "properties": {c: v[k] for c, v in self.columns.items()}}
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, FeatureRows):
+            return self.ids == other.ids and self.columns == other.columns
+        return isinstance(other, Sequence) and list(self) == list(other)
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        return f"FeatureRows({len(self)} features, columns {list(self.columns)})"
 
 
 def typed_column(values: list[Any], kind: str) -> Any:
@@ -295,6 +449,8 @@ def typed_column(values: list[Any], kind: str) -> Any:
     [9007199254740993, -1]
     """
     if kind == "float":
+        if str not in set(map(type, values)):
+            return np.array(values, dtype=np.float64)  # None becomes NaN
         return np.array([np.nan if v is None else float(v) for v in values], dtype=np.float64)
     if kind == "datetime":
         import pandas as pd

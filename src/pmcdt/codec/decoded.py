@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from ..geometry import edge_keys, keys_in, triangle_edges
 from ..planarmap.model import Grid
-from .attributes import typed_column
+from .attributes import FeatureRows, typed_column
 
 
 @dataclass
@@ -174,21 +174,32 @@ class DecodedMap:
 
         # The feature id goes in column "id", unless a property of that name holds something
         # else: then in "feature_id" (or "feature_id_2", ...), never overwritten by it.
-        names = {k for f in self.features for k in f.get("properties", {})}
+        feats = self.features
+        by_columns = isinstance(feats, FeatureRows) and len(feats) > 0
+        if by_columns:
+            names, ids = set(feats.columns), feats.ids
+            clash = "id" in names and feats.columns["id"] != ids
+        else:
+            names = {k for f in feats for k in f.get("properties", {})}
+            clash = "id" in names and any(f.get("properties", {}).get("id") != f.get("id")
+                                          for f in feats)
         key = "id"
-        if "id" in names and any(f.get("properties", {}).get("id") != f.get("id")
-                                 for f in self.features):
+        if clash:
             key, n = "feature_id", 1
             while key in names:
                 n += 1
                 key = f"feature_id_{n}"
-        rows = [{key: info.get("id"), **info.get("properties", {})} for info in self.features]
         geoms = _shapely_polygons(self.grid.to_crs_coords(self.points), self.feature_polygons())
-        gdf = gpd.GeoDataFrame(rows, geometry=geoms, crs=self.grid.crs)
+        if by_columns:  # the same frame as from the rows, made per column
+            data: Any = {key: ids, **feats.columns}
+        else:
+            data = [{key: info.get("id"), **info.get("properties", {})} for info in feats]
+        gdf = gpd.GeoDataFrame(data, geometry=geoms, crs=self.grid.crs)
         for name, kind in self.column_types.items():
             if name in gdf.columns and name not in (key, "geometry"):
-                gdf[name] = typed_column([f["properties"].get(name) for f in self.features],
-                                         kind)
+                values = (feats.columns[name] if by_columns else
+                          [f["properties"].get(name) for f in feats])
+                gdf[name] = typed_column(values, kind)
         return gdf
 
 

@@ -9,7 +9,6 @@ each face and the attributes; the decoder rebuilds the triangulation itself.
 
 from __future__ import annotations
 
-import json
 import struct
 from dataclasses import dataclass, field
 from typing import Any
@@ -22,7 +21,7 @@ from ..constrained import DelaunayMesh
 from ..geometry import edge_keys, keys_in, unique_keys
 from ..planarmap.model import Grid
 from . import container
-from .attributes import attribute_table, encode_table, json_features, parse_table
+from .attributes import FeatureTable, attribute_table, encode_table, read_table
 from .container import MAX_INFLATED, StreamError, deflate, inflate, read_varint, require
 from .decoded import DecodedMap
 from .order import stream_order
@@ -56,7 +55,8 @@ class TriangulatedMap:
         The canonical triangulation of `points` (constrained by `constraints`).
     triangle_feature : (M,) int
         Feature index of every triangle, -1 outside every feature.
-    features : list of dict
+    features : FeatureTable or list of dict
+        The ids and attribute columns (`attributes.FeatureTable`), or one
         ``{"id": ..., "properties": {...}}`` per feature index.
     grid : Grid
     constraints : (C, 2) int
@@ -72,7 +72,7 @@ class TriangulatedMap:
     map_edges: NDArray[np.int64]
     triangles: NDArray[np.int32]
     triangle_feature: NDArray[np.int64]
-    features: list[dict[str, Any]]
+    features: FeatureTable | list[dict[str, Any]]
     grid: Grid
     constraints: NDArray[np.int64] = field(default_factory=lambda: np.empty((0, 2), np.int64))
     column_types: dict[str, str] = field(default_factory=dict)
@@ -168,13 +168,18 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
 
     # Number features in order of first appearance over the regions; features with no area
     # (rows kept with an empty geometry) follow, in the table only.
-    first = [int(f) for f in dict.fromkeys(rfeat.tolist()) if f >= 0]
-    first += sorted(set(range(len(tm.features))) - set(first))
-    renum = np.full(len(tm.features) + 1, -1, dtype=np.int64)
+    n_feat = len(tm.features)
+    seen, at = np.unique(rfeat, return_index=True)
+    at, seen = at[seen >= 0], seen[seen >= 0]
+    unseen = np.ones(n_feat, dtype=bool)
+    unseen[seen] = False
+    first = np.concatenate([seen[np.argsort(at)], np.flatnonzero(unseen)])
+    renum = np.full(n_feat + 1, -1, dtype=np.int64)
     renum[first] = np.arange(len(first))
     rfeat_new = np.where(rfeat >= 0, renum[rfeat], -1)
-    # As a decoder reads them back (the table and the self-check both need them so).
-    features = json_features([tm.features[f] for f in first], tm.column_types)
+    table = with_tile(_feature_table(tm.features, first, tm.column_types), tm.tile)
+    raw = encode_table(table)
+    written = written_table(raw)
 
     header = {
         "profile": profile,
@@ -183,7 +188,7 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         "counts": {"nodes": n, "original": int(tm.n_original), "triangles": len(tri),
                    "edges": len(edges), "map_edges": int(bits.sum()),
                    "constraints": len(cons_pairs), "regions": int(n_regions),
-                   "features": len(features)},
+                   "features": n_feat},
     }
     sections = {
         "HEAD": _write_header(header),
@@ -191,8 +196,7 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         "CONS": b"" if len(cons_pairs) == 0 else (
             _core.encode_constraints(cons_pairs.astype(np.int32), dt_edges, n)
             if profile == "compact" else deflate(cons_pairs.astype("<u4").tobytes())),
-        "ATTR": attribute_payload(encode_table(with_tile(
-            attribute_table(features, tm.column_types), tm.tile))),
+        "ATTR": _varint(len(raw)) + deflate(raw),
     }
     if profile == "compact":
         sections["NODE"] = _core.encode_nodes(P, steiner)
@@ -204,16 +208,30 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         sections["FACE"] = deflate(_paper_seeds(P, tri, region, rfeat_new))
     data = container.pack(sections)
     if verify:
-        _verify(data, P, tri, rfeat_new[region], features)
+        _verify(data, P, tri, rfeat_new[region], raw, written == table)
     return data
+
+
+def _feature_table(features: FeatureTable | list[dict[str, Any]], rows: NDArray[np.int64],
+                   types: dict[str, str]) -> dict[str, Any]:
+    """The ATTR table of the features `rows`, in that order."""
+    if isinstance(features, FeatureTable):
+        return features.take(rows).table(types)
+    return attribute_table([features[k] for k in rows.tolist()], types)
+
+
+def written_table(raw: bytes) -> Any:
+    """The JSON value a decoder reads from an ATTR text; what a decoder would reject, the
+    encoder never writes (ValueError)."""
+    try:
+        return read_table(raw)[0]
+    except ValueError as e:
+        raise ValueError(f"the attributes cannot be written: {e}") from None
 
 
 def attribute_payload(raw: bytes) -> bytes:
     """ATTR (since 2.2): the inflated size as a varint, then the zlib stream."""
-    try:
-        parse_table(raw)  # what a decoder would reject, the encoder never writes
-    except ValueError as e:
-        raise ValueError(f"the attributes cannot be written: {e}") from None
+    written_table(raw)
     return _varint(len(raw)) + deflate(raw)
 
 
@@ -247,12 +265,15 @@ def _same_triangles(a: NDArray, b: NDArray) -> bool:
     return len(a) == len(b) and np.array_equal(_sorted_triangles(a)[0], _sorted_triangles(b)[0])
 
 
-def _verify(data: bytes, P: NDArray, tri: NDArray, tri_face: NDArray, features: list) -> None:
-    d = decode(data, _stream_order=True)
-    (ta, fa), (tb, fb) = _sorted_triangles(tri, tri_face), _sorted_triangles(d.triangles,
-                                                                            d.triangle_face)
-    if not (np.array_equal(d.points, P) and np.array_equal(ta, tb) and np.array_equal(fa, fb)
-            and d.features == features):
+def _verify(data: bytes, P: NDArray, tri: NDArray, tri_face: NDArray, raw: bytes,
+            same_table: bool) -> None:
+    """The stream decodes to the map it was made from: the same nodes, triangles and faces,
+    and the ATTR text the encoder checked (`same_table`: a decoder reads it back as the
+    table it was written from)."""
+    g = _decode_geometry(data, MAX_NODES, MAX_INFLATED)
+    (ta, fa), (tb, fb) = _sorted_triangles(tri, tri_face), _sorted_triangles(g.tri, g.tri_face)
+    if not (same_table and attribute_text(g.sections["ATTR"], g.minor) == raw
+            and np.array_equal(g.P, P) and np.array_equal(ta, tb) and np.array_equal(fa, fb)):
         raise AssertionError("pmcdt encoder self-check failed: the stream does not decode to "
                              "the map it was made from (please report this as a bug)")
 
@@ -275,6 +296,46 @@ def decode(data: bytes, _stream_order: bool = False, *, max_nodes: int = MAX_NOD
         truncated, foreign, inconsistent or beyond the limits; a stream is never decoded
         into a wrong map.  Work and memory are bounded by the stream's length.
     """
+    g = _decode_geometry(data, max_nodes, max_inflated)
+    c = g.header["counts"]
+    raw = attribute_text(g.sections["ATTR"], g.minor, max_inflated)
+    try:
+        table, features, types = read_table(raw)
+        tile = read_tile(table, g.P) if "tile" in table else None
+    except ValueError as e:
+        raise StreamError("ATTR", f"not a valid attribute table ({e})") from None
+    require("ATTR", len(features) == c["features"],
+            f"{len(features)} features, the header says {c['features']}")
+
+    h = g.header["grid"]
+    grid = Grid(tuple(h["origin"]), tuple(h["scale"]), h["crs"], method="stream")
+    dm = DecodedMap.from_stream(g.P, g.steiner.astype(bool), g.tri, g.tri_face, g.edges,
+                                g.bits.astype(bool), g.cons, features, grid, g.header["profile"],
+                                g.mesh.halfedges(), types)
+    dm = dm if _stream_order else dm.originals_first()
+    dm.tile = tile
+    return dm
+
+
+@dataclass
+class _Geometry:
+    """A stream decoded but for its attributes."""
+
+    sections: dict[str, bytes]
+    minor: int
+    header: dict
+    P: NDArray[np.int64]
+    steiner: NDArray[np.uint8]
+    mesh: DelaunayMesh
+    tri: NDArray[np.int32]
+    tri_face: NDArray[np.int64]
+    edges: NDArray[np.int32]
+    bits: NDArray[np.uint8]
+    cons: NDArray[np.int64]
+
+
+def _decode_geometry(data: bytes, max_nodes: int, max_inflated: int) -> _Geometry:
+    """Every section of a stream but ATTR decoded and checked (`decode` reads ATTR)."""
     s = container.unpack(data)
     minor = container.version(data)[1]
     header = read_header(s["HEAD"])
@@ -345,23 +406,7 @@ def decode(data: bytes, _stream_order: bool = False, *, max_nodes: int = MAX_NOD
     require("FACE", int(rfeat.max(initial=-1)) < c["features"],
             "a face refers to a feature that does not exist")
 
-    raw = attribute_text(s["ATTR"], minor, max_inflated)
-    try:
-        features, types = parse_table(raw)
-        tile = read_tile(json.loads(raw), P) if b'"tile"' in raw else None
-    except ValueError as e:
-        raise StreamError("ATTR", f"not a valid attribute table ({e})") from None
-    require("ATTR", len(features) == c["features"],
-            f"{len(features)} features, the header says {c['features']}")
-
-    grid = Grid(tuple(header["grid"]["origin"]), tuple(header["grid"]["scale"]),
-                header["grid"]["crs"], method="stream")
-    dm = DecodedMap.from_stream(P, steiner.astype(bool), tri, rfeat[region], edges,
-                                bits.astype(bool), cons, features, grid, profile,
-                                mesh.halfedges(), types)
-    dm = dm if _stream_order else dm.originals_first()
-    dm.tile = tile
-    return dm
+    return _Geometry(s, minor, header, P, steiner, mesh, tri, rfeat[region], edges, bits, cons)
 
 
 def _check_lengths(c: dict, s: dict[str, bytes], profile: str, max_nodes: int) -> None:
