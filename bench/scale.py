@@ -267,19 +267,24 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sizes", default="10000,100000,1000000,2000000",
                     help="cadastre sizes of the scaling curve")
     ap.add_argument("--skip-cadastre", action="store_true")
+    ap.add_argument("--tiles", type=int, default=None,
+                    help="the cadastre size also run through `pmcdt tiles` on a 2-worker "
+                         "LocalCluster and compared with the whole map (default: the largest)")
+    ap.add_argument("--zoom", type=int, default=3, help="the zoom of the tiles run")
     args = ap.parse_args(argv)
     sizes = [10_000] if args.quick else [int(s) for s in args.sizes.split(",")]
     loads = [load_average()[0]]
 
     rows: list[list[str]] = []
     curve: list[tuple[int, dict]] = []
+    tile_rows: list[list[str]] = []
 
     def add(name: str, verts: int, r: dict) -> None:
         rows.append(fmt_row(name, verts, r))
         loads.append(r["load"])
         print(" | ".join(rows[-1]), flush=True)
         if not args.quick:  # the section is rewritten after every row: nothing lost on a stop
-            write_section(rows, curve, max(loads))
+            write_section(rows, curve, max(loads), tile_rows, args.zoom)
 
     if not args.quick:
         topo, gj = countries_10m()
@@ -301,13 +306,27 @@ def main(argv: list[str] | None = None) -> int:
             if r["ok"]:
                 curve.append((n, r))
             add(f"cadastre {n:,} parcels, pmcdt encode (GPKG)", v, r)
+        n_tiles = args.tiles or max(sizes)
+        if not args.quick and n_tiles:
+            from tiles import tile_run
+
+            done = dict(curve).get(n_tiles)  # the whole map's encode, timed above
+            whole = None if done is None else {"s": done["seconds"],
+                                               "rss_mb": done["peak"] / 2**20,
+                                               "stream": CACHE / f"cadastre-{n_tiles}.pmcdt"}
+            tile_rows.append(tile_run(n_tiles, args.zoom, n_tiles,
+                                      str(Path(sys.executable).with_name("pmcdt")), whole))
+            loads.append(load_average()[0])
+            print(" | ".join(tile_rows[-1]), flush=True)
+            write_section(rows, curve, max(loads), tile_rows, args.zoom)
     return 0
 
 
 HEADER = ["input, command", "ring vertices", "s", "peak MiB", "bytes / vertex", "load (1 min)"]
 
 
-def write_section(rows: list[list[str]], curve: list[tuple[int, dict]], peak_load: float) -> None:
+def write_section(rows: list[list[str]], curve: list[tuple[int, dict]], peak_load: float,
+                  tile_rows: list[list[str]], zoom: int) -> None:
     if len(curve) >= 2:
         plot_scaling(curve, ROOT / "docs" / "scale.png")
     node = subprocess.run(["node", "--version"], capture_output=True, text=True).stdout.strip()
@@ -325,6 +344,17 @@ it (the default).
 {markdown_table(HEADER, rows, "lrrrrr")}
 
 Scaling curve of the synthetic cadastre: `docs/scale.png`.
+"""
+    if tile_rows:
+        from tiles import HEADER as TILE_HEADER
+
+        body += f"""
+The largest cadastre through `pmcdt tiles --zoom {zoom}` on the default 2-worker LocalCluster
+(peak RSS: the largest process's), every tile decoded and stitched in one process (*stitch s*),
+and every stitched feature compared with the decode of the whole map's stream
+(`shapely.equals_exact`, tolerance 0, after normalising; the whole map encoded again here):
+
+{markdown_table(TILE_HEADER, tile_rows, "rrrrrrrrrrl")}
 """
     write_doc_section("scale", body)
 

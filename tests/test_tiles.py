@@ -343,6 +343,53 @@ def test_serve_tiles_and_client_stitches_a_bbox(tmp_path):
         assert shapely.equals(g, by_id[fid]), fid
 
 
+def test_a_tiled_map_is_a_collection_answering_items_and_map_from_its_tiles(tmp_path):
+    """A tiled map is listed in /collections; items?bbox= gives the features of the tiles the
+    bbox touches, whole and exact (stitched, the neighbours they need fetched), and
+    map?bbox= a stream of them clipped to the bbox, on the tiled map's grid."""
+    from importlib import resources
+
+    from starlette.testclient import TestClient
+
+    from pmcdt.server.app import create_app
+
+    src = resources.files("pmcdt") / "data" / "nl-gemeenten.topo.json"
+    tiles(src, tmp_path / "nl.pmtiles", zoom=2, layer="gm_features", scheduler="inline",
+          archive=True)
+    whole = pmcdt.decode(pmcdt.encode(src, layer="gm_features")).to_geodataframe()
+    by_id = dict(zip(whole["id"].astype(str), whole.geometry))
+    bbox = "5.0,52.0,5.1,52.1"
+    app = create_app([src, tmp_path / "nl.pmtiles"], precompute=False)
+    with TestClient(app) as http:
+        ids = [c["id"] for c in http.get("/collections").json()["collections"]]
+        assert "nl" in ids and "gm_features" in ids
+        doc = http.get("/collections/nl").json()
+        assert {"items", "tiles"} <= {k["rel"] for k in doc["links"]}
+        items = http.get("/collections/nl/items", params={"bbox": bbox, "limit": 1000}).json()
+        plain = http.get("/collections/gm_features/items",
+                         params={"bbox": bbox, "limit": 1000}).json()
+        assert items["numberMatched"] == plain["numberMatched"] >= 1
+        props = {f["id"]: f["properties"] for f in plain["features"]}
+        assert {f["id"] for f in items["features"]} == set(props)
+        for f in items["features"]:
+            g = shapely.geometry.shape(f["geometry"])
+            assert shapely.equals(g, by_id[str(f["id"])]), f["id"]
+            assert f["properties"] == props[f["id"]] and f["properties"]
+        one = items["features"][0]["id"]
+        assert http.get(f"/collections/nl/items/{one}").json()["id"] == one
+        r = http.get("/collections/nl/map", params={"bbox": bbox})
+        assert r.status_code == 200 and r.headers["content-type"] == pmcdt.codec.MEDIA_TYPE
+        clipped = pmcdt.decode(r.content)
+        ref = pmcdt.decode(http.get("/collections/gm_features/map",
+                                    params={"bbox": bbox}).content)
+        assert clipped.grid.origin == ref.grid.origin and clipped.grid.scale == ref.grid.scale
+        assert sorted(f["id"] for f in clipped.features) == sorted(
+            f["id"] for f in ref.features)
+        assert_same(whole_features(r.content), whole_features(
+            http.get("/collections/gm_features/map", params={"bbox": bbox}).content))
+        assert http.get("/collections/nl/items", params={"bbox": "1,2,3"}).status_code == 400
+
+
 def test_geoparquet_is_read_by_row_groups(tmp_path, data_dir):
     """A GeoParquet file goes in by row groups (each a batch) and gives the same tiles."""
     import geopandas as gpd
@@ -361,3 +408,124 @@ def test_geoparquet_is_read_by_row_groups(tmp_path, data_dir):
     files = glob.glob(str(tmp_path / "t" / "2" / "*" / "*.pmcdt"))
     assert_same(stitched([open(f, "rb").read() for f in files]),
                 whole_features(pmcdt.encode(src)))
+
+
+@settings(max_examples=examples(60))
+@given(st.integers(0, 2**32 - 1), st.integers(3, 40), st.floats(0.2, 1.0))
+def test_face_sides_equal_geos_polygonize_on_random_noded_graphs(seed, n, keep):
+    """The compiled faces of a segment graph (a random subset of Delaunay edges: noded, with
+    dangles, cut edges, holes and faces open to the outside) are the faces GEOS polygonize
+    finds: the same sides up to the faces' numbering, and the same areas."""
+    from reference_build import polygonize_segments
+
+    from pmcdt.tiles.faces import face_sides
+
+    rng = np.random.default_rng(seed)
+    pts = np.unique(rng.integers(0, 30, size=(n, 2)), axis=0)
+    edges = pmcdt.delaunay_edges(pts).astype(np.int64)
+    seg = edges[rng.random(len(edges)) < keep]
+    area2, side = face_sides(pts, seg)
+    faces, ref = polygonize_segments(pts, seg)
+    assert len(area2) == len(faces)
+    assert np.array_equal(side < 0, ref < 0)
+    pairs = np.unique(np.stack([side[side >= 0], ref[ref >= 0]], axis=1), axis=0)
+    assert len(np.unique(pairs[:, 0])) == len(pairs) == len(np.unique(pairs[:, 1]))
+    assert np.array_equal(area2[pairs[:, 0]] / 2, shapely.area(faces[pairs[:, 1]]))
+
+
+def _archive_parts(data: bytes):
+    """An archive's header fields, metadata, directory entries and tile bytes."""
+    import struct
+
+    head = struct.unpack_from("<8sHHIQI", data)
+    n, meta_len = head[3], head[5]
+    meta = data[28:28 + meta_len]
+    entries = [list(struct.unpack_from("<QQI", data, 28 + meta_len + 20 * i)) for i in range(n)]
+    return list(head), meta, entries, data[head[4]:]
+
+
+def _archive(head, meta, entries, body) -> bytes:
+    """Archive bytes from parts, the CRC recomputed (so only the lie itself is wrong)."""
+    import struct
+    import zlib
+
+    front = struct.pack("<8sHHIQI", *head) + meta + b"".join(
+        struct.pack("<QQI", *e) for e in entries)
+    return front + struct.pack("<I", zlib.crc32(front)) + body
+
+
+def test_hostile_tile_archives_are_rejected_naming_the_byte(tmp_path):
+    """Archives with valid CRCs whose fields lie: each is refused with one line naming the
+    byte (or the tile and its byte), before anything of a lied size is allocated."""
+    from importlib import resources
+
+    from pmcdt.tiles.store import TileStore
+
+    src = resources.files("pmcdt") / "data" / "nl-gemeenten.topo.json"
+    tiles(src, tmp_path / "nl.pmtiles", zoom=1, layer="gm_features", scheduler="inline",
+          archive=True)
+    good = (tmp_path / "nl.pmtiles").read_bytes()
+    head, meta, entries, body = _archive_parts(good)
+    assert _archive(head, meta, entries, body) == good
+    D = head[4]
+
+    def moved(delta):  # entries shifted by a change of the front's length
+        return [[k, off + delta, n] for k, off, n in entries]
+
+    def with_meta(m: bytes):
+        h = list(head)
+        h[5], h[4] = len(m), D + len(m) - len(meta)
+        return _archive(h, m, moved(len(m) - len(meta)), body)
+
+    meta_obj = json.loads(meta)
+    cases = {
+        "magic": (b"\x89PMX" + good[4:], "bytes 0-7"),
+        "version": (_archive(head[:1] + [2] + head[2:], meta, entries, body), "byte 8"),
+        "flags": (_archive(head[:2] + [1] + head[3:], meta, entries, body), "byte 10"),
+        "tiles": (_archive(head[:3] + [2**32 - 1] + head[4:], meta, entries, body),
+                  "bytes 12-27"),
+        "offset": (_archive(head[:4] + [D + 1] + head[5:], meta, entries, body), "byte 16"),
+        "json": (with_meta(b"{not json}"), "byte 28"),
+        "nan": (with_meta(b'{"format": NaN}'), "byte 28"),
+        "list": (with_meta(b"[1, 2]"), "byte 28"),
+        "tiling": (with_meta(json.dumps({**meta_obj, "tiling": {"size": 1}}).encode()),
+                   "byte 28"),
+        "grid": (with_meta(json.dumps({**meta_obj, "grid": {**meta_obj["grid"],
+                                                             "scale": [0, 1]}}).encode()),
+                 "byte 28"),
+        "zoom": (with_meta(json.dumps({**meta_obj, "tiling": {**meta_obj["tiling"],
+                                                               "zoom": 0}}).encode()),
+                 "byte 28"),
+        "key": (_archive(head, meta, [[(30 << 58), *entries[0][1:]], *entries[1:]], body),
+                f"directory entry 0 (byte {28 + len(meta)})"),
+        "order": (_archive(head, meta, [[entries[1][0], *entries[0][1:]],
+                                        [entries[0][0], *entries[1][1:]], *entries[2:]], body),
+                  f"directory entry 1 (byte {28 + len(meta) + 20})"),
+        "gap": (_archive(head, meta, [entries[0], [entries[1][0], entries[1][1] + 1,
+                                                   entries[1][2]], *entries[2:]], body),
+                "directory entry 1"),
+        "after": (good + b"\0", f"byte {len(good)}"),
+    }
+    for name, (data, where) in cases.items():
+        (tmp_path / f"{name}.pmtiles").write_bytes(data)
+        with pytest.raises(ValueError) as e:
+            TileStore(tmp_path / f"{name}.pmtiles")
+        msg = str(e.value)
+        assert where in msg and "\n" not in msg, (name, msg)
+
+    # Two tiles' streams swapped in place: each is a valid stream, of another tile.
+    (k0, o0, n0), (k1, _o1, n1) = entries[0], entries[1]
+    swapped = body[n0:n0 + n1] + body[:n0] + body[n0 + n1:]
+    (tmp_path / "swap.pmtiles").write_bytes(_archive(
+        head, meta, [[k0, o0, n1], [k1, o0 + n1, n0], *entries[2:]], swapped))
+    store = TileStore(tmp_path / "swap.pmtiles")
+    z, x, y = store.tiles()[0]
+    with pytest.raises(ValueError, match=f"tile {z}/{x}/{y} \\(byte {o0}\\) is not that tile"):
+        store.decoded(z, x, y)
+    # A tile whose stream is corrupt: the decoder's error, with the tile and its byte.
+    broken = bytearray(good)
+    broken[D + 20] ^= 0xFF
+    (tmp_path / "broken.pmtiles").write_bytes(bytes(broken))
+    store = TileStore(tmp_path / "broken.pmtiles")
+    with pytest.raises(ValueError, match=f"tile {z}/{x}/{y} \\(byte {D}\\): "):
+        store.decoded(z, x, y)

@@ -244,18 +244,11 @@ class Client:
         import numpy as np
         import shapely
 
-        from .tiles.stitch import Stitcher
+        from .tiles.stitch import stitch_around
 
-        held = {(t["z"], t["x"], t["y"]) for t in self.tileset(collection)["tiles"]}
-        st, got = Stitcher(), set()
-        for t in self.tileset(collection, bbox)["tiles"]:
-            got.add((t["z"], t["x"], t["y"]))
-            st.add(self.tile(collection, t["z"], t["x"], t["y"]))
-        wanted = set(st.tiles_of)
-        while more := sorted((st.needed(wanted) & held) - got):
-            for z, x, y in more:
-                got.add((z, x, y))
-                st.add(self.tile(collection, z, x, y))
+        held = [(t["z"], t["x"], t["y"]) for t in self.tileset(collection)["tiles"]]
+        first = [(t["z"], t["x"], t["y"]) for t in self.tileset(collection, bbox)["tiles"]]
+        st, wanted = stitch_around(lambda z, x, y: self.tile(collection, z, x, y), first, held)
         feats = st.features(only=wanted)
         geoms = np.empty(len(feats), dtype=object)
         geoms[:] = list(feats.values())

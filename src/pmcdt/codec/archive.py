@@ -22,6 +22,10 @@ class ArchiveError(ValueError):
     """A malformed archive; the message names the byte offset at fault."""
 
 
+def _no_constant(name: str):
+    raise ValueError(f"{name} is not JSON")
+
+
 def _spread(v: int) -> int:
     out = 0
     for b in range(24):
@@ -85,24 +89,35 @@ class Archive:
             head = fh.read(_HEAD.size)
             if len(head) < _HEAD.size or head[:8] != MAGIC:
                 raise ArchiveError(f"{self.path}: not a pmcdt tile archive (bytes 0-7)")
-            _m, version, _flags, n, data_offset, meta_len = _HEAD.unpack(head)
+            _m, version, flags, n, data_offset, meta_len = _HEAD.unpack(head)
             if version != VERSION:
                 raise ArchiveError(f"{self.path}: archive version {version} at byte 8; this "
                                    f"reader knows version {VERSION}")
-            rest = fh.read(meta_len + n * _ENTRY.size + 4)
+            if flags != 0:
+                raise ArchiveError(f"{self.path}: flags {flags:#06x} at byte 10 (version "
+                                   f"{VERSION} has none: 0)")
             size = self.path.stat().st_size
+            want = _HEAD.size + meta_len + n * _ENTRY.size + 4
+            if want > size:  # checked before anything of that size is read
+                raise ArchiveError(f"{self.path}: the directory runs past the end of the file "
+                                   f"(bytes 12-27 say {n:,} tiles and {meta_len:,} bytes of "
+                                   f"metadata: {want:,} bytes, the file has {size:,})")
+            rest = fh.read(want - _HEAD.size)
         front = head + rest[:-4]
-        if len(rest) != meta_len + n * _ENTRY.size + 4 or \
-                data_offset != _HEAD.size + len(rest):
-            raise ArchiveError(f"{self.path}: the directory runs past the end of the file "
-                               f"(byte {_HEAD.size + len(rest)})")
+        if len(rest) != want - _HEAD.size or data_offset != want:
+            raise ArchiveError(f"{self.path}: the data offset {data_offset:,} at byte 16 is "
+                               f"not where the directory ends (byte {want:,})")
         if struct.unpack("<I", rest[-4:])[0] != zlib.crc32(front):
             raise ArchiveError(f"{self.path}: header CRC mismatch (byte {data_offset - 4})")
         try:
-            self.metadata = json.loads(rest[:meta_len].decode("utf-8"))
-        except ValueError as e:
+            self.metadata = json.loads(rest[:meta_len].decode("utf-8"),
+                                       parse_constant=_no_constant)
+        except (ValueError, RecursionError) as e:
             raise ArchiveError(f"{self.path}: metadata at byte {_HEAD.size} is not JSON "
                                f"({e})") from None
+        if not isinstance(self.metadata, dict):
+            raise ArchiveError(f"{self.path}: metadata at byte {_HEAD.size} is not a JSON "
+                               "object")
         self.keys, self.spans = [], []
         end = data_offset
         for i in range(n):
@@ -111,12 +126,21 @@ class Archive:
             if (self.keys and k <= self.keys[-1]) or off != end or off + length > size:
                 raise ArchiveError(f"{self.path}: directory entry {i} (byte {at}) is out of "
                                    "order or points outside the tile data")
+            z, x, y = key_tile(k)
+            if z > MAX_ZOOM or k & ~((63 << 58) | ((1 << 48) - 1)):
+                raise ArchiveError(f"{self.path}: directory entry {i} (byte {at}) has the key "
+                                   f"{k:#x}, of no tile (z <= {MAX_ZOOM}, x, y < 2^24)")
             self.keys.append(k)
             self.spans.append((off, length))
             end = off + length
         if end != size:
             raise ArchiveError(f"{self.path}: {size - end} bytes after the last tile (byte "
                                f"{end})")
+
+    def offset(self, z: int, x: int, y: int) -> int | None:
+        """The byte offset of tile z/x/y's stream in the file (None when not held)."""
+        i = self._find(z, x, y)
+        return None if i is None else self.spans[i][0]
 
     def tiles(self) -> list[tuple[int, int, int]]:
         """Every tile held, as (z, x, y), in the archive's order."""

@@ -10,6 +10,7 @@ each face and the attributes; the decoder rebuilds the triangulation itself.
 from __future__ import annotations
 
 import struct
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -146,7 +147,9 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
     if len(cons_pairs):
         mesh.constrain(cons_pairs)
     # The decoder rebuilds the canonical triangulation: the map must live on exactly it.
-    if not _same_triangles(tri, mesh.triangles()):
+    mesh_tri = mesh.triangles()
+    at = _matching_triangles(tri, mesh_tri)  # triangle k of `tri` is mesh_tri[at[k]]
+    if at is None:
         raise ValueError("the triangles are not the canonical (constrained) Delaunay "
                          "triangulation of the points; use pmcdt.delaunay, "
                          "pmcdt.constrained_delaunay or pmcdt.canonicalize")
@@ -163,17 +166,20 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
                          "not an edge of the triangulation")
     bits_u8 = np.ascontiguousarray(bits.astype(np.uint8))
     known = known.view(np.uint8)
-    region, n_regions = _core.label_regions(np.ascontiguousarray(tri), edges, bits_u8, n)
-    rfeat = _region_features(region, n_regions, np.asarray(tm.triangle_feature, np.int64))
+    # Regions are numbered canonically (whatever the triangles' order): the mesh's order.
+    region, n_regions = _core.label_regions(mesh_tri, edges, bits_u8, n)
+    feature = np.empty(len(mesh_tri), dtype=np.int64)
+    feature[at] = np.asarray(tm.triangle_feature, np.int64)
+    rfeat = _region_features(region, n_regions, feature)
 
     # Number features in order of first appearance over the regions; features with no area
     # (rows kept with an empty geometry) follow, in the table only.
     n_feat = len(tm.features)
-    seen, at = np.unique(rfeat, return_index=True)
-    at, seen = at[seen >= 0], seen[seen >= 0]
+    seen, where = np.unique(rfeat, return_index=True)
+    where, seen = where[seen >= 0], seen[seen >= 0]
     unseen = np.ones(n_feat, dtype=bool)
     unseen[seen] = False
-    first = np.concatenate([seen[np.argsort(at)], np.flatnonzero(unseen)])
+    first = np.concatenate([seen[np.argsort(where)], np.flatnonzero(unseen)])
     renum = np.full(n_feat + 1, -1, dtype=np.int64)
     renum[first] = np.arange(len(first))
     rfeat_new = np.where(rfeat >= 0, renum[rfeat], -1)
@@ -205,10 +211,11 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
     else:
         sections["NODE"] = deflate(P.astype("<u4").tobytes())
         sections["EDGE"] = deflate(np.packbits(bits).tobytes())
-        sections["FACE"] = deflate(_paper_seeds(P, tri, region, rfeat_new))
+        sections["FACE"] = deflate(_paper_seeds(P, tri, region[at], rfeat_new))
     data = container.pack(sections)
     if verify:
-        _verify(data, P, tri, rfeat_new[region], raw, written == table)
+        own = _Triangulation(P, mesh, cons_pairs, dt_edges, mesh_tri, edges, known)
+        _verify(data, own, rfeat_new[region], raw, written == table)
     return data
 
 
@@ -249,31 +256,55 @@ def _paper_seeds(P: NDArray, tri: NDArray, region: NDArray, rfeat: NDArray) -> b
     return bytes(out)
 
 
-def _sorted_triangles(t: NDArray, f: NDArray | None = None):
-    """Triangles as sorted vertex triples in lexicographic order (and their faces)."""
-    t = np.sort(np.asarray(t, dtype=np.int64), axis=1)
+def _triangle_keys(a: NDArray, b: NDArray) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """One key per triangle of `a` and of `b`, equal for equal vertex sets."""
+    t = np.sort(np.concatenate([np.asarray(a, np.int64).reshape(-1, 3),
+                                np.asarray(b, np.int64).reshape(-1, 3)]), axis=1)
     n = int(t.max(initial=0)) + 1
-    if n < 2**21:  # one int64 key per triangle: a radix sort instead of a three-key lexsort
+    if n < 2**21:  # one int64 per triangle
         key = (t[:, 0] * n + t[:, 1]) * n + t[:, 2]
-        order = np.argsort(key, kind="stable")
     else:
-        order = np.lexsort((t[:, 2], t[:, 1], t[:, 0]))
-    return t[order], (None if f is None else np.asarray(f)[order])
+        key = np.unique(t, axis=0, return_inverse=True)[1].reshape(-1).astype(np.int64)
+    return key[:len(a)], key[len(a):]
 
 
-def _same_triangles(a: NDArray, b: NDArray) -> bool:
-    return len(a) == len(b) and np.array_equal(_sorted_triangles(a)[0], _sorted_triangles(b)[0])
+def _matching_triangles(a: NDArray, b: NDArray) -> NDArray[np.int64] | None:
+    """Where each triangle of `a` is in `b` (the same triangles in another order), or None
+    when `a` and `b` are not the same triangles."""
+    if len(a) != len(b):
+        return None
+    ka, kb = _triangle_keys(a, b)
+    oa, ob = np.argsort(ka), np.argsort(kb)
+    if not np.array_equal(ka[oa], kb[ob]):
+        return None
+    at = np.empty(len(a), dtype=np.int64)
+    at[oa] = ob
+    return at
 
 
-def _verify(data: bytes, P: NDArray, tri: NDArray, tri_face: NDArray, raw: bytes,
+@dataclass
+class _Triangulation:
+    """The encoder's canonical triangulation of its nodes, which its self-check reuses."""
+
+    P: NDArray[np.int64]
+    mesh: DelaunayMesh
+    cons: NDArray[np.int64]
+    dt_edges: NDArray[np.int32] | None  # the Delaunay edges, before the constraints
+    tri: NDArray[np.int32]
+    edges: NDArray[np.int32]
+    known: NDArray[np.uint8]
+
+
+def _verify(data: bytes, own: _Triangulation, tri_face: NDArray, raw: bytes,
             same_table: bool) -> None:
-    """The stream decodes to the map it was made from: the same nodes, triangles and faces,
-    and the ATTR text the encoder checked (`same_table`: a decoder reads it back as the
-    table it was written from)."""
-    g = _decode_geometry(data, MAX_NODES, MAX_INFLATED)
-    (ta, fa), (tb, fb) = _sorted_triangles(tri, tri_face), _sorted_triangles(g.tri, g.tri_face)
+    """The stream decodes to the map it was made from: the same nodes, constraints and
+    triangle faces, and the ATTR text the encoder checked (`same_table`: a decoder reads it
+    back as the table it was written from).  Every section is decoded and checked as
+    `decode` does; only the triangulation of the nodes is not computed again when the nodes
+    and constraints decode to the encoder's own (it is a function of them)."""
+    g = _decode_geometry(data, MAX_NODES, MAX_INFLATED, own)
     if not (same_table and attribute_text(g.sections["ATTR"], g.minor) == raw
-            and np.array_equal(g.P, P) and np.array_equal(ta, tb) and np.array_equal(fa, fb)):
+            and g.tri is own.tri and np.array_equal(g.tri_face, tri_face)):
         raise AssertionError("pmcdt encoder self-check failed: the stream does not decode to "
                              "the map it was made from (please report this as a bug)")
 
@@ -334,8 +365,10 @@ class _Geometry:
     cons: NDArray[np.int64]
 
 
-def _decode_geometry(data: bytes, max_nodes: int, max_inflated: int) -> _Geometry:
-    """Every section of a stream but ATTR decoded and checked (`decode` reads ATTR)."""
+def _decode_geometry(data: bytes, max_nodes: int, max_inflated: int,
+                     own: _Triangulation | None = None) -> _Geometry:
+    """Every section of a stream but ATTR decoded and checked (`decode` reads ATTR); `own`,
+    the encoder's triangulation, is taken when the nodes and constraints decode to its."""
     s = container.unpack(data)
     minor = container.version(data)[1]
     header = read_header(s["HEAD"])
@@ -356,23 +389,10 @@ def _decode_geometry(data: bytes, max_nodes: int, max_inflated: int) -> _Geometr
     require("NODE", int((steiner == 0).sum()) == c["original"],
             f"{int((steiner == 0).sum())} original nodes, the header says {c['original']}")
 
-    # One Delaunay triangulation: the compact CONS section is read against its edges, then
-    # the constraints go into the same mesh (docs/format.md section 4).
-    try:
-        mesh = DelaunayMesh(P)
-    except ValueError as e:
-        raise StreamError("NODE", f"the nodes do not triangulate: {e}") from None
-    cons = _read_constraints(s["CONS"], c["constraints"], n, profile, mesh, max_inflated)
-    if len(cons):
-        try:
-            mesh.constrain(cons)
-        except ValueError as e:
-            raise StreamError("CONS", f"the constraints do not fit the nodes: {e}") from None
-    tri = mesh.triangles()
+    mesh, cons, tri, edges, known = _triangulation(P, s["CONS"], c["constraints"], profile,
+                                                   max_inflated, own)
     require("NODE", len(tri) == c["triangles"],
             f"the triangulation has {len(tri)} triangles, the header says {c['triangles']}")
-    edges, known = mesh.edges()
-    known = known.view(np.uint8)
     require("EDGE", len(edges) == c["edges"],
             f"the triangulation has {len(edges)} edges, the header says {c['edges']}")
 
@@ -409,6 +429,33 @@ def _decode_geometry(data: bytes, max_nodes: int, max_inflated: int) -> _Geometr
     return _Geometry(s, minor, header, P, steiner, mesh, tri, rfeat[region], edges, bits, cons)
 
 
+def _triangulation(P: NDArray[np.int64], payload: bytes, count: int, profile: str,
+                   max_inflated: int, own: _Triangulation | None):
+    """The constraints of the CONS section and the canonical triangulation of the nodes with
+    them: (mesh, constraints, triangles, edges, constraint flags).  One Delaunay
+    triangulation: the compact CONS section is read against its edges, then the constraints
+    go into the same mesh (docs/format.md section 4).  The encoder's own (`own`) is taken
+    when the nodes and constraints are its: the triangulation is a function of them."""
+    n = len(P)
+    if own is not None and np.array_equal(P, own.P) and (own.dt_edges is not None or
+                                                          count == 0):
+        cons = _read_constraints(payload, count, n, profile, lambda: own.dt_edges, max_inflated)
+        if np.array_equal(cons, own.cons):
+            return own.mesh, cons, own.tri, own.edges, own.known
+    try:
+        mesh = DelaunayMesh(P)
+    except ValueError as e:
+        raise StreamError("NODE", f"the nodes do not triangulate: {e}") from None
+    cons = _read_constraints(payload, count, n, profile, lambda: mesh.edges()[0], max_inflated)
+    if len(cons):
+        try:
+            mesh.constrain(cons)
+        except ValueError as e:
+            raise StreamError("CONS", f"the constraints do not fit the nodes: {e}") from None
+    edges, known = mesh.edges()
+    return mesh, cons, mesh.triangles(), edges, known.view(np.uint8)
+
+
 def _check_lengths(c: dict, s: dict[str, bytes], profile: str, max_nodes: int) -> None:
     """Counts no payload of its length can hold are rejected before anything is allocated
     (docs/format.md section 2)."""
@@ -439,17 +486,16 @@ def attribute_text(payload: bytes, minor: int = container.VERSION[1],
 
 
 def _read_constraints(payload: bytes, count: int, n: int, profile: str,
-                      mesh: DelaunayMesh, max_inflated: int = MAX_INFLATED
-                      ) -> NDArray[np.int64]:
-    """The CONS section: sorted (from, to) pairs (section 4 of docs/format.md); `mesh` is the
-    Delaunay triangulation of the `n` nodes, not yet constrained."""
+                      dt_edges: Callable[[], NDArray[np.int32]],
+                      max_inflated: int = MAX_INFLATED) -> NDArray[np.int64]:
+    """The CONS section: sorted (from, to) pairs (section 4 of docs/format.md); `dt_edges`
+    gives the edges of the Delaunay triangulation of the `n` nodes, not yet constrained."""
     if count == 0:
         require("CONS", payload == b"", "no constraints, yet the payload is not empty")
         return np.empty((0, 2), dtype=np.int64)
     if profile == "compact":
-        dt_edges = mesh.edges()[0]
         try:
-            cons = _core.decode_constraints(payload, count, dt_edges, n).astype(np.int64)
+            cons = _core.decode_constraints(payload, count, dt_edges(), n).astype(np.int64)
         except ValueError as e:
             raise StreamError("CONS", str(e)) from None
         return cons[np.lexsort((cons[:, 1], cons[:, 0]))]

@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from starlette.applications import Starlette
+from starlette.concurrency import run_in_threadpool
 from starlette.exceptions import HTTPException
 from starlette.requests import Request
 from starlette.responses import Response
@@ -40,7 +41,7 @@ from .collections import CRS84, Collection, load_collections
 from .errors import ApiError, api_error, error_response, http_error, server_error
 from .features import items_body, parse_bbox, parse_int, parse_limit
 from .guard import HEADER_TIMEOUT, server_config
-from .maps import MapCache, MapKey, etag_of, region_of, start_workers, stop_workers
+from .maps import MapCache, MapKey, build_map, etag_of, region_of, start_workers, stop_workers
 from .openapi import OPENAPI_MEDIA_TYPE, openapi_document
 
 log = logging.getLogger("pmcdt.server")
@@ -143,6 +144,9 @@ class Server:
         self.collections = collections
         self.maps = maps
         self.landing_html = landing_html
+        from .tiles import TiledCollections
+
+        self.tiled = TiledCollections({})  # the tiled maps (create_app fills it)
 
     # -- capabilities
     def conformance_classes(self) -> list[str]:
@@ -188,7 +192,8 @@ class Server:
     async def api(self, request: Request) -> Response:
         _check_params(request, {"f"})
         self._only_json(request)
-        doc = openapi_document(_base(request), list(self.collections), __version__,
+        doc = openapi_document(_base(request), [*self.collections, *self.tiled.ids()],
+                               __version__,
                                html=self.landing_html is not None)
         doc["paths"].update(getattr(self, "extra_paths", {}))
         return _json(doc, media_type=OPENAPI_MEDIA_TYPE)
@@ -202,8 +207,18 @@ class Server:
         c = self.collections.get(cid)
         if c is None:
             raise ApiError(404, f"no collection {cid!r} (collections: "
-                                f"{', '.join(self.collections)})")
+                                f"{', '.join([*self.collections, *self.tiled.ids()])})")
         return c
+
+    async def _collection_for(self, request: Request) -> Collection:
+        """The collection of a data request; of a tiled map, the features stitched from the
+        tiles its bbox touches (server/tiles.py)."""
+        cid = request.path_params["cid"]
+        if cid not in self.tiled:
+            return self._collection(cid)
+        bbox = parse_bbox(request.query_params.get("bbox"),
+                          geographic=self.tiled.is_crs84(cid))
+        return await run_in_threadpool(self.tiled.collection, cid, bbox)
 
     def collection_doc(self, c: Collection, b: str) -> dict:
         u = f"{b}/collections/{c.id}"
@@ -242,17 +257,20 @@ class Server:
         return _json({"links": [{"href": f"{b}/collections", "rel": "self",
                                  "type": "application/json", "title": "the collections"}],
                       "collections": [self.collection_doc(c, b)
-                                      for c in self.collections.values()]})
+                                      for c in self.collections.values()]
+                      + [self.tiled.doc(cid, b) for cid in self.tiled.ids()]})
 
     async def collection(self, request: Request) -> Response:
         _check_params(request, {"f"})
         self._only_json(request)
-        c = self._collection(request.path_params["cid"])
-        return _json(self.collection_doc(c, _base(request)))
+        cid = request.path_params["cid"]
+        if cid in self.tiled:
+            return _json(self.tiled.doc(cid, _base(request)))
+        return _json(self.collection_doc(self._collection(cid), _base(request)))
 
     # -- data
     async def items(self, request: Request) -> Response:
-        c = self._collection(request.path_params["cid"])
+        c = await self._collection_for(request)
         q = request.query_params
         reserved = {"bbox", "limit", "offset", "f", "datetime", "profile", "crs", "bbox-crs"}
         _check_params(request, reserved | set(c.columns))
@@ -294,7 +312,7 @@ class Server:
         f = request.query_params.get("f")
         if f is not None and f not in ("json", "geojson"):
             raise ApiError(400, f"unknown f={f!r} for a feature (use json or geojson)")
-        c = self._collection(request.path_params["cid"])
+        c = await self._collection_for(request)
         self._check_crs(request, c)
         fid = request.path_params["fid"]
         k = c.index_of.get(fid)
@@ -307,7 +325,7 @@ class Server:
         return Response(body, media_type=GEOJSON, headers=self._content_crs(c))
 
     async def map(self, request: Request) -> Response:
-        c = self._collection(request.path_params["cid"])
+        c = await self._collection_for(request)
         _check_params(request, {"bbox", "f", "profile"})
         f = request.query_params.get("f")
         if f is not None and f != "pmcdt":
@@ -325,7 +343,10 @@ class Server:
         headers = {"ETag": etag, "Cache-Control": "no-cache", "Vary": "Accept"}
         if _etag_matches(request, etag):
             return Response(status_code=304, headers=headers)
-        r = await self.maps.get(key)
+        if c.id in self.tiled:  # stitched from tiles: the stitched collections are cached
+            r = await run_in_threadpool(build_map, c, key, self.maps.verify)
+        else:
+            r = await self.maps.get(key)
         headers["Pmcdt-Features"] = str(r.features)
         headers["Pmcdt-Dropped"] = str(r.dropped)
         if r.data is None:
@@ -413,7 +434,9 @@ def create_app(sources: Iterable[str | os.PathLike] | dict[str, Collection], *,
         Route("/collections/{cid}/map", _guard(srv.map)),
     ]
     if tiled:
-        routes += tile_routes(load_tilesets(tiled), _guard)
+        tilesets = load_tilesets(tiled)
+        srv.tiled.tilesets.update(tilesets)
+        routes += tile_routes(tilesets, _guard)
         srv.extra_paths = tile_openapi_paths()
     if static_dir is not None:
         from starlette.staticfiles import StaticFiles

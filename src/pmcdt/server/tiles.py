@@ -7,24 +7,35 @@
 ==========================================  =========================================
 
 A bbox request is answered from the tiles: the client fetches the tiles listed and stitches
-them (`pmcdt.Client.tiled_map`), which gives every feature whole and exact.
+them (`pmcdt.Client.tiled_map`), which gives every feature whole and exact.  A tiled map is
+also a collection like the others (`TiledCollections`): listed in ``/collections``, and its
+``items?bbox=`` and ``map?bbox=`` are answered from the features stitched from the tiles that
+bbox touches (and the neighbours those features go on into), never from the whole map.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
 import re
+import threading
 import zlib
+from collections import OrderedDict
 from collections.abc import Iterable
 from pathlib import Path
+from typing import Any
 
+import numpy as np
+import shapely
 from starlette.requests import Request
 from starlette.responses import JSONResponse, Response
 from starlette.routing import Route
 
 from ..codec import MEDIA_TYPE
 from ..codec.archive import MAGIC
+from ..tiles.stitch import StitchError, stitch_around
 from ..tiles.store import TileStore
+from .collections import CRS84, Collection, _is_lonlat_crs
 from .errors import ApiError
 from .features import parse_bbox
 
@@ -52,6 +63,156 @@ def load_tilesets(paths: Iterable[str | os.PathLike]) -> dict[str, TileStore]:
             cid = f"{base}_{n}"
         out[cid] = store
     return out
+
+
+class TiledCollections:
+    """Tiled maps as collections: their documents, and per bbox the `Collection` of the
+    features stitched from the tiles it touches (the last few kept).
+
+    Parameters
+    ----------
+    tilesets : dict of str to TileStore
+    keep : int
+        How many stitched collections to keep (a page of items after another reuses one).
+    """
+
+    def __init__(self, tilesets: dict[str, TileStore], keep: int = 8):
+        self.tilesets = tilesets
+        self.keep = keep
+        self._stitched: OrderedDict[tuple, Collection] = OrderedDict()
+        self._lock = threading.Lock()
+
+    def __contains__(self, cid: object) -> bool:
+        return cid in self.tilesets
+
+    def ids(self) -> list[str]:
+        return list(self.tilesets)
+
+    def crs(self, cid: str) -> str | None:
+        return self.tilesets[cid].metadata["grid"].get("crs")
+
+    def is_crs84(self, cid: str) -> bool:
+        """Whether items are served in CRS84 (else in the map's own unknown coordinates)."""
+        return self.crs(cid) is not None
+
+    def doc(self, cid: str, b: str) -> dict[str, Any]:
+        """The collection document of a tiled map."""
+        s = self.tilesets[cid]
+        u = f"{b}/collections/{cid}"
+        crs = self.crs(cid)
+        doc = {"id": cid, "title": s.path.name,
+               "description": f"a tiled map of {len(s.tiles())} tiles ({s.path.name}): items "
+                              "and maps are stitched from the tiles a bbox touches",
+               "links": [
+                   {"href": u, "rel": "self", "type": "application/json", "title": cid},
+                   {"href": f"{u}/items", "rel": "items", "type": "application/geo+json",
+                    "title": "features (GeoJSON), stitched from the tiles"},
+                   {"href": f"{u}/map", "rel": "items", "type": MEDIA_TYPE,
+                    "title": "the planar map as a pmcdt stream (clip with bbox)"},
+                   {"href": f"{u}/tiles", "rel": "tiles", "type": "application/json",
+                    "title": "the tiles"}],
+               "itemType": "feature",
+               "extent": {"spatial": {"bbox": [list(self.extent(cid))],
+                                      "crs": CRS84 if crs is not None else None}}}
+        if crs is not None:
+            doc["crs"] = [CRS84]
+            doc["storageCrs"] = CRS84
+        return doc
+
+    def extent(self, cid: str) -> tuple[float, float, float, float]:
+        """The box of the tiles held, in CRS84 (in the map's coordinates without a CRS)."""
+        s = self.tilesets[cid]
+        boxes = np.asarray([s.tiling.box(x, y) for _z, x, y in s.tiles()], dtype=np.float64)
+        if not len(boxes):
+            return (0.0, 0.0, 0.0, 0.0)
+        g = s.metadata["grid"]
+        o, sc = np.asarray(g["origin"], np.float64), np.asarray(g["scale"], np.float64)
+        lo = boxes[:, :2].min(axis=0) * sc + o
+        hi = boxes[:, 2:].max(axis=0) * sc + o
+        box = (min(lo[0], hi[0]), min(lo[1], hi[1]), max(lo[0], hi[0]), max(lo[1], hi[1]))
+        crs = self.crs(cid)
+        if crs is None or _is_lonlat_crs(crs):
+            return tuple(float(v) for v in box)  # type: ignore[return-value]
+        import pyproj
+
+        tr = pyproj.Transformer.from_crs(crs, "OGC:CRS84", always_xy=True)
+        return tuple(float(v) for v in tr.transform_bounds(*box))  # type: ignore[return-value]
+
+    def map_box(self, cid: str, bbox84: tuple[float, float, float, float] | None):
+        """A request's bbox (CRS84) in the map's CRS; None stays None (every tile)."""
+        crs = self.crs(cid)
+        if bbox84 is None or crs is None or _is_lonlat_crs(crs):
+            return bbox84
+        import pyproj
+
+        tr = pyproj.Transformer.from_crs("OGC:CRS84", crs, always_xy=True)
+        box = tr.transform_bounds(*bbox84)
+        if not np.isfinite(box).all():
+            raise ApiError(400, f"bbox {list(bbox84)} lies outside the area of collection "
+                                f"{cid!r}'s CRS")
+        return box
+
+    def collection(self, cid: str, bbox84: tuple[float, float, float, float] | None
+                   ) -> Collection:
+        """The features of the tiles a bbox (CRS84) touches, whole: stitched from those tiles
+        and the neighbours the features go on into, on the tiled map's grid."""
+        s = self.tilesets[cid]
+        first = s.covering(self.map_box(cid, bbox84))
+        key = (cid, tuple(first))
+        with self._lock:
+            if key in self._stitched:
+                self._stitched.move_to_end(key)
+                return self._stitched[key]
+        try:
+            st, wanted = stitch_around(s.decoded, first, s.tiles())
+        except (StitchError, ValueError) as e:
+            raise ApiError(500, f"the tiles of collection {cid!r} do not stitch: {e}",
+                           "TilesDoNotStitch") from None
+        c = _stitched_collection(cid, s, st, sorted(wanted, key=_order), key)
+        with self._lock:
+            self._stitched[key] = c
+            while len(self._stitched) > self.keep:
+                self._stitched.popitem(last=False)
+        return c
+
+
+def _order(fid: Any) -> tuple[str, Any]:
+    """Ids of mixed types in one order (numbers before text)."""
+    return (type(fid).__name__, fid)
+
+
+def _stitched_collection(cid: str, s: TileStore, st, ids: list, key: tuple) -> Collection:
+    """A `Collection` of stitched features (grid geometries exact, on the tiles' grid)."""
+    g = s.metadata["grid"]
+    crs = g.get("crs")
+    geoms_grid = np.empty(len(ids), dtype=object)
+    geoms_grid[:] = [st.feature(f) for f in ids]
+    o, sc = np.asarray(g["origin"], np.float64), np.asarray(g["scale"], np.float64)
+    geoms_crs = shapely.transform(geoms_grid, lambda c: c * sc + o) if len(ids) else geoms_grid
+    if crs is None or _is_lonlat_crs(crs):
+        geoms84 = geoms_crs
+    else:
+        import pyproj
+
+        tr = pyproj.Transformer.from_crs(crs, "OGC:CRS84", always_xy=True)
+        geoms84 = shapely.transform(geoms_crs, lambda c: np.column_stack(tr.transform(
+            c[:, 0], c[:, 1])))
+    names = list(dict.fromkeys(k for f in ids for k in st.properties[f]))
+    columns = {}
+    for n in names:
+        col = np.empty(len(ids), dtype=object)
+        col[:] = [st.properties[f].get(n) for f in ids]
+        columns[n] = col
+    id_arr = np.empty(len(ids), dtype=object)
+    id_arr[:] = ids
+    st_ = os.stat(s.path)
+    finger = hashlib.sha1(f"{Path(s.path).resolve()}|{st_.st_size}|{st_.st_mtime_ns}|"
+                          f"{key}".encode()).hexdigest()[:16]
+    return Collection(id=cid, title=cid, source=f"tiles of {s.path.name}", ids=id_arr,
+                      columns=columns, geoms84=geoms84, crs84=crs is not None, crs=crs,
+                      grid_origin=tuple(g["origin"]), grid_scale=tuple(g["scale"]),
+                      geoms_grid=geoms_grid, fingerprint=finger,
+                      lonlat=crs is not None and _is_lonlat_crs(crs))
 
 
 def tile_routes(tilesets: dict[str, TileStore], guard) -> list[Route]:

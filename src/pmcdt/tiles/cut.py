@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 
 from ..geometry import point_keys
 from ..planarmap.model import Features, PlanarMap
-from .faces import polygonize_segments
+from .faces import face_sides
 
 #: The four sides of a box: the line's fixed axis, which end of the box, and on which hand
 #: of the side walked in increasing coordinate the tile's inside lies (0: left, 1: right).
@@ -283,8 +283,8 @@ def _tile_map(pm: PlanarMap, seg_xy: NDArray[np.int64], known: NDArray[np.int64]
     known = np.where(flip[:, None], known[:, ::-1], known)
     order = np.lexsort((seg[:, 1], seg[:, 0]))
     seg, known = seg[order], known[order]
-    faces, side = polygonize_segments(points, seg)
-    face_feature = np.full(len(faces), -3, dtype=np.int64)
+    area2, side = _faces(points, seg, box)
+    face_feature = np.full(len(area2), -3, dtype=np.int64)
     fs = np.concatenate([side[:, col] for col in (0, 1)])
     vs = np.concatenate([known[:, col] for col in (0, 1)])
     outside = (fs < 0) & (vs >= 0)
@@ -320,8 +320,8 @@ def _tile_map(pm: PlanarMap, seg_xy: NDArray[np.int64], known: NDArray[np.int64]
     used[kept.ravel()] = True
     remap = np.cumsum(used) - 1
     points, seg, sf = points[used], remap[kept], sf[is_map]
-    faces, side = polygonize_segments(points, seg)
-    face_feature = np.full(len(faces), -1, dtype=np.int64)
+    area2, side = _faces(points, seg, box)
+    face_feature = np.full(len(area2), -1, dtype=np.int64)
     for col in (0, 1):
         has = side[:, col] >= 0
         face_feature[side[has, col]] = sf[has, col]
@@ -333,7 +333,16 @@ def _tile_map(pm: PlanarMap, seg_xy: NDArray[np.int64], known: NDArray[np.int64]
                      segment_faces=renum[sf].astype(np.int32),
                      segment_face_ids=side.astype(np.int32),
                      face_feature=renum[face_feature].astype(np.int32),
-                     face_area=shapely.area(faces).astype(np.float64), features=feats)
+                     face_area=area2 / 2.0, features=feats)
+
+
+def _faces(points: NDArray[np.int64], seg: NDArray[np.int64], box):
+    """`face_sides` of the tile's segments; crossing segments are a cut that went wrong."""
+    try:
+        return face_sides(points, seg)
+    except ValueError as e:
+        raise CutError(f"tile box {box}: rounding the cut nodes would make segments cross "
+                       f"({e}): use another tile size (--tile-size or --zoom)") from None
 
 
 def _subset(f: Features, rows: NDArray[np.int64]) -> Features:

@@ -1,78 +1,90 @@
-"""Faces of a noded segment graph and, per segment, the face on each side (GEOS polygonize).
+"""Faces of a noded segment graph and, per segment, the face on each side.
 
-The tiles cut maps into new segment graphs whose faces they need; the planar-map build does
-this in its compiled core for rings, not for a graph of segments with known sides.
+The constrained Delaunay triangulation of the segments is a decomposition of the graph's
+faces: the triangles connected without crossing a segment (the compiled flood fill
+`_core.label_regions`) make up one face, and the triangle on either side of a segment gives
+that side's face.  All of it is exact on the integer grid, in the compiled core.
 """
 
 from __future__ import annotations
 
 import numpy as np
-import shapely
 from numpy.typing import NDArray
 
-from ..geometry import point_keys
+from .. import _core
+from ..constrained import DelaunayMesh
+from ..geometry import edge_keys, keys_in, unique_keys
 
 
-def polygonize_segments(points: NDArray[np.int64], segments: NDArray[np.int64]
-                        ) -> tuple[NDArray[np.object_], NDArray[np.int32]]:
-    """Bounded faces of a noded graph and the face left and right of each segment.
+def face_sides(points: NDArray[np.int64], segments: NDArray[np.int64]
+               ) -> tuple[NDArray[np.int64], NDArray[np.int32]]:
+    """Bounded faces of a noded graph (twice their areas) and the face left and right of each
+    segment.
 
     Parameters
     ----------
-    points : (N, 2) int64, sorted by (x, y)
-    segments : (S, 2) int64 point indices
+    points : (N, 2) int64
+        Distinct grid points.
+    segments : (S, 2) int64
+        Point indices; segments meet only at their end points.
 
     Returns
     -------
-    faces : ndarray of shapely Polygons
-        Bounded faces (shells counter-clockwise, holes clockwise), in the
-        order GEOS ``polygonize`` returns them.
+    area2 : (F,) int64
+        Twice the area of every bounded face (face ``f`` is row ``f``).
     side : (S, 2) int32
-        Face index left and right of each segment directed ``a -> b``; -1 for
-        the unbounded face and for both sides of a dangling or cut edge.
+        Face left and right of each segment directed ``a -> b``; -1 for the unbounded face
+        and for both sides of a segment with the same face on both (a dangling or cut edge).
 
     Raises
     ------
-    RuntimeError
-        If GEOS reports rings it could not make into faces (input not noded).
+    ValueError
+        If two segments cross or a segment runs through a point (the graph is not noded).
 
     Examples
     --------
-    >>> import numpy as np
-    >>> p = np.array([[0, 0], [0, 1], [1, 0]])
-    >>> faces, side = polygonize_segments(p, np.array([[0, 1], [0, 2], [1, 2]]))
-    >>> len(faces), side.tolist()
-    (1, [[-1, 0], [0, -1], [-1, 0]])
+    >>> p = np.array([[0, 0], [0, 1], [1, 0], [5, 5]])
+    >>> area2, side = face_sides(p, np.array([[0, 1], [0, 2], [1, 2], [2, 3]]))
+    >>> area2.tolist(), side.tolist()
+    ([1], [[-1, 0], [0, -1], [-1, 0], [-1, -1]])
     """
-    S = len(segments)
-    side = np.full((S, 2), -1, dtype=np.int32)
-    if S == 0:
-        return np.empty(0, dtype=object), side
-    lines = shapely.linestrings(points[segments].astype(np.float64))
-    polys, _cuts, _dangles, invalid = shapely.polygonize_full(lines)
-    if not shapely.is_empty(invalid):
-        raise RuntimeError(f"polygonize found invalid rings: the graph is not noded ({invalid})")
-    faces = shapely.get_parts(polys)
-    faces = shapely.orient_polygons(faces, exterior_cw=False)
-    rings, ring_face = shapely.get_rings(faces, return_index=True)
-    c, ring_idx = shapely.get_coordinates(rings, return_index=True)
-    same = ring_idx[1:] == ring_idx[:-1]
-    keys = point_keys(points)
-    ci = np.searchsorted(keys, point_keys(np.rint(c)))
-    a, b = ci[:-1][same], ci[1:][same]
-    fa = ring_face[ring_idx[:-1][same]]
-    n = np.int64(len(points))
-    seg_key = segments[:, 0] * n + segments[:, 1]
-    order = np.argsort(seg_key)
-    sk = seg_key[order]
-    fwd = a < b
-    lo, hi = np.where(fwd, a, b), np.where(fwd, b, a)
-    pos = np.searchsorted(sk, lo * n + hi)
-    if np.any(pos >= S) or np.any(sk[np.minimum(pos, S - 1)] != lo * n + hi):
-        raise RuntimeError("a face boundary uses an edge that is not a segment")
-    s = order[pos]
-    col = np.where(fwd, 0, 1)  # face on the left of a->b: left of the segment if a<b
-    if np.any(side[s, col] != -1) or len(np.unique(s * 2 + col)) != len(s):
-        raise RuntimeError("two faces claim the same side of a segment")
-    side[s, col] = fa
-    return faces, side
+    seg = np.asarray(segments, dtype=np.int64).reshape(-1, 2)
+    side = np.full((len(seg), 2), -1, dtype=np.int32)
+    mesh = DelaunayMesh(points)
+    if len(seg) == 0 or len(mesh.triangles()) == 0:  # collinear: no bounded face
+        return np.empty(0, dtype=np.int64), side
+    mesh.constrain(seg)
+    tri = mesh.triangles()
+    edges, _ = mesh.edges()
+    seg_keys = unique_keys(edge_keys(seg))
+    marked = np.ascontiguousarray(keys_in(edge_keys(edges), seg_keys).astype(np.uint8))
+    region, n_regions = _core.label_regions(tri, edges, marked, len(points))
+
+    # Half-edge 3t + i runs from vertex i of triangle t to the next; t lies on its left.
+    a = tri.reshape(-1).astype(np.int64)
+    b = tri[:, [1, 2, 0]].reshape(-1).astype(np.int64)
+    # A region reaching the hull across an edge that is no segment is the unbounded face.
+    hull = np.flatnonzero(mesh.halfedges() == -1)
+    open_hull = hull[~keys_in(edge_keys(np.stack([a[hull], b[hull]], axis=1)), seg_keys)]
+    bounded = np.ones(n_regions, dtype=bool)
+    bounded[region[open_hull // 3]] = False
+    face_of_region = np.where(bounded, np.cumsum(bounded) - 1, -1)
+    tri_face = face_of_region[region]
+
+    p = np.asarray(points, dtype=np.int64)
+    d1, d2 = p[tri[:, 1]] - p[tri[:, 0]], p[tri[:, 2]] - p[tri[:, 0]]
+    tri_area2 = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
+    area2 = np.zeros(int(bounded.sum()), dtype=np.int64)
+    inside = tri_face >= 0
+    np.add.at(area2, tri_face[inside], tri_area2[inside])
+
+    he_keys = (a << 32) | b
+    order = np.argsort(he_keys)
+    sorted_keys = he_keys[order]
+    for col, (x, y) in enumerate(((seg[:, 0], seg[:, 1]), (seg[:, 1], seg[:, 0]))):
+        want = (x << 32) | y
+        pos = np.minimum(np.searchsorted(sorted_keys, want), len(sorted_keys) - 1)
+        hit = sorted_keys[pos] == want
+        side[hit, col] = tri_face[order[pos[hit]] // 3]
+    side[side[:, 0] == side[:, 1]] = -1
+    return area2, side

@@ -10,7 +10,7 @@ feature's boundary in the whole map, made into polygons by `shapely.polygonize`.
 from __future__ import annotations
 
 from collections import defaultdict
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from typing import Any
 
 import numpy as np
@@ -213,6 +213,38 @@ def _polygons(edges: list[tuple[int, int]]):
     if len(keep) == 1:
         return keep[0]
     return shapely.MultiPolygon(keep)
+
+
+def stitch_around(fetch: Callable[[int, int, int], DecodedMap | None],
+                  first: Iterable[tuple[int, int, int]],
+                  held: Iterable[tuple[int, int, int]]) -> tuple[Stitcher, set]:
+    """The tiles `first` stitched, with every tile of `held` that their features go on into
+    (and the tiles those go on into): the features of `first`, whole.
+
+    Parameters
+    ----------
+    fetch : callable
+        ``fetch(z, x, y)``: the decoded tile.
+    first, held : iterable of (z, x, y)
+        The tiles asked for; every tile the map has.
+
+    Returns
+    -------
+    stitcher : Stitcher
+    wanted : set
+        The ids of the features of the tiles `first` (whole in `stitcher`).
+    """
+    held = set(held)
+    st, got = Stitcher(), set()
+    for zxy in first:
+        got.add(tuple(zxy))
+        st.add(fetch(*zxy))
+    wanted = set(st.tiles_of)
+    while more := sorted((st.needed(wanted) & held) - got):
+        for zxy in more:
+            got.add(zxy)
+            st.add(fetch(*zxy))
+    return st, wanted
 
 
 def stitch(tiles: Iterable[DecodedMap | bytes]) -> tuple[list[Any], NDArray[np.object_], Any]:
