@@ -97,10 +97,11 @@ def tile_run(n: int, zoom: int, whole_up_to: int, pmcdt_bin: str,
         same = (f"{len(parts) - len(bad):,} of {len(ref):,} equal"
                 + ("" if set(parts) == set(ref) else " (the id sets differ)"))
         whole["bytes"] = stream.stat().st_size
+    known = whole is not None and whole.get("s") is not None
     return [f"{len(parts):,}", f"{verts:,}", f"{ntiles}", f"{t['s']:.1f}",
             f"{t['rss_mb']:,.0f}", f"{nbytes:,}", f"{st_s:.1f}",
-            "-" if whole is None else f"{whole['s']:.1f}",
-            "-" if whole is None else f"{whole['rss_mb']:,.0f}",
+            f"{whole['s']:.1f}" if known else "-",
+            f"{whole['rss_mb']:,.0f}" if known else "-",
             "-" if whole is None else f"{whole['bytes']:,}", same]
 
 
@@ -114,11 +115,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--zoom", type=int, default=3)
     ap.add_argument("--whole-up-to", type=int, default=2_000_000,
                     help="encode the whole map too (and compare) up to this many parcels")
+    ap.add_argument("--reuse-whole", action="store_true",
+                    help="compare with the whole map's stream bench/scale.py wrote "
+                         "(bench/.cache/cadastre-N.pmcdt; its times are in the scale table)")
     args = ap.parse_args(argv)
     pmcdt_bin = str(Path(sys.executable).parent / "pmcdt")
     rows, peak = [], max(load_average())
     for n in args.sizes:
-        rows.append(tile_run(n, args.zoom, args.whole_up_to, pmcdt_bin))
+        stream = CACHE / f"cadastre-{n}.pmcdt"
+        whole = {"s": None, "stream": stream} if args.reuse_whole and stream.exists() else None
+        rows.append(tile_run(n, args.zoom, args.whole_up_to, pmcdt_bin, whole))
         print(rows[-1], flush=True)
         peak = max(peak, *load_average())
     body = [

@@ -373,3 +373,45 @@ def test_walk_takes_constraint_edges_first():
     preferred = boundary_walk(pts, edges, prefer=np.array([[3, 1]])).tolist()
     assert preferred[:3] == [0, 1, 3]
     assert sorted(preferred) == [0, 1, 2, 3]
+
+
+@pytest.mark.parametrize("profile, lie", [("compact", "nodes"), ("compact", "faces"),
+                                          ("paper", "faces"), ("compact", "attributes"),
+                                          ("paper", "attributes")])
+def test_the_self_check_catches_a_stream_that_does_not_decode_to_the_map(monkeypatch, profile,
+                                                                         lie):
+    """The encoder's self-check reuses its own triangulation only when the decoded nodes and
+    constraints are its own: a section written wrong (a node moved, every face given another
+    feature, an attribute table that does not read back) still fails it."""
+    from pmcdt.codec import stream as S
+
+    tm = make_map(4, density=0.4)
+    F = len(tm.features)
+
+    def other(rfeat):  # every face with a feature gets the next feature
+        return np.ascontiguousarray(np.where(rfeat >= 0, (rfeat + 1) % F, -1))
+
+    if lie == "nodes":
+        real = S._core.encode_nodes
+
+        def moved(P, steiner):
+            P = P.copy()
+            P[len(P) // 2] += 1  # (span 200: a free grid point nearby is likely; any lie fails)
+            return real(P, steiner)
+        monkeypatch.setattr(S._core, "encode_nodes", moved)
+    elif lie == "faces" and profile == "compact":
+        real_regions = S._core.encode_regions
+
+        def filled(r):  # a hole after the first face of feature 0 given to feature 0 (the
+            r = r.copy()  # coder wants features in order of first appearance)
+            r[np.flatnonzero(r == -1)[np.flatnonzero(r == -1) > np.argmax(r == 0)][0]] = 0
+            return real_regions(r)
+        monkeypatch.setattr(S._core, "encode_regions", filled)
+    elif lie == "faces":
+        real_seeds = S._paper_seeds
+        monkeypatch.setattr(S, "_paper_seeds", lambda P, tri, region, rfeat: real_seeds(
+            P, tri, region, other(rfeat)))
+    else:
+        monkeypatch.setattr(S, "written_table", lambda raw: {"read back": "otherwise"})
+    with pytest.raises((AssertionError, StreamError), match="self-check failed|section"):
+        encode(tm, profile)

@@ -529,3 +529,46 @@ def test_hostile_tile_archives_are_rejected_naming_the_byte(tmp_path):
     store = TileStore(tmp_path / "broken.pmtiles")
     with pytest.raises(ValueError, match=f"tile {z}/{x}/{y} \\(byte {D}\\): "):
         store.decoded(z, x, y)
+
+
+def test_a_feature_spanning_every_tile_does_not_pull_the_map_into_each_build(tmp_path):
+    """A frame around the whole map (one feature touching every tile, its outline of many
+    short segments) and a lattice of parcels inside: each tile's build takes the features
+    near the segments that touch it, not every feature near any part of the frame, and the
+    stitched tiles are still exactly the whole map."""
+    import geopandas as gpd
+
+    n, cell = 16, 10
+    parcels = [shapely.box(x * cell, y * cell, (x + 1) * cell, (y + 1) * cell)
+               for x in range(n) for y in range(n)]
+    side = n * cell
+    t = np.linspace(0, 1, 4 * n, endpoint=False)
+    outline = np.concatenate([np.column_stack([t * (side + 20) - 10, np.full_like(t, -10)]),
+                              np.column_stack([np.full_like(t, side + 10), t * (side + 20) - 10]),
+                              np.column_stack([side + 10 - t * (side + 20),
+                                               np.full_like(t, side + 10)]),
+                              np.column_stack([np.full_like(t, -10),
+                                               side + 10 - t * (side + 20)])])
+    frame = shapely.Polygon(outline, [shapely.box(0, 0, side, side).exterior.coords])
+    gdf = gpd.GeoDataFrame({"pid": np.arange(len(parcels) + 1)}, geometry=[frame, *parcels])
+    res = tiles(gdf, tmp_path / "t", zoom=2, id_field="pid", scheduler="inline")
+    assert len(res.tiles) == 16
+    assert max(r["rows"] for r in res.tiles) < 0.5 * len(gdf), [r["rows"] for r in res.tiles]
+    files = glob.glob(str(tmp_path / "t" / "2" / "*" / "*.pmcdt"))
+    assert_same(stitched([open(f, "rb").read() for f in files]),
+                whole_features(pmcdt.encode(gdf, id_field="pid")))
+
+
+def test_a_tile_inside_one_feature_touched_by_none_of_its_segments_is_built(tmp_path):
+    """The middle tiles of a large square lie inside it, away from every segment: their reach
+    is their own box, and they hold the square's piece (stitched: the whole square)."""
+    import geopandas as gpd
+
+    small = shapely.box(2, 2, 6, 6)
+    big = shapely.box(0, 0, 100, 100).difference(small)
+    gdf = gpd.GeoDataFrame({"pid": [1, 2]}, geometry=[big, small])
+    res = tiles(gdf, tmp_path / "t", zoom=2, id_field="pid", scheduler="inline")
+    assert len(res.tiles) == 16
+    files = glob.glob(str(tmp_path / "t" / "2" / "*" / "*.pmcdt"))
+    assert_same(stitched([open(f, "rb").read() for f in files]),
+                whole_features(pmcdt.encode(gdf, id_field="pid")))

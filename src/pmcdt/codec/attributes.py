@@ -89,16 +89,17 @@ def column_types(columns: dict[str, NDArray]) -> dict[str, str]:
             out[name] = "datetime"
         elif col.dtype.kind == "O":
             values = [v for v in col.tolist() if v is not None and v == v]
+            kinds = set(map(type, values))  # every value is of one of these (per column)
             for t, cls in (("datetime", _dt.datetime), ("date", _dt.date), ("bytes", bytes),
                            ("float", float)):
                 # datetime before date: a datetime is a date too.
-                if values and all(isinstance(v, cls) for v in values):
+                if values and all(issubclass(k, cls) for k in kinds):
                     out[name] = t
                     break
             else:
-                if (values and all(isinstance(v, int) and not isinstance(v, bool)
-                                   for v in values)
-                        and any(abs(v) > SAFE_INT for v in values)):
+                if (values and all(issubclass(k, int) and not issubclass(k, bool)
+                                   for k in kinds)
+                        and (max(values) > SAFE_INT or min(values) < -SAFE_INT)):
                     out[name] = "int"
     return out
 

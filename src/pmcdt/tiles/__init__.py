@@ -45,7 +45,8 @@ class TiledMap:
     tiling : Tiling
     grid : Grid
     tiles : list of dict
-        Per tile with features: ``z, x, y, bytes, features``.
+        Per tile with features: ``z, x, y, bytes, features``, and ``rows``, the features
+        its build took (those near it).
     features : int
         Features of the map that went into tiles.
     dropped : list
@@ -223,8 +224,8 @@ def tiles(source: Any, out: str | Path, zoom: int | None = None, tile_size: int 
     check_seams(results)
     done = [r for r in results if r["bytes"]]
     meta = {"z": tiling.zoom, "tiles": [[r["z"], r["x"], r["y"]] for r in done]}
-    tm = TiledMap(out, tiling, p.grid, [{k: r[k] for k in ("z", "x", "y", "bytes", "features")}
-                                        for r in done],
+    tm = TiledMap(out, tiling, p.grid, [{k: r[k] for k in ("z", "x", "y", "bytes", "features",
+                                                           "rows")} for r in done],
                   features=len(p.ids), dropped=sorted({d for r in results for d in r["dropped"]},
                                                       key=repr))
     tm.features -= len(tm.dropped)

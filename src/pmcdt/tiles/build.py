@@ -37,17 +37,19 @@ def build_tile(scratch: str, x: int, y: int, reach, p: Plan, tiling: Tiling,
                options: dict[str, Any], out: str | None = None) -> dict:
     """Build, cut and encode tile (x, y) from the fragments (run on a worker).
 
-    The build takes every feature whose box touches `reach`, the box of the features that
-    touch the tile: the noding of a segment crossing the tile depends on the features near
-    all of it (snap rounding routes it through every vertex and crossing within half a cell),
-    and those are exactly the features the whole map's build has there.
+    The build takes every feature whose box touches `reach`, the boxes of the ring segments
+    that touch the tile (`partition.segment_reach`): the noding of a segment crossing the
+    tile depends on the features near all of it (snap rounding routes it through every
+    vertex and crossing within half a cell), and those are exactly the features the whole
+    map's build has there.
 
     Returns the stream (or writes it to ``out/{z}/{x}/{y}.pmcdt``), the digests of its sides,
     the noding method and its counts; ``data`` is None for a tile that no feature covers.
     """
     t = time.perf_counter()
-    _k, nx, ny = tiling.touching(np.asarray([reach], dtype=np.float64))
-    frag = read_fragments(scratch, list(zip(nx.tolist(), ny.tolist())), reach)
+    _k, nx, ny = tiling.touching(np.asarray(reach, dtype=np.float64))
+    near = sorted(set(zip(nx.tolist(), ny.tolist())))
+    frag = read_fragments(scratch, near, reach)
     box = tiling.box(x, y)
     result = {"x": x, "y": y, "z": tiling.zoom, "box": box, "data": None, "features": 0,
               "sides": {}, "dropped": [], "bytes": 0}

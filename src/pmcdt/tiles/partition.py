@@ -184,7 +184,7 @@ def partition(batch: Batch, p: Plan, tiling: Tiling, scratch: str, index: int) -
     ok = np.flatnonzero(np.array([x is not None and not x.is_empty for x in g], dtype=bool))
     rows = batch.start + np.arange(len(lay))
     written: dict[tuple[int, int], int] = {}
-    reach = {}
+    reach: dict[tuple[int, int], list[float]] = {}
     err, big = 0.0, 0.0
     if len(ok):
         b = shapely.bounds(g[ok])
@@ -196,15 +196,12 @@ def partition(batch: Batch, p: Plan, tiling: Tiling, scratch: str, index: int) -
         order = np.lexsort((k, ty, tx))
         k, tx, ty = k[order], tx[order], ty[order]
         cut = np.flatnonzero((np.diff(tx) != 0) | (np.diff(ty) != 0)) + 1
-        reach: dict[tuple[int, int], list[float]] = {}
+        reach = segment_reach(g[ok], tiling)
         for sel in np.split(np.arange(len(k)), cut):
             if not len(sel):
                 continue
             x, y = int(tx[sel[0]]), int(ty[sel[0]])
             r = ok[k[sel]]
-            bb = b[k[sel]]
-            reach[(x, y)] = [float(bb[:, 0].min()), float(bb[:, 1].min()),
-                             float(bb[:, 2].max()), float(bb[:, 3].max())]
             frag = {"rows": rows[r], "ids": p.ids[rows[r]], "wkb": shapely.to_wkb(g[r]),
                     "columns": {c: v[r] for c, v in lay.columns.items()}}
             d = Path(scratch) / f"{x}_{y}"
@@ -212,6 +209,8 @@ def partition(batch: Batch, p: Plan, tiling: Tiling, scratch: str, index: int) -
             with open(d / f"{index:06d}.pkl", "wb") as fh:
                 pickle.dump(frag, fh, protocol=pickle.HIGHEST_PROTOCOL)
             written[(x, y)] = len(r)
+            # A tile inside a feature, touched by none of its segments, still has a reach.
+            reach.setdefault((x, y), [[float(v) for v in tiling.box(x, y)]])
     # Rows with no usable geometry go to tile (0, 0), where the build reports or drops them.
     bad = np.setdiff1d(np.arange(len(lay)), ok)
     if len(bad):
@@ -223,8 +222,56 @@ def partition(batch: Batch, p: Plan, tiling: Tiling, scratch: str, index: int) -
         with open(d / f"{index:06d}-bad.pkl", "wb") as fh:
             pickle.dump(frag, fh, protocol=pickle.HIGHEST_PROTOCOL)
         written[(0, 0)] = written.get((0, 0), 0) + len(bad)
-        reach.setdefault((0, 0), [float(v) for v in tiling.box(0, 0)])
+        reach.setdefault((0, 0), [[float(v) for v in tiling.box(0, 0)]])
     return {"tiles": written, "reach": reach, "error": err, "largest": big}
+
+
+#: Boxes of long segments a tile's reach keeps apart before it merges them into one.
+MAX_REACH_BOXES = 32
+
+
+def segment_reach(geoms: np.ndarray, tiling: Tiling) -> dict[tuple[int, int], list[list[float]]]:
+    """Per tile, the boxes of the ring segments that touch it (grown by a cell, as features
+    are sent): the noding of what crosses a tile depends on the features near those
+    segments, not on those near the rest of a large feature, which may span many tiles.
+    The segments within a cell of the tile make one box; a longer one keeps its own (a
+    frame around the map touches every tile with a few long sides)."""
+    rings = shapely.get_rings(shapely.get_parts(geoms))
+    xy, ring = shapely.get_coordinates(rings, return_index=True)
+    same = np.flatnonzero(ring[1:] == ring[:-1])  # segment k joins xy[k] and xy[k + 1]
+    a, c = xy[same], xy[same + 1]
+    seg = np.column_stack([np.minimum(a, c), np.maximum(a, c)])
+    k, tx, ty = tiling.touching(seg)
+    out: dict[tuple[int, int], list[list[float]]] = {}
+    if not len(k):
+        return out
+    order = np.lexsort((ty, tx))
+    k, tx, ty = k[order], tx[order], ty[order]
+    boxes = np.asarray([tiling.box(x, y) for x, y in zip(tx.tolist(), ty.tolist())],
+                       dtype=np.float64)
+    sb = seg[k]
+    near = ((sb[:, :2] >= boxes[:, :2] - 1) & (sb[:, 2:] <= boxes[:, 2:] + 1)).all(axis=1)
+    start = np.flatnonzero(np.r_[True, (np.diff(tx) != 0) | (np.diff(ty) != 0)])
+    for lo, hi in zip(start.tolist(), np.r_[start[1:], len(k)].tolist()):
+        tile = (int(tx[lo]), int(ty[lo]))
+        b, m = sb[lo:hi], near[lo:hi]
+        first = boxes[lo] if not m.any() else np.r_[b[m, :2].min(axis=0), b[m, 2:].max(axis=0)]
+        out[tile] = merge_reach([first.tolist(), *np.unique(b[~m], axis=0).tolist()])
+    return out
+
+
+def merge_reach(boxes: list[list[float]]) -> list[list[float]]:
+    """A reach as at most 1 + `MAX_REACH_BOXES` boxes: the first (the tile's surroundings)
+    grown over boxes inside it, the others kept apart up to the limit, then all merged."""
+    first, rest = boxes[0], []
+    for b in boxes[1:]:
+        if b[0] >= first[0] and b[1] >= first[1] and b[2] <= first[2] and b[3] <= first[3]:
+            continue
+        rest.append(b)
+    if len(rest) > MAX_REACH_BOXES:
+        allb = np.asarray([first, *rest])
+        return [[*allb[:, :2].min(axis=0).tolist(), *allb[:, 2:].max(axis=0).tolist()]]
+    return [first, *rest]
 
 
 def finish_grid(grid: Grid, parts: list[dict]) -> Grid:
@@ -237,20 +284,26 @@ def finish_grid(grid: Grid, parts: list[dict]) -> Grid:
     return replace(grid, lossless=bool(lossless), max_error=0.0 if lossless else err)
 
 
-def reach(parts: list[dict]) -> dict[tuple[int, int], tuple[float, float, float, float]]:
-    """Per tile, the box of every feature that touches it (grid units)."""
-    out: dict[tuple[int, int], list[float]] = {}
+def reach(parts: list[dict]) -> dict[tuple[int, int], list[list[float]]]:
+    """Per tile, the boxes of the ring segments that touch it (grid units, `segment_reach`)
+    over every batch."""
+    out: dict[tuple[int, int], list[list[float]]] = {}
     for part in parts:
-        for t, b in part["reach"].items():
-            o = out.setdefault(t, list(b))
-            o[:] = [min(o[0], b[0]), min(o[1], b[1]), max(o[2], b[2]), max(o[3], b[3])]
-    return {t: tuple(b) for t, b in out.items()}
+        for t, boxes in part["reach"].items():
+            if t not in out:
+                out[t] = [list(b) for b in boxes]
+                continue
+            o, f = out[t][0], boxes[0]
+            first = [min(o[0], f[0]), min(o[1], f[1]), max(o[2], f[2]), max(o[3], f[3])]
+            out[t] = merge_reach([first, *out[t][1:], *boxes[1:]])
+    return out
 
 
 def read_fragments(scratch: str, tiles: list[tuple[int, int]],
-                   within: tuple[float, float, float, float] | None = None) -> dict | None:
+                   within: list[list[float]] | None = None) -> dict | None:
     """The features of some tiles' fragments, each once, in input order; only those whose
-    box touches `within` (grown by a cell) when given.  None when there is none."""
+    box touches one of the boxes `within` (grown by a cell) when given.  None when there is
+    none."""
     frags = []
     for x, y in tiles:
         d = Path(scratch) / f"{x}_{y}"
@@ -269,9 +322,10 @@ def read_fragments(scratch: str, tiles: list[tuple[int, int]],
         has = np.array([g is not None and not g.is_empty for g in geoms], dtype=bool)
         b = np.full((len(geoms), 4), np.nan)
         b[has] = shapely.bounds(geoms[has])
-        x0, y0, x1, y1 = within
-        keep = ~has | ((b[:, 0] <= x1 + 1) & (b[:, 2] >= x0 - 1) & (b[:, 1] <= y1 + 1)
-                       & (b[:, 3] >= y0 - 1))
+        w = np.asarray(within, dtype=np.float64).reshape(-1, 4)[None]
+        b = b[:, None]
+        keep = ~has | ((b[..., 0] <= w[..., 2] + 1) & (b[..., 2] >= w[..., 0] - 1)
+                       & (b[..., 1] <= w[..., 3] + 1) & (b[..., 3] >= w[..., 1] - 1)).any(axis=1)
     _, first = np.unique(rows, return_index=True)
     sel = first[keep[first]]
     order = sel[np.argsort(rows[sel], kind="stable")]
