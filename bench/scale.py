@@ -349,10 +349,11 @@ Scaling curve of the synthetic cadastre: `docs/scale.png`.
         from tiles import HEADER as TILE_HEADER
 
         body += f"""
-The largest cadastre through `pmcdt tiles --zoom {zoom}` on the default 2-worker LocalCluster
-(peak RSS: the largest process's), every tile decoded and stitched in one process (*stitch s*),
-and every stitched feature compared with the decode of the whole map's stream
-(`shapely.equals_exact`, tolerance 0, after normalising; the whole map encoded again here):
+The cadastre of `--tiles` (default: the largest) through `pmcdt tiles --zoom {zoom}` on the
+default 2-worker LocalCluster (peak RSS: the largest process's), every tile decoded and stitched
+in one process (*stitch s*), and every stitched feature compared with the decode of the whole
+map's stream (`shapely.equals_exact`, tolerance 0, after normalising; the whole map's encode is
+its row above):
 
 {markdown_table(TILE_HEADER, tile_rows, "rrrrrrrrrrl")}
 """
