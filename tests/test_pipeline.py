@@ -158,3 +158,42 @@ def test_inconsistent_face_sides_are_rejected_not_encoded():
     bad = dataclasses.replace(pm, segment_faces=faces)
     with pytest.raises(ValueError, match="inconsistent planar map"):
         embed(bad, cf)
+
+
+def test_pipeline_object_runs_the_same_stages_as_the_functions():
+    """`Pipeline.encode` gives the bytes of the stage functions, with its counts and timings;
+    `pmcdt.encode` is the same pipeline."""
+    import pmcdt
+    from pmcdt.pipeline import Pipeline
+
+    pm = planar_map_of(DATA / "real/nybb.topojson")
+    for profile, budget in (("compact", "auto"), ("paper", None), ("compact", 2)):
+        job = Pipeline(profile=profile, budget=budget)
+        res = job.encode(pm)
+        cf = triangulate(pm, budget=resolve_budget(budget, profile))
+        assert res.data == encode(embed(pm, cf), profile=profile)
+        assert res.data == pmcdt.encode(pm, profile=profile, budget=budget)
+        assert res.planar_map is pm
+        assert res.steiner == len(cf.points) - len(pm.points)
+        assert res.constraints == len(cf.constrained)
+        assert list(res.seconds) == ["read", "triangulate", "encode"]
+        assert all(v >= 0 for v in res.seconds.values())
+
+
+def test_pipeline_options_are_checked_when_made_and_frozen():
+    import dataclasses
+
+    from pmcdt.pipeline import Pipeline
+
+    with pytest.raises(ValueError, match="profile must be one of"):
+        Pipeline(profile="tiny")
+    with pytest.raises(ValueError, match="budget must be 'auto'"):
+        Pipeline(budget="lots")
+    job = Pipeline(read_options={"layer": "gm_features"})
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        job.profile = "paper"
+    with pytest.raises(TypeError):
+        job.read_options["layer"] = "other"
+    pm = job.read(DATA / "real/nl-gemeenten.topo.json")
+    with pytest.raises(ValueError, match="read options .*layer.* given with a PlanarMap"):
+        job.encode(pm)

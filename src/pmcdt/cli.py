@@ -49,29 +49,27 @@ def _add_read_options(p: argparse.ArgumentParser) -> None:
 
 
 def cmd_encode(args: argparse.Namespace) -> int:
-    from .codec import encode as encode_stream
-    from .embed import embed
-    from .pipeline import planar_map_of, resolve_budget, triangulate
+    from .pipeline import Pipeline
 
-    t0 = time.perf_counter()
-    pm = planar_map_of(args.input, **_read_options(args))
-    t1 = time.perf_counter()
-    cf = triangulate(pm, budget=resolve_budget(args.budget, args.profile))
-    t2 = time.perf_counter()
-    data = encode_stream(embed(pm, cf), profile=args.profile)
-    t3 = time.perf_counter()
-    Path(args.output).write_bytes(data)
-    print(f"{args.input}: {len(pm.features.ids)} features, {len(pm.points):,} vertices, "
+    job = Pipeline(profile=args.profile, budget=args.budget, read_options=_read_options(args))
+    res = job.encode(args.input)
+    Path(args.output).write_bytes(res.data)
+    _print_encoded(str(args.input), res)
+    print(f"wrote {args.output}: {len(res.data):,} bytes ({args.profile} profile)")
+    return 0
+
+
+def _print_encoded(name: str, res) -> None:
+    """What an encoding read, added and took (`pipeline.Encoded`)."""
+    pm = res.planar_map
+    print(f"{name}: {len(pm.features.ids)} features, {len(pm.points):,} vertices, "
           f"{len(pm.segments):,} segments")
     print(f"  {pm.grid}")
     report = str(getattr(pm, "report", "") or "").strip()
     if report:
         print("  " + report.replace("\n", "\n  "))
-    k = len(cf.points) - len(pm.points)
-    print(f"  {k:,} Steiner points, {len(getattr(cf, 'constrained', [])):,} explicit constraints")
-    print(f"  read {t1 - t0:.2f} s, triangulate {t2 - t1:.2f} s, encode {t3 - t2:.2f} s")
-    print(f"wrote {args.output}: {len(data):,} bytes ({args.profile} profile)")
-    return 0
+    print(f"  {res.steiner:,} Steiner points, {res.constraints:,} explicit constraints")
+    print("  " + ", ".join(f"{k} {v:.2f} s" for k, v in res.seconds.items()))
 
 
 def cmd_decode(args: argparse.Namespace) -> int:
@@ -191,9 +189,10 @@ def demo_map_path() -> Path:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    from .codec import encode as encode_stream
+    from dataclasses import replace
+
     from .embed import embed
-    from .pipeline import encode, planar_map_of, triangulate
+    from .pipeline import Pipeline
     from .render import render
 
     if not args.no_serve:
@@ -202,35 +201,33 @@ def cmd_demo(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     src = demo_map_path()
     print(f"pmcdt demo: the Dutch municipalities ({src.name}), the paper's test country")
+    # Every segment conformed (no budget): the paper's method, in both profiles.
+    conformed = Pipeline(budget=None, read_options={"layer": "gm_features"})
+    res = conformed.encode(src)
+    pm, cf = res.planar_map, res.triangulation
+    sizes = {"compact": len(res.data)}
+    (out / "nl-compact.pmcdt").write_bytes(res.data)
+    paper = replace(conformed, profile="paper").stream(embed(pm, cf))
+    (out / "nl-paper.pmcdt").write_bytes(paper)
+    sizes["paper"] = len(paper)
     t0 = time.perf_counter()
-    pm = planar_map_of(src, layer="gm_features")
+    dm = decode(res.data)
     t1 = time.perf_counter()
-    cf = triangulate(pm)
-    t2 = time.perf_counter()
-    tm = embed(pm, cf)
-    sizes = {}
-    for profile in ("compact", "paper"):
-        data = encode_stream(tm, profile=profile)
-        (out / f"nl-{profile}.pmcdt").write_bytes(data)
-        sizes[profile] = len(data)
-    t3 = time.perf_counter()
-    dm = decode((out / "nl-compact.pmcdt").read_bytes())
-    t4 = time.perf_counter()
     # What `pmcdt encode` makes by default: explicit constraints instead of Steiner points.
-    default = encode(pm)
+    default = Pipeline().encode(pm).data
     (out / "nl.pmcdt").write_bytes(default)
     render(dm, out / "nl.png")
     print(f"  {len(pm.features.ids)} municipalities, {len(pm.points):,} vertices, "
           f"{len(pm.segments):,} segments")
-    print(f"  conforming Delaunay: {len(cf.points) - len(pm.points):,} Steiner points, "
+    print(f"  conforming Delaunay: {res.steiner:,} Steiner points, "
           f"{len(dm.triangles):,} triangles")
     print(f"  TopoJSON input: {src.stat().st_size:,} bytes")
     print(f"  on that triangulation: compact stream {sizes['compact']:,} bytes, paper profile "
           f"{sizes['paper']:,} bytes")
     print(f"  compact stream as `pmcdt encode` makes it (the segments that are not Delaunay "
           f"edges sent as constraints, no Steiner point): {len(default):,} bytes")
-    print(f"  read {t1 - t0:.2f} s, triangulate {t2 - t1:.2f} s, encode {t3 - t2:.2f} s, "
-          f"decode {t4 - t3:.2f} s")
+    print("  " + ", ".join(f"{k} {v:.2f} s" for k, v in res.seconds.items())
+          + f", decode {t1 - t0:.2f} s")
     print(f"  wrote {out / 'nl.pmcdt'}, {out / 'nl-compact.pmcdt'}, {out / 'nl-paper.pmcdt'} "
           f"and {out / 'nl.png'}")
     if not args.no_serve:

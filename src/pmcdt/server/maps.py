@@ -13,7 +13,8 @@ Building a clipped map: the features the region touches (STRtree) are
 intersected with it (shapely), so the region's outline becomes map edges, and
 the pieces go through the regular pipeline on the collection's own grid
 (:func:`pmcdt.planarmap.build` with the grid handed over as a TopoJSON-style
-transform, then the conforming triangulation, embedding and the codec).
+transform, then :class:`pmcdt.pipeline.Pipeline`: the conforming triangulation,
+embedding and the codec).
 """
 
 from __future__ import annotations
@@ -189,10 +190,8 @@ def clip(c: Collection, region: tuple[int, ...] | None) -> tuple[np.ndarray, np.
 
 def build_map(c: Collection, key: MapKey, verify: bool = True) -> MapResult:
     """Clip, build the planar map, conform, embed and encode (CPU work; run it in a thread)."""
-    from ..codec import encode as encode_stream
-    from ..embed import embed
     from ..io import Layer, TopoGrid
-    from ..pipeline import resolve_budget, triangulate
+    from ..pipeline import Pipeline
     from ..planarmap import build
 
     t0 = time.perf_counter()
@@ -215,8 +214,7 @@ def build_map(c: Collection, key: MapKey, verify: bool = True) -> MapResult:
         except ValueError as e:
             raise ApiError(422, f"cannot build the map of {c.id!r} in this bbox: {e}",
                            "MapNotBuildable") from None
-    cf = triangulate(pm, budget=resolve_budget("auto", key.profile))
-    data = encode_stream(embed(pm, cf), profile=key.profile, verify=verify)
+    data = Pipeline(profile=key.profile, verify=verify).encode(pm).data
     dt = time.perf_counter() - t0
     log.info("encoded %s region %s (%s): %d features, %d bytes in %.3f s", c.id,
              "whole" if key.region is None else key.region[:4], key.profile,

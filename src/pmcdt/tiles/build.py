@@ -9,11 +9,10 @@ from typing import Any
 
 import numpy as np
 
-from ..codec import encode as encode_stream
 from ..embed import embed
 from ..io import Layer
 from ..io.layer import TopoGrid
-from ..pipeline import resolve_budget, triangulate
+from ..pipeline import Pipeline
 from ..planarmap import build
 from .cut import cut_to_box
 from .partition import Plan, read_fragments
@@ -63,13 +62,13 @@ def build_tile(scratch: str, x: int, y: int, reach, p: Plan, tiling: Tiling,
     tc = cut_to_box(pm, box)
     result["sides"] = tc.sides
     if tc.planar_map is not None:
-        profile = options.get("profile", "compact")
+        job = Pipeline(options.get("profile", "compact"), options.get("budget", "auto"),
+                       options.get("verify", True))
         tpm = tc.planar_map
-        cf = triangulate(tpm, budget=resolve_budget(options.get("budget", "auto"), profile))
-        tm = embed(tpm, cf)
+        tm = embed(tpm, job.triangulate(tpm))
         tm.tile = {"z": tiling.zoom, "x": x, "y": y, "box": box, "cuts": tc.cuts,
                    "border": tc.border}
-        data = encode_stream(tm, profile=profile, verify=options.get("verify", True))
+        data = job.stream(tm)
         result.update(features=tpm.n_features, bytes=len(data))
         if out is not None:
             path = Path(out) / str(tiling.zoom) / str(x) / f"{y}.pmcdt"
