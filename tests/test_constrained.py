@@ -26,6 +26,7 @@ from strategies import examples
 import pmcdt
 from pmcdt import constrained_delaunay, constrained_delaunay_edges
 from pmcdt.constrained import DelaunayMesh
+from pmcdt.geometry import normalize_triangles
 
 DATA = Path(__file__).resolve().parent / "data"
 
@@ -290,14 +291,14 @@ def test_random_constraints_are_canonical_cdt(pts, seed, k):
     # The decoder's path: Delaunay first (its edges as delaunay_edges), then the constraints
     # into the same mesh, gives the same triangles in the same order, and the same edges.
     mesh = DelaunayMesh(p)
-    assert mesh.triangles().tolist() == pmcdt.delaunay(p).tolist()
+    assert mesh.triangles.tolist() == pmcdt.delaunay(p).tolist()
     dt_edges, none = mesh.edges()
     assert dt_edges.tolist() == pmcdt.delaunay_edges(p).tolist() and not none.any()
     mesh.constrain(c)
-    assert mesh.triangles().tolist() == tris.tolist()
+    assert mesh.triangles.tolist() == tris.tolist()
     m_edges, m_flag = mesh.edges()
     assert m_edges.tolist() == edges.tolist() and m_flag.tolist() == flag.tolist()
-    assert mesh.halfedges().tolist() == twins(tris)
+    assert mesh.halfedges.tolist() == twins(tris)
     with pytest.raises(RuntimeError, match="already constrained"):
         mesh.constrain(c)
 
@@ -358,9 +359,9 @@ def test_order_independence(pts, seed, k):
         flip = np.array([rng.random() < 0.5 for _ in range(len(c2))])
         c2[flip] = c2[flip][:, ::-1]
     other = constrained_delaunay(p[perm], c2)
-    # Same triangles after relabelling, and even in the same order.
+    # Same triangles after relabelling: relabelled back, exactly the same array.
     assert tri_set(other, relabel=perm) == tri_set(base)
-    assert np.array_equal(perm[other], base)
+    assert np.array_equal(normalize_triangles(perm[other])[0], base)
 
 
 @SETTINGS

@@ -31,12 +31,11 @@ class Conforming:
         The N input points, unchanged and in order, then the K Steiner points
         (grid points).
     triangles : ndarray of int32, shape (M, 3)
-        The canonical Delaunay triangulation of `points`: the same triangles
-        as ``pmcdt.delaunay(points)``, each counter-clockwise and starting at
-        its smallest index, sorted.  With constrained segments, the canonical
+        The canonical Delaunay triangulation of `points`: exactly
+        ``pmcdt.delaunay(points)``.  With constrained segments, the canonical
         constrained Delaunay triangulation with their chain edges as
         constraints (``pmcdt.constrained_delaunay``).
-    chain_offsets : ndarray of int64, shape (S + 1,)
+    chain_offsets : ndarray of int32, shape (S + 1,)
     chain_nodes : ndarray of int32
         CSR node chains: segment ``i`` runs through
         ``chain_nodes[chain_offsets[i]:chain_offsets[i + 1]]``, from its first
@@ -52,7 +51,7 @@ class Conforming:
 
     points: NDArray[np.int64]
     triangles: NDArray[np.int32]
-    chain_offsets: NDArray[np.int64]
+    chain_offsets: NDArray[np.int32]
     chain_nodes: NDArray[np.int32]
     steiner_segment: NDArray[np.int32]
     constrained: NDArray[np.int32]
@@ -177,6 +176,20 @@ def conforming_delaunay(points: ArrayLike, segments: ArrayLike, budget: ArrayLik
     >>> c = conforming_delaunay([[0, 2], [10, 2], [5, 3], [5, 1]], [[0, 1]], budget=0)
     >>> c.constrained.tolist(), c.n_steiner, c.triangles.tolist()
     ([0], 0, [[0, 1, 2], [0, 3, 1]])
+
+    Empty input gives an empty result; segments need a triangulation, which
+    collinear points do not have; duplicate points are named:
+
+    >>> conforming_delaunay([], []).triangles.shape
+    (0, 3)
+    >>> conforming_delaunay([[0, 0], [1, 1], [2, 2]], [[0, 1], [1, 2]])  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: conforming: the points are all collinear (or fewer than 3): ...
+    >>> conforming_delaunay([[0, 0], [1, 1], [0, 0]], [[0, 1]])
+    Traceback (most recent call last):
+    ...
+    ValueError: duplicate points: 0 and 2 are both (0, 0)
     """
     p = as_grid_points(points)
     s = _as_segments(segments, len(p))
@@ -186,7 +199,7 @@ def conforming_delaunay(points: ArrayLike, segments: ArrayLike, budget: ArrayLik
     b, per_segment = _as_budget(budget, len(s))
     pts, tri, off, nodes, sseg, cons, _ = _core.conforming(
         p, s, max_steiner=cap, verify=bool(verify), budget=b, segment_budget=per_segment)
-    return Conforming(points=pts, triangles=tri, chain_offsets=off.astype(np.int64),
+    return Conforming(points=pts, triangles=tri, chain_offsets=off,
                       chain_nodes=nodes, steiner_segment=sseg, constrained=cons)
 
 

@@ -92,8 +92,8 @@ def constrained_delaunay(points: ArrayLike, constraints: ArrayLike) -> NDArray[n
     Returns
     -------
     ndarray of int32, shape (M, 3)
-        Counter-clockwise triangles as indices into `points`,
-        ``M = 2N - h - 2`` with ``h`` the number of points on the hull; empty
+        Triangles as indices into `points` in the convention of
+        `pmcdt.delaunay`, ``M = 2N - h - 2`` with ``h`` the number of points on the hull; empty
         when fewer than three points or all are collinear (and there are no
         constraints: with constraints that is an error).
 
@@ -119,13 +119,23 @@ def constrained_delaunay(points: ArrayLike, constraints: ArrayLike) -> NDArray[n
     >>> pts = [[0, 0], [4, 1], [5, 5], [1, 4]]
     >>> from pmcdt import delaunay
     >>> delaunay(pts).tolist()
-    [[1, 3, 0], [1, 2, 3]]
+    [[0, 1, 3], [1, 2, 3]]
     >>> constrained_delaunay(pts, [[0, 2]]).tolist()
-    [[2, 3, 0], [1, 2, 0]]
+    [[0, 1, 2], [0, 2, 3]]
     >>> constrained_delaunay(pts, [[0, 2], [1, 3]])
     Traceback (most recent call last):
     ...
     ValueError: constraints 0 (joining points 0 and 2) and 1 (joining points 1 and 3) cross
+
+    No constraints is `pmcdt.delaunay`; constraints on collinear points have no
+    triangulation to hold them:
+
+    >>> constrained_delaunay(pts, []).tolist()
+    [[0, 1, 3], [1, 2, 3]]
+    >>> constrained_delaunay([[0, 0], [1, 1], [2, 2]], [[0, 1]])  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: the points are all collinear (or fewer than 3): there is no triangulation ...
     """
     p = as_grid_points(points)
     c = as_constraints(constraints, len(p))
@@ -196,16 +206,16 @@ class DelaunayMesh:
     Examples
     --------
     >>> m = DelaunayMesh([[0, 0], [4, 1], [5, 5], [1, 4]])
-    >>> m.triangles().tolist()
-    [[1, 3, 0], [1, 2, 3]]
+    >>> m.triangles.tolist()
+    [[0, 1, 3], [1, 2, 3]]
     >>> m.constrain([[0, 2]])
-    >>> m.triangles().tolist()
-    [[2, 3, 0], [1, 2, 0]]
+    >>> m.triangles.tolist()
+    [[0, 1, 2], [0, 2, 3]]
     >>> edges, is_constraint = m.edges()
     >>> edges[is_constraint].tolist()
     [[0, 2]]
-    >>> m.halfedges().tolist()  # the diagonal: half-edge 2 (0 -> 2) and 4 (2 -> 0)
-    [-1, -1, 4, -1, 2, -1]
+    >>> m.halfedges.tolist()  # the diagonal: half-edge 2 (2 -> 0) and 3 (0 -> 2)
+    [-1, -1, 3, 2, -1, -1]
     """
 
     def __init__(self, points: ArrayLike):
@@ -213,9 +223,10 @@ class DelaunayMesh:
         self._mesh = _core.DelaunayMesh(self._points)
         self._constrained = False
 
+    @property
     def triangles(self) -> NDArray[np.int32]:
-        """Counter-clockwise triangles ``(M, 3)``, in the order of `pmcdt.delaunay` (before
-        `constrain`) or of `constrained_delaunay` (after)."""
+        """Triangles ``(M, 3)``: those of `pmcdt.delaunay` (before `constrain`) or of
+        `constrained_delaunay` (after)."""
         return self._mesh.triangles()
 
     def edges(self) -> tuple[NDArray[np.int32], NDArray[np.bool_]]:
@@ -223,9 +234,10 @@ class DelaunayMesh:
         is a constraint (as `constrained_delaunay_edges`)."""
         return self._mesh.edges()
 
+    @property
     def halfedges(self) -> NDArray[np.int32]:
-        """Per half-edge ``3 t + i`` (from vertex ``i`` of triangle ``t`` to the next one), its
-        twin in the neighbouring triangle, or -1 on the hull."""
+        """Per half-edge ``3 t + i`` of `triangles` (from vertex ``i`` of triangle ``t`` to the
+        next one), its twin in the neighbouring triangle, or -1 on the hull."""
         return self._mesh.halfedges()
 
     def constrain(self, constraints: ArrayLike) -> None:

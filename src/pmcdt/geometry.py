@@ -4,6 +4,10 @@ Every function takes points on the integer grid of docs/design.md: an
 ``(N, 2)`` array of integers in ``[0, 2**30)``.  Coordinates of that size keep
 every predicate exact in 64- and 128-bit integer arithmetic, so no decision in
 pmcdt ever depends on floating-point rounding.
+
+Every triangle array of pmcdt follows one convention (docs/design.md, "API
+conventions"): counter-clockwise, each row starting at its smallest index, the
+rows sorted; every index array is int32.
 """
 
 from __future__ import annotations
@@ -14,7 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import _core
 
 __all__ = ["GRID_LIMIT", "as_grid_points", "as_index_pairs", "canonicalize", "delaunay",
-           "delaunay_edges", "triangle_edges"]
+           "delaunay_edges", "normalize_triangles", "triangle_edges"]
 
 #: Exclusive upper bound of a grid coordinate (30 bits per axis).
 GRID_LIMIT = 1 << 30
@@ -124,7 +128,8 @@ def delaunay(points: ArrayLike) -> NDArray[np.int32]:
     Returns
     -------
     ndarray of int32, shape (M, 3)
-        Counter-clockwise triangles as indices into `points`;
+        Triangles as indices into `points` in the one convention
+        (counter-clockwise, starting at the smallest index, rows sorted);
         ``M = 2N - h - 2`` with ``h`` the number of points on the hull.  Empty
         ``(0, 3)`` when there are fewer than 3 points or all are collinear.
 
@@ -140,7 +145,16 @@ def delaunay(points: ArrayLike) -> NDArray[np.int32]:
     point, (4, 4).
 
     >>> delaunay([[0, 0], [4, 0], [0, 4], [4, 4]]).tolist()
-    [[2, 0, 1], [1, 3, 2]]
+    [[0, 1, 2], [1, 3, 2]]
+
+    No points, or collinear ones, have no triangle:
+
+    >>> delaunay([]).shape, delaunay([[0, 0], [1, 1], [2, 2]]).shape
+    ((0, 3), (0, 3))
+    >>> delaunay([[0, 0], [1, 0], [0, 1], [1, 0]])
+    Traceback (most recent call last):
+    ...
+    ValueError: duplicate points: 1 and 3 are both (1, 0)
     """
     return _core.delaunay(as_grid_points(points))
 
@@ -169,6 +183,35 @@ def triangle_edges(triangles: ArrayLike, n_points: int) -> NDArray[np.int32]:
         raise ValueError(f"triangles: vertex index outside [0, {n_points}) at rows "
                          f"{_name_indices(bad)}")
     return _core.triangle_edges(t.astype(np.int32), int(n_points))
+
+
+def normalize_triangles(triangles: ArrayLike) -> tuple[NDArray[np.int32], NDArray[np.int32]]:
+    """Triangles in the one convention, for triangles relabelled or from elsewhere.
+
+    Each row is rotated to start at its smallest index (the orientation is
+    kept) and the rows are sorted.
+
+    Returns
+    -------
+    triangles : ndarray of int32, shape (M, 3)
+    order : ndarray of int32, shape (M,)
+        Row ``k`` of the result is row ``order[k]`` of the input, rotated.
+
+    Examples
+    --------
+    >>> t, order = normalize_triangles([[3, 1, 2], [2, 0, 1]])
+    >>> t.tolist(), order.tolist()
+    ([[0, 1, 2], [1, 2, 3]], [1, 0])
+    >>> normalize_triangles([])[0].shape
+    (0, 3)
+    """
+    t = np.asarray(triangles)
+    if t.size == 0:
+        return np.empty((0, 3), dtype=np.int32), np.empty(0, dtype=np.int32)
+    if t.ndim != 2 or t.shape[1] != 3 or not np.issubdtype(t.dtype, np.integer) or t.min() < 0:
+        raise ValueError(f"triangles: expected an (M, 3) array of indices >= 0, got shape "
+                         f"{t.shape} and dtype {t.dtype}")
+    return _core.normalize_triangles(np.ascontiguousarray(t, dtype=np.int32))
 
 
 def edge_keys(edges: ArrayLike) -> NDArray[np.int64]:
@@ -236,8 +279,7 @@ def canonicalize(points: ArrayLike, triangles: ArrayLike) -> NDArray[np.int32]:
     Returns
     -------
     ndarray of int32, shape (M, 3)
-        Counter-clockwise canonical triangles, the same set as
-        ``delaunay(points)``.
+        Exactly ``delaunay(points)``.
 
     Raises
     ------
@@ -253,6 +295,12 @@ def canonicalize(points: ArrayLike, triangles: ArrayLike) -> NDArray[np.int32]:
     >>> pts = [[0, 0], [4, 0], [0, 4], [4, 4]]
     >>> canonicalize(pts, [[0, 1, 3], [0, 3, 2]]).tolist()
     [[0, 1, 2], [1, 3, 2]]
+    >>> canonicalize(pts, [[0, 1, 3]])
+    Traceback (most recent call last):
+    ...
+    ValueError: not a triangulation of the points: point 2 is not a vertex of any triangle
+    >>> canonicalize([], []).shape
+    (0, 3)
     """
     p = as_grid_points(points)
     t = np.asarray(triangles)

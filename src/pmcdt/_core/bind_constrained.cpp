@@ -11,6 +11,7 @@
 #include "bind_util.hpp"
 #include "constrained.hpp"
 #include "delaunay.hpp"
+#include "topology.hpp"
 
 namespace nb = nanobind;
 using namespace pmcdt;
@@ -58,10 +59,12 @@ struct MeshHandle {
     std::vector<Pt> P;
     Mesh M;
     std::vector<char> on;  // per half-edge: on a constraint (empty before constrain)
+    std::vector<std::int32_t> place;  // canonical_places(M.tri), kept until constrain
 
     explicit MeshHandle(const PairsIn& points) : P(to_points(points)) {
         nb::gil_scoped_release release;
         M = delaunay_mesh(P);
+        place = canonical_places(M.tri);
     }
 };
 
@@ -73,18 +76,17 @@ void bind_constrained(nb::module_& m) {
                            "kept for constraint insertion.")
         .def(nb::init<PairsIn>(), nb::arg("points"))
         .def("triangles", [](const MeshHandle& h) {
-            std::vector<std::int32_t> tri(h.M.tri);
-            return to_numpy(std::move(tri), 3);
+            return to_numpy(normalized_triangles(h.M.tri, h.place), 3);
         }, "Triangles (M, 3), as `delaunay` (or `constrained_delaunay` once constrained).")
         .def("halfedges", [](const MeshHandle& h) {
-            std::vector<std::int32_t> opp(h.M.opp);
-            return to_numpy(std::move(opp));
+            return to_numpy(normalized_twins(h.M.opp, h.place));
         }, "Per half-edge 3t + i (from vertex i of triangle t to the next), its twin, or -1 "
            "on the hull.")
         .def("constrain", [](MeshHandle& h, PairsIn constraints) {
             std::vector<std::int32_t> C = to_pairs(constraints);
             nb::gil_scoped_release release;
             constrain_mesh(h.M, h.P, C, &h.on);
+            h.place = canonical_places(h.M.tri);
             return h.M.n_triangles();
         }, nb::arg("constraints"),
            "Insert constraint edges, as `constrained_delaunay` would; returns the triangle count.")
@@ -109,7 +111,7 @@ void bind_constrained(nb::module_& m) {
             std::vector<std::int32_t> tri;
             {
                 nb::gil_scoped_release release;
-                tri = std::move(constrained_mesh(P, C).tri);
+                tri = normalized_triangles(constrained_mesh(P, C).tri);
             }
             return to_numpy(std::move(tri), 3);
         },

@@ -3,6 +3,7 @@
 // without a copy: the std::vector moves into a capsule that owns it.
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
+#include <nanobind/stl/pair.h>
 
 #include <algorithm>
 #include <stdexcept>
@@ -12,6 +13,7 @@
 #include "canonicalize.hpp"
 #include "bind_util.hpp"
 #include "delaunay.hpp"
+#include "topology.hpp"
 
 namespace nb = nanobind;
 using namespace pmcdt;
@@ -40,11 +42,27 @@ NB_MODULE(_core, m) {
             std::vector<std::int32_t> tri;
             {
                 nb::gil_scoped_release release;
-                tri = std::move(delaunay_mesh(P).tri);
+                tri = normalized_triangles(delaunay_mesh(P).tri);
             }
             return to_numpy(std::move(tri), 3);
         },
         nb::arg("points"), "Canonical Delaunay triangles (M, 3) of distinct int32 grid points.");
+
+    m.def(
+        "normalize_triangles",
+        [](TrianglesIn triangles) {
+            std::vector<std::int32_t> tri(triangles.data(), triangles.data() + 3 * triangles.shape(0));
+            std::vector<std::int32_t> order(triangles.shape(0));
+            {
+                nb::gil_scoped_release release;
+                const std::vector<std::int32_t> place = canonical_places(tri);
+                for (std::size_t t = 0; t < place.size(); ++t) order[std::size_t(place[t] / 3)] = std::int32_t(t);
+                tri = normalized_triangles(tri, place);
+            }
+            return std::make_pair(to_numpy(std::move(tri), 3), to_numpy(std::move(order)));
+        },
+        nb::arg("triangles"),
+        "Triangles (M, 3) in the canonical order and, per row, the input row it came from.");
 
     m.def(
         "delaunay_edges",
@@ -88,7 +106,7 @@ NB_MODULE(_core, m) {
             {
                 nb::gil_scoped_release release;
                 check_distinct(P);
-                tri = std::move(canonicalize(P, std::move(tri)).tri);
+                tri = normalized_triangles(canonicalize(P, std::move(tri)).tri);
             }
             return to_numpy(std::move(tri), 3);
         },

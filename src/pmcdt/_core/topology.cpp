@@ -6,6 +6,7 @@
 #include <numeric>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 
 #include "csr.hpp"
 
@@ -64,35 +65,66 @@ std::vector<i32> sorted_edges(const Mesh& mesh, i32 n) {
     return bucket_sort_edges(lo, hi, n);
 }
 
-// Each triangle rotated to start at its smallest index, the triangles sorted:
-// a counting sort on the first index, then an insertion sort within each
-// bucket (a vertex starts a few triangles) on the second index alone: two
-// counter-clockwise triangles of one triangulation never share a directed
-// edge a -> b.  (For a set that is not a triangulation, ties fall back to
-// the third index, so the order stays a total one.)
-std::vector<i32> normalized_triangles(const std::vector<i32>& tri) {
+// The triangles rotated to start at their smallest index, sorted, each with its input
+// index: a counting sort on that smallest index, then the rows that share it (the few
+// triangles a vertex leads) sorted on the rest.  Two counter-clockwise triangles of one
+// triangulation never share a directed edge, so (first, second) is a total order; for a
+// set that is not a triangulation the third index breaks ties.
+std::vector<CanonicalRow> canonical_rows(const std::vector<i32>& tri) {
     const std::size_t m = tri.size() / 3;
+    std::vector<CanonicalRow> rows(m);
     i32 n = 0;
-    for (const i32 v : tri) n = std::max(n, v + 1);
-    auto rotated = [&](std::size_t t) {
-        const i32 a = tri[3 * t], b = tri[3 * t + 1], c = tri[3 * t + 2];
-        if (a < b && a < c) return std::array<i32, 3>{a, b, c};
-        if (b < c) return std::array<i32, 3>{b, c, a};
-        return std::array<i32, 3>{c, a, b};
-    };
-    // Bucketed by the first index; then each bucket (the few triangles starting at
-    // one vertex) insertion-sorted on the rest.
-    Csr<std::array<i32, 3>> by_first(std::size_t(n), [&](auto&& add) {
-        for (std::size_t t = 0; t < m; ++t) {
-            const std::array<i32, 3> r = rotated(t);
-            add(std::size_t(r[0]), r);
-        }
+    for (std::size_t t = 0; t < m; ++t) {
+        const i32* v = tri.data() + 3 * t;
+        const int r = smallest_first(v);
+        rows[t] = {v[r], v[(r + 1) % 3], v[(r + 2) % 3], i32(t)};
+        n = std::max(n, rows[t].a + 1);
+    }
+    Csr<CanonicalRow> by_first(std::size_t(n), [&](auto&& add) {
+        for (const CanonicalRow& x : rows) add(std::size_t(x.a), x);
     });
-    for (i32 v = 0; v < n; ++v)
-        std::sort(by_first.items.begin() + by_first.begin(v), by_first.items.begin() + by_first.end(v));
-    std::vector<i32> out;
-    out.reserve(3 * m);
-    for (const auto& r : by_first.items) out.insert(out.end(), r.begin(), r.end());
+    auto rest = [](const CanonicalRow& x, const CanonicalRow& y) {
+        return std::tie(x.b, x.c) < std::tie(y.b, y.c);
+    };
+    for (std::size_t v = 0; v < std::size_t(n); ++v)
+        if (by_first.end(v) - by_first.begin(v) > 1)
+            std::sort(by_first.items.begin() + by_first.begin(v),
+                      by_first.items.begin() + by_first.end(v), rest);
+    return std::move(by_first.items);
+}
+
+std::vector<i32> canonical_places(const std::vector<i32>& tri) {
+    const std::vector<CanonicalRow> rows = canonical_rows(tri);
+    std::vector<i32> place(rows.size());
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+        const std::size_t t = std::size_t(rows[k].t);
+        place[t] = i32(3 * k) + smallest_first(tri.data() + 3 * t);
+    }
+    return place;
+}
+
+std::vector<i32> normalized_triangles(const std::vector<i32>& tri, const std::vector<i32>& place) {
+    std::vector<i32> out(tri.size());
+    for (std::size_t e = 0; e < tri.size(); ++e) out[std::size_t(moved_halfedge(i32(e), place))] = tri[e];
+    return out;
+}
+
+std::vector<i32> normalized_triangles(const std::vector<i32>& tri) {
+    const std::vector<CanonicalRow> rows = canonical_rows(tri);
+    std::vector<i32> out(tri.size());
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+        out[3 * k] = rows[k].a;
+        out[3 * k + 1] = rows[k].b;
+        out[3 * k + 2] = rows[k].c;
+    }
+    return out;
+}
+
+std::vector<i32> normalized_twins(const std::vector<i32>& opp, const std::vector<i32>& place) {
+    std::vector<i32> out(opp.size());
+    for (std::size_t e = 0; e < opp.size(); ++e)
+        out[std::size_t(moved_halfedge(i32(e), place))] =
+            opp[e] < 0 ? -1 : moved_halfedge(opp[e], place);
     return out;
 }
 
@@ -119,7 +151,7 @@ std::vector<i32> label_regions(const i32* tri, std::size_t n_triangles, const i3
     // Each triangle's key in the canonical order: rotated to start at its smallest vertex.
     auto key = [&](std::size_t t) {
         const i32* v = tri + 3 * t;
-        const int r = v[0] < v[1] ? (v[0] < v[2] ? 0 : 2) : (v[1] < v[2] ? 1 : 2);
+        const int r = smallest_first(v);
         return std::array<i32, 3>{v[r], v[(r + 1) % 3], v[(r + 2) % 3]};
     };
     // Flood fill in index order, keeping each region's least key; then number the regions

@@ -30,7 +30,33 @@ inline std::vector<std::size_t> edge_offsets(const i32* edges, std::size_t n_edg
 
 // The canonical triangle convention: each triangle (counter-clockwise) rotated
 // to start at its smallest index, the triangles sorted.
+
+// The position (0, 1 or 2) of a triangle's smallest index.
+inline int smallest_first(const i32* v) {
+    return v[0] < v[1] ? (v[0] < v[2] ? 0 : 2) : (v[1] < v[2] ? 1 : 2);
+}
+
+// A triangle in the canonical order: its vertices from the smallest, its input index.
+struct CanonicalRow {
+    i32 a, b, c, t;
+};
+std::vector<CanonicalRow> canonical_rows(const std::vector<i32>& tri);
+
+// Where each triangle t goes: place[t] = 3 * (its rank) + smallest_first(its vertices).
+std::vector<i32> canonical_places(const std::vector<i32>& tri);
+
+// Where half-edge 3t + i of a triangle list lands in the canonical order.
+inline i32 moved_halfedge(i32 e, const std::vector<i32>& place) {
+    const i32 p = place[std::size_t(e / 3)];
+    return p - p % 3 + (e % 3 - p % 3 + 3) % 3;
+}
+
+// The triangles in the canonical order (`place` as from canonical_places).
+std::vector<i32> normalized_triangles(const std::vector<i32>& tri, const std::vector<i32>& place);
 std::vector<i32> normalized_triangles(const std::vector<i32>& tri);
+
+// Half-edge twins (-1 on the hull) renumbered for the canonical order.
+std::vector<i32> normalized_twins(const std::vector<i32>& opp, const std::vector<i32>& place);
 
 // Connected regions of triangles, separated by the marked edges.  `edges` are
 // the sorted unique edges of the triangles (as from sorted_edges) and `marked`

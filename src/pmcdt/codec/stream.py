@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from .. import _core
 from ..constrained import DelaunayMesh
-from ..geometry import edge_keys, keys_in, unique_keys
+from ..geometry import edge_keys, keys_in, normalize_triangles, unique_keys
 from ..planarmap.model import Grid
 from . import container
 from .attributes import attribute_table, encode_table, json_features, parse_table
@@ -146,7 +146,8 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
     if len(cons_pairs):
         mesh.constrain(cons_pairs)
     # The decoder rebuilds the canonical triangulation: the map must live on exactly it.
-    if not _same_triangles(tri, mesh.triangles()):
+    canon, canon_order = normalize_triangles(tri)
+    if not np.array_equal(canon, mesh.triangles):
         raise ValueError("the triangles are not the canonical (constrained) Delaunay "
                          "triangulation of the points; use pmcdt.delaunay, "
                          "pmcdt.constrained_delaunay or pmcdt.canonicalize")
@@ -204,7 +205,7 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         sections["FACE"] = deflate(_paper_seeds(P, tri, region, rfeat_new))
     data = container.pack(sections)
     if verify:
-        _verify(data, P, tri, rfeat_new[region], features)
+        _verify(data, P, canon, rfeat_new[region][canon_order], features)
     return data
 
 
@@ -231,28 +232,12 @@ def _paper_seeds(P: NDArray, tri: NDArray, region: NDArray, rfeat: NDArray) -> b
     return bytes(out)
 
 
-def _sorted_triangles(t: NDArray, f: NDArray | None = None):
-    """Triangles as sorted vertex triples in lexicographic order (and their faces)."""
-    t = np.sort(np.asarray(t, dtype=np.int64), axis=1)
-    n = int(t.max(initial=0)) + 1
-    if n < 2**21:  # one int64 key per triangle: a radix sort instead of a three-key lexsort
-        key = (t[:, 0] * n + t[:, 1]) * n + t[:, 2]
-        order = np.argsort(key, kind="stable")
-    else:
-        order = np.lexsort((t[:, 2], t[:, 1], t[:, 0]))
-    return t[order], (None if f is None else np.asarray(f)[order])
-
-
-def _same_triangles(a: NDArray, b: NDArray) -> bool:
-    return len(a) == len(b) and np.array_equal(_sorted_triangles(a)[0], _sorted_triangles(b)[0])
-
-
 def _verify(data: bytes, P: NDArray, tri: NDArray, tri_face: NDArray, features: list) -> None:
+    """Decode the stream again: the same nodes, triangles (`tri` in the convention of
+    `pmcdt.delaunay`), faces and features."""
     d = decode(data, _stream_order=True)
-    (ta, fa), (tb, fb) = _sorted_triangles(tri, tri_face), _sorted_triangles(d.triangles,
-                                                                            d.triangle_face)
-    if not (np.array_equal(d.points, P) and np.array_equal(ta, tb) and np.array_equal(fa, fb)
-            and d.features == features):
+    if not (np.array_equal(d.points, P) and np.array_equal(tri, d.triangles)
+            and np.array_equal(tri_face, d.triangle_face) and d.features == features):
         raise AssertionError("pmcdt encoder self-check failed: the stream does not decode to "
                              "the map it was made from (please report this as a bug)")
 
@@ -307,7 +292,7 @@ def decode(data: bytes, _stream_order: bool = False, *, max_nodes: int = MAX_NOD
             mesh.constrain(cons)
         except ValueError as e:
             raise StreamError("CONS", f"the constraints do not fit the nodes: {e}") from None
-    tri = mesh.triangles()
+    tri = mesh.triangles
     require("NODE", len(tri) == c["triangles"],
             f"the triangulation has {len(tri)} triangles, the header says {c['triangles']}")
     edges, known = mesh.edges()
@@ -358,7 +343,7 @@ def decode(data: bytes, _stream_order: bool = False, *, max_nodes: int = MAX_NOD
                 header["grid"]["crs"], method="stream")
     dm = DecodedMap.from_stream(P, steiner.astype(bool), tri, rfeat[region], edges,
                                 bits.astype(bool), cons, features, grid, profile,
-                                mesh.halfedges(), types)
+                                mesh.halfedges, types)
     dm = dm if _stream_order else dm.originals_first()
     dm.tile = tile
     return dm
