@@ -3,9 +3,9 @@
 The codec knows triangulated maps and bytes; it knows nothing of GIS files or HTTP.
 """
 
-from ..planarmap.model import Grid
 from .container import MEDIA_TYPE, StreamError, section_sizes
 from .decoded import DecodedMap
+from .grid import Grid
 from .stream import PROFILES, TriangulatedMap, decode, encode, read_header
 
 __all__ = ["MEDIA_TYPE", "PROFILES", "DecodedMap", "Grid", "StreamError", "TriangulatedMap",

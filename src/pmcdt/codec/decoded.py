@@ -17,8 +17,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..geometry import edge_keys, keys_in, triangle_edges
-from ..planarmap.model import Grid
 from .attributes import typed_column
+from .grid import Grid
 
 
 @dataclass

@@ -20,11 +20,11 @@ from numpy.typing import NDArray
 from .. import _core
 from ..constrained import DelaunayMesh
 from ..geometry import edge_keys, keys_in, normalize_triangles, unique_keys
-from ..planarmap.model import Grid
 from . import container
 from .attributes import attribute_table, encode_table, json_features, parse_table
 from .container import MAX_INFLATED, StreamError, deflate, inflate, read_varint, require
 from .decoded import DecodedMap
+from .grid import Grid
 from .order import stream_order
 from .tile import read_tile, with_tile
 

@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from ..planarmap.model import GRID_LIMIT
+from ..geometry import GRID_LIMIT
 
 
 def with_tile(table: dict[str, Any], tile: dict[str, Any] | None) -> dict[str, Any]:
