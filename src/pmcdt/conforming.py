@@ -197,7 +197,7 @@ def conforming_delaunay(points: ArrayLike, segments: ArrayLike, budget: ArrayLik
     if max_steiner is not None and cap < 0:
         raise ValueError(f"max_steiner must be >= 0, got {max_steiner}")
     b, per_segment = _as_budget(budget, len(s))
-    pts, tri, off, nodes, sseg, cons, _ = _core.conforming(
+    pts, tri, off, nodes, sseg, cons = _core.conforming(
         p, s, max_steiner=cap, verify=bool(verify), budget=b, segment_budget=per_segment)
     return Conforming(points=pts, triangles=tri, chain_offsets=off,
                       chain_nodes=nodes, steiner_segment=sseg, constrained=cons)

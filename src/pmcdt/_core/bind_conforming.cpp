@@ -92,10 +92,10 @@ void bind_conforming(nb::module_& m) {
                                   to_numpy(std::move(r.chain_offsets), 0),
                                   to_numpy(std::move(r.chain_nodes), 0),
                                   to_numpy(std::move(r.steiner_segment), 0),
-                                  to_numpy(std::move(r.constrained), 0), r.inserted);
+                                  to_numpy(std::move(r.constrained), 0));
         },
         nb::arg("points"), nb::arg("segments"), nb::arg("max_steiner") = -1,
         nb::arg("verify") = false, nb::arg("budget") = -1, nb::arg("segment_budget"),
         "Conforming Delaunay triangulation: (points, triangles, chain_offsets, chain_nodes, "
-        "steiner_segment, constrained, inserted).");
+        "steiner_segment, constrained).");
 }

@@ -129,6 +129,19 @@ inline void after_node(NodeState& s, std::int64_t x, std::int64_t y, int st) {
     s.t_prev = 0;
 }
 
+// A node read as a delta from (bx, by), coded in the context of the previous delta of its
+// kind (pdx, pdy), which it then becomes.
+inline void decode_delta(RangeDecoder& rc, DeltaModels& model, SuffixModel& suffix,
+                         std::int64_t bx, std::int64_t by, std::int64_t& pdx, std::int64_t& pdy,
+                         std::int64_t& x, std::int64_t& y) {
+    std::int64_t dx, dy;
+    model.decode(rc, suffix, pdx, pdy, dx, dy);
+    x = bx + dx;
+    y = by + dy;
+    pdx = dx;
+    pdy = dy;
+}
+
 void check_payload_end(const RangeDecoder& rc, const char* what) {
     if (rc.overran()) throw std::invalid_argument(std::string(what) + ": payload ends early");
 }
@@ -198,12 +211,7 @@ void decode_nodes(const u8* data, std::size_t size, std::size_t n, std::int64_t*
             x = std::int64_t(decode_uint(rc, m->first_x, m->suffix));
             y = std::int64_t(decode_uint(rc, m->first_y, m->suffix));
         } else if (!st) {
-            std::int64_t dx, dy;
-            m->original.decode(rc, m->suffix, s.pdx, s.pdy, dx, dy);
-            x = s.bx + dx;
-            y = s.by + dy;
-            s.pdx = dx;
-            s.pdy = dy;
+            decode_delta(rc, m->original, m->suffix, s.bx, s.by, s.pdx, s.pdy, x, y);
         } else {
             bool on = false;
             if (s.originals >= 2) {
@@ -226,14 +234,7 @@ void decode_nodes(const u8* data, std::size_t size, std::size_t n, std::int64_t*
                     s.t_prev = t;
                 }
             }
-            if (!on) {
-                std::int64_t dx, dy;
-                m->off_segment.decode(rc, m->suffix, s.sdx, s.sdy, dx, dy);
-                x = s.qx + dx;
-                y = s.qy + dy;
-                s.sdx = dx;
-                s.sdy = dy;
-            }
+            if (!on) decode_delta(rc, m->off_segment, m->suffix, s.qx, s.qy, s.sdx, s.sdy, x, y);
         }
         if (x < 0 || y < 0 || x >= (1 << 30) || y >= (1 << 30))
             throw std::invalid_argument("nodes: node " + std::to_string(i) + " (" +

@@ -37,7 +37,7 @@ from starlette.routing import Mount, Route
 from .. import __version__
 from ..codec import MEDIA_TYPE, PROFILES
 from .collections import CRS84, Collection, load_collections
-from .errors import ApiError, api_error, error_response, http_error, server_error
+from .errors import ApiError, api_error, http_error, server_error
 from .features import items_body, parse_bbox, parse_int, parse_limit
 from .guard import HEADER_TIMEOUT, server_config
 from .maps import MapCache, MapKey, etag_of, region_of, start_workers, stop_workers
@@ -419,8 +419,10 @@ def create_app(sources: Iterable[str | os.PathLike] | dict[str, Collection], *,
         from starlette.staticfiles import StaticFiles
 
         routes.append(Mount("/static", StaticFiles(directory=str(static_dir)), name="static"))
+    # Handler errors are answered by _guard; these answer the router's (404, 405) and
+    # anything the static files raise.
     app = Starlette(routes=routes, lifespan=lifespan, exception_handlers={
-        ApiError: api_error, HTTPException: http_error, Exception: server_error})
+        HTTPException: http_error, Exception: server_error})
     app.state.collections = collections
     app.state.maps = maps
     app.state.server = srv
@@ -434,11 +436,9 @@ def _guard(handler: Callable[[Request], Awaitable[Response]]):
         try:
             return _conditional(request, await handler(request))
         except ApiError as e:
-            return error_response(e.status, e.code, e.description, e.headers)
+            return await api_error(request, e)
         except Exception as e:
-            log.exception("unexpected error on %s %s", request.method, request.url)
-            return error_response(500, "ServerError", f"unexpected server error "
-                                  f"({type(e).__name__}); it has been logged")
+            return await server_error(request, e)
 
     endpoint.__name__ = getattr(handler, "__name__", "endpoint")
     return endpoint
