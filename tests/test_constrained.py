@@ -580,7 +580,7 @@ def test_core_validates_on_its_own():
                           ([(0, 7)], r"constraint 0 \(joining points 0 and 7\): vertex index 7"),
                           ([(2, 2)], "constraint 0 .* has zero length")]:
         with pytest.raises(ValueError, match=message):
-            _core.constrained_delaunay(p, np.array(cons, dtype=np.int32))
+            _core.DelaunayMesh(p).constrain(np.array(cons, dtype=np.int32))
 
 
 def test_bad_points():

@@ -137,11 +137,7 @@ def constrained_delaunay(points: ArrayLike, constraints: ArrayLike) -> NDArray[n
     ...
     ValueError: the points are all collinear (or fewer than 3): there is no triangulation ...
     """
-    p = as_grid_points(points)
-    c = as_constraints(constraints, len(p))
-    tri = _core.constrained_delaunay(p, c)
-    _no_triangles_for(c, len(tri))
-    return tri
+    return _constrained_mesh(points, constraints).triangles
 
 
 def _no_triangles_for(c: NDArray, n_triangles: int) -> None:
@@ -178,11 +174,13 @@ def constrained_delaunay_edges(
     >>> is_constraint.tolist()
     [False, True, False, False, False]
     """
-    p = as_grid_points(points)
-    c = as_constraints(constraints, len(p))
-    edges, flags = _core.constrained_delaunay_edges(p, c)
-    _no_triangles_for(c, len(edges))
-    return edges, flags
+    return _constrained_mesh(points, constraints).edges()
+
+
+def _constrained_mesh(points: ArrayLike, constraints: ArrayLike) -> DelaunayMesh:
+    mesh = DelaunayMesh(points)
+    mesh.constrain(constraints)
+    return mesh
 
 
 class DelaunayMesh:

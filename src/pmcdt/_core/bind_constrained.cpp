@@ -102,40 +102,4 @@ void bind_constrained(nb::module_& m) {
             return std::make_pair(to_numpy(std::move(edges), 2), to_flags(flags));
         }, "Edges (E, 2), from < to, sorted by (from, to), and per edge whether it lies on a "
            "constraint.");
-
-    m.def(
-        "constrained_delaunay",
-        [](PairsIn points, PairsIn constraints) {
-            const std::vector<Pt> P = to_points(points);
-            std::vector<std::int32_t> C = to_pairs(constraints);
-            std::vector<std::int32_t> tri;
-            {
-                nb::gil_scoped_release release;
-                tri = normalized_triangles(constrained_mesh(P, C).tri);
-            }
-            return to_numpy(std::move(tri), 3);
-        },
-        nb::arg("points"), nb::arg("constraints"),
-        "Canonical constrained Delaunay triangles (M, 3) of distinct int32 grid points.");
-
-    m.def(
-        "constrained_delaunay_edges",
-        [](PairsIn points, PairsIn constraints) {
-            const std::vector<Pt> P = to_points(points);
-            std::vector<std::int32_t> C = to_pairs(constraints);
-            std::vector<std::int32_t> edges;
-            std::vector<bool> flags;
-            {
-                nb::gil_scoped_release release;
-                std::vector<char> on;
-                const Mesh M = constrained_mesh(P, C, &on);
-                auto r = edges_and_flags(M, on, std::int32_t(P.size()));
-                edges = std::move(r.first);
-                flags = std::move(r.second);
-            }
-            return std::make_pair(to_numpy(std::move(edges), 2), to_flags(flags));
-        },
-        nb::arg("points"), nb::arg("constraints"),
-        "Constrained Delaunay edges (E, 2), from < to, sorted by (from, to), and a bool flag "
-        "per edge telling whether it lies on a constraint.");
 }
