@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from .geometry import as_grid_points, as_index_pairs
+from .geometry import GRID_LIMIT, as_grid_points, as_index_pairs
 
 __all__ = ["Conforming", "conforming_delaunay", "node_segments", "validate_segments",
            "verify_conforming"]
@@ -256,7 +256,7 @@ def verify_conforming(result: Conforming, segments: ArrayLike) -> None:
         return np.ascontiguousarray(np.asarray(a).reshape(shape), dtype=np.int32)
 
     pts = np.asarray(result.points)
-    if pts.size and (pts.min() < 0 or pts.max() >= 1 << 30):
+    if pts.size and (pts.min() < 0 or pts.max() >= GRID_LIMIT):
         raise RuntimeError("conforming verify: points outside the grid")
     _core.verify_conforming(ix(pts, (-1, 2)), ix(result.triangles, (-1, 3)),
                             ix(result.chain_offsets), ix(result.chain_nodes),

@@ -7,7 +7,6 @@
 
 #include "bind_util.hpp"
 #include "entropy.hpp"
-#include "topology.hpp"
 
 namespace nb = nanobind;
 using namespace pmcdt;
@@ -115,17 +114,5 @@ void bind_entropy(nb::module_& m) {
     });
     m.def("decode_regions", [](nb::bytes data, std::size_t n) {
         return to_numpy(decode_regions(bytes_data(data), data.size(), n));
-    });
-    m.def("label_regions", [](In2<i32> tri, In2<i32> edges, In1<u8> marked, i32 n_nodes) {
-        need(tri.shape(1) == 3 && edges.shape(1) == 2 && marked.shape(0) == edges.shape(0),
-             "label_regions: shape mismatch");
-        i32 count = 0;
-        std::vector<i32> region;
-        {
-            nb::gil_scoped_release r;
-            region = label_regions(tri.data(), tri.shape(0), edges.data(), marked.data(),
-                                   edges.shape(0), n_nodes, &count);
-        }
-        return nb::make_tuple(to_numpy(std::move(region)), count);
     });
 }

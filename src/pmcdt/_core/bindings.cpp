@@ -99,6 +99,25 @@ NB_MODULE(_core, m) {
         "Undirected edges (E, 2) of a triangle list, from < to, sorted by (from, to).");
 
     m.def(
+        "label_regions",
+        [](TrianglesIn tri, PairsIn edges,
+           nb::ndarray<const std::uint8_t, nb::ndim<1>, nb::c_contig, nb::device::cpu> marked,
+           std::int32_t n_nodes) {
+            if (marked.shape(0) != edges.shape(0))
+                throw std::invalid_argument("label_regions: one mark per edge");
+            std::int32_t count = 0;
+            std::vector<std::int32_t> region;
+            {
+                nb::gil_scoped_release release;
+                region = label_regions(tri.data(), tri.shape(0), edges.data(), marked.data(),
+                                       edges.shape(0), n_nodes, &count);
+            }
+            return nb::make_tuple(to_numpy(std::move(region)), count);
+        },
+        nb::arg("triangles"), nb::arg("edges"), nb::arg("marked"), nb::arg("n_nodes"),
+        "Regions of triangles between marked edges, numbered in canonical triangle order.");
+
+    m.def(
         "canonicalize",
         [](PointsIn points, TrianglesIn triangles) {
             const std::vector<Pt> P = to_points(points);

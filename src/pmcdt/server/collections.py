@@ -310,8 +310,3 @@ def load_collections(paths: Iterable[str | os.PathLike], id_field: str | None = 
     if not out:
         raise ValueError("no polygon layer to serve")
     return out
-
-
-def describe(c: Collection) -> dict[str, Any]:
-    """Summary used by the collection documents."""
-    return {"features": len(c), "source": c.source, "notes": c.notes}
