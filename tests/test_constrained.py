@@ -361,7 +361,7 @@ def test_order_independence(pts, seed, k):
     other = constrained_delaunay(p[perm], c2)
     # Same triangles after relabelling: relabelled back, exactly the same array.
     assert tri_set(other, relabel=perm) == tri_set(base)
-    assert np.array_equal(normalize_triangles(perm[other])[0], base)
+    assert np.array_equal(normalize_triangles(perm[other]).triangles, base)
 
 
 @SETTINGS

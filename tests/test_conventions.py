@@ -64,7 +64,8 @@ def test_normalize_triangles_relabels_into_the_convention(pts, seed):
     new = np.empty(len(p), dtype=np.int64)
     new[perm] = np.arange(len(p))
     relabelled = new[tri].astype(np.int32)
-    t, order = normalize_triangles(relabelled)
+    r = normalize_triangles(relabelled)
+    t, order = r.triangles, r.order
     assert np.array_equal(t, pmcdt.delaunay(p[perm]))
     assert sorted(order.tolist()) == list(range(len(tri)))
     for k, row in zip(order.tolist(), t.tolist()):
@@ -84,3 +85,24 @@ def test_readme_core_example_runs_as_written():
     runner = doctest.DocTestRunner(optionflags=doctest.NORMALIZE_WHITESPACE)
     runner.run(test)
     assert runner.failures == 0
+
+
+def test_a_decoded_map_follows_the_convention_with_its_steiner_points_relabelled():
+    """`decode` relabels the originals first: its triangles, faces and half-edge twins stay in
+    the convention and consistent (twins reverse each other; rings still close)."""
+    from pathlib import Path
+
+    from pmcdt.pipeline import Pipeline
+
+    path = Path(__file__).resolve().parent / "data" / "real" / "nl-gemeenten.topo.json"
+    res = Pipeline(profile="paper", budget=None, read_options={"layer": "gm_features"}).encode(path)
+    assert res.steiner > 0
+    dm = pmcdt.decode(res.data)
+    check_convention(dm.points, dm.triangles)
+    h = dm._halfedges
+    inner = np.flatnonzero(h >= 0)
+    assert np.array_equal(h[h[inner]], inner)
+    tri = dm.triangles.reshape(-1)
+    nxt = np.arange(len(tri)) + np.where(np.arange(len(tri)) % 3 == 2, -2, 1)
+    assert np.array_equal(tri[inner], tri[nxt[h[inner]]])
+    assert len(dm.feature_polygons()) == len(res.planar_map.features.ids)

@@ -12,6 +12,8 @@ rows sorted; every index array is int32.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -185,33 +187,54 @@ def triangle_edges(triangles: ArrayLike, n_points: int) -> NDArray[np.int32]:
     return _core.triangle_edges(t.astype(np.int32), int(n_points))
 
 
-def normalize_triangles(triangles: ArrayLike) -> tuple[NDArray[np.int32], NDArray[np.int32]]:
+@dataclass(frozen=True)
+class Normalized:
+    """Result of `normalize_triangles`.
+
+    Attributes
+    ----------
+    triangles : ndarray of int32, shape (M, 3)
+        In the one convention.
+    order : ndarray of int32, shape (M,)
+        Row ``k`` of `triangles` is row ``order[k]`` of the input, rotated.
+    halfedges : ndarray of int32, shape (3 M,) or None
+        The input's half-edge twins renumbered for `triangles` (None when none were given).
+    """
+
+    triangles: NDArray[np.int32]
+    order: NDArray[np.int32]
+    halfedges: NDArray[np.int32] | None
+
+
+def normalize_triangles(triangles: ArrayLike, halfedges: ArrayLike | None = None) -> Normalized:
     """Triangles in the one convention, for triangles relabelled or from elsewhere.
 
     Each row is rotated to start at its smallest index (the orientation is
-    kept) and the rows are sorted.
-
-    Returns
-    -------
-    triangles : ndarray of int32, shape (M, 3)
-    order : ndarray of int32, shape (M,)
-        Row ``k`` of the result is row ``order[k]`` of the input, rotated.
+    kept) and the rows are sorted; half-edge twins (of half-edge ``3 t + i``,
+    from vertex ``i`` of triangle ``t`` to the next, or -1) follow the rows.
 
     Examples
     --------
-    >>> t, order = normalize_triangles([[3, 1, 2], [2, 0, 1]])
-    >>> t.tolist(), order.tolist()
-    ([[0, 1, 2], [1, 2, 3]], [1, 0])
-    >>> normalize_triangles([])[0].shape
+    The two triangles of a square, rows swapped and rotated; their shared edge
+    is half-edges 2 and 5, then 5 and 1:
+
+    >>> r = normalize_triangles([[1, 3, 2], [2, 0, 1]], [-1, -1, 5, -1, -1, 2])
+    >>> r.triangles.tolist(), r.order.tolist(), r.halfedges.tolist()
+    ([[0, 1, 2], [1, 3, 2]], [1, 0], [-1, 5, -1, -1, -1, 1])
+    >>> normalize_triangles([]).triangles.shape
     (0, 3)
     """
     t = np.asarray(triangles)
     if t.size == 0:
-        return np.empty((0, 3), dtype=np.int32), np.empty(0, dtype=np.int32)
-    if t.ndim != 2 or t.shape[1] != 3 or not np.issubdtype(t.dtype, np.integer) or t.min() < 0:
+        t = np.empty((0, 3), dtype=np.int32)
+    if t.ndim != 2 or t.shape[1] != 3 or not np.issubdtype(t.dtype, np.integer) or (
+            t.size and t.min() < 0):
         raise ValueError(f"triangles: expected an (M, 3) array of indices >= 0, got shape "
                          f"{t.shape} and dtype {t.dtype}")
-    return _core.normalize_triangles(np.ascontiguousarray(t, dtype=np.int32))
+    h = np.empty(0, dtype=np.int32) if halfedges is None else np.asarray(halfedges).ravel()
+    tri, order, twins = _core.normalize_triangles(np.ascontiguousarray(t, dtype=np.int32),
+                                                  np.ascontiguousarray(h, dtype=np.int32))
+    return Normalized(tri, order, None if halfedges is None else twins)
 
 
 def edge_keys(edges: ArrayLike) -> NDArray[np.int64]:

@@ -3,7 +3,6 @@
 // without a copy: the std::vector moves into a capsule that owns it.
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
-#include <nanobind/stl/pair.h>
 
 #include <algorithm>
 #include <stdexcept>
@@ -27,6 +26,7 @@ namespace {
 
 using PointsIn = PairsIn;
 using TrianglesIn = nb::ndarray<const std::int32_t, nb::shape<-1, 3>, nb::c_contig, nb::device::cpu>;
+using IndexIn = nb::ndarray<const std::int32_t, nb::shape<-1>, nb::c_contig, nb::device::cpu>;
 
 }  // namespace
 
@@ -50,19 +50,29 @@ NB_MODULE(_core, m) {
 
     m.def(
         "normalize_triangles",
-        [](TrianglesIn triangles) {
-            std::vector<std::int32_t> tri(triangles.data(), triangles.data() + 3 * triangles.shape(0));
-            std::vector<std::int32_t> order(triangles.shape(0));
+        [](TrianglesIn triangles, IndexIn twins) {
+            const std::size_t m = triangles.shape(0);
+            if (twins.shape(0) != 0 && twins.shape(0) != 3 * m)
+                throw std::invalid_argument("normalize_triangles: one twin per half-edge, or none");
+            std::vector<std::int32_t> tri(triangles.data(), triangles.data() + 3 * m);
+            std::vector<std::int32_t> opp(twins.data(), twins.data() + twins.shape(0));
+            std::vector<std::int32_t> order(m);
             {
                 nb::gil_scoped_release release;
+                for (const std::int32_t h : opp)
+                    if (h < -1 || h >= std::int32_t(3 * m))
+                        throw std::invalid_argument("normalize_triangles: twin out of range");
                 const std::vector<std::int32_t> place = canonical_places(tri);
-                for (std::size_t t = 0; t < place.size(); ++t) order[std::size_t(place[t] / 3)] = std::int32_t(t);
+                for (std::size_t t = 0; t < m; ++t) order[std::size_t(place[t] / 3)] = std::int32_t(t);
+                if (!opp.empty()) opp = normalized_twins(opp, place);
                 tri = normalized_triangles(tri, place);
             }
-            return std::make_pair(to_numpy(std::move(tri), 3), to_numpy(std::move(order)));
+            return nb::make_tuple(to_numpy(std::move(tri), 3), to_numpy(std::move(order)),
+                                  to_numpy(std::move(opp)));
         },
-        nb::arg("triangles"),
-        "Triangles (M, 3) in the canonical order and, per row, the input row it came from.");
+        nb::arg("triangles"), nb::arg("twins"),
+        "Triangles (M, 3) in the canonical order, per row the input row it came from, and the "
+        "half-edge twins renumbered to match (empty in, empty out).");
 
     m.def(
         "delaunay_edges",

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..geometry import edge_keys, keys_in, triangle_edges
+from ..geometry import edge_keys, keys_in, normalize_triangles, triangle_edges
 from .attributes import typed_column
 from .grid import Grid
 
@@ -32,7 +32,8 @@ class DecodedMap:
         rest Steiner points.
     n_original : int
     triangles : (M, 3) int32
-        The canonical (constrained) Delaunay triangulation, counter-clockwise.
+        The canonical (constrained) Delaunay triangulation, in the convention of
+        `pmcdt.delaunay`.
     triangle_face : (M,) int64
         Feature index of each triangle, -1 outside every feature.
     edges : (E, 2) int32
@@ -94,16 +95,17 @@ class DecodedMap:
                               self.column_types)
         new = np.empty(len(order), dtype=np.int64)
         new[order] = np.arange(len(order))
-        tri = new[self.triangles].astype(np.int32)
+        # Relabelled, the triangles go back into the one convention, twins and faces along.
+        canon = normalize_triangles(new[self.triangles], self._halfedges)
+        tri = canon.triangles
         edges = triangle_edges(tri, len(order))
         old_keys = edge_keys(new[self.edges])
         map_keys = old_keys[self.edge_is_map]
         is_map = keys_in(edge_keys(edges), np.sort(map_keys))
         cons = np.sort(new[self.constraints], axis=1) if len(self.constraints) else self.constraints
-        # Relabelling vertices keeps every triangle in place, so the half-edge twins hold.
-        return DecodedMap(self.points[order], self.n_original, tri, self.triangle_face, edges,
-                          is_map, cons, self.features, self.grid, self.profile, None,
-                          self._halfedges, self.column_types)
+        return DecodedMap(self.points[order], self.n_original, tri,
+                          self.triangle_face[canon.order], edges, is_map, cons, self.features,
+                          self.grid, self.profile, None, canon.halfedges, self.column_types)
 
     # ------------------------------------------------------------------ polygons
     def feature_rings(self) -> list[list[list[int]]]:

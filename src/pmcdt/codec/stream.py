@@ -146,8 +146,8 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
     if len(cons_pairs):
         mesh.constrain(cons_pairs)
     # The decoder rebuilds the canonical triangulation: the map must live on exactly it.
-    canon, canon_order = normalize_triangles(tri)
-    if not np.array_equal(canon, mesh.triangles):
+    canon = normalize_triangles(tri)
+    if not np.array_equal(canon.triangles, mesh.triangles):
         raise ValueError("the triangles are not the canonical (constrained) Delaunay "
                          "triangulation of the points; use pmcdt.delaunay, "
                          "pmcdt.constrained_delaunay or pmcdt.canonicalize")
@@ -205,7 +205,7 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         sections["FACE"] = deflate(_paper_seeds(P, tri, region, rfeat_new))
     data = container.pack(sections)
     if verify:
-        _verify(data, P, canon, rfeat_new[region][canon_order], features)
+        _verify(data, P, canon.triangles, rfeat_new[region][canon.order], features)
     return data
 
 
