@@ -106,3 +106,5 @@ def test_a_decoded_map_follows_the_convention_with_its_steiner_points_relabelled
     nxt = np.arange(len(tri)) + np.where(np.arange(len(tri)) % 3 == 2, -2, 1)
     assert np.array_equal(tri[inner], tri[nxt[h[inner]]])
     assert len(dm.feature_polygons()) == len(res.planar_map.features.ids)
+    for name in ("triangles", "triangle_face", "edges", "constraints"):
+        assert getattr(dm, name).dtype == np.int32, name

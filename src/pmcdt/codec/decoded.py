@@ -34,13 +34,13 @@ class DecodedMap:
     triangles : (M, 3) int32
         The canonical (constrained) Delaunay triangulation, in the convention of
         `pmcdt.delaunay`.
-    triangle_face : (M,) int64
+    triangle_face : (M,) int32
         Feature index of each triangle, -1 outside every feature.
     edges : (E, 2) int32
         Triangulation edges, ``from < to``, sorted.
     edge_is_map : (E,) bool
         Whether each edge lies on a map edge.
-    constraints : (C, 2) int64
+    constraints : (C, 2) int32
         Map edges that were sent explicitly.
     features : list of dict
         ``{"id": ..., "properties": {...}}`` per feature index.
@@ -58,10 +58,10 @@ class DecodedMap:
     points: NDArray[np.int64]
     n_original: int
     triangles: NDArray[np.int32]
-    triangle_face: NDArray[np.int64]
+    triangle_face: NDArray[np.int32]
     edges: NDArray[np.int32]
     edge_is_map: NDArray[np.bool_]
-    constraints: NDArray[np.int64]
+    constraints: NDArray[np.int32]
     features: list[dict[str, Any]]
     grid: Grid
     profile: str
@@ -73,7 +73,8 @@ class DecodedMap:
     @classmethod
     def from_stream(cls, P, steiner, tri, tri_face, edges, bits, cons, features, grid, profile,
                     halfedges=None, column_types=None):
-        return cls(P, int((~steiner).sum()), tri, tri_face, edges, bits, cons, features, grid,
+        return cls(P, int((~steiner).sum()), tri, np.asarray(tri_face, dtype=np.int32), edges,
+                   bits, np.asarray(cons, dtype=np.int32).reshape(-1, 2), features, grid,
                    profile, steiner, halfedges, dict(column_types or {}))
 
     @property
@@ -102,7 +103,7 @@ class DecodedMap:
         old_keys = edge_keys(new[self.edges])
         map_keys = old_keys[self.edge_is_map]
         is_map = keys_in(edge_keys(edges), np.sort(map_keys))
-        cons = np.sort(new[self.constraints], axis=1) if len(self.constraints) else self.constraints
+        cons = np.sort(new[self.constraints], axis=1).astype(np.int32)
         return DecodedMap(self.points[order], self.n_original, tri,
                           self.triangle_face[canon.order], edges, is_map, cons, self.features,
                           self.grid, self.profile, None, canon.halfedges, self.column_types)
