@@ -403,7 +403,7 @@ def test_validation_matches_independent_check(pts, seed, k):
     with pytest.raises(ValueError) as info:
         constrained_delaunay(p, c)
     msg = str(info.value)
-    if m := re.match(r"constraints: rows (\d+) and (\d+) are duplicates", msg):
+    if m := re.match(r"constraints (\d+) and (\d+) are duplicates", msg):
         assert key[int(m[1])] == key[int(m[2])]
     elif m := re.match(r"constraints (\d+) \(joining points (\d+) and (\d+)\) and (\d+) "
                        r"\(joining points (\d+) and (\d+)\) cross$", msg):
@@ -559,11 +559,11 @@ def test_constraint_through_point_named():
 
 
 @pytest.mark.parametrize("cons, message", [
-    ([(0, 1), (1, 0)], r"rows 0 and 1 are duplicates \(both join points 0 and 1\)"),
-    ([(0, 1), (2, 3), (2, 3)], r"rows 1 and 2 are duplicates"),
+    ([(0, 1), (1, 0)], r"constraints 0 and 1 are duplicates: both join points 0 and 1"),
+    ([(0, 1), (2, 3), (2, 3)], r"constraints 1 and 2 are duplicates"),
     ([(0, 5)], r"point index outside \[0, 5\) at rows 0"),
     ([(0, 1), (-1, 2)], r"point index outside \[0, 5\) at rows 1"),
-    ([(0, 1), (3, 3)], r"zero-length edges .* at rows 1"),
+    ([(0, 1), (3, 3)], r"constraint 1 \(joining points 3 and 3\) has zero length"),
     ([(0, 1, 2)], r"expected an \(S, 2\) array"),
     ([(0.0, 1.0)], r"expected integer point indices"),
 ])

@@ -14,58 +14,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from .geometry import _name_indices, as_grid_points, as_index_pairs
+from .geometry import as_grid_points, as_index_pairs
 
-__all__ = ["DelaunayMesh", "as_constraints", "constrained_delaunay", "constrained_delaunay_edges"]
-
-
-def as_constraints(constraints: ArrayLike, n_points: int,
-                   name: str = "constraints") -> NDArray[np.int32]:
-    """Validate constraint edges and return them as a C-contiguous ``(S, 2)`` int32 array.
-
-    Checks what needs no geometry: shape, integer dtype, indices in range,
-    zero-length and duplicate edges.  Crossings and edges through a point are
-    found by the triangulation itself.
-
-    Parameters
-    ----------
-    constraints : array_like
-        ``(S, 2)`` point indices; ``(0, 2)`` or an empty list for none.
-    n_points : int
-        Number of points the indices refer to.
-
-    Raises
-    ------
-    ValueError
-        Naming the offending rows.
-
-    Examples
-    --------
-    >>> as_constraints([[0, 1], [1, 2]], 3).tolist()
-    [[0, 1], [1, 2]]
-    >>> as_constraints([[0, 1], [1, 0]], 3)
-    Traceback (most recent call last):
-    ...
-    ValueError: constraints: rows 0 and 1 are duplicates (both join points 0 and 1)
-    """
-    c = as_index_pairs(constraints, n_points, name)
-    if len(c) == 0:
-        return c
-    bad = np.flatnonzero(c[:, 0] == c[:, 1])
-    if len(bad):
-        raise ValueError(f"{name}: zero-length edges (both ends the same point) at rows "
-                         f"{_name_indices(bad)}")
-    c = c.astype(np.int64)
-    key = np.minimum(c[:, 0], c[:, 1]) * n_points + np.maximum(c[:, 0], c[:, 1])
-    order = np.argsort(key, kind="stable")
-    dup = np.flatnonzero(key[order[1:]] == key[order[:-1]])
-    if len(dup):
-        i, j = sorted((int(order[dup[0]]), int(order[dup[0] + 1])))
-        lo, hi = sorted(c[i].tolist())
-        raise ValueError(f"{name}: rows {i} and {j} are duplicates (both join points {lo} and "
-                         f"{hi})" + (f"; {len(dup) - 1} more duplicate pairs" if len(dup) > 1
-                                     else ""))
-    return np.ascontiguousarray(c, dtype=np.int32)
+__all__ = ["DelaunayMesh", "constrained_delaunay", "constrained_delaunay_edges"]
 
 
 def constrained_delaunay(points: ArrayLike, constraints: ArrayLike) -> NDArray[np.int32]:
@@ -242,7 +193,8 @@ class DelaunayMesh:
         """Insert constraint edges (once: a second call would change the definition)."""
         if self._constrained:
             raise RuntimeError("DelaunayMesh.constrain: the mesh is already constrained")
-        c = as_constraints(constraints, len(self._points))
+        # Shape, dtype and range here; zero length, duplicates and crossings in the core.
+        c = as_index_pairs(constraints, len(self._points), "constraints")
         n_triangles = self._mesh.constrain(c)
         self._constrained = True
         _no_triangles_for(c, n_triangles)
