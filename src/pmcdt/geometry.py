@@ -19,8 +19,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 
-__all__ = ["GRID_LIMIT", "as_grid_points", "as_index_pairs", "canonicalize", "delaunay",
-           "delaunay_edges", "normalize_triangles", "triangle_edges"]
+__all__ = ["GRID_LIMIT", "as_grid_points", "as_index_pairs", "as_triangles", "canonicalize",
+           "delaunay", "delaunay_edges", "normalize_triangles", "triangle_edges"]
 
 #: Exclusive upper bound of a grid coordinate (30 bits per axis).
 GRID_LIMIT = 1 << 30
@@ -177,14 +177,30 @@ def delaunay_edges(points: ArrayLike) -> NDArray[np.int32]:
     return _core.delaunay_edges(as_grid_points(points))
 
 
-def triangle_edges(triangles: ArrayLike, n_points: int) -> NDArray[np.int32]:
-    """Undirected edges of a triangle list, ``from < to``, sorted by ``(from, to)``."""
-    t = np.ascontiguousarray(np.asarray(triangles, dtype=np.int64).reshape(-1, 3))
-    if len(t) and (t.min() < 0 or t.max() >= n_points):
-        bad = np.flatnonzero(((t < 0) | (t >= n_points)).any(axis=1))
+def as_triangles(triangles: ArrayLike, n_points: int) -> NDArray[np.int32]:
+    """Validate ``(M, 3)`` vertex indices into `n_points` points as C-contiguous int32.
+
+    >>> as_triangles([[0, 1, 3]], 3)
+    Traceback (most recent call last):
+    ...
+    ValueError: triangles: vertex index outside [0, 3) at rows 0
+    """
+    t = np.asarray(triangles)
+    if t.size == 0:
+        return np.empty((0, 3), dtype=np.int32)
+    if t.ndim != 2 or t.shape[1] != 3 or not np.issubdtype(t.dtype, np.integer):
+        raise ValueError(f"triangles: expected an (M, 3) integer array, got shape {t.shape} "
+                         f"and dtype {t.dtype}")
+    bad = np.flatnonzero(((t < 0) | (t >= n_points)).any(axis=1))
+    if len(bad):
         raise ValueError(f"triangles: vertex index outside [0, {n_points}) at rows "
                          f"{_name_indices(bad)}")
-    return _core.triangle_edges(t.astype(np.int32), int(n_points))
+    return np.ascontiguousarray(t, dtype=np.int32)
+
+
+def triangle_edges(triangles: ArrayLike, n_points: int) -> NDArray[np.int32]:
+    """Undirected edges of a triangle list, ``from < to``, sorted by ``(from, to)``."""
+    return _core.triangle_edges(as_triangles(triangles, n_points), int(n_points))
 
 
 @dataclass(frozen=True)
@@ -224,16 +240,9 @@ def normalize_triangles(triangles: ArrayLike, halfedges: ArrayLike | None = None
     >>> normalize_triangles([]).triangles.shape
     (0, 3)
     """
-    t = np.asarray(triangles)
-    if t.size == 0:
-        t = np.empty((0, 3), dtype=np.int32)
-    if t.ndim != 2 or t.shape[1] != 3 or not np.issubdtype(t.dtype, np.integer) or (
-            t.size and t.min() < 0):
-        raise ValueError(f"triangles: expected an (M, 3) array of indices >= 0, got shape "
-                         f"{t.shape} and dtype {t.dtype}")
+    t = as_triangles(triangles, GRID_LIMIT)
     h = np.empty(0, dtype=np.int32) if halfedges is None else np.asarray(halfedges).ravel()
-    tri, order, twins = _core.normalize_triangles(np.ascontiguousarray(t, dtype=np.int32),
-                                                  np.ascontiguousarray(h, dtype=np.int32))
+    tri, order, twins = _core.normalize_triangles(t, np.ascontiguousarray(h, dtype=np.int32))
     return Normalized(tri, order, None if halfedges is None else twins)
 
 
@@ -326,14 +335,4 @@ def canonicalize(points: ArrayLike, triangles: ArrayLike) -> NDArray[np.int32]:
     (0, 3)
     """
     p = as_grid_points(points)
-    t = np.asarray(triangles)
-    if t.size == 0:
-        t = np.empty((0, 3), dtype=np.int32)
-    if t.ndim != 2 or t.shape[1] != 3 or not np.issubdtype(t.dtype, np.integer):
-        raise ValueError(f"triangles: expected an (M, 3) integer array, got shape {t.shape} "
-                         f"and dtype {t.dtype}")
-    bad = np.flatnonzero(((t < 0) | (t >= len(p))).any(axis=1))
-    if len(bad):
-        raise ValueError(f"triangles: vertex index outside [0, {len(p)}) at rows "
-                         f"{_name_indices(bad)}")
-    return _core.canonicalize(p, np.ascontiguousarray(t, dtype=np.int32))
+    return _core.canonicalize(p, as_triangles(triangles, len(p)))

@@ -91,17 +91,10 @@ NB_MODULE(_core, m) {
     m.def(
         "triangle_edges",
         [](TrianglesIn triangles, std::int32_t n) {
-            const std::int32_t* t = triangles.data();
-            const std::size_t nt = triangles.shape(0);
-            for (std::size_t i = 0; i < 3 * nt; ++i)
-                if (t[i] < 0 || t[i] >= n)
-                    throw std::invalid_argument("triangle " + std::to_string(i / 3) +
-                                                " has vertex index " + std::to_string(t[i]) +
-                                                " outside [0, " + std::to_string(n) + ")");
-            std::vector<std::int32_t> edges;
+            std::vector<std::int32_t> edges;  // indices checked by geometry.as_triangles
             {
                 nb::gil_scoped_release release;
-                edges = sorted_edges(t, nt, n);
+                edges = sorted_edges(triangles.data(), triangles.shape(0), n);
             }
             return to_numpy(std::move(edges), 2);
         },
