@@ -32,22 +32,10 @@ def planar_map_of(source: Any, **read_options: Any):
 
 
 def resolve_budget(budget: Any, profile: str) -> int | None:
-    """The conforming budget an encoding uses: ``"auto"`` chooses by the stream's cost model.
-
-    In the compact profile an explicit constraint between two consecutive nodes
-    of the boundary walk costs a fraction of a bit (docs/format.md, section 4)
-    while a Steiner point costs a node's bytes (about 1.4 bytes on the real
-    maps), so every segment that is not already a Delaunay edge is sent as a
-    constraint: budget 0.  Even the segments between nodes that are not
-    consecutive (their constraint costs about 20 bits) cost more conformed:
-    with a per-segment budget of 1, 2 or 3 Steiner points for them the compact
-    geometry grew on every real map tried (counties-10m by 1.1-2.1 %).  The
-    paper profile sends constraints as plain index pairs, so there segments are
-    conformed, as in the paper, with a budget of `PAPER_BUDGET` Steiner points
-    each: on every real map that is exactly the unbudgeted result, but a segment
-    that cannot be conformed on the grid (a hair-thin wedge) or a thin corridor
-    is sent as a constraint instead of failing the encoding.
-    """
+    """The conforming budget an encoding uses: ``"auto"`` chooses by the stream's cost model
+    (docs/design.md, section 6): 0 in the compact profile (every segment that is not a
+    Delaunay edge becomes a constraint), `PAPER_BUDGET` Steiner points a segment in the paper
+    profile."""
     if isinstance(budget, str):
         if budget != "auto":
             raise ValueError(f"budget must be 'auto', None or an integer >= 0, got {budget!r}")
