@@ -1,7 +1,8 @@
 // Unit tests of the compiled core, each part alone: the mesh operations and
 // their vertex index, legalisation, the dynamic triangulation, the bucketing
-// helper, the PSLG validator, the constrained and conforming triangulations
-// and the topology helpers.  Built and run by `make cpptest` (part of
+// helper, the PSLG validator, the constrained triangulation, the conformer's
+// piece index, split policy and removal pass, the conforming triangulation and
+// the topology helpers.  Built and run by `make cpptest` (part of
 // `make test`); plain asserts that throw, no framework.
 #include <algorithm>
 #include <cmath>
@@ -15,6 +16,9 @@
 
 #include "bucket_grid.hpp"
 #include "conforming.hpp"
+#include "conforming_index.hpp"
+#include "conforming_removal.hpp"
+#include "conforming_split.hpp"
 #include "constrained.hpp"
 #include "csr.hpp"
 #include "delaunay.hpp"
@@ -203,6 +207,120 @@ void test_constrained_mesh_contains_its_constraints() {
         [&] { constrained_mesh({{0, 0}, {2, 2}, {4, 4}, {0, 4}}, {0, 2}); }, "passes through");
 }
 
+// Inserts a Steiner point at q between u and v on segment s (chains and mesh).
+i32 add_steiner(DynamicDelaunay& dt, Chains& c, i32 s, i32 u, i32 v, Pt q) {
+    const DynamicDelaunay::Loc loc = dt.locate(q, dt.m.vhe[u]);
+    const i32 p = dt.add_point(q);
+    c.add_steiner(s, u, v);
+    dt.insert(p, loc, [](i32, i32) {});
+    c.join(s, u, p);
+    c.join(s, p, v);
+    return p;
+}
+
+void test_piece_index_matches_brute_force() {
+    // Horizontal segments (they cannot cross) among random points, chains bent by Steiner
+    // points one cell off their segment; every answer of the index against a scan of all.
+    std::vector<Pt> P;
+    for (const Pt p : random_points(300, 200, 7)) {
+        bool near = false;  // no random point on or next to a segment
+        for (i32 k = 0; k < 8; ++k) near |= std::abs(p.y - (10 + 23 * k)) <= 2;
+        if (!near) P.push_back(p);
+    }
+    std::vector<i32> seg;
+    for (i32 k = 0; k < 8; ++k) {
+        P.push_back({5, 10 + 23 * k});
+        P.push_back({195, 10 + 23 * k + 1});
+        seg.insert(seg.end(), {i32(P.size()) - 2, i32(P.size()) - 1});
+    }
+    DynamicDelaunay dt(P, delaunay_mesh(P));
+    Chains c(dt.P, seg);
+    PieceIndex index(dt.P, c);
+    index.build();
+    for (i32 s = 0; s < c.S; ++s) {  // one Steiner point per segment, a cell above it
+        const Pt A = dt.P[c.first(s)];
+        const i32 p = add_steiner(dt, c, s, c.first(s), c.second(s), {A.x + 40 + 10 * s, A.y + 1});
+        index.add_vertex(p);
+        index.register_piece(s, c.first(s), p);
+        index.register_piece(s, p, c.second(s));
+    }
+    auto brute_in_other = [&](Pt q, i32 s) {
+        bool hit = false;
+        for (i32 t = 0; t < c.S; ++t)
+            if (t != s)
+                c.for_each_piece(t, [&](i32 u, i32 v) {
+                    hit |= in_quad(c.frame[t], dt.P[u], dt.P[v], q);
+                });
+        return hit;
+    };
+    auto brute_empty = [&](i32 s, i32 u, i32 v, i32 skip) {
+        for (i32 w = 0; w < i32(dt.P.size()); ++w)
+            if (c.live(w) && w != u && w != v && w != skip &&
+                in_quad(c.frame[s], dt.P[u], dt.P[v], dt.P[w]))
+                return false;
+        return true;
+    };
+    int hits = 0;
+    for (i32 y = 0; y < 200; ++y)
+        for (i32 x = 0; x < 200; x += 3) {
+            const bool want = brute_in_other({x, y}, 0);
+            CHECK(index.in_other_quad({x, y}, 0) == want);
+            hits += want;
+        }
+    CHECK(hits > 50);
+    for (i32 s = 0; s < c.S; ++s)
+        c.for_each_piece(s, [&](i32 u, i32 v) {
+            CHECK(index.quad_empty(s, u, v, -1) == brute_empty(s, u, v, -1));
+        });
+    // Splitting segment 0 just beyond its Steiner point, higher up, would wrap the quad
+    // around it; lower down it would not.
+    const i32 a = c.first(0), b = c.second(0), p0 = c.head[0];
+    CHECK(!index.split_quads_empty(0, a, b, {dt.P[p0].x + 1, dt.P[p0].y + 1}));
+    CHECK(index.split_quads_empty(0, a, b, {dt.P[p0].x + 1, dt.P[p0].y - 1}));
+    // Deleted from the index, the Steiner point is no longer seen.
+    index.remove_vertex(p0);
+    c.alive[p0 - c.N] = 0;
+    c.join(0, a, b);
+    index.register_piece(0, a, b);
+    CHECK(index.quad_empty(0, a, b, -1));
+    for (i32 y = 0; y < 200; y += 2)
+        for (i32 x = 0; x < 200; x += 5)
+            CHECK(index.in_other_quad({x, y}, 1) == brute_in_other({x, y}, 1));
+}
+
+void test_removal_pass_keeps_only_needed_points() {
+    // A segment that is a Delaunay edge gets three needless Steiner points; a second one,
+    // far from it, blocked by (105, 51) and (105, 49), needs its middle one.
+    const std::vector<Pt> P{{0, 50}, {40, 50}, {16, 100}, {23, 0}, {100, 50}, {110, 50}, {105, 51}, {105, 49}};
+    const std::vector<i32> seg{0, 1, 4, 5};
+    DynamicDelaunay dt(P, delaunay_mesh(P));
+    Chains c(dt.P, seg);
+    PieceIndex index(dt.P, c);
+    index.build();
+    i32 u = 0;
+    for (const i32 x : {10, 20, 30}) u = add_steiner(dt, c, 0, u, 1, {x, 50});
+    add_steiner(dt, c, 1, 4, 5, {105, 50});
+    for (i32 v = c.N; v < i32(dt.P.size()); ++v) index.add_vertex(v);
+    for (i32 s = 0; s < 2; ++s) c.for_each_piece(s, [&](i32 a, i32 b) { index.register_piece(s, a, b); });
+    std::vector<i32> ring;
+    CHECK(removable(dt, c.N, 0, c.nxt[0], ring) && ring.size() >= 3);
+    CHECK(!removable(dt, c.N + 3, 4, 5, ring));
+    removal_pass(dt, c, index);
+    CHECK((c.alive == std::vector<char>{0, 0, 0, 1}));
+    CHECK(c.head[0] == 1 && c.tail[0] == 0 && c.head[1] == c.N + 3);
+    check_topology(dt.m);
+    check_delaunay(dt.m, dt.P);
+    CHECK(dt.has_edge(0, 1) && dt.has_edge(4, c.N + 3) && dt.has_edge(c.N + 3, 5));
+}
+
+void test_dyadic_shells() {
+    // The coarsest multiple of a power of two in the interval: shells shared by a fan.
+    CHECK(dyadic_between(3, 5) == 4);
+    CHECK(dyadic_between(5, 7) == 6);
+    CHECK(dyadic_between(100, 130) == 128);
+    CHECK(dyadic_between(0.3, 0.4) == 0.375);
+}
+
 void test_conforming_result_passes_its_verifier() {
     // A segment the Delaunay triangulation lacks, conformed and as a constraint.
     const std::vector<Pt> P{{0, 2}, {10, 2}, {5, 3}, {5, 1}};
@@ -257,6 +375,9 @@ int main() {
     run("csr is a stable bucketing", test_csr_is_a_stable_bucketing);
     run("pslg validator names the fault", test_pslg_validator_names_the_fault);
     run("constrained mesh contains its constraints", test_constrained_mesh_contains_its_constraints);
+    run("piece index matches brute force", test_piece_index_matches_brute_force);
+    run("removal pass keeps only needed points", test_removal_pass_keeps_only_needed_points);
+    run("dyadic shells", test_dyadic_shells);
     run("conforming result passes its verifier", test_conforming_result_passes_its_verifier);
     run("thin wedge is named", test_thin_wedge_is_named);
     run("topology helpers", test_topology_helpers);
