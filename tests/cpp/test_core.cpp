@@ -339,17 +339,39 @@ void test_conforming_result_passes_its_verifier() {
     expect_error<std::runtime_error>([&] { verify_conforming(bad, {0, 1}, 4); }, "");
 }
 
-void test_thin_wedge_is_named() {
-    // Rays from one apex 0.005 degrees apart on a coarse grid: named, not run away.
+// Rays from one apex at angles from the apex's x axis, all of length R, rounded to the grid.
+std::vector<Pt> fan(double R, const std::vector<double>& degrees) {
+    std::vector<Pt> P{{i32(R + 10), i32(R + 10)}};
+    for (const double d : degrees) {
+        const double a = d * 3.141592653589793 / 180;
+        P.push_back({i32(std::lround(R + 10 + R * std::cos(a))), i32(std::lround(R + 10 + R * std::sin(a)))});
+    }
+    return P;
+}
+
+void test_thin_wedges_conform_or_are_named() {
+    // 40 rays 0.005 degrees apart, 200,000 cells long, their ends truncated to the grid
+    // (so not on one circle): conformed by shells on grid lines (CGAL's
+    // make_conforming_Delaunay_2 adds 4,140 points at doubles).
     std::vector<Pt> P{{10, 10}};
     for (int k = 0; k < 40; ++k) {
         const double a = k * 0.005 * 3.141592653589793 / 180;
         P.push_back({i32(10 + 200000 * std::cos(a)), i32(10 + 200000 * std::sin(a))});
     }
+    std::vector<double> geometric{0};
     std::vector<i32> seg;
     for (i32 k = 1; k <= 40; ++k) seg.insert(seg.end(), {0, k});
-    expect_error<std::runtime_error>([&] { conforming_mesh(P, seg, ConformingOptions{}); },
-                                     "cannot be conformed on the grid");
+    ConformingOptions opt;
+    const ConformingResult r = conforming_mesh(P, seg, opt);
+    verify_conforming(r, seg, i32(P.size()));
+    CHECK(r.points.size() - P.size() < 4140);
+    // 200 wedges from 1 down to 0.01 degrees on a grid of 10^6: too thin near the apex
+    // for any grid point, named at once.
+    for (int k = 0; k < 200; ++k) geometric.push_back(geometric.back() + std::pow(0.01, k / 199.0));
+    seg.clear();
+    for (i32 k = 1; k <= 201; ++k) seg.insert(seg.end(), {0, k});
+    expect_error<std::runtime_error>([&] { conforming_mesh(fan(1e6, geometric), seg, opt); },
+                                     "cannot be conformed on the grid: they meet at 0.0");
 }
 
 void test_topology_helpers() {
@@ -379,7 +401,7 @@ int main() {
     run("removal pass keeps only needed points", test_removal_pass_keeps_only_needed_points);
     run("dyadic shells", test_dyadic_shells);
     run("conforming result passes its verifier", test_conforming_result_passes_its_verifier);
-    run("thin wedge is named", test_thin_wedge_is_named);
+    run("thin wedges conform or are named", test_thin_wedges_conform_or_are_named);
     run("topology helpers", test_topology_helpers);
     if (failures) std::printf("%d failed\n", failures);
     return failures ? 1 : 0;

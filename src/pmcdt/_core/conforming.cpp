@@ -40,10 +40,12 @@
 #include "conforming.hpp"
 
 #include <algorithm>
+#include <exception>
 #include <deque>
 #include <stdexcept>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "conforming_detail.hpp"
 #include "conforming_index.hpp"
@@ -60,11 +62,6 @@ namespace pmcdt {
 
 namespace {
 
-// Some pieces found no usable grid point.
-struct Unconformable : std::runtime_error {
-    using std::runtime_error::runtime_error;
-};
-
 struct PieceRef {
     i32 s, u;
 };
@@ -74,16 +71,19 @@ struct PieceRef {
 class Refiner {
    public:
     Refiner(DynamicDelaunay& dt, const std::vector<i32>& seg, const Csr<i32>& incidence,
-            const std::vector<char>& on_mesh, const ConformingOptions& opt, bool project)
+            const std::vector<char>& on_mesh, const ConformingOptions& opt, bool project,
+            bool lines)
         : N_(i32(dt.P.size())), S_(i32(seg.size() / 2)), opt_(opt), inc_(incidence),
           initial_(on_mesh), dt_(dt), c_(dt.P, seg), index_(dt.P, c_),
-          policy_(dt.P, c_, project), constrained_(S_, 0), used_(S_, 0), flipped_(S_, 0) {
+          policy_(dt.P, c_, project, lines), constrained_(S_, 0), used_(S_, 0), flipped_(S_, 0) {
         grid_items_ = std::size_t(N_) + S_;
         index_.build();
-        if (opt_.small_angle > 0) policy_.mark_small_angles(inc_, opt_.small_angle);
+        if (opt_.small_angle > 0) policy_.mark_small_angles(inc_, opt_.small_angle, opt_.fan_angle);
     }
 
     ConformingResult run();
+    // Does this run differ from one without line shells?
+    bool lines_used() const { return policy_.lines_used(); }
 
    private:
     const i32 N_, S_;
@@ -285,20 +285,31 @@ bool Refiner::reset_around(i32 s, i32 u, i32 v) {
     return changed;
 }
 
-// The refinement with its one retry: projected split points can break the
-// symmetry of concentric shells in hair-thin wedges, so when a piece is left
-// unconformable the run is repeated from the Delaunay triangulation with
-// shells and midpoints only.
+// The refinement with its retries, each from the Delaunay triangulation: a
+// piece left unconformable or a thin wedge out of shells is conformed again
+// without projected split points (they can break the symmetry of concentric
+// shells), then with shells on grid lines across each fan (exact on the grid,
+// where circles are not: near the apex of a hair-thin fan that decides).  If
+// all fail, the first failure is reported.
 ConformingResult refine(const std::vector<Pt>& P, DynamicDelaunay& dt,
                         const std::vector<i32>& seg, const Csr<i32>& incidence,
                         const std::vector<char>& on_mesh, const ConformingOptions& opt) {
-    try {
-        return Refiner(dt, seg, incidence, on_mesh, opt, opt.project).run();
-    } catch (const Unconformable&) {
-        if (!opt.project) throw;
+    std::vector<std::pair<bool, bool>> runs{{opt.project, false}};  // (project, lines)
+    if (opt.project) runs.push_back({false, false});
+    runs.push_back({false, true});
+    std::exception_ptr first;
+    for (const auto& [project, lines] : runs) {
+        try {
+            if (!first) return Refiner(dt, seg, incidence, on_mesh, opt, project, lines).run();
+            DynamicDelaunay fresh(P, delaunay_mesh(P));
+            Refiner again(fresh, seg, incidence, on_mesh, opt, project, lines);
+            if (lines && !again.lines_used()) break;  // the run before, again
+            return again.run();
+        } catch (const Unconformable&) {
+            if (!first) first = std::current_exception();
+        }
     }
-    DynamicDelaunay fresh(P, delaunay_mesh(P));
-    return Refiner(fresh, seg, incidence, on_mesh, opt, false).run();
+    std::rethrow_exception(first);
 }
 
 }  // namespace

@@ -18,6 +18,8 @@ struct ConformingOptions {
     bool project = true;            // split at the projection of the worst blocking vertex
     double small_angle = 0.017453292519943295;  // 1 degree: segments meeting another at a smaller angle
                                     // are split at shells / midpoints only
+    double fan_angle = 0.17453292519943295;  // 10 degrees: as are segments in a fan of three or more
+                                    // at one vertex with consecutive gaps below this
     std::int64_t budget = -1;       // Steiner points allowed per segment; beyond, the segment
                                     // stays an explicit constraint.  -1: conform every segment
     std::vector<std::int64_t> segment_budget;  // if not empty: the budget of each segment

@@ -14,21 +14,18 @@ namespace pmcdt {
 // cross product: no two are equal, segments do not overlap); a gap from x
 // counter-clockwise to y is small when cross(x, y) > 0, dot(x, y) > 0 and
 // cross < tan(small_angle) dot (cross and dot exact in 64 bits).
-void SplitPolicy::mark_small_angles(const Csr<i32>& incidence, double small_angle) {
-    if (small_angle >= M_PI / 2) {
+void SplitPolicy::mark_small_angles(const Csr<i32>& incidence, double small_angle,
+                                    double fan_angle) {
+    if (small_angle >= M_PI / 2 || fan_angle >= M_PI / 2) {
         // Not a threshold this test can express (it needs dot > 0); the
         // option is a development knob, never set this high.
         throw std::invalid_argument("conforming: small_angle must be below pi / 2");
     }
-    const double tan_small = std::tan(small_angle);
-    struct Dir {
-        i64 x, y;
-        i32 s;
-    };
+    const double tan_small = std::tan(small_angle), tan_fan = std::tan(fan_angle);
     auto half = [](const Dir& d) { return d.y < 0 || (d.y == 0 && d.x < 0); };
-    auto small_gap = [&](const Dir& a, const Dir& b) {  // from a counter-clockwise to b
+    auto gap_below = [](const Dir& a, const Dir& b, double tan_limit) {  // a ccw to b
         const i64 cross = a.x * b.y - a.y * b.x, dot = a.x * b.x + a.y * b.y;
-        return cross > 0 && dot > 0 && double(cross) < tan_small * double(dot);
+        return cross > 0 && dot > 0 && double(cross) < tan_limit * double(dot);
     };
     std::vector<Dir> dirs;
     for (i32 v = 0; v < c_.N; ++v) {
@@ -45,10 +42,15 @@ void SplitPolicy::mark_small_angles(const Csr<i32>& incidence, double small_angl
                 if (ha != hb) return hb;
                 return a.x * b.y - a.y * b.x > 0;
             });
+        // A gap below fan_angle next to another such gap: three rays or more in a fan.
+        std::vector<char> fan(d, 0), marked(d, 0);
+        for (i32 i = 0; d > 2 && i < d; ++i) fan[i] = gap_below(dirs[i], dirs[(i + 1) % d], tan_fan);
         for (i32 i = 0; i < d; ++i) {
             const Dir& x = dirs[i];
             const Dir& y = dirs[(i + 1) % d];
-            if (!small_gap(x, y)) continue;
+            if (!gap_below(x, y, tan_small) && !(fan[i] && (fan[(i + d - 1) % d] || fan[(i + 1) % d])))
+                continue;
+            marked[i] = 1;
             plain_[x.s] = plain_[y.s] = 1;
             const double angle =
                 std::atan2(double(x.x * y.y - x.y * y.x), double(x.x * y.x + x.y * y.y));
@@ -60,6 +62,59 @@ void SplitPolicy::mark_small_angles(const Csr<i32>& incidence, double small_angl
                 }
             }
         }
+        if (lines_) mark_fans(v, dirs, marked);
+    }
+}
+
+// Runs of consecutive marked gaps at v: one fan each, whose segments share a
+// gauge: the grid axis closer to the fan's mean direction, except for a segment
+// running far from it, or when the far ends lie on one circle around v and not
+// on one grid line (they line up with circles then, never with lines).
+void SplitPolicy::mark_fans(i32 v, const std::vector<Dir>& dirs, const std::vector<char>& marked) {
+    const i32 d = i32(dirs.size());
+    i32 j0 = 0;  // a run starts here (or every gap is marked)
+    while (j0 < d && marked[(j0 + d - 1) % d]) ++j0;
+    if (j0 == d) j0 = 0;
+    std::vector<i32> run;
+    auto length = [](const Dir& e) { return std::hypot(double(e.x), double(e.y)); };
+    for (i32 k = 0; k <= d; ++k) {
+        const i32 i = (j0 + k) % d;
+        if (k < d && marked[i]) {
+            if (run.empty()) run.push_back(i);
+            run.push_back((i + 1) % d);
+            continue;
+        }
+        if (run.empty()) continue;
+        double sx = 0, sy = 0;
+        for (const i32 j : run) {
+            sx += double(dirs[j].x) / length(dirs[j]);
+            sy += double(dirs[j].y) / length(dirs[j]);
+        }
+        char g = std::fabs(sx) >= std::fabs(sy) ? 1 : 2;
+        auto along = [&](const Dir& e) { return std::fabs(double(g == 1 ? e.x : e.y)); };
+        double r0 = 1e300, r1 = 0, a0 = 1e300, a1 = 0;
+        for (const i32 j : run) {
+            r0 = std::min(r0, length(dirs[j])), r1 = std::max(r1, length(dirs[j]));
+            a0 = std::min(a0, along(dirs[j])), a1 = std::max(a1, along(dirs[j]));
+        }
+        if (r1 - r0 <= 16 && a1 - a0 > 4) g = 0;
+        for (const i32 j : run) {
+            const Dir& e = dirs[j];
+            const char ge = g && along(e) >= 0.5 * length(e) ? g : 0;
+            gauge_[2 * e.s + (c_.first(e.s) == v ? 0 : 1)] = ge;
+            lines_used_ |= ge != 0;
+        }
+        run.clear();
+    }
+}
+
+double SplitPolicy::gauge(i32 s, bool from_a, Pt p) const {
+    const Pt A = P_[from_a ? c_.first(s) : c_.second(s)];
+    const double ex = double(p.x) - A.x, ey = double(p.y) - A.y;
+    switch (gauge_[2 * s + (from_a ? 0 : 1)]) {
+        case 1: return std::fabs(ex);
+        case 2: return std::fabs(ey);
+        default: return std::sqrt(ex * ex + ey * ey);
     }
 }
 
@@ -73,7 +128,7 @@ void SplitPolicy::throw_thin_wedge(i32 s) const {
                                                                             : c_.second(s);
     char angle[32];
     std::snprintf(angle, sizeof angle, "%.4g", wedge_[s] * 180 / M_PI);
-    throw std::runtime_error(
+    throw Unconformable(
         "conforming: segments " + std::to_string(std::min(s, t)) + " and " +
         std::to_string(std::max(s, t)) + " cannot be conformed on the grid: they meet at " +
         angle + " degrees at point " + std::to_string(v) + " " + pt_str(P_[v]) +
@@ -110,9 +165,10 @@ void SplitPolicy::targets(const Mesh& m, i32 s, i32 u, i32 v, std::vector<double
         // coarsest dyadic radius in the middle third of the piece, so the splits of the
         // segments in one thin wedge fall on common circles whatever their lengths.
         const bool from_a = from_first(s, tu, tv);
-        const double ru = (from_a ? tu : 1 - tv) * len, rv = (from_a ? tv : 1 - tu) * len;
+        const double ext = gauge(s, from_a, P_[from_a ? c_.second(s) : c_.first(s)]);
+        const double ru = (from_a ? tu : 1 - tv) * ext, rv = (from_a ? tv : 1 - tu) * ext;
         const double r = dyadic_between(ru + (rv - ru) / 3, ru + 2 * (rv - ru) / 3);
-        if (r > ru && r < rv) out.push_back(from_a ? r / len : 1 - r / len);
+        if (r > ru && r < rv) out.push_back(from_a ? r / ext : 1 - r / ext);
     } else if (uo != vo && piece >= 3.0) {
         // Concentric shells: the power of two in (piece / 3, 2 piece / 3]
         // from the input vertex.
@@ -137,12 +193,11 @@ bool SplitPolicy::each_candidate(const Mesh& m, i32 s, i32 u, i32 v,
     };
     std::vector<Cand> cands;
     const bool shells = in_wedge(s);
-    const double len = std::sqrt(double(f.L2()));
     const bool from_a = shells && from_first(s, double(Du) / double(L2), double(Dv) / double(L2));
-    const Pt apex = P_[from_a ? c_.first(s) : c_.second(s)];
+    const double ext = shells ? gauge(s, from_a, P_[from_a ? c_.second(s) : c_.first(s)]) : 0;
     for (const double t : ts) {
         const double X = f.a.x + t * double(f.dx), Y = f.a.y + t * double(f.dy);
-        const double r = (from_a ? t : 1 - t) * len;
+        const double r = (from_a ? t : 1 - t) * ext;
         const i64 ix = i64(std::floor(X)), iy = i64(std::floor(Y));
         cands.clear();
         for (i64 ox = -1; ox <= 2; ++ox)
@@ -154,10 +209,8 @@ bool SplitPolicy::each_candidate(const Mesh& m, i32 s, i32 u, i32 v,
                 if (D <= Du || D >= Dv) continue;
                 if (i128(H) * H > L2) continue;  // farther than one cell from the segment
                 double d2 = (x - X) * (x - X) + (y - Y) * (y - Y);
-                if (shells) {  // on the shell's circle first: the wedge's splits line up
-                    const double ex = double(x) - apex.x, ey = double(y) - apex.y;
-                    d2 = std::fabs(std::sqrt(ex * ex + ey * ey) - r) * 16 + d2;
-                }
+                // On the shell first: the splits of the wedge's segments line up.
+                if (shells) d2 += std::fabs(gauge(s, from_a, p) - r) * 16;
                 cands.push_back({d2, p});
             }
         std::sort(cands.begin(), cands.end(),

@@ -11,12 +11,18 @@
 #pragma once
 
 #include <functional>
+#include <stdexcept>
 #include <vector>
 
 #include "conforming_chains.hpp"
 #include "csr.hpp"
 
 namespace pmcdt {
+
+// Some pieces found no usable grid point (or a thin wedge ran out of shells).
+struct Unconformable : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
 
 // Among the vertices of the triangles that segment uv crosses (uv is not an
 // edge of m), the one seeing uv under the largest angle; -1 if none found.
@@ -27,24 +33,30 @@ double dyadic_between(double lo, double hi);
 
 class SplitPolicy {
    public:
-    SplitPolicy(const std::vector<Pt>& P, const Chains& chains, bool project)
-        : P_(P), c_(chains), project_(project), plain_(std::size_t(chains.S), 0),
+    // `lines`: shells around an apex are lines of the grid across its fan (|dx| or
+    // |dy| from the apex constant) rather than circles.
+    SplitPolicy(const std::vector<Pt>& P, const Chains& chains, bool project, bool lines)
+        : P_(P), c_(chains), project_(project), lines_(lines), plain_(std::size_t(chains.S), 0),
           apex_(std::size_t(chains.S), 0), wedge_(std::size_t(chains.S), 3.141592653589793),
-          wedge_with_(std::size_t(chains.S), -1) {}
+          wedge_with_(std::size_t(chains.S), -1), gauge_(2 * std::size_t(chains.S), 0) {}
 
-    // Segments meeting another at a vertex at less than small_angle (radians,
-    // below pi / 2) become plain, with that vertex as an apex for shells.
-    // `incidence`: the segments at each input point.
-    void mark_small_angles(const Csr<i32>& incidence, double small_angle);
+    // Segments meeting another at a vertex at less than small_angle, or in a fan
+    // there (two consecutive gaps below fan_angle; radians, below pi / 2), become
+    // plain, with that vertex as an apex for shells.  `incidence`: the segments
+    // at each input point.
+    void mark_small_angles(const Csr<i32>& incidence, double small_angle, double fan_angle);
 
     bool plain(i32 s) const { return plain_[s]; }
     void make_plain(i32 s) { plain_[s] = 1; }
     bool in_wedge(i32 s) const { return plain_[s] && apex_[s]; }
+    // Are some shells lines (with `lines`, after mark_small_angles)?
+    bool lines_used() const { return lines_used_; }
 
     // Shells around an apex cost about one point per halving of the segment; a
     // segment in a thin wedge that needs far more is one the grid cannot conform.
     i64 wedge_cap(i32 s) const;
-    // Names segment s, the other side of its thinnest wedge, the angle and the apex.
+    // Names segment s, the other side of its thinnest wedge, the angle and the apex
+    // (Unconformable).
     [[noreturn]] void throw_thin_wedge(i32 s) const;
 
     // Offers the grid points for splitting piece (u, v) of segment s to
@@ -55,12 +67,24 @@ class SplitPolicy {
    private:
     const std::vector<Pt>& P_;
     const Chains& c_;
-    const bool project_;
+    const bool project_, lines_;
+    bool lines_used_ = false;
     std::vector<char> plain_;      // per segment: split without projection
     std::vector<char> apex_;       // per segment: bit 0 (1): its first (second) end is the
                                    // apex of a small angle
     std::vector<double> wedge_;    // per segment: its smallest such angle
     std::vector<i32> wedge_with_;  // per segment: the other side of that angle
+    std::vector<char> gauge_;      // per segment end: how shells around it are measured
+                                   // (0: distance, 1: |dx|, 2: |dy| from the apex)
+
+    struct Dir {
+        i64 x, y;
+        i32 s;
+    };
+
+    // The shell measure of p around the apex end of segment s.
+    double gauge(i32 s, bool from_a, Pt p) const;
+    void mark_fans(i32 v, const std::vector<Dir>& dirs, const std::vector<char>& marked);
 
     // Target positions along the segment (parameter in [0, 1]) for splitting
     // piece (u, v) of s, best first.
