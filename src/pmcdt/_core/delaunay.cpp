@@ -13,6 +13,7 @@
 // wave and the triangles it leaves behind are created in the same order, so
 // coordinates and triangles are both touched nearly sequentially.
 #include "delaunay.hpp"
+#include "radix.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -46,26 +47,6 @@ struct HullHash {
     }
 };
 
-// Sorts keys by distance: LSD radix sort with 16-bit digits, skipping the
-// digits all keys share (a small or coarse point set needs few passes).
-void radix_sort(std::vector<Key>& keys) {
-    std::vector<Key> tmp(keys.size());
-    std::vector<std::uint32_t> count(1 << 16);
-    for (int shift = 0; shift < 64; shift += 16) {
-        std::fill(count.begin(), count.end(), 0);
-        for (const Key& k : keys) ++count[(k.dist >> shift) & 0xFFFF];
-        if (count[(keys[0].dist >> shift) & 0xFFFF] == keys.size()) continue;  // one digit value
-        std::uint32_t sum = 0;
-        for (auto& c : count) {
-            const std::uint32_t v = c;
-            c = sum;
-            sum += v;
-        }
-        for (const Key& k : keys) tmp[count[(k.dist >> shift) & 0xFFFF]++] = k;
-        keys.swap(tmp);
-    }
-}
-
 // Visiting order: by distance from c, ties broken lexicographically so that
 // duplicates end up adjacent (and the sweep is deterministic).
 std::vector<i32> visiting_order(const std::vector<Pt>& P, i64 cx, i64 cy) {
@@ -75,7 +56,7 @@ std::vector<i32> visiting_order(const std::vector<Pt>& P, i64 cx, i64 cy) {
         const i64 dx = P[i].x - cx, dy = P[i].y - cy;
         keys[i] = {std::uint64_t(dx * dx + dy * dy), i32(i)};
     }
-    radix_sort(keys);
+    radix_sort(keys, [](const Key& k) { return k.dist; });  // by distance
     for (std::size_t i = 0; i < n;) {  // runs of equal distance: lexicographic order
         std::size_t j = i + 1;
         while (j < n && keys[j].dist == keys[i].dist) ++j;

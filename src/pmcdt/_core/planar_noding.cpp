@@ -5,6 +5,8 @@
 // share a cell.  Every decision is an exact integer predicate.
 #include "planar_noding.hpp"
 
+#include "radix.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -136,59 +138,106 @@ inline bool touches_pixel(const DirSeg& s, Pt p) {
     return ll != lr || lr != ur;  // the bottom or the right side
 }
 
-inline bool lex_lt(Pt a, Pt b) { return lex_less(a, b); }
+// A point's 64-bit key in lexicographic (x, y) order.
+inline u64 lex_key(Pt p) {
+    return (u64(std::uint32_t(p.x) ^ 0x80000000u) << 32) | (std::uint32_t(p.y) ^ 0x80000000u);
+}
 
-std::vector<Pt> unique_points(std::vector<Pt> p) {
-    std::sort(p.begin(), p.end(), lex_lt);
-    p.erase(std::unique(p.begin(), p.end()), p.end());
-    return p;
+// A candidate point: `fresh` when it is a crossing found in this pass.
+struct Cand {
+    Pt p;
+    bool fresh;
+};
+
+// Distinct candidates in lexicographic order, fresh when any copy is.
+std::vector<Cand> unique_candidates(std::vector<Cand> c) {
+    radix_sort(c, [](const Cand& x) { return lex_key(x.p); });
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < c.size(); ++i) {
+        if (n > 0 && c[n - 1].p == c[i].p) c[n - 1].fresh |= c[i].fresh;
+        else c[n++] = c[i];
+    }
+    c.resize(n);
+    return c;
 }
 
 struct Pass {
     std::vector<DirSeg> out;
-    bool changed = false;  // some segment was split
-    bool moved = false;    // some segment was routed through a point not on it
+    std::vector<char> split;  // per output segment: a fragment of a segment split in this pass
+    bool changed = false;     // some segment was split
+    bool moved = false;       // some segment was routed through a point not on it
+    bool snapped = false;     // this pass snap-rounded
+    bool off_grid = false;    // a crossing off the grid was found where snapping was not allowed
 };
 
-// One pass: crossings among segs, then every segment split at the points
-// (`snap`: hot pixels it touches; else: points exactly inside it).
-Pass node_pass(const std::vector<DirSeg>& segs, bool snap, bool& non_grid_crossing) {
+// One pass over segs: their crossings, then every segment split at the points
+// (snap rounding: the hot pixels it touches; else the points exactly inside it).
+// The first pass decides: exact when every crossing is a grid point (and
+// `force_snap` is off), else snap rounding, on the same crossings.
+//
+// `clean` (optional) marks segments the previous pass left whole: they cross no
+// other clean segment and no point of the previous pass lies on them, so only
+// pairs with a dirty segment are tested, and clean segments only against this
+// pass's crossings.  Only the cells of dirty segments are bucketed then.
+Pass node_pass(const std::vector<DirSeg>& segs, bool may_snap, bool force_snap,
+               const std::vector<char>* clean) {
     const Buckets B(segs);
+    auto is_clean = [&](std::size_t i) { return clean != nullptr && (*clean)[i]; };
     std::vector<std::pair<u64, std::int32_t>> sc;
-    sc.reserve(segs.size() * 3);
+    std::vector<u64> dirty_cells;
+    if (clean != nullptr) {
+        for (std::size_t i = 0; i < segs.size(); ++i)
+            if (!is_clean(i)) B.segment_cells(segs[i].a, segs[i].b, [&](u64 k) { dirty_cells.push_back(k); });
+        radix_sort(dirty_cells, [](u64 k) { return k; });
+        dirty_cells.erase(std::unique(dirty_cells.begin(), dirty_cells.end()), dirty_cells.end());
+    }
+    auto wanted = [&](u64 k) {
+        return clean == nullptr || std::binary_search(dirty_cells.begin(), dirty_cells.end(), k);
+    };
+    sc.reserve(clean == nullptr ? segs.size() * 3 : 64);
     for (std::size_t i = 0; i < segs.size(); ++i)
-        B.segment_cells(segs[i].a, segs[i].b,
-                        [&](u64 k) { sc.emplace_back(k, std::int32_t(i)); });
-    std::sort(sc.begin(), sc.end());
+        B.segment_cells(segs[i].a, segs[i].b, [&](u64 k) {
+            if (!is_clean(i) || wanted(k)) sc.emplace_back(k, std::int32_t(i));
+        });
+    radix_sort(sc, [](const std::pair<u64, std::int32_t>& x) { return x.first; });
 
-    // Crossings (each cell's pairs; a pair seen in several cells repeats).
-    std::vector<Pt> pts;
-    pts.reserve(2 * segs.size());
-    for (const DirSeg& s : segs) pts.push_back(s.a), pts.push_back(s.b);
-    non_grid_crossing = false;
+    // Candidate points: the endpoints of the bucketed segments, and the crossings
+    // (each cell's pairs; a pair seen in several cells repeats).
+    std::vector<Cand> pts;
+    pts.reserve(2 * sc.size());
+    for (const auto& [k, i] : sc) pts.push_back({segs[i].a, false}), pts.push_back({segs[i].b, false});
+    bool non_grid = false;
     for (std::size_t lo = 0; lo < sc.size();) {
         std::size_t hi = lo;
         while (hi < sc.size() && sc[hi].first == sc[lo].first) ++hi;
         for (std::size_t i = lo; i < hi; ++i)
             for (std::size_t j = i + 1; j < hi; ++j) {
+                if (is_clean(std::size_t(sc[i].second)) && is_clean(std::size_t(sc[j].second))) continue;
                 const DirSeg &s = segs[sc[i].second], &t = segs[sc[j].second];
                 if (!box_overlap(s, t) || !proper_cross(s, t)) continue;
                 bool exact = false;
-                pts.push_back(crossing_point(s, t, exact));
-                non_grid_crossing |= !exact;
+                pts.push_back({crossing_point(s, t, exact), true});
+                non_grid |= !exact;
             }
         lo = hi;
     }
     Pass r;
-    if (non_grid_crossing && !snap) return r;  // the caller switches to snap rounding
-    pts = unique_points(std::move(pts));
+    r.snapped = force_snap || (non_grid && may_snap);
+    r.off_grid = non_grid && !r.snapped;
+    if (r.off_grid) return r;  // the caller snap-rounds every segment
+    const bool snap = r.snapped;
+    pts = unique_candidates(std::move(pts));
 
-    std::vector<std::pair<u64, std::int32_t>> pc(pts.size());
-    for (std::size_t i = 0; i < pts.size(); ++i) pc[i] = {B.point_key(pts[i]), std::int32_t(i)};
-    std::sort(pc.begin(), pc.end());
+    std::vector<std::pair<u64, std::int32_t>> pc;
+    pc.reserve(pts.size());
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+        const u64 k = B.point_key(pts[i].p);
+        if (wanted(k)) pc.emplace_back(k, std::int32_t(i));
+    }
+    radix_sort(pc, [](const std::pair<u64, std::int32_t>& x) { return x.first; });
 
     // Hits: (segment, point) with the point inside / its pixel touched.
-    std::vector<std::pair<std::int32_t, std::int32_t>> hits;
+    std::vector<u64> hits;
     std::size_t p0 = 0;
     for (std::size_t lo = 0; lo < sc.size();) {
         std::size_t hi = lo;
@@ -199,28 +248,32 @@ Pass node_pass(const std::vector<DirSeg>& segs, bool snap, bool& non_grid_crossi
         while (p1 < pc.size() && pc[p1].first == k) ++p1;
         for (std::size_t i = lo; i < hi; ++i) {
             const DirSeg& s = segs[sc[i].second];
+            const bool only_fresh = is_clean(std::size_t(sc[i].second));
             for (std::size_t j = p0; j < p1; ++j) {
-                const Pt p = pts[pc[j].second];
-                if (p == s.a || p == s.b) continue;
-                if (snap ? touches_pixel(s, p) : on_interior(s, p))
-                    hits.emplace_back(sc[i].second, pc[j].second);
+                const Cand& c = pts[pc[j].second];
+                if ((only_fresh && !c.fresh) || c.p == s.a || c.p == s.b) continue;
+                if (snap ? touches_pixel(s, c.p) : on_interior(s, c.p))
+                    hits.push_back((u64(std::uint32_t(sc[i].second)) << 32) | std::uint32_t(pc[j].second));
             }
         }
         lo = hi;
     }
     std::vector<std::pair<u64, std::int32_t>>().swap(sc);
-    std::sort(hits.begin(), hits.end());
+    radix_sort(hits, [](u64 h) { return h; });
     hits.erase(std::unique(hits.begin(), hits.end()), hits.end());
+    auto hit_seg = [&](std::size_t j) { return std::int32_t(hits[j] >> 32); };
 
     r.out.reserve(segs.size() + hits.size());
+    r.split.reserve(segs.size() + hits.size());
     std::vector<Pt> route;
     std::size_t h = 0;
     for (std::size_t i = 0; i < segs.size(); ++i) {
         const DirSeg& s = segs[i];
         std::size_t h1 = h;
-        while (h1 < hits.size() && hits[h1].first == std::int32_t(i)) ++h1;
+        while (h1 < hits.size() && hit_seg(h1) == std::int32_t(i)) ++h1;
         if (h1 == h) {
             r.out.push_back(s);
+            r.split.push_back(0);
             continue;
         }
         r.changed = true;
@@ -229,7 +282,7 @@ Pass node_pass(const std::vector<DirSeg>& segs, bool snap, bool& non_grid_crossi
         route.clear();
         bool moved = s.moved;
         for (std::size_t j = h; j < h1; ++j) {
-            const Pt p = pts[hits[j].second];
+            const Pt p = pts[std::uint32_t(hits[j])].p;
             route.push_back(p);
             moved |= orient(s.a, s.b, p) != 0;
         }
@@ -240,10 +293,10 @@ Pass node_pass(const std::vector<DirSeg>& segs, bool snap, bool& non_grid_crossi
         });
         Pt prev = s.a;
         for (const Pt p : route) {
-            if (!(p == prev)) r.out.push_back({prev, p, s.feature, moved});
+            if (!(p == prev)) r.out.push_back({prev, p, s.feature, moved}), r.split.push_back(1);
             prev = p;
         }
-        if (!(prev == s.b)) r.out.push_back({prev, s.b, s.feature, moved});
+        if (!(prev == s.b)) r.out.push_back({prev, s.b, s.feature, moved}), r.split.push_back(1);
         h = h1;
     }
     return r;
@@ -255,50 +308,58 @@ Noded node_segments(std::vector<DirSeg> segs, bool snap) {
     Noded N;
     segs.erase(std::remove_if(segs.begin(), segs.end(), [](const DirSeg& s) { return s.a == s.b; }),
                segs.end());
-    bool non_grid = false;
-    Pass p = node_pass(segs, false, non_grid);
-    if (!non_grid && !snap) {
+    // The first pass nodes exactly, or snap-rounds (one pass, as Hobby's) when a
+    // crossing is off the grid.  Then exact splitting of the fragments at any
+    // point on them (hot pixel centres they pass through), testing only what the
+    // previous pass changed; should a fragment still cross another off the grid
+    // (never seen), the fragments are snap rounded again, all of them.
+    // Exact splitting needs one pass (every crossing and every point on a segment
+    // is a grid point the pass splits at).
+    Pass p = node_pass(segs, true, snap, nullptr);
+    N.snapped = p.snapped;
+    for (int rounds = 0; N.snapped && p.changed; ++rounds) {
+        if (rounds == 32) throw std::runtime_error("snap rounding did not settle in 32 rounds");
         segs = std::move(p.out);
-    } else {
-        // Snap rounding (one pass, as Hobby's), then exact splitting at any
-        // hot pixel centre a fragment passes through; should a fragment still
-        // cross another, snap rounding again on the fragments.
-        N.snapped = true;
-        p = node_pass(segs, true, non_grid);
-        segs = std::move(p.out);
-        for (int rounds = 0;; ++rounds) {
-            if (rounds == 32) throw std::runtime_error("snap rounding did not settle in 32 rounds");
-            p = node_pass(segs, false, non_grid);
-            if (non_grid) p = node_pass(segs, true, non_grid);
-            else if (!p.changed) break;
-            segs = std::move(p.out);
-        }
+        std::vector<char> clean(p.split.size());
+        for (std::size_t i = 0; i < clean.size(); ++i) clean[i] = !p.split[i];
+        p = node_pass(segs, false, false, &clean);
+        if (p.off_grid) p = node_pass(segs, true, true, nullptr);
     }
+    segs = std::move(p.out);
 
     // Distinct points and edges; the winding delta of each feature per edge.
-    std::vector<Pt> pts;
-    pts.reserve(2 * segs.size());
-    for (const DirSeg& s : segs) pts.push_back(s.a), pts.push_back(s.b);
-    N.points = unique_points(std::move(pts));
-    auto index = [&](Pt p) {
-        return std::int32_t(std::lower_bound(N.points.begin(), N.points.end(), p, lex_lt) -
-                            N.points.begin());
-    };
+    const std::size_t S = segs.size();
+    std::vector<std::pair<u64, std::uint32_t>> ends(2 * S);
+    for (std::size_t i = 0; i < S; ++i)
+        ends[2 * i] = {lex_key(segs[i].a), std::uint32_t(2 * i)},
+        ends[2 * i + 1] = {lex_key(segs[i].b), std::uint32_t(2 * i + 1)};
+    radix_sort(ends, [](const std::pair<u64, std::uint32_t>& e) { return e.first; });
+    std::vector<std::int32_t> end_id(2 * S);
+    for (std::size_t k = 0; k < ends.size(); ++k) {
+        if (k == 0 || ends[k].first != ends[k - 1].first) {
+            const std::uint32_t e = ends[k].second;
+            N.points.push_back(e & 1 ? segs[e / 2].b : segs[e / 2].a);
+        }
+        end_id[ends[k].second] = std::int32_t(N.points.size() - 1);
+    }
+    std::vector<std::pair<u64, std::uint32_t>>().swap(ends);
     struct Run {
         std::int32_t a, b, feature, w;
         bool moved;
     };
     std::vector<Run> runs;
-    runs.reserve(segs.size());
-    for (const DirSeg& s : segs) {
-        const std::int32_t ia = index(s.a), ib = index(s.b);
+    runs.reserve(S);
+    for (std::size_t i = 0; i < S; ++i) {
+        const std::int32_t ia = end_id[2 * i], ib = end_id[2 * i + 1];
+        const DirSeg& s = segs[i];
         if (ia < ib) runs.push_back({ia, ib, s.feature, 1, s.moved});
         else runs.push_back({ib, ia, s.feature, -1, s.moved});
     }
     std::vector<DirSeg>().swap(segs);
-    std::sort(runs.begin(), runs.end(), [](const Run& u, const Run& v) {
-        return std::tie(u.a, u.b, u.feature) < std::tie(v.a, v.b, v.feature);
-    });
+    std::vector<std::int32_t>().swap(end_id);
+    // By (a, b, feature): feature first, then (a, b), both stable.
+    radix_sort(runs, [](const Run& u) { return u64(std::uint32_t(u.feature) ^ 0x80000000u); });
+    radix_sort(runs, [](const Run& u) { return (u64(std::uint32_t(u.a)) << 32) | std::uint32_t(u.b); });
     N.edge_off.push_back(0);
     for (std::size_t i = 0; i < runs.size();) {
         std::size_t j = i;

@@ -84,8 +84,34 @@ def _as_python(v):
     return v.item() if isinstance(v, np.generic) else v
 
 
+def _plain_kind(values) -> bool:
+    """Whether the values are a numpy array of integers or fixed-width strings (vectorised)."""
+    return isinstance(values, np.ndarray) and values.dtype.kind in "iuU"
+
+
+def as_ids(values: NDArray) -> NDArray[np.object_]:
+    """The values as an object array of plain Python scalars."""
+    if _plain_kind(values):
+        return values.astype(object)  # Python ints / strs, without a loop in Python
+    return np.array([_as_python(v) for v in values], dtype=object)
+
+
+def _missing_rows(values) -> list[int]:
+    if _plain_kind(values):
+        return []
+    return [i for i, v in enumerate(values) if _is_missing(v)]
+
+
 def duplicate_ids(values: NDArray) -> list:
-    """The values that occur more than once, in first-occurrence order."""
+    """The values that occur more than once, in the order their second copies come."""
+    if _plain_kind(values):
+        order = np.argsort(values, kind="stable")
+        v = values[order]
+        again = np.flatnonzero(v[1:] == v[:-1]) + 1  # the later copies, sorted by value
+        if not len(again):
+            return []
+        second = again[np.r_[True, v[again[1:]] != v[again[:-1]]]]  # each value's second copy
+        return [_as_python(x) for x in values[np.sort(order[second])]]
     seen: set = set()
     dup: dict = {}
     for v in values:
@@ -141,21 +167,21 @@ def select_ids(layer: Layer, id_field: str | None) -> tuple[NDArray[np.object_],
                 f" (columns: {_listed(layer.columns)})"
             )
         values = layer.columns[id_field]
-        missing = [i for i, v in enumerate(values) if _is_missing(v)]
+        missing = _missing_rows(values)
         if missing:
             raise ValueError(f"id field {id_field!r} has no value at rows {_listed(missing)}")
         dup = duplicate_ids(values)
         if dup:
             raise ValueError(f"id field {id_field!r} is not unique: duplicate ids {_listed(dup)}")
-        return np.array([_as_python(v) for v in values], dtype=object), f"column {id_field!r}"
+        return as_ids(values), f"column {id_field!r}"
 
     candidates: list[tuple[str, NDArray]] = []
     if layer.topo_ids is not None:
         candidates.append(("TopoJSON id", layer.topo_ids))
     candidates += [(f"column {c!r}", layer.columns[c]) for c in ID_CANDIDATES if c in layer.columns]
     for name, values in candidates:
-        if any(_is_missing(v) for v in values) or duplicate_ids(values):
+        if _missing_rows(values) or duplicate_ids(values):
             layer.notes.append(f"{name} not used as feature id: missing or duplicate values")
             continue
-        return np.array([_as_python(v) for v in values], dtype=object), name
+        return as_ids(values), name
     return np.arange(n).astype(object), "row index"

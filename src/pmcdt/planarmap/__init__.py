@@ -190,20 +190,21 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
     report.id_source = id_source
     report.notes += lay.notes
 
-    rows, polys = [], []
-    for row, g in enumerate(lay.geometries):
-        poly, reason = _polygonal(g)
+    geoms = lay.geometries.copy()
+    tid = shapely.get_type_id(geoms)  # -1 for a missing geometry
+    usable = np.isin(tid, (shapely.GeometryType.POLYGON, shapely.GeometryType.MULTIPOLYGON))
+    usable &= ~shapely.is_empty(geoms)
+    for row in np.flatnonzero(~usable):  # the rare others, one by one
+        poly, reason = _polygonal(geoms[row])
         if reason:
             problem(ids[row], row, reason)
-            continue
-        rows.append(row)
-        polys.append(poly)
-    if not rows:
+        else:
+            geoms[row], usable[row] = poly, True
+    rows = np.flatnonzero(usable).astype(np.int64)
+    if not len(rows):
         raise ValueError(f"{lay.source}: no polygon features to build a map from"
                          + _first_problems(report))
-    rows = np.asarray(rows, dtype=np.int64)
-    geoms = np.empty(len(polys), dtype=object)
-    geoms[:] = polys
+    geoms = geoms[rows]
 
     # --- grid and quantization
     topo = lay.topo_grid
@@ -264,7 +265,7 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
 
     keep = collapse_check(q, g_grid, "")
     rows, q = rows[keep], q[keep]
-    del g_grid, geoms, polys
+    del g_grid, geoms
     if not len(rows):
         raise ValueError(f"{lay.source}: every feature collapsed on the grid"
                          + _first_problems(report))

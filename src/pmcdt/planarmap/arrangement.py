@@ -189,7 +189,12 @@ def _settle_thin_faces(h, polys, fine, thin):
     """
     pts, edges, ids = h.noded()
     sus = np.flatnonzero(thin)
-    faces = face_polygons(pts.astype(np.int64), edges, ids, len(fine["area2"]))[sus]
+    # Rings of the thin faces only: every other face becomes the outside of the walk.
+    rank = np.full(len(thin) + 1, -1, dtype=np.int32)
+    rank[sus] = np.arange(len(sus), dtype=np.int32)
+    ids = rank[ids]  # index -1 (the outside) reads the last slot, -1
+    keep = (ids >= 0).any(axis=1)
+    faces = face_polygons(pts.astype(np.int64), edges[keep], ids[keep], len(sus))
     tree = shapely.STRtree(polys)
     rp = shapely.point_on_surface(faces)
     safe = shapely.distance(rp, shapely.boundary(faces)) > SAFE_DISTANCE
