@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 from ..io import Layer, read_layer, select_ids
 from .arrangement import RULES, arrange, shape_stats
 from .model import GRID_LIMIT, Features, Grid, PlanarMap
-from .quantize import choose_grid, collapsed_rings, count_rings, round_polygons, to_grid
+from .quantize import choose_grid, collapsed_rings, count_rings, grid_transform, round_polygons
 from .report import Collapsed, Dropped, Gap, Overlap, Repaired, Report
 from .snap import snap_polygons
 
@@ -220,12 +220,11 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
     del xy  # every array that is no longer needed goes: peak memory is the map's
     grid = replace(grid, crs=crs if crs is not None else lay.crs)
     report.grid = str(grid)
-    g_grid = to_grid(geoms, grid, topo is not None)
+    shift = None
     if topo is not None:
         shift = np.rint((np.asarray(grid.origin) - np.asarray(topo.translate))
                         / np.asarray(topo.scale))
         if shift.any():
-            g_grid = shapely.transform(g_grid, lambda c: c - shift)
             report.notes.append(f"TopoJSON indices shifted by {shift.tolist()} cells into range")
     def in_crs(why: str) -> str:
         # GEOS names the place in grid units: "Self-intersection[1048577 1048577]".
@@ -236,36 +235,42 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
                 float(m[3]) * grid.scale[1] + grid.origin[1])
         return f"{m[1].lower()} at ({x:.10g}, {y:.10g})"
 
-    def note_repairs(fixes, before, after, stage):
-        for k, st, why in fixes:
+    def note_repairs(fixes, after, stage):
+        for k, st, why, before in fixes:
             report.repaired.append(Repaired(
                 feature=ids[rows[k]], stage=stage or st, reason=in_crs(why),
-                area_before=float(shapely.area(before[k])) * grid.cell_area,
+                area_before=float(shapely.area(before)) * grid.cell_area,
                 area_after=float(shapely.area(after[k])) * grid.cell_area))
 
     fixes: list = []
-    q = round_polygons(g_grid, fixes)
-    note_repairs(fixes, g_grid, q, "")
+    q = round_polygons(geoms, fixes, grid_transform(grid, topo is not None, shift))
+    note_repairs(fixes, q, "")
     stages.done("quantize")
 
     def collapse_check(q, before, what):
-        keep = np.ones(len(q), dtype=bool)
-        gone = shapely.is_empty(q) | (shapely.area(q) <= 0)
-        for k in np.flatnonzero(gone):
+        """Features gone on the grid, and the rings others lost; ``before``: the polygons
+        before rounding of the candidates (all, or those repaired)."""
+        keep = ~shapely.is_empty(q)
+        idx = np.asarray(list(before), dtype=np.int64)
+        prior = np.empty(len(idx), dtype=object)
+        prior[:] = [before[k] for k in idx.tolist()]
+        keep[idx] &= shapely.area(q[idx]) > 0
+        for k in np.flatnonzero(~keep):
             problem(ids[rows[k]], rows[k], f"collapses on the grid {what}"
                                            f"(cell {grid.scale[0]:.6g})")
-            keep[k] = False
-        lost = (count_rings(q) < count_rings(before)) & keep
-        for k in np.flatnonzero(lost):
-            n, area = collapsed_rings(before[k])
+        lost = (count_rings(q[idx]) < count_rings(prior)) & keep[idx]
+        for k, g in zip(idx[lost].tolist(), prior[lost]):
+            n, area = collapsed_rings(g)
             if n:
                 report.collapsed.append(Collapsed(feature=ids[rows[k]], rings=n,
                                                   area=area * grid.cell_area))
         return keep
 
-    keep = collapse_check(q, g_grid, "")
+    # A polygon still valid once rounded kept every ring and its area: only the repaired
+    # ones can have lost any.
+    keep = collapse_check(q, {k: g for k, _st, _why, g in fixes}, "")
     rows, q = rows[keep], q[keep]
-    del g_grid, geoms
+    del geoms, fixes
     if not len(rows):
         raise ValueError(f"{lay.source}: every feature collapsed on the grid"
                          + _first_problems(report))
@@ -277,8 +282,8 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
         snapped, stats = snap_polygons(q, snap, progress=lambda it: stages.wrap(it, "snapping"))
         fixes = []
         q2 = round_polygons(snapped, fixes)
-        note_repairs(fixes, snapped, q2, "snapping")
-        keep = collapse_check(q2, q, "once snapped ")
+        note_repairs(fixes, q2, "snapping")
+        keep = collapse_check(q2, dict(enumerate(q)), "once snapped ")
         rows, q = rows[keep], q2[keep]
         feature_area = shapely.area(q)
         stats.slivers_before = n_sl

@@ -192,17 +192,25 @@ def quantization_error(grid: Grid, xy: NDArray[np.float64]) -> float:
     return float(np.max(np.abs(back - xy)))
 
 
+def grid_transform(grid: Grid, topo: bool, shift=None):
+    """The coordinate map into grid units (still floats, not yet rounded): none for TopoJSON
+    integers (which are grid units) unless they are shifted by whole cells."""
+    if topo:
+        if shift is None or not np.any(shift):
+            return None
+        return lambda c: c - shift
+    o, s = np.asarray(grid.origin), np.asarray(grid.scale)
+    return lambda c: (c - o) / s
+
+
 def to_grid(geoms: NDArray[np.object_], grid: Grid, topo: bool) -> NDArray[np.object_]:
     """Geometries in grid units (still floats, not yet rounded)."""
-    if topo:
-        # Already grid integers; only the (rare) whole-cell shift applies.
-        return geoms
-    o, s = np.asarray(grid.origin), np.asarray(grid.scale)
-    return shapely.transform(geoms, lambda c: (c - o) / s)
+    f = grid_transform(grid, topo)
+    return geoms if f is None else shapely.transform(geoms, f)
 
 
-def round_polygons(grid_geoms: NDArray[np.object_],
-                   repaired: list | None = None) -> NDArray[np.object_]:
+def round_polygons(geoms: NDArray[np.object_], repaired: list | None = None,
+                   to_grid=None) -> NDArray[np.object_]:
     """Round polygons onto the unit grid, each made valid.
 
     Vertices are rounded to the nearest grid point; a polygon that is then
@@ -211,17 +219,25 @@ def round_polygons(grid_geoms: NDArray[np.object_],
     again with the GEOS precision model, so every result is valid with integer
     vertices.  A ring that collapses (fewer than three distinct points, zero
     area) disappears; a feature all of whose rings collapse becomes empty.
-    `repaired`, if given, receives ``(index, stage, reason)`` per repaired
-    polygon: stage "input" when it was invalid before rounding, else "grid".
+    ``to_grid`` (optional) maps coordinates into grid units first, in the same
+    pass (no copy of the map in grid units is kept).
+    `repaired`, if given, receives ``(index, stage, reason, before)`` per repaired
+    polygon: stage "input" when it was invalid before rounding, else "grid";
+    ``before`` is the polygon in grid units before rounding.  Only these polygons
+    can have lost rings or area.
     """
-    out = shapely.transform(grid_geoms, np.rint)
+    if to_grid is None:
+        out = shapely.transform(geoms, np.rint)
+    else:
+        out = shapely.transform(geoms, lambda c: np.rint(to_grid(c)))
     bad = np.flatnonzero(~shapely.is_valid(out))
     if repaired is not None and len(bad):
-        valid_before = shapely.is_valid(grid_geoms[bad])
+        before = geoms[bad] if to_grid is None else shapely.transform(geoms[bad], to_grid)
+        valid_before = shapely.is_valid(before)
         reason_of = np.where(valid_before, shapely.is_valid_reason(out[bad]),
-                             shapely.is_valid_reason(grid_geoms[bad]))
-        for k, ok, why in zip(bad.tolist(), valid_before.tolist(), reason_of.tolist()):
-            repaired.append((k, "grid" if ok else "input", why))
+                             shapely.is_valid_reason(before))
+        for k, ok, why, g in zip(bad.tolist(), valid_before.tolist(), reason_of.tolist(), before):
+            repaired.append((k, "grid" if ok else "input", why, g))
     for k in bad:
         g = out[k]
         # Repair first: GEOS snap rounding of an invalid polygon is undefined.
