@@ -145,6 +145,22 @@ def test_swallowed_feature_not_silent():
         build_from_polygons([big, big], on_error="raise")
 
 
+def test_half_cell_triangle_lost_in_snap_rounding_is_named_as_such():
+    """countries-10m's Coral Sea Islands and Bajo Nuevo Bank: triangles of half a cell, covered
+    by nothing, that snap rounding (needed elsewhere in the map) routes through their own hot
+    pixels.  They used to be reported as covered by other features."""
+    crossing = [shapely.Polygon([(0, 0), (7, 0), (0, 3)]), shapely.Polygon([(0, 2), (6, 1),
+                                                                             (6, 3)])]
+    tiny = shapely.Polygon([(21, 10), (20, 11), (21, 11)])
+    with pytest.warns(UserWarning, match="2 vanishes in snap rounding.*precision=.*kept"):
+        m = build_from_polygons([*crossing, tiny], precision=1.0)
+    assert m.report.noding == "snap rounding" and m.n_features == 3
+    assert m.feature_polygons()[2].is_empty and m.report.emptied[0].feature == 2
+    # On a grid twice as fine it keeps its area.
+    m = build_from_polygons([*crossing, tiny], precision=0.5)
+    assert shapely.area(m.feature_polygons()[2]) == 2.0 and not m.report.emptied
+
+
 def test_grid_options():
     polys = [shapely.box(0.1, 0.2, 1.3, 2.5), shapely.box(1.3, 0.2, 2.0, 2.5)]
     m = build_from_polygons(polys)

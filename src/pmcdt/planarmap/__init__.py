@@ -316,13 +316,20 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
     seg_faces, face_feature = arr.segment_features, arr.face_feature
     stages.done("dissolve")
 
-    # --- features that got no face (covered by others under the rule)
+    # --- features that got no face: covered by others under the rule, or, narrower than a
+    # cell, gone in snap rounding (its hot pixels route a half-cell triangle's diagonal along
+    # its other two sides)
     present = np.zeros(len(rows), dtype=bool)
     present[face_feature[face_feature >= 0]] = True
     if not present.all():
+        covers = np.zeros(len(rows), dtype=bool)
+        covers[arr.cover_feature] = True
         for k in np.flatnonzero(~present):
-            problem(fid[k], rows[k], f"is entirely covered by other features and gets no area"
-                                     f" under overlap_rule={rule!r}")
+            why = (f"is entirely covered by other features and gets no area under"
+                   f" overlap_rule={rule!r}" if covers[k] else
+                   f"vanishes in snap rounding (area {feature_area[k]:.3g} cells: narrower than"
+                   f" a cell; a finer grid, precision=, keeps it)")
+            problem(fid[k], rows[k], why)
         remap = np.cumsum(present) - 1
         remap = np.r_[remap, -1]  # index -1 stays -1
         seg_faces = remap[seg_faces].astype(np.int32)
