@@ -10,6 +10,7 @@
 
 #include "bind_util.hpp"
 #include "planar_build.hpp"
+#include "planar_wkb.hpp"
 
 namespace nb = nanobind;
 using namespace pmcdt;
@@ -134,6 +135,23 @@ void bind_planar(nb::module_& m) {
         nb::arg("xy"), nb::arg("ring_offsets"), nb::arg("ring_feature"), nb::arg("ring_hole"),
         nb::arg("n_features"), nb::arg("snap") = false, nb::rv_policy::take_ownership,
         "Arrangement of closed rings (int32 grid coordinates): noding, faces, windings.");
+
+    m.def(
+        "wkb_rings",
+        [](In<std::uint8_t, 1> buf, In<std::int64_t, 1> offsets, double limit) {
+            if (offsets.shape(0) < 1) throw std::invalid_argument("WKB offsets must not be empty");
+            WkbRings R;
+            {
+                nb::gil_scoped_release release;
+                R = wkb_rings(buf.data(), buf.shape(0), offsets.data(), offsets.shape(0) - 1, limit);
+            }
+            return nb::make_tuple(to_numpy(std::move(R.xy), 2), to_numpy(std::move(R.ring_off)),
+                                  to_numpy(std::move(R.ring_feature)), to_numpy(std::move(R.ring_hole)));
+        },
+        nb::arg("buf"), nb::arg("offsets"), nb::arg("limit"),
+        "Rings of one 2D (Multi)Polygon WKB record per feature (buf[offsets[f]:offsets[f + 1]]), "
+        "coordinates integers in [0, limit): (xy int32 (M, 2), ring offsets, ring feature, ring "
+        "hole).");
 
     m.def(
         "face_rings",

@@ -88,14 +88,14 @@ Arrangement arrange_rings(std::vector<DirSeg> segs, bool snap) {
     // Edge index of every constraint half-edge (-1 elsewhere).
     std::vector<std::int32_t>& he_edge = A.he_edge;
     he_edge.assign(H, -1);
+    // The edges are sorted by (a, b): those from point a are a short run.
+    std::vector<std::int64_t> from(N.points.size() + 1, 0);
+    for (std::size_t e = 0; e < E; ++e) ++from[std::size_t(N.edges[2 * e]) + 1];
+    for (std::size_t v = 0; v < N.points.size(); ++v) from[v + 1] += from[v];
     auto edge_of = [&](std::int32_t a, std::int32_t b) {
-        std::size_t lo = 0, hi = E;
-        while (lo < hi) {
-            const std::size_t mid = (lo + hi) / 2;
-            if (std::pair(N.edges[2 * mid], N.edges[2 * mid + 1]) < std::pair(a, b)) lo = mid + 1;
-            else hi = mid;
-        }
-        return std::int32_t(lo);
+        std::int64_t k = from[std::size_t(a)];
+        while (N.edges[2 * k + 1] != b) ++k;
+        return std::int32_t(k);
     };
     for (std::size_t e = 0; e < H; ++e) {
         if (!on[e]) continue;

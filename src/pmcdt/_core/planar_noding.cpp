@@ -201,11 +201,16 @@ Pass node_pass(const std::vector<DirSeg>& segs, bool may_snap, bool force_snap,
         });
     radix_sort(sc, [](const std::pair<u64, std::int32_t>& x) { return x.first; });
 
-    // Candidate points: the endpoints of the bucketed segments, and the crossings
+    // Candidate points: the endpoints of the bucketed segments (once each), and the crossings
     // (each cell's pairs; a pair seen in several cells repeats).
+    std::vector<char> bucketed(clean == nullptr ? 0 : segs.size(), 0);
+    for (const auto& [k, i] : sc)
+        if (clean != nullptr) bucketed[std::size_t(i)] = 1;
     std::vector<Cand> pts;
-    pts.reserve(2 * sc.size());
-    for (const auto& [k, i] : sc) pts.push_back({segs[i].a, false}), pts.push_back({segs[i].b, false});
+    pts.reserve(2 * segs.size());
+    for (std::size_t i = 0; i < segs.size(); ++i)
+        if (clean == nullptr || bucketed[i])
+            pts.push_back({segs[i].a, false}), pts.push_back({segs[i].b, false});
     bool non_grid = false;
     for (std::size_t lo = 0; lo < sc.size();) {
         std::size_t hi = lo;

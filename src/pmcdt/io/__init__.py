@@ -13,11 +13,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-import numpy as np
-import shapely
-
 from .gdal import crs_string, from_geodataframe, read_gdal
-from .layer import Layer, TopoGrid, select_ids
+from .layer import Layer, TopoGrid, data_bounds, select_ids
 from .parquet import is_parquet, read_parquet
 from .topojson import is_topojson, read_topojson
 
@@ -79,10 +76,10 @@ def assume_lonlat(lay: Layer) -> Layer:
     """
     if lay.crs is not None:
         return lay
-    geoms = [g for g in lay.geometries if g is not None and not g.is_empty]
-    if not geoms:
+    b = data_bounds(lay.geometries)
+    if b is None:
         return lay
-    x0, y0, x1, y1 = shapely.total_bounds(np.asarray(geoms, dtype=object))
+    x0, y0, x1, y1 = b
     if lay.topo_grid is not None:
         (tx, ty), (sx, sy) = lay.topo_grid.translate, lay.topo_grid.scale
         x0, x1 = sorted((tx + x0 * sx, tx + x1 * sx))

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import shapely
 
-from .layer import Layer
+from .layer import Layer, data_bounds
 
 
 def crs_string(crs) -> str | None:
@@ -30,10 +30,10 @@ def crs_string(crs) -> str | None:
 
 
 def _lonlat_plausible(geoms: np.ndarray) -> bool:
-    valid = [g for g in geoms if g is not None and not g.is_empty]
-    if not valid:
+    b = data_bounds(geoms)
+    if b is None:
         return True
-    xmin, ymin, xmax, ymax = shapely.total_bounds(np.asarray(valid, dtype=object))
+    xmin, ymin, xmax, ymax = b
     return -360.0 <= xmin and xmax <= 360.0 and -90.0 <= ymin and ymax <= 90.0
 
 

@@ -67,6 +67,19 @@ class Layer:
         return len(self.geometries)
 
 
+def data_bounds(geoms: NDArray[np.object_]) -> tuple[float, float, float, float] | None:
+    """``(xmin, ymin, xmax, ymax)`` of the geometries that are neither missing nor empty, or
+    None when there is none."""
+    import shapely
+
+    b = shapely.bounds(geoms).reshape(-1, 4)
+    b = b[~np.isnan(b[:, 0])]
+    if not len(b):
+        return None
+    return (float(b[:, 0].min()), float(b[:, 1].min()), float(b[:, 2].max()),
+            float(b[:, 3].max()))
+
+
 def _listed(values) -> str:
     values = list(values)
     text = ", ".join(repr(v) for v in values[:_MAX_LISTED])

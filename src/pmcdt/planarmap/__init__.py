@@ -157,10 +157,12 @@ def _gap_neighbours(sf: NDArray[np.int32], sfe: NDArray[np.int32],
 def build(lay: Layer, id_field: str | None = None, precision: float | None = None,
           bits: int | None = None, snap: float | None = None, overlap_rule: str = "first",
           on_error: str = "keep", progress: bool | None = None,
-          crs: str | None = None, noding: str | None = None) -> PlanarMap:
+          crs: str | None = None, noding: str | None = None,
+          release_input: bool = False) -> PlanarMap:
     """Build a planar map from a layer (see :func:`read` for the parameters; ``noding=
     "snap rounding"`` snap-rounds even where noding could be exact, as `arrangement.arrange`
-    with ``snap``)."""
+    with ``snap``; ``release_input`` drops the layer's geometries once they are on the grid,
+    for a caller that does not use the layer again: one copy of the map less at the peak)."""
     if on_error not in ON_ERROR:
         raise ValueError(f"on_error must be one of {list(ON_ERROR)}, got {on_error!r}")
     if overlap_rule not in RULES:
@@ -176,13 +178,13 @@ def build(lay: Layer, id_field: str | None = None, precision: float | None = Non
     problem = _Problems(on_error, report, lay.source)
     try:
         return _build(lay, id_field, precision, bits, snap, overlap_rule, problem, stages, crs,
-                      noding)
+                      noding, release_input)
     finally:
         stages.close()
 
 
 def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
-           noding=None) -> PlanarMap:
+           noding=None, release_input=False) -> PlanarMap:
     report = problem.report
     if len(lay) == 0:
         raise ValueError(f"{lay.source}: empty layer" + (f" {lay.layer!r}" if lay.layer else ""))
@@ -271,6 +273,8 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
     keep = collapse_check(q, {k: g for k, _st, _why, g in fixes}, "")
     rows, q = rows[keep], q[keep]
     del geoms, fixes
+    if release_input:
+        lay.geometries = None
     if not len(rows):
         raise ValueError(f"{lay.source}: every feature collapsed on the grid"
                          + _first_problems(report))
@@ -439,7 +443,8 @@ def read(source, layer: str | None = None, id_field: str | None = None,
     lay = read_layer(source, layer)
     dt = time.perf_counter() - t
     pm = build(lay, id_field=id_field, precision=precision, bits=bits, snap=snap,
-               overlap_rule=overlap_rule, on_error=on_error, progress=progress, crs=crs)
+               overlap_rule=overlap_rule, on_error=on_error, progress=progress, crs=crs,
+               release_input=not hasattr(source, "geometry"))  # a GeoDataFrame stays whole
     pm.report.timings = {"read": dt, **pm.report.timings}
     return pm
 

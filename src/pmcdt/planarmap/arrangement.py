@@ -74,25 +74,18 @@ def rings_of(polys: NDArray[np.object_]):
     xy : (M, 2) int32, ring_offsets : (R + 1,) int64, ring_feature : (R,) int32,
     ring_hole : (R,) uint8
     """
-    if not len(polys):
-        return (np.empty((0, 2), np.int32), np.zeros(1, np.int64), np.empty(0, np.int32),
-                np.empty(0, np.uint8))
-    kind, xy, offsets = shapely.to_ragged_array(polys)
-    if kind == shapely.GeometryType.POLYGON:
-        (ring_off, part_off), feat_off = offsets, np.arange(len(polys) + 1)
-    elif kind == shapely.GeometryType.MULTIPOLYGON:
-        ring_off, part_off, feat_off = offsets
-    else:
-        raise ValueError(f"expected polygons, got {kind.name}")
-    if len(xy) and not ((xy >= 0).all() and (xy < GRID_LIMIT).all()):
-        raise ValueError("ring coordinates outside the grid [0, 2**30)")
-    n_rings = len(ring_off) - 1
-    ring_part = np.repeat(np.arange(len(part_off) - 1), np.diff(part_off))
-    part_feat = np.repeat(np.arange(len(feat_off) - 1), np.diff(feat_off))
-    hole = np.ones(n_rings, dtype=np.uint8)
-    hole[part_off[:-1][np.diff(part_off) > 0]] = 0
-    return (np.ascontiguousarray(xy, dtype=np.int32), ring_off.astype(np.int64),
-            part_feat[ring_part].astype(np.int32), hole)
+    # One WKB record per feature, walked in the core: no geometry object per part or ring.
+    wkb = shapely.to_wkb(polys, output_dimension=2, byte_order=1, flavor="iso")
+    if shapely.is_missing(wkb).any():
+        raise ValueError("expected polygons, got a missing geometry")
+    off = np.zeros(len(polys) + 1, dtype=np.int64)
+    np.cumsum(np.fromiter(map(len, wkb), dtype=np.int64, count=len(wkb)), out=off[1:])
+    buf = np.frombuffer(b"".join(wkb), dtype=np.uint8) if len(wkb) else np.empty(0, np.uint8)
+    del wkb
+    try:
+        return _core.wkb_rings(buf, off, float(GRID_LIMIT))
+    except ValueError as e:
+        raise ValueError(f"rings_of: {e}") from None
 
 
 def arrange(polys: NDArray[np.object_], rule: str,

@@ -80,9 +80,12 @@ def find_lossless_step(xy: NDArray[np.float64], max_cells: int) -> tuple[float, 
     if len(xy) == 0:
         return (1.0, "integer")
     lo, hi = xy.min(axis=0), xy.max(axis=0)
+    sample = xy[:: max(1, len(xy) // 4096)]  # most steps fail on a few thousand coordinates
     for step, mult, kind in STEPS:
         if _extent_cells(lo, hi, step) >= max_cells:
             return None
+        if not (_on_step(sample, mult) and _on_step(lo, mult) and _on_step(hi, mult)):
+            continue
         if _on_step(xy[:, 0], mult) and _on_step(xy[:, 1], mult):
             return step, kind
     return None
