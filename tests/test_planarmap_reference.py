@@ -83,6 +83,45 @@ def test_counties_snap_rounding_nodes_as_geos_does():
     assert np.array_equal(got_pts, pts) and np.array_equal(got_segs, segs)
 
 
+def _ragged_rings(q):
+    """The rings as shapely's ragged arrays give them: the reference of `rings_of`."""
+    kind, xy, offsets = shapely.to_ragged_array(q)
+    if kind == shapely.GeometryType.POLYGON:
+        (ring_off, part_off), feat_off = offsets, np.arange(len(q) + 1)
+    else:
+        ring_off, part_off, feat_off = offsets
+    ring_part = np.repeat(np.arange(len(part_off) - 1), np.diff(part_off))
+    part_feat = np.repeat(np.arange(len(feat_off) - 1), np.diff(feat_off))
+    hole = np.ones(len(ring_off) - 1, dtype=np.uint8)
+    hole[part_off[:-1][np.diff(part_off) > 0]] = 0
+    return xy.astype(np.int32), ring_off, part_feat[ring_part], hole
+
+
+@pytest.mark.parametrize("name", ["counties", "nested", "rings", "sids2"])
+def test_rings_from_wkb_are_shapelys_ragged_arrays(name):
+    q = load(name).features.input_polygons
+    got, want = rings_of(q), _ragged_rings(q)
+    assert all(np.array_equal(g, w) for g, w in zip(got, want, strict=True))
+    # Big-endian records read alike.
+    wkb = shapely.to_wkb(q, byte_order=0)
+    off = np.r_[0, np.cumsum([len(w) for w in wkb])].astype(np.int64)
+    big = _core.wkb_rings(np.frombuffer(b"".join(wkb), np.uint8), off, 2.0 ** 30)
+    assert all(np.array_equal(g, w) for g, w in zip(big, want, strict=True))
+
+
+@pytest.mark.parametrize("geom, why", [
+    (shapely.box(0.5, 0, 2, 2), "feature 1: ring coordinates outside the grid"),
+    (shapely.box(-1, 0, 2, 2), "feature 1: ring coordinates outside the grid"),
+    (shapely.LineString([(0, 0), (1, 1)]), "feature 1: WKB type 2 is not a 2D Polygon"),
+])
+def test_rings_from_wkb_name_the_feature_at_fault(geom, why):
+    with pytest.raises(ValueError, match=why):
+        rings_of(np.array([shapely.box(0, 0, 1, 1), geom], dtype=object))
+    wkb = shapely.to_wkb(shapely.box(0, 0, 1, 1))
+    with pytest.raises(ValueError, match="feature 0: truncated WKB"):
+        _core.wkb_rings(np.frombuffer(wkb[:-3], np.uint8), np.array([0, len(wkb) - 3]), 2.0**30)
+
+
 @pytest.mark.parametrize("rule", ["last", "largest", "smallest"])
 def test_compiled_build_equals_reference_under_every_rule(rule):
     assert_same_as_reference(load("sloppy-sids2").features.input_polygons, rule)

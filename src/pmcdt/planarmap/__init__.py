@@ -219,7 +219,9 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
     report.input_vertices = len(xy)
     report.z_dropped = int(np.count_nonzero(shapely.has_z(geoms)))
     grid = choose_grid(xy, topo, precision, bits)
-    del xy  # every array that is no longer needed goes: peak memory is the map's
+    if not (release_input and report.z_dropped == 0):
+        del xy  # every array that is no longer needed goes: peak memory is the map's
+        xy = None  # (else the geometries, ours, are rounded in place from xy)
     grid = replace(grid, crs=crs if crs is not None else lay.crs)
     report.grid = str(grid)
     shift = None
@@ -245,7 +247,8 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
                 area_after=float(shapely.area(after[k])) * grid.cell_area))
 
     fixes: list = []
-    q = round_polygons(geoms, fixes, grid_transform(grid, topo is not None, shift))
+    q = round_polygons(geoms, fixes, grid_transform(grid, topo is not None, shift), xy)
+    del xy
     note_repairs(fixes, q, "")
     stages.done("quantize")
 

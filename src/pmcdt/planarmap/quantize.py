@@ -213,7 +213,8 @@ def to_grid(geoms: NDArray[np.object_], grid: Grid, topo: bool) -> NDArray[np.ob
 
 
 def round_polygons(geoms: NDArray[np.object_], repaired: list | None = None,
-                   to_grid=None) -> NDArray[np.object_]:
+                   to_grid=None, in_place: NDArray[np.float64] | None = None
+                   ) -> NDArray[np.object_]:
     """Round polygons onto the unit grid, each made valid.
 
     Vertices are rounded to the nearest grid point; a polygon that is then
@@ -228,14 +229,26 @@ def round_polygons(geoms: NDArray[np.object_], repaired: list | None = None,
     polygon: stage "input" when it was invalid before rounding, else "grid";
     ``before`` is the polygon in grid units before rounding.  Only these polygons
     can have lost rings or area.
+    ``in_place``: the 2D coordinates of ``geoms`` (as ``shapely.get_coordinates`` gives
+    them), from a caller that owns the geometries: they are rounded in place, without a
+    second copy of the map; the polygons before rounding are rebuilt only for those repaired.
     """
-    if to_grid is None:
+    if in_place is not None:
+        grid_xy = in_place if to_grid is None else to_grid(in_place)
+        shapely.set_coordinates(geoms, np.rint(grid_xy))
+        out = geoms
+    elif to_grid is None:
         out = shapely.transform(geoms, np.rint)
     else:
         out = shapely.transform(geoms, lambda c: np.rint(to_grid(c)))
     bad = np.flatnonzero(~shapely.is_valid(out))
     if repaired is not None and len(bad):
-        before = geoms[bad] if to_grid is None else shapely.transform(geoms[bad], to_grid)
+        if in_place is not None:
+            off = np.r_[0, np.cumsum(shapely.get_num_coordinates(out))]
+            before = shapely.transform(out[bad], lambda c: np.concatenate(
+                [grid_xy[off[k]:off[k + 1]] for k in bad]))
+        else:
+            before = geoms[bad] if to_grid is None else shapely.transform(geoms[bad], to_grid)
         valid_before = shapely.is_valid(before)
         reason_of = np.where(valid_before, shapely.is_valid_reason(out[bad]),
                              shapely.is_valid_reason(before))
