@@ -67,6 +67,8 @@ export const MEDIA_TYPE: 'application/vnd.pmcdt';
 export interface Limits {
     maxNodes?: number;
     maxInflated?: number;
+    /** Profiling: milliseconds of each stage of the decode are added to this object. */
+    timings?: Record<string, number>;
 }
 
 export function decode(data: ArrayBuffer | ArrayBufferView, limits?: Limits): Promise<DecodedMap>;

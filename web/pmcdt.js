@@ -17,11 +17,11 @@ import {parseHeader, checkLengths, MAX_NODES} from './src/header.js';
 import {readAttributeText, parseTable} from './src/attributes.js';
 import {StreamError, require} from './src/errors.js';
 import {constrain} from './src/constrained.js';
-import {decodeNodesCompact, decodeEdgeBitsCompact, decodeFacesCompact, decodeConstraintsCompact,
-    findEdge} from './src/compact.js';
+import {decodeNodesCompact, decodeEdgeBitsCompact, decodeFacesCompact, decodeConstraintsCompact}
+    from './src/compact.js';
 import {decodeNodesPaper, decodeEdgeBitsPaper, decodeFacesPaper} from './src/paper.js';
 import {delaunay} from './src/delaunay.js';
-import {sortedEdges, labelRegions} from './src/regions.js';
+import {sortedEdges, halfedgeBits, labelRegions} from './src/regions.js';
 
 export {StreamError};
 export {delaunay} from './src/delaunay.js';
@@ -37,9 +37,10 @@ const GRID_LIMIT = 2 ** 30;
  * Decode a .pmcdt stream.
  *
  * @param {ArrayBuffer | ArrayBufferView} data  the whole stream
- * @param {{maxNodes?: number, maxInflated?: number}} [limits]  this decoder's resource
- *   limits (the most nodes, the most bytes a section inflates to): a stream beyond them is
- *   rejected before anything is allocated
+ * @param {{maxNodes?: number, maxInflated?: number, timings?: Object<string, number>}} [limits]
+ *   this decoder's resource limits (the most nodes, the most bytes a section inflates to): a
+ *   stream beyond them is rejected before anything is allocated; `timings`, for profiling:
+ *   the milliseconds of each stage are added to it
  * @returns {Promise<{
  *   header: object, profile: string, grid: {origin: number[], scale: number[], crs: (string|null)},
  *   points: Int32Array, steiner: Uint8Array, nOriginal: number,
@@ -67,7 +68,14 @@ export async function decode(data, limits = {}) {
 }
 
 /** `decode`, synchronously: the same map, or the same StreamError thrown. */
-export function decodeSync(data, {maxNodes = MAX_NODES, maxInflated = MAX_INFLATED} = {}) {
+export function decodeSync(data, {maxNodes = MAX_NODES, maxInflated = MAX_INFLATED, timings = null} = {}) {
+    let t0 = timings ? performance.now() : 0;
+    const lap = (stage) => { // milliseconds per stage into `timings`, for profiling
+        if (!timings) return;
+        const t = performance.now();
+        timings[stage] = (timings[stage] ?? 0) + t - t0;
+        t0 = t;
+    };
     const bytes = data instanceof ArrayBuffer ? new Uint8Array(data)
         : new Uint8Array(data.buffer, data.byteOffset, data.byteLength);
     const s = unpack(bytes);
@@ -77,6 +85,7 @@ export function decodeSync(data, {maxNodes = MAX_NODES, maxInflated = MAX_INFLAT
     checkLengths(c, s, profile, maxNodes);
     const limit = maxInflated;
 
+    lap('container');
     // Nodes.
     const nodes = profile === 'compact' ? decodeNodesCompact(s.NODE, n)
         : decodeNodesPaper(inflate('NODE', s.NODE, {size: 8 * n, limit}), n, c.original);
@@ -85,6 +94,7 @@ export function decodeSync(data, {maxNodes = MAX_NODES, maxInflated = MAX_INFLAT
     for (let k = 0; k < n; k++) nOriginal += steiner[k] ? 0 : 1;
     require('NODE', nOriginal === c.original, `${nOriginal} original nodes, the header says ${c.original}`);
 
+    lap('nodes');
     // The canonical triangulation: Delaunay, then the constraints (section 4) put in.
     for (let k = 0; k < n; k++) {
         const x = X[k], y = Y[k];
@@ -100,6 +110,7 @@ export function decodeSync(data, {maxNodes = MAX_NODES, maxInflated = MAX_INFLAT
         throw new StreamError('NODE', `the nodes do not triangulate: ${e.message}`);
     }
     const {triangles, halfedges} = mesh;
+    lap('delaunay');
     let pairs = new Uint32Array(0);
     if (c.constraints === 0) {
         require('CONS', s.CONS.length === 0, 'no constraints, yet the payload is not empty');
@@ -120,41 +131,47 @@ export function decodeSync(data, {maxNodes = MAX_NODES, maxInflated = MAX_INFLAT
                 'constraints not in increasing order');
         }
     }
+    lap('constraint decoding');
+    let isCons = null; // 1 on the half-edges of the explicit constraints
     if (pairs.length) {
         try {
-            constrain(X, Y, triangles, halfedges, pairs);
+            isCons = constrain(X, Y, triangles, halfedges, pairs);
         } catch (e) {
             throw new StreamError('CONS', `the constraints do not fit the nodes: ${e.message}`);
         }
     }
+    lap('constraint insertion');
     const M = triangles.length / 3;
     require('NODE', M === c.triangles, `the triangulation has ${M} triangles, the header says ${c.triangles}`);
-    const {edges, heEdge} = sortedEdges(triangles, halfedges, n);
+    const {edges, rep, order} = sortedEdges(triangles, halfedges, n);
     const E = edges.length / 2;
     require('EDGE', E === c.edges, `the triangulation has ${E} edges, the header says ${c.edges}`);
 
+    lap('edges');
     // Edge bits and regions.
-    const consEdge = new Int32Array(pairs.length / 2);
-    for (let i = 0; i < consEdge.length; i++) {
-        const a = Math.min(pairs[2 * i], pairs[2 * i + 1]), b = Math.max(pairs[2 * i], pairs[2 * i + 1]);
-        consEdge[i] = findEdge(edges, a, b);
-        require('CONS', consEdge[i] >= 0, 'an explicit constraint is not an edge of the triangulation');
+    const known = new Uint8Array(E);
+    if (isCons) {
+        let marked = 0;
+        for (let e = 0; e < E; e++) marked += known[e] = isCons[rep[e]];
+        require('CONS', marked === pairs.length / 2, 'an explicit constraint is not an edge of the triangulation');
     }
     let bits;
     if (profile === 'compact') {
-        const known = new Uint8Array(E);
-        for (const e of consEdge) known[e] = 1;
         bits = decodeEdgeBitsCompact(s.EDGE, edges, steiner, n, known);
     } else {
         bits = decodeEdgeBitsPaper(inflate('EDGE', s.EDGE, {size: Math.ceil(E / 8), limit}), E);
     }
+    lap('edge bits');
     let K = 0;
-    for (let e = 0; e < E; e++) K += bits[e];
+    for (let e = 0; e < E; e++) {
+        K += bits[e];
+        if (known[e] && !bits[e]) throw new StreamError('CONS', 'an explicit constraint is not marked as a map edge');
+    }
     require('EDGE', K === c.map_edges, `${K} map edges, the header says ${c.map_edges}`);
-    for (const e of consEdge) require('CONS', bits[e] === 1, 'an explicit constraint is not marked as a map edge');
-    const {region, count: R} = labelRegions(triangles, halfedges, heEdge, bits, n);
+    const {region, count: R} = labelRegions(halfedges, halfedgeBits(bits, rep, halfedges), order);
     require('FACE', R === c.regions, `${R} regions, the header says ${c.regions}`);
 
+    lap('regions');
     // Faces.
     const faces = profile === 'compact' ? decodeFacesCompact(s.FACE, R)
         : decodeFacesPaper(inflate('FACE', s.FACE, {atMost: 20 * R, limit}), X, Y, triangles, region, R);
@@ -164,16 +181,19 @@ export function decodeSync(data, {maxNodes = MAX_NODES, maxInflated = MAX_INFLAT
     const triangleFace = new Int32Array(M);
     for (let t = 0; t < M; t++) triangleFace[t] = faces[region[t]];
 
+    lap('faces');
     // Attributes.
     const {features, types: columnTypes} = parseTable(readAttributeText(s.ATTR, minor, limit));
     require('ATTR', features.length === c.features,
         `${features.length} features, the header says ${c.features}`);
 
+    lap('attributes');
     const points = new Int32Array(2 * n);
     for (let k = 0; k < n; k++) {
         points[2 * k] = X[k];
         points[2 * k + 1] = Y[k];
     }
+    lap('output');
     return {
         header, profile, grid: header.grid, points, steiner, nOriginal, triangles, halfedges,
         triangleRegion: region, triangleFace, edges, edgeIsMap: bits, faces, features, columnTypes,

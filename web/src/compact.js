@@ -143,17 +143,6 @@ export function decodeEdgeBitsCompact(payload, edges, steiner, n, known) {
     return bits;
 }
 
-/** Index of edge (a, b), a < b, in the sorted edge list, or -1. */
-export function findEdge(edges, a, b) {
-    let lo = 0, hi = edges.length / 2;
-    while (lo < hi) {
-        const mid = (lo + hi) >> 1;
-        if (edges[2 * mid] < a || (edges[2 * mid] === a && edges[2 * mid + 1] < b)) lo = mid + 1;
-        else hi = mid;
-    }
-    return lo < edges.length / 2 && edges[2 * lo] === a && edges[2 * lo + 1] === b ? lo : -1;
-}
-
 /** Section 4 (compact): the `count` constraints, read against the unconstrained Delaunay
  * triangulation (`tri`, `opp`: triangles and twin half-edges); flat pairs, the consecutive ones
  * first. */

@@ -22,6 +22,7 @@ import {nextHe, prevHe} from './delaunay.js';
  * @param {Int32Array} tri  triangles (3 per triangle), modified
  * @param {Int32Array} opp  twin half-edges (-1 on the hull), modified
  * @param {Uint32Array|number[]} cons  constraint node pairs, flattened
+ * @returns {Uint8Array} 1 on the half-edges of the constraints
  * @throws {Error} naming the constraint when it passes through a node or crosses another
  */
 export function constrain(X, Y, tri, opp, cons) {
@@ -182,4 +183,5 @@ export function constrain(X, Y, tri, opp, cons) {
         stack[sp++] = o;
         stack[sp++] = nextHe(o);
     }
+    return isCons;
 }

@@ -1,119 +1,127 @@
-// Edges and regions of a triangulation (docs/format.md section 3).
+// Edges and regions of a triangulation (docs/format.md section 3), from one walk around
+// every vertex in node order: flat typed arrays, no sort but of each vertex's few neighbours.
 
 /**
- * Undirected edges `(from, to)`, from < to, sorted by from then to, and the
- * edge index of every half-edge.
+ * A half-edge leaving each vertex: the hull one for a hull vertex, so that walking its fan
+ * counter-clockwise meets every triangle around it.
+ * @returns {{vhe: Int32Array, hull: number}} and the number of hull half-edges
+ */
+export function vertexHalfedges(tri, halfedges, n) {
+    const vhe = new Int32Array(n).fill(-1);
+    let hull = 0;
+    for (let e = 0; e < tri.length; e++) {
+        const v = tri[e];
+        if (halfedges[e] < 0) {
+            vhe[v] = e;
+            hull++;
+        } else if (vhe[v] < 0) {
+            vhe[v] = e;
+        }
+    }
+    return {vhe, hull};
+}
+
+/**
+ * Undirected edges `(from, to)`, from < to, sorted by from then to; a representative
+ * half-edge of each (its twin, if any, is `halfedges[rep]`); and the triangles in canonical
+ * order (each read from its smallest vertex on, counter-clockwise, sorted lexicographically).
+ * Both orders come from one counter-clockwise walk around each vertex v: its neighbours
+ * w > v, sorted, give its edges, and the triangles (v, w, x) with w, x > v in that order.
  * @param {Int32Array} tri        3 vertex indices per triangle
  * @param {Int32Array} halfedges  twin half-edge or -1
- * @param {number} n              number of nodes
- * @returns {{edges: Int32Array, heEdge: Int32Array}}
+ * @param {number} n              number of nodes (every one a vertex of the triangulation)
+ * @returns {{edges: Int32Array, rep: Int32Array, order: Int32Array}}
  */
 export function sortedEdges(tri, halfedges, n) {
-    const m = tri.length;
-    // One representative half-edge per edge: the hull ones and the larger twin.
-    const start = new Int32Array(n + 1);
-    let count = 0;
-    for (let e = 0; e < m; e++) {
-        const o = halfedges[e];
-        if (o < 0 || o < e) {
-            const a = tri[e], b = tri[e % 3 === 2 ? e - 2 : e + 1];
-            start[(a < b ? a : b) + 1]++;
-            count++;
-        }
-    }
-    for (let v = 0; v < n; v++) start[v + 1] += start[v];
-    const fill = start.slice(0, n);
-    const to = new Int32Array(count), rep = new Int32Array(count);
-    for (let e = 0; e < m; e++) {
-        const o = halfedges[e];
-        if (o < 0 || o < e) {
-            const a = tri[e], b = tri[e % 3 === 2 ? e - 2 : e + 1];
-            const j = fill[a < b ? a : b]++;
-            to[j] = a < b ? b : a;
-            rep[j] = e;
-        }
-    }
-    // Sort each bucket by `to` (buckets are vertex degrees: mostly tiny).
-    const idx = [];
+    const m = tri.length, M = m / 3;
+    if (m === 0) return {edges: new Int32Array(0), rep: new Int32Array(0), order: new Int32Array(0)};
+    const {vhe, hull} = vertexHalfedges(tri, halfedges, n);
+    const E = (m + hull) / 2;
+    const edges = new Int32Array(2 * E), rep = new Int32Array(E), order = new Int32Array(M);
+    let cap = 64, nbW = new Int32Array(cap), nbE = new Int32Array(cap), nbT = new Int32Array(cap);
+    let j = 0, tp = 0;
     for (let v = 0; v < n; v++) {
-        const lo = start[v], hi = start[v + 1];
-        if (hi - lo <= 24) {
-            for (let i = lo + 1; i < hi; i++) {
-                const t = to[i], r = rep[i];
-                let j = i - 1;
-                while (j >= lo && to[j] > t) { to[j + 1] = to[j]; rep[j + 1] = rep[j]; j--; }
-                to[j + 1] = t;
-                rep[j + 1] = r;
+        const start = vhe[v];
+        if (start < 0) throw new Error(`node ${v} is no vertex of the triangulation`);
+        let e = start, k = 0;
+        for (;;) {
+            if (k + 2 > cap) {
+                cap *= 2;
+                nbW = grow(nbW, cap); nbE = grow(nbE, cap); nbT = grow(nbT, cap);
+            }
+            const w = tri[e % 3 === 2 ? e - 2 : e + 1], p = e % 3 === 0 ? e + 2 : e - 1;
+            if (w > v) {
+                nbW[k] = w;
+                nbE[k] = e;
+                nbT[k++] = tri[p] > v ? (e / 3) | 0 : -1; // v is the triangle's smallest vertex
+            }
+            const o = halfedges[p];
+            if (o < 0) { // v on the hull: the last neighbour, through p (w' -> v)
+                if (tri[p] > v) {
+                    nbW[k] = tri[p];
+                    nbE[k] = p;
+                    nbT[k++] = -1;
+                }
+                break;
+            }
+            e = o;
+            if (e === start) break;
+        }
+        if (k <= 24) {
+            for (let i = 1; i < k; i++) {
+                const w = nbW[i], h = nbE[i], t = nbT[i];
+                let q = i - 1;
+                while (q >= 0 && nbW[q] > w) { nbW[q + 1] = nbW[q]; nbE[q + 1] = nbE[q]; nbT[q + 1] = nbT[q]; q--; }
+                nbW[q + 1] = w; nbE[q + 1] = h; nbT[q + 1] = t;
             }
         } else {
-            idx.length = 0;
-            for (let i = lo; i < hi; i++) idx.push(i);
-            idx.sort((a, b) => to[a] - to[b]);
-            const t2 = idx.map((i) => to[i]), r2 = idx.map((i) => rep[i]);
-            to.set(t2, lo);
-            rep.set(r2, lo);
+            sortFan(nbW, nbE, nbT, k);
         }
-    }
-    const edges = new Int32Array(2 * count), heEdge = new Int32Array(m);
-    for (let v = 0; v < n; v++) {
-        for (let j = start[v]; j < start[v + 1]; j++) {
+        for (let i = 0; i < k; i++, j++) {
             edges[2 * j] = v;
-            edges[2 * j + 1] = to[j];
-            const e = rep[j], o = halfedges[e];
-            heEdge[e] = j;
-            if (o >= 0) heEdge[o] = j;
+            edges[2 * j + 1] = nbW[i];
+            rep[j] = nbE[i];
+            if (nbT[i] >= 0) order[tp++] = nbT[i];
         }
     }
-    return {edges, heEdge};
+    if (j !== E || tp !== M) throw new Error('the triangulation is not a planar mesh');
+    return {edges, rep, order};
+}
+
+function grow(a, cap) {
+    const b = new Int32Array(cap);
+    b.set(a);
+    return b;
+}
+
+// A large fan (rare: a vertex of high degree), sorted by neighbour.
+function sortFan(nbW, nbE, nbT, k) {
+    const idx = Array.from({length: k}, (_, i) => i).sort((a, b) => nbW[a] - nbW[b]);
+    const w = idx.map((i) => nbW[i]), e = idx.map((i) => nbE[i]), t = idx.map((i) => nbT[i]);
+    nbW.set(w);
+    nbE.set(e);
+    nbT.set(t);
+}
+
+/** The bit of every half-edge from the bit of every edge (`rep` as `sortedEdges` gives it). */
+export function halfedgeBits(bits, rep, halfedges) {
+    const out = new Uint8Array(halfedges.length);
+    for (let j = 0; j < rep.length; j++) {
+        const b = bits[j], e = rep[j], o = halfedges[e];
+        out[e] = b;
+        if (o >= 0) out[o] = b;
+    }
+    return out;
 }
 
 /**
- * Triangles in canonical order: each rotated to start at its smallest index
- * (orientation kept), then sorted lexicographically.
- * @returns {Int32Array} triangle ids in that order
- */
-export function canonicalTriangleOrder(tri, n) {
-    const M = tri.length / 3;
-    const A = new Int32Array(M), B = new Int32Array(M), C = new Int32Array(M);
-    const start = new Int32Array(n + 1);
-    for (let t = 0; t < M; t++) {
-        const v0 = tri[3 * t], v1 = tri[3 * t + 1], v2 = tri[3 * t + 2];
-        const r = v0 < v1 ? (v0 < v2 ? 0 : 2) : (v1 < v2 ? 1 : 2);
-        A[t] = tri[3 * t + r];
-        B[t] = tri[3 * t + (r + 1) % 3];
-        C[t] = tri[3 * t + (r + 2) % 3];
-        start[A[t] + 1]++;
-    }
-    for (let v = 0; v < n; v++) start[v + 1] += start[v];
-    const fill = start.slice(0, n), order = new Int32Array(M);
-    for (let t = 0; t < M; t++) order[fill[A[t]]++] = t;
-    // Within a bucket (same first vertex), sort by (second, third).
-    const less = (s, t) => B[s] < B[t] || (B[s] === B[t] && C[s] < C[t]);
-    for (let v = 0; v < n; v++) {
-        const lo = start[v], hi = start[v + 1];
-        if (hi - lo <= 24) {
-            for (let i = lo + 1; i < hi; i++) {
-                const t = order[i];
-                let j = i - 1;
-                while (j >= lo && less(t, order[j])) { order[j + 1] = order[j]; j--; }
-                order[j + 1] = t;
-            }
-        } else {
-            const run = Array.from(order.subarray(lo, hi)).sort((s, t) => B[s] - B[t] || C[s] - C[t]);
-            order.set(run, lo);
-        }
-    }
-    return order;
-}
-
-/**
- * Regions: classes of triangles connected across edges whose bit is 0,
- * numbered in the canonical order of their first triangle.
+ * Regions: classes of triangles connected across edges whose bit is 0, numbered in the
+ * canonical order of their first triangle (`order`, as `sortedEdges` gives it).
+ * @param {Uint8Array} heBit  the bit of every half-edge
  * @returns {{region: Int32Array, count: number}}
  */
-export function labelRegions(tri, halfedges, heEdge, bits, n) {
-    const M = tri.length / 3;
-    const order = canonicalTriangleOrder(tri, n);
+export function labelRegions(halfedges, heBit, order) {
+    const M = order.length;
     const region = new Int32Array(M).fill(-1);
     const stack = new Int32Array(M);
     let count = 0;
@@ -125,9 +133,8 @@ export function labelRegions(tri, halfedges, heEdge, bits, n) {
         stack[sp++] = seed;
         while (sp > 0) {
             const t = stack[--sp];
-            for (let k = 0; k < 3; k++) {
-                const e = 3 * t + k;
-                if (bits[heEdge[e]]) continue;
+            for (let e = 3 * t; e < 3 * t + 3; e++) {
+                if (heBit[e]) continue;
                 const o = halfedges[e];
                 if (o < 0) continue;
                 const u = (o / 3) | 0;
