@@ -21,7 +21,7 @@ import {decodeNodesCompact, decodeEdgeBitsCompact, decodeFacesCompact, decodeCon
     from './src/compact.js';
 import {decodeNodesPaper, decodeEdgeBitsPaper, decodeFacesPaper} from './src/paper.js';
 import {delaunay} from './src/delaunay.js';
-import {sortedEdges, halfedgeBits, labelRegions} from './src/regions.js';
+import {vertexHalfedges, sortedEdges, halfedgeBits, labelRegions} from './src/regions.js';
 
 export {StreamError};
 export {delaunay} from './src/delaunay.js';
@@ -110,12 +110,13 @@ export function decodeSync(data, {maxNodes = MAX_NODES, maxInflated = MAX_INFLAT
         throw new StreamError('NODE', `the nodes do not triangulate: ${e.message}`);
     }
     const {triangles, halfedges} = mesh;
+    const vertices = vertexHalfedges(triangles, halfedges, n); // kept current by `constrain`
     lap('delaunay');
     let pairs = new Uint32Array(0);
     if (c.constraints === 0) {
         require('CONS', s.CONS.length === 0, 'no constraints, yet the payload is not empty');
     } else if (profile === 'compact') {
-        pairs = decodeConstraintsCompact(s.CONS, c.constraints, triangles, halfedges, n);
+        pairs = decodeConstraintsCompact(s.CONS, c.constraints, triangles, halfedges, n, vertices.vhe);
     } else {
         const raw = inflate('CONS', s.CONS, {size: 8 * c.constraints, limit});
         const cv = new DataView(raw.buffer, raw.byteOffset, raw.byteLength);
@@ -135,7 +136,7 @@ export function decodeSync(data, {maxNodes = MAX_NODES, maxInflated = MAX_INFLAT
     let isCons = null; // 1 on the half-edges of the explicit constraints
     if (pairs.length) {
         try {
-            isCons = constrain(X, Y, triangles, halfedges, pairs);
+            isCons = constrain(X, Y, triangles, halfedges, pairs, vertices.vhe);
         } catch (e) {
             throw new StreamError('CONS', `the constraints do not fit the nodes: ${e.message}`);
         }
@@ -143,7 +144,7 @@ export function decodeSync(data, {maxNodes = MAX_NODES, maxInflated = MAX_INFLAT
     lap('constraint insertion');
     const M = triangles.length / 3;
     require('NODE', M === c.triangles, `the triangulation has ${M} triangles, the header says ${c.triangles}`);
-    const {edges, rep, order} = sortedEdges(triangles, halfedges, n);
+    const {edges, rep, order} = sortedEdges(triangles, halfedges, n, vertices);
     const E = edges.length / 2;
     require('EDGE', E === c.edges, `the triangulation has ${E} edges, the header says ${c.edges}`);
 

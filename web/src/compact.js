@@ -2,6 +2,7 @@
 // independent range-coded payloads with context models.
 
 import {StreamError, require} from './errors.js';
+import {vertexHalfedges} from './regions.js';
 import {RangeDecoder, models, PREFIX_SLOTS, SUFFIX_SLOTS, UINT_SLOTS, SIGN_SLOTS} from './rangecoder.js';
 
 const MAG_CLASSES = 16;
@@ -144,28 +145,30 @@ export function decodeEdgeBitsCompact(payload, edges, steiner, n, known) {
 }
 
 /** Section 4 (compact): the `count` constraints, read against the unconstrained Delaunay
- * triangulation (`tri`, `opp`: triangles and twin half-edges); flat pairs, the consecutive ones
- * first. */
-export function decodeConstraintsCompact(payload, count, tri, opp, n) {
+ * triangulation (`tri`, `opp`: triangles and twin half-edges; `vhe`: a half-edge leaving each
+ * node, the hull one on the hull); flat pairs, the consecutive ones first. */
+export function decodeConstraintsCompact(payload, count, tri, opp, n, vhe = vertexHalfedges(tri, opp, n).vhe) {
     const rc = new RangeDecoder(payload, 'CONS');
     const CB = models(2), CA = models(UINT_SLOTS), CS = models(UINT_SLOTS);
     const out = new Uint32Array(2 * count);
-    const m = tri.length, nextHe = (e) => (e % 3 === 2 ? e - 2 : e + 1);
-    // joins[i]: (i, i + 1) is an edge; adjacency (CSR over half-edges) for the other pairs.
-    const joins = new Uint8Array(n), start = new Int32Array(n + 1), nbr = new Int32Array(m);
+    const m = tri.length;
+    const joins = new Uint8Array(n); // joins[i]: (i, i + 1) is an edge
     for (let e = 0; e < m; e++) {
-        const a = tri[e], b = tri[nextHe(e)];
+        const a = tri[e], b = tri[e % 3 === 2 ? e - 2 : e + 1];
         if (b === a + 1) joins[a] = 1;
-        else if (a === b + 1) joins[b] = 1;
-        start[a + 1]++;
+        else if (a === b + 1) joins[b] = 1; // a hull edge has one half-edge
     }
-    for (let v = 0; v < n; v++) start[v + 1] += start[v];
-    const fill = start.slice(0, n);
-    for (let e = 0; e < m; e++) nbr[fill[tri[e]]++] = tri[nextHe(e)];
-    const isEdge = (a, b) => {
-        for (let j = start[a]; j < start[a + 1]; j++) if (nbr[j] === b) return true;
-        for (let j = start[b]; j < start[b + 1]; j++) if (nbr[j] === a) return true; // hull
-        return false;
+    const isEdge = (a, b) => { // the fan of a, counter-clockwise from its hull half-edge
+        let e = vhe[a];
+        const start = e;
+        if (e < 0) return false; // no triangle at all
+        for (;;) {
+            if (tri[e % 3 === 2 ? e - 2 : e + 1] === b) return true;
+            const p = e % 3 === 0 ? e + 2 : e - 1;
+            if (tri[p] === b) return true;
+            e = opp[p];
+            if (e < 0 || e === start) return false;
+        }
     };
     let c = 0, prev = 0;
     for (let i = 0; i + 1 < n; i++) {

@@ -13,6 +13,7 @@
 
 import {orient, inCirclePerturbed} from './predicates.js';
 import {nextHe, prevHe} from './delaunay.js';
+import {vertexHalfedges} from './regions.js';
 
 /**
  * Force the constraints into a canonical Delaunay triangulation, in place.
@@ -22,13 +23,15 @@ import {nextHe, prevHe} from './delaunay.js';
  * @param {Int32Array} tri  triangles (3 per triangle), modified
  * @param {Int32Array} opp  twin half-edges (-1 on the hull), modified
  * @param {Uint32Array|number[]} cons  constraint node pairs, flattened
+ * @param {Int32Array} [vhe]  a half-edge leaving each node, the hull one on the hull
+ *   (`vertexHalfedges`), kept so by the flips
  * @returns {Uint8Array} 1 on the half-edges of the constraints
  * @throws {Error} naming the constraint when it passes through a node or crosses another
  */
-export function constrain(X, Y, tri, opp, cons) {
+export function constrain(X, Y, tri, opp, cons, vhe = vertexHalfedges(tri, opp, X.length).vhe) {
     const m = tri.length;
     const isCons = new Uint8Array(m);
-    const qpos = new Int32Array(m).fill(-1);
+    const qpos = new Int32Array(m); // 1 + the position in the queue of a crossed half-edge, or 0
     const changed = new Uint8Array(m / 3), changedList = [];
     const touch = (e) => {
         const t = (e / 3) | 0;
@@ -37,10 +40,6 @@ export function constrain(X, Y, tri, opp, cons) {
             changedList.push(t);
         }
     };
-    // A half-edge leaving each constraint endpoint (kept current by the flips).
-    const vhe = new Int32Array(X.length).fill(-1), end = new Uint8Array(X.length);
-    for (let i = 0; i < cons.length; i++) end[cons[i]] = 1;
-    for (let e = 0; e < m; e++) if (end[tri[e]]) vhe[tri[e]] = e;
     let queue = [];
 
     const o3 = (p, q, r) => orient(X[p], Y[p], X[q], Y[q], X[r], Y[r]);
@@ -69,41 +68,31 @@ export function constrain(X, Y, tri, opp, cons) {
         isCons[e0] = cf2;
         isCons[f0] = ce2;
         isCons[e2] = isCons[f2] = 0;
-        qpos[e2] = qpos[f2] = -1;
+        qpos[e2] = qpos[f2] = 0;
         qpos[e0] = qf2;
         qpos[f0] = qe2;
-        if (qf2 >= 0) queue[qf2] = e0;
-        if (qe2 >= 0) queue[qe2] = f0;
-        vhe[a] = nextHe(f0);
-        vhe[b] = nextHe(e0);
+        if (qf2) queue[qf2 - 1] = e0;
+        if (qe2) queue[qe2 - 1] = f0;
+        // a -> b and b -> a are gone; the hull half-edges c -> a and d -> b moved.
+        if (vhe[a] === e0) vhe[a] = nextHe(f0);
+        if (vhe[b] === f0) vhe[b] = nextHe(e0);
+        if (vhe[c] === e2 && oe2 < 0) vhe[c] = f0;
+        if (vhe[d] === f2 && of2 < 0) vhe[d] = e0;
     };
-    // The half-edges leaving v, one per triangle around it.
+    // The half-edges leaving v, one per triangle around it, counter-clockwise (from the hull
+    // half-edge on the hull, so none is missed).
     const out = []; // reused by every fan
     const fan = (v) => {
         const start = vhe[v];
         out.length = 0;
-        let e = start, hull = false;
+        let e = start;
         do {
             out.push(e);
-            const n = opp[prevHe(e)];
-            if (n < 0) {
-                hull = true;
-                break;
-            }
-            e = n;
-        } while (e !== start);
-        // On the hull: also go clockwise from the start.  (Testing e !== start here missed
-        // the triangles clockwise of the start when the first step already hit the hull.)
-        if (hull) {
-            let o = opp[start];
-            while (o >= 0) {
-                e = nextHe(o);
-                out.push(e);
-                o = opp[e];
-            }
-        }
+            e = opp[prevHe(e)];
+        } while (e >= 0 && e !== start);
         return out;
     };
+    const ahead = (a, b, p) => (X[p] - X[a]) * (X[b] - X[a]) + (Y[p] - Y[a]) * (Y[b] - Y[a]) > 0;
     const through = (k, v) => new Error(`constraint ${k} passes through node ${v}`);
 
     for (let k = 0; k < cons.length / 2; k++) {
@@ -114,9 +103,8 @@ export function constrain(X, Y, tri, opp, cons) {
             if (u === b) { mark(e); done = true; break; }
             if (w === b) { mark(prevHe(e)); done = true; break; }
             const ou = o3(a, u, b), ow = o3(a, w, b);
-            const ahead = (p) => (X[p] - X[a]) * (X[b] - X[a]) + (Y[p] - Y[a]) * (Y[b] - Y[a]) > 0;
-            if (ou === 0 && ahead(u)) throw through(k, u);
-            if (ow === 0 && ahead(w)) throw through(k, w);
+            if (ou === 0 && ahead(a, b, u)) throw through(k, u);
+            if (ow === 0 && ahead(a, b, w)) throw through(k, w);
             if (ou > 0 && ow < 0) { h = nextHe(e); break; }
         }
         if (done) continue;
@@ -124,8 +112,8 @@ export function constrain(X, Y, tri, opp, cons) {
         queue = [];
         for (;;) { // crossed edges, each oriented from the right of a -> b to its left
             if (isCons[h]) throw new Error(`constraint ${k} crosses another constraint`);
-            qpos[h] = queue.length;
             queue.push(h);
+            qpos[h] = queue.length;
             const o = opp[h];
             if (o < 0) throw new Error(`constraint ${k} leaves the convex hull`);
             const v = tri[prevHe(o)];
@@ -136,18 +124,18 @@ export function constrain(X, Y, tri, opp, cons) {
         }
         for (let head = 0; head < queue.length; head++) { // Sloan: flip convex crossings
             const x = queue[head];
-            qpos[x] = -1;
+            qpos[x] = 0;
             const f = opp[x];
             const c = tri[prevHe(x)], d = tri[prevHe(f)];
             if (o3(c, d, tri[x]) * o3(c, d, tri[f]) < 0) {
                 flip(x); // the new diagonal c -> d sits at prevHe(x)
                 if (o3(a, b, c) * o3(a, b, d) < 0) {
-                    qpos[prevHe(x)] = queue.length;
                     queue.push(prevHe(x));
+                    qpos[prevHe(x)] = queue.length;
                 }
             } else {
-                qpos[x] = queue.length;
                 queue.push(x);
+                qpos[x] = queue.length;
             }
             if (head > 100000 + 50 * queue.length) throw new Error(`constraint ${k}: no progress`);
         }

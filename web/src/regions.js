@@ -30,12 +30,13 @@ export function vertexHalfedges(tri, halfedges, n) {
  * @param {Int32Array} tri        3 vertex indices per triangle
  * @param {Int32Array} halfedges  twin half-edge or -1
  * @param {number} n              number of nodes (every one a vertex of the triangulation)
+ * @param {{vhe: Int32Array, hull: number}} [vertices]  `vertexHalfedges` of the mesh
  * @returns {{edges: Int32Array, rep: Int32Array, order: Int32Array}}
  */
-export function sortedEdges(tri, halfedges, n) {
+export function sortedEdges(tri, halfedges, n, vertices = vertexHalfedges(tri, halfedges, n)) {
     const m = tri.length, M = m / 3;
     if (m === 0) return {edges: new Int32Array(0), rep: new Int32Array(0), order: new Int32Array(0)};
-    const {vhe, hull} = vertexHalfedges(tri, halfedges, n);
+    const {vhe, hull} = vertices;
     const E = (m + hull) / 2;
     const edges = new Int32Array(2 * E), rep = new Int32Array(E), order = new Int32Array(M);
     let cap = 64, nbW = new Int32Array(cap), nbE = new Int32Array(cap), nbT = new Int32Array(cap);
