@@ -1,9 +1,9 @@
 """The web-map adapters in a real browser (Debian's chromium, WebGL on SwiftShader).
 
 A live server serves the bundled Dutch municipalities; the test pages, the adapters
-(web/adapters/), the decoder and the map libraries (web/node_modules: maplibre-gl, ol, leaflet) are
-served from the working tree by a route handler on the same origin, so nothing comes from
-the internet.  For each adapter: the map is drawn (the pixel at the centre of the largest
+(web/adapters/), the decoder and the map libraries (web/node_modules: maplibre-gl, ol, leaflet,
+deck.gl) are served from the working tree by a route handler on the same origin, so nothing
+comes from the internet.  For each adapter: the map is drawn (the pixel at the centre of the largest
 inscribed circle of several municipalities has the municipality's colour), picking at that
 pixel returns the municipality's id, and a pan leads to a new bbox stream that is drawn.
 The worker decode must equal the main-thread decode, array for array.
@@ -339,6 +339,74 @@ def test_leaflet(gl_context, live):
         page.evaluate("void test.map.panBy([250, -150], {animate: false})")
         page.wait_for_function(f"test.streams() > {n}", timeout=60_000)
         assert len(requests) > k and "bbox=" in requests[-1]
+        assert errors == []
+    finally:
+        page.close()
+
+
+DECKGL_PAGE = """<!doctype html><html><head><meta charset="utf-8">
+<script src="/__web/node_modules/@deck.gl/core/dist.min.js"></script>
+<script src="/__web/node_modules/@deck.gl/layers/dist.min.js"></script>
+<style>html, body {margin: 0; width: 100%; height: 100%}</style></head>
+<body><script type="module">
+import {PmcdtDeck} from '/__web/adapters/deckgl.js';
+import {featureRgb} from '/__web/src/geometry.js';
+const {Deck, MapView, WebMercatorViewport, SolidPolygonLayer} = globalThis.deck;
+const size = {width: innerWidth, height: innerHeight};
+const fit = new WebMercatorViewport(size).fitBounds([BOUNDS.slice(0, 2), BOUNDS.slice(2)]);
+let viewState = {longitude: fit.longitude, latitude: fit.latitude, zoom: fit.zoom};
+const pm = new PmcdtDeck(SolidPolygonLayer, {url: '/collections/COLLECTION/map', settleMs: 50});
+const deck = new Deck({views: new MapView({repeat: false}), viewState, controller: false,
+    layers: [],
+    deviceProps: {type: 'webgl', webgl: {preserveDrawingBuffer: true, antialias: false}},
+    onViewStateChange: (e) => {
+        viewState = e.viewState; deck.setProps({viewState}); pm.viewChanged(); },
+    onResize: () => pm.viewChanged(), onAfterRender: () => { drawn = pm.stats.streams; },
+    onLoad: () => { pm.attach(deck); window.test.ready = true; }});
+let drawn = 0;
+window.test = {ready: false, deck, pm, streams: () => pm.stats.streams,
+    // no request pending, and the last stream drawn
+    settled: () => !pm.busy && drawn === pm.stats.streams && drawn > 0,
+    colour: (id) => featureRgb(id),
+    project: (lon, lat) => deck.getViewports()[0].project([lon, lat]),
+    pick: (x, y) => pm.pick(x, y),
+    pan: (dx, dy) => { const v = deck.getViewports()[0], [lon, lat] = v.unproject([
+            size.width / 2 + dx, size.height / 2 + dy]);
+        viewState = {...viewState, longitude: lon, latitude: lat};
+        deck.setProps({viewState}); pm.viewChanged(); },
+    pixel: (x, y) => { const c = deck.getCanvas(), r = devicePixelRatio;
+        const s = document.createElement('canvas');
+        s.width = s.height = 1; const g = s.getContext('2d');
+        g.drawImage(c, Math.round(x * r), Math.round(y * r), 1, 1, 0, 0, 1, 1);
+        return Array.from(g.getImageData(0, 0, 1, 1).data.slice(0, 3)); }};
+</script></body></html>"""
+
+
+def test_deckgl(gl_context, live):
+    """deck.gl: the stream's own triangles in a SolidPolygonLayer (no tessellation), picking."""
+    base, app = live
+    html = DECKGL_PAGE.replace("BOUNDS", json.dumps(NL_BOUNDS)).replace("COLLECTION", COLLECTION)
+    page, requests, errors = open_page(gl_context, base, html, "")
+    try:
+        page.wait_for_function("test.streams() >= 1", timeout=60_000)
+        page.wait_for_timeout(400)  # past the settle time of a resize
+        page.wait_for_function("test.settled()", timeout=60_000)
+        assert requests and "bbox=" in requests[0]
+
+        def colour(fid):
+            return page.evaluate(f"test.colour({json.dumps(fid)})")
+
+        assert check_drawn_and_picked(page, app, colour, project="test.project") >= 5
+        # deck.gl drew the stream's triangles themselves: as many indices as triangles drawn.
+        got = page.evaluate("[test.pm.data.attributes.indices.length,"
+                            " Array.from(test.pm.map.triangleFace).filter((f) => f >= 0).length]")
+        assert got[0] == 3 * got[1] and got[1] > 100, got
+        n, r = page.evaluate("test.streams()"), len(requests)
+        page.evaluate("test.pan(250, -150)")
+        page.wait_for_function(f"test.streams() > {n}", timeout=60_000)
+        assert len(requests) > r and requests[-1] != requests[r - 1] and "bbox=" in requests[-1]
+        page.wait_for_function("test.settled()", timeout=60_000)
+        assert check_drawn_and_picked(page, app, colour, project="test.project") >= 3
         assert errors == []
     finally:
         page.close()

@@ -40,6 +40,7 @@ test('the package exports its entry points by name', async () => {
     assert.match(import.meta.resolve('pmcdt/maplibre'), /\/web\/adapters\/maplibre\.js$/);
     assert.match(import.meta.resolve('pmcdt/openlayers'), /\/web\/adapters\/openlayers\.js$/);
     assert.match(import.meta.resolve('pmcdt/leaflet'), /\/web\/adapters\/leaflet\.js$/);
+    assert.match(import.meta.resolve('pmcdt/deckgl'), /\/web\/adapters\/deckgl\.js$/);
     const {PmcdtFormat} = await import('pmcdt/openlayers');
     assert.equal(new PmcdtFormat().getType(), 'arraybuffer');
 });

@@ -4,6 +4,9 @@ import {decode, decodeInWorker, decodeSync, StreamError, type DecodedMap} from '
 import {PmcdtLayer, addPmcdtProtocol, followView} from '../adapters/maplibre.js';
 import {PmcdtFormat, bboxUrl, featureColor, ID_PROPERTY} from '../adapters/openlayers.js';
 import {featureStyle, pmcdtLayer} from '../adapters/leaflet.js';
+import {PmcdtDeck, binaryPolygons} from '../adapters/deckgl.js';
+import {Deck, MapView} from '@deck.gl/core';
+import {SolidPolygonLayer} from '@deck.gl/layers';
 import * as maplibregl from 'maplibre-gl';
 import VectorSource from 'ol/source/Vector.js';
 import VectorLayer from 'ol/layer/Vector.js';
@@ -47,3 +50,16 @@ export const idOf = (f: {get(key: string): unknown}) => f.get(ID_PROPERTY);
 declare const L: {geoJSON(data: unknown, options?: object): {addTo(map: unknown): unknown}};
 export const leafletLayer = (map: unknown) => pmcdtLayer(L, '/collections/counties/map',
     {worker: false, style: featureStyle}).addTo(map);
+
+export function deckglMap(parent: HTMLDivElement): Deck<MapView> {
+    const pm = new PmcdtDeck(SolidPolygonLayer, {url: '/collections/counties/map',
+        color: (f) => (String(f.id).startsWith('0') ? [200, 0, 0] : [0, 0, 200]), layerProps: {opacity: 0.8}});
+    const deck = new Deck({parent, views: new MapView(), controller: true,
+        initialViewState: {longitude: -95, latitude: 37, zoom: 3},
+        onViewStateChange: pm.viewChanged, onResize: pm.viewChanged,
+        getTooltip: (info) => String(pm.featureOf(info)?.id ?? '') || null,
+        onLoad: () => void pm.attach(deck)});
+    return deck;
+}
+
+export const polygonsOf = (map: DecodedMap): number => binaryPolygons(map).attributes.indices.length / 3;
