@@ -6,6 +6,11 @@
 // shows its feature's attributes; dragging pans, the wheel zooms, and each
 // settled view is a new bbox request.
 //
+// A tiled collection (one whose document links its tiles, rel "tiles") is drawn from the tiles
+// that cover the view, each fetched once (/collections/{id}/tiles/{z}/{x}/{y}), decoded in the
+// worker and kept: the tiles share the map's grid and colours, and the lines they were cut
+// along are not drawn, so the map shows no seam.
+//
 // Lon/lat collections are shown in Web Mercator (the map looks like a map), optionally over
 // XYZ basemap tiles whose URL the user gives (?basemap=...{z}/{x}/{y}..., none by default:
 // the viewer needs no internet).
@@ -23,6 +28,9 @@ import {TriangleIndex} from './src/locate.js';
 const CRS84_URIS = new Set(['http://www.opengis.net/def/crs/OGC/1.3/CRS84',
     'http://www.opengis.net/def/crs/EPSG/0/4326']);
 const DEBOUNCE_MS = 250;  // a new bbox request this long after the view settles
+const MAX_VIEW_TILES = 256;  // a view needing more tiles than this is drawn from /map instead
+const KEEP_TILES = 512;  // decoded tiles kept (those of the view always)
+const GRID_TOP = 2 ** 30 - 1;
 const MIN_PPU_FACTOR = 0.05;  // zoom-out limit, relative to the whole-map fit
 
 const $ = (id) => document.getElementById(id);
@@ -41,6 +49,10 @@ const state = {
     fitPpu: 0,
     map: null,             // the last stream, prepared for drawing (see prepare())
     overview: null,        // the whole map, drawn beneath clipped streams for context
+    tilesHref: null,       // a tiled collection's tiles URL (its tiles replace the /map streams)
+    tileset: null,         // its last /tiles answer: tiling, grid, the tiles of the view
+    tileMaps: new Map(),   // "z/x/y" -> the tile's stream, prepared
+    viewTiles: [],         // the keys of the tiles covering the view
     seq: 0,                // request sequence: only the latest answer is drawn
     controller: null,
     timer: 0,
@@ -229,8 +241,9 @@ function requestBbox() {
 
 // ----------------------------------------------------------------- streams
 
-/** Everything drawing and hovering need from a decoded stream, computed once. */
-function prepare(d) {
+/** Everything drawing and hovering need from a decoded stream, computed once.  `box`: a
+ * tile's grid box [x0, y0, x1, y1], whose border edges (the cut, not the map's) are left out. */
+function prepare(d, box = null) {
     const P = d.points, n = P.length / 2, T = d.triangles, M = T.length / 3;
     let gx = Infinity, gy = Infinity, hx = -Infinity, hy = -Infinity;
     for (let k = 0; k < n; k++) {
@@ -263,6 +276,7 @@ function prepare(d) {
     let lengthSum = 0;
     for (let e = 0; e < E; e++) {
         const a = 2 * d.edges[2 * e], b = 2 * d.edges[2 * e + 1];
+        if (box && alongBorder(P, a, b, box)) continue;
         const p = d.edgeIsMap[e] ? bold : thin;
         p.moveTo(L[a], L[a + 1]); p.lineTo(L[b], L[b + 1]);
         lengthSum += Math.hypot(L[b] - L[a], L[b + 1] - L[a + 1]);
@@ -278,6 +292,30 @@ function prepare(d) {
         crsBounds: [g.origin[0] + gx * g.scale[0], g.origin[1] + gy * g.scale[1],
             g.origin[0] + hx * g.scale[0], g.origin[1] + hy * g.scale[1]],
     };
+}
+
+/** Whether the segment of nodes a, b (offsets into P) runs along a side of a tile's box. */
+function alongBorder(P, a, b, box) {
+    const xa = P[a], ya = P[a + 1], xb = P[b], yb = P[b + 1];
+    return (xa === xb && (xa === box[0] || xa === box[2])) || (ya === yb && (ya === box[1] || ya === box[3]));
+}
+
+/** The closed grid box of tile (x, y) of a tiling ({origin, size}), as the server cuts it. */
+function tileBox(tiling, x, y) {
+    const [ox, oy] = tiling.origin, s = tiling.size;
+    return [Math.min(ox + x * s, GRID_TOP), Math.min(oy + y * s, GRID_TOP),
+        Math.min(ox + (x + 1) * s, GRID_TOP), Math.min(oy + (y + 1) * s, GRID_TOP)];
+}
+
+/** The prepared streams drawn now: the view's tiles (those decoded) or the last stream. */
+function shownMaps() {
+    if (!state.tilesHref) return state.map ? [state.map] : [];
+    const out = [];
+    for (const k of state.viewTiles) {
+        const m = state.tileMaps.get(k);
+        if (m) out.push(m);
+    }
+    return out.length || !state.map ? out : [state.map];
 }
 
 // ----------------------------------------------------------------- drawing
@@ -373,7 +411,7 @@ function draw() {
     if (state.overview && state.overview !== state.map) {
         drawLayer(state.overview, dpr, {faceAlpha: 0.35, edges: false});
     }
-    if (state.map) drawLayer(state.map, dpr, {});
+    for (const m of shownMaps()) drawLayer(m, dpr, {});
     ctx.setTransform(1, 0, 0, 1, 0, 0);
     state.frames++;
 }
@@ -410,6 +448,10 @@ async function requestMap() {
     const bbox = requestBbox();
     if (bbox === null) {
         showMessage('This view lies outside the collection\'s extent: nothing to request.');
+        return;
+    }
+    if (state.tilesHref && state.mode !== 'projected') {
+        requestTiles(seq, controller, bbox);
         return;
     }
     const url = new URL(`collections/${encodeURIComponent(c.id)}/map`, document.baseURI);
@@ -478,6 +520,77 @@ async function requestMap() {
     }
 }
 
+/** A tiled collection's view: the tiles its bbox touches (from /tiles), those not decoded yet
+ * fetched and decoded in the worker, each drawn as it arrives. */
+async function requestTiles(seq, controller, bbox) {
+    const url = new URL(state.tilesHref, document.baseURI);
+    if (bbox) url.searchParams.set('bbox', bbox.map(fmtCoord).join(','));
+    const record = {url: url.pathname + url.search, bbox: bbox ?? null, view: viewBbox(), status: 'pending'};
+    state.requests.push(record);
+    $('busy').hidden = false;
+    try {
+        const t0 = performance.now();
+        const response = await fetch(url, {headers: {Accept: 'application/json'}, signal: controller.signal});
+        record.status = response.status;
+        if (!response.ok) throw new HttpError(response.status, await errorDescription(response));
+        const ts = await response.json();
+        if (seq !== state.seq) return;
+        if (ts.tiles.length > MAX_VIEW_TILES) { // zoomed far out: the server's stitched map instead
+            showMessage(`This view needs ${ts.tiles.length} tiles; zoom in to see them.`);
+            record.status = 'too many tiles';
+            return;
+        }
+        state.tileset = ts;
+        state.viewTiles = ts.tiles.map((t) => `${t.z}/${t.x}/${t.y}`);
+        let bytes = 0, decodeMs = 0, fetched = 0;
+        await Promise.all(ts.tiles.map(async (t) => {
+            const key = `${t.z}/${t.x}/${t.y}`;
+            if (state.tileMaps.has(key)) return;
+            const href = new URL(t.href, document.baseURI);
+            const rec = {url: href.pathname, bbox: null, tile: key, status: 'pending'};
+            state.requests.push(rec);
+            const r = await fetch(href, {headers: {Accept: MEDIA_TYPE}, signal: controller.signal});
+            rec.status = r.status;
+            if (!r.ok) throw new HttpError(r.status, await errorDescription(r));
+            const buffer = await r.arrayBuffer(), t1 = performance.now();
+            bytes += buffer.byteLength;
+            const d = await (typeof Worker === 'function' ? decodeInWorker(buffer) : decode(buffer));
+            decodeMs += performance.now() - t1;
+            fetched++;
+            state.tileMaps.set(key, prepare(d, tileBox(ts.tiling, t.x, t.y)));
+            if (seq === state.seq) redraw();
+        }));
+        if (seq !== state.seq) return;
+        forgetTiles();
+        state.last = {...record, bytes, fetchMs: performance.now() - t0, decodeMs,
+            tiles: ts.tiles.length, fetched};
+        state.streams++;
+        clearMessage();
+        draw();
+        updateStats();
+        document.body.dataset.streams = String(state.streams);
+    } catch (e) {
+        if (e.name === 'AbortError') {
+            for (const r of state.requests) if (r.status === 'pending') r.status = 'aborted';
+            return;
+        }
+        record.status = record.status === 'pending' ? 'failed' : record.status;
+        if (seq === state.seq) showMessage(describeError(e), 'error');
+        updateStats();
+    } finally {
+        if (seq === state.seq) $('busy').hidden = true;
+    }
+}
+
+/** Drops the decoded tiles beyond KEEP_TILES, oldest first, never those of the view. */
+function forgetTiles() {
+    const keep = new Set(state.viewTiles);
+    for (const k of state.tileMaps.keys()) {
+        if (state.tileMaps.size <= KEEP_TILES) break;
+        if (!keep.has(k)) state.tileMaps.delete(k);
+    }
+}
+
 function overlaps(a, b) {
     return !b || (a[0] <= b[2] && b[0] <= a[2] && a[1] <= b[3] && b[1] <= a[3]);
 }
@@ -514,15 +627,17 @@ function updateStats() {
     row('bytes', `${fmtInt(last.bytes)} B`);
     row('decode', `${last.decodeMs.toFixed(1)} ms`);
     row('fetch', `${last.fetchMs.toFixed(1)} ms`);
-    const m = state.map;
-    if (m) {
-        const h = m.d.header.counts;
+    if (last.tiles !== undefined) row('tiles', `${fmtInt(last.tiles)} (${fmtInt(last.fetched)} fetched)`);
+    const maps = shownMaps();
+    if (maps.length) {
+        const h = {nodes: 0, original: 0, triangles: 0, map_edges: 0, edges: 0, features: 0};
+        for (const m of maps) for (const k of Object.keys(h)) h[k] += m.d.header.counts[k];
         row('nodes', `${fmtInt(h.nodes)} (${fmtInt(h.nodes - h.original)} Steiner)`);
         row('triangles', fmtInt(h.triangles));
         row('map edges', `${fmtInt(h.map_edges)} of ${fmtInt(h.edges)}`);
-        row('features', fmtInt(h.features));
-        row('profile', m.d.profile);
-        row('crs', String(m.d.grid.crs));
+        row(maps.length > 1 ? 'features (by tile)' : 'features', fmtInt(h.features));
+        row('profile', maps[0].d.profile);
+        row('crs', String(maps[0].d.grid.crs));
     }
     if (state.errors.length) row('errors', String(state.errors.length));
 }
@@ -534,18 +649,28 @@ function hitTest(m, X, Y) {
     return {triangle: t, face: t >= 0 ? m.d.triangleFace[t] : -1};
 }
 
+/** The shown stream holding CRS point (X, Y) (a tile's, or the last stream), with its hit. */
+function mapAt(X, Y) {
+    const maps = shownMaps();
+    for (const m of maps) {
+        const hit = hitTest(m, X, Y);
+        if (hit.face >= 0) return {m, hit};
+    }
+    return maps.length ? {m: maps[0], hit: hitTest(maps[0], X, Y)} : null;
+}
+
 function showFeature(clientX, clientY) {
     const tip = $('tooltip'), panel = $('feature');
-    const m = state.map;
-    if (!m || !state.view) {
+    if (!shownMaps().length || !state.view) {
         tip.hidden = true;
         return;
     }
     const rect = canvas.getBoundingClientRect();
     const sx = clientX - rect.left, sy = clientY - rect.top;
     const [X, Y] = screenToCrs(sx, sy);
+    const {m, hit} = mapAt(X, Y);
     $('cursor').textContent = `${X.toFixed(6)}, ${Y.toFixed(6)}${m.d.grid.crs ? ` (${m.d.grid.crs})` : ''}`;
-    const {triangle: t, face} = hitTest(m, X, Y);
+    const {triangle: t, face} = hit;
     state.hover = {triangle: t, face};
     if (face < 0) {
         tip.hidden = true;
@@ -664,7 +789,10 @@ function selectCollection(id) {
     const sourceCrs = c['pmcdt:sourceCrs'] ?? c.storageCrs;
     state.mode = extentCrs && !CRS84_URIS.has(extentCrs) ? 'planar'
         : sourceCrs && !CRS84_URIS.has(sourceCrs) ? 'projected' : 'lonlat';
-    state.map = state.overview = state.toCrs84 = state.last = null;
+    state.map = state.overview = state.toCrs84 = state.last = state.tileset = null;
+    state.tilesHref = c.links?.find((l) => l.rel === 'tiles')?.href ?? null;
+    state.tileMaps.clear();
+    state.viewTiles = [];
     resetView();
     updateStats();
     draw();
@@ -711,9 +839,9 @@ window.pmcdtViewer = {
     },
     /** What hovering client point (x, y) finds: {triangle, face, id} (id null: no feature). */
     featureAt(x, y) {
-        const m = state.map;
-        if (!m) return null;
-        const [X, Y] = this.clientToCrs(x, y), hit = hitTest(m, X, Y);
+        const [X, Y] = this.clientToCrs(x, y), found = mapAt(X, Y);
+        if (!found) return null;
+        const {m, hit} = found;
         return {...hit, id: hit.face >= 0 ? m.d.features[hit.face].id : null};
     },
     viewBbox,

@@ -143,6 +143,7 @@ class Server:
         self.collections = collections
         self.maps = maps
         self.landing_html = landing_html
+        self.tilesets: dict = {}  # tiled maps by id (server/tiles.py), listed with the others
 
     # -- capabilities
     def conformance_classes(self) -> list[str]:
@@ -236,13 +237,16 @@ class Server:
         return doc
 
     async def collections_list(self, request: Request) -> Response:
+        from .tiles import tileset_doc
+
         _check_params(request, {"f"})
         self._only_json(request)
         b = _base(request)
         return _json({"links": [{"href": f"{b}/collections", "rel": "self",
                                  "type": "application/json", "title": "the collections"}],
                       "collections": [self.collection_doc(c, b)
-                                      for c in self.collections.values()]})
+                                      for c in self.collections.values()]
+                      + [tileset_doc(cid, s, b) for cid, s in self.tilesets.items()]})
 
     async def collection(self, request: Request) -> Response:
         _check_params(request, {"f"})
@@ -413,7 +417,8 @@ def create_app(sources: Iterable[str | os.PathLike] | dict[str, Collection], *,
         Route("/collections/{cid}/map", _guard(srv.map)),
     ]
     if tiled:
-        routes += tile_routes(load_tilesets(tiled), _guard)
+        srv.tilesets = load_tilesets(tiled)
+        routes += tile_routes(srv.tilesets, _guard)
         srv.extra_paths = tile_openapi_paths()
     if static_dir is not None:
         from starlette.staticfiles import StaticFiles

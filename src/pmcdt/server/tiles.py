@@ -18,6 +18,7 @@ import zlib
 from collections.abc import Iterable
 from pathlib import Path
 
+import numpy as np
 from starlette.requests import Request
 from starlette.responses import JSONResponse, Response
 from starlette.routing import Route
@@ -25,6 +26,7 @@ from starlette.routing import Route
 from ..codec import MEDIA_TYPE
 from ..codec.archive import MAGIC
 from ..tiles.store import TileStore
+from .collections import CRS84, _is_lonlat_crs
 from .errors import ApiError
 from .features import parse_bbox
 
@@ -52,6 +54,31 @@ def load_tilesets(paths: Iterable[str | os.PathLike]) -> dict[str, TileStore]:
             cid = f"{base}_{n}"
         out[cid] = store
     return out
+
+
+def tileset_doc(cid: str, store: TileStore, base: str) -> dict:
+    """A tiled map's entry in ``/collections``: its extent (CRS84 when the grid is lon/lat)
+    and a ``tiles`` link, by which a client (the viewer) knows to fetch it tile by tile."""
+    u = f"{base}/collections/{cid}"
+    g = store.metadata["grid"]
+    boxes = np.asarray([store.tiling.box(x, y) for _z, x, y in store.tiles()], dtype=np.float64)
+    o, sc = np.asarray(g["origin"], np.float64), np.asarray(g["scale"], np.float64)
+    lo, hi = (boxes[:, :2].min(axis=0) * sc + o, boxes[:, 2:].max(axis=0) * sc + o) \
+        if len(boxes) else (o, o)
+    crs = g.get("crs")
+    lonlat = crs is not None and _is_lonlat_crs(crs)
+    doc = {"id": cid, "title": store.path.name,
+           "description": f"a tiled map of {len(store.tiles())} tiles ({store.path.name})",
+           "links": [{"href": f"{u}/tiles", "rel": "tiles", "type": "application/json",
+                      "title": "the tiles"}],
+           "itemType": "feature",
+           "extent": {"spatial": {
+               "bbox": [[float(min(lo[0], hi[0])), float(min(lo[1], hi[1])),
+                         float(max(lo[0], hi[0])), float(max(lo[1], hi[1]))]],
+               "crs": CRS84 if lonlat else crs}}}
+    if lonlat:
+        doc["crs"] = [CRS84]
+    return doc
 
 
 def tile_routes(tilesets: dict[str, TileStore], guard) -> list[Route]:
