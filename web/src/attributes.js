@@ -2,7 +2,7 @@
 // (strict JSON, no number beyond a double's range, no integer literal beyond 2^53, nesting
 // at most 64 deep, every value of a typed column of its type), by rows or by columns.
 
-import {StreamError, require} from './errors.js';
+import {StreamError} from './errors.js';
 import {readVarint, inflate} from './container.js';
 
 /** Column types a table may name; the JSON values of any other are kept. */
@@ -54,7 +54,10 @@ function checkJson(text) {
             depth--;
         } else if (ch === 45 || (ch >= 48 && ch <= 57)) {
             let j = i;
-            while (j < text.length && /[-+0-9.eE]/.test(text[j])) j++;
+            for (; j < text.length; j++) { // [-+0-9.eE]
+                const d = text.charCodeAt(j);
+                if (!((d >= 48 && d <= 57) || d === 45 || d === 43 || d === 46 || d === 101 || d === 69)) break;
+            }
             const lit = text.slice(i, j);
             if (!Number.isFinite(Number(lit))) throw new Error(`the number ${lit.slice(0, 30)} is beyond a double's range`);
             const digits = lit.replace('-', '').length;
@@ -137,7 +140,11 @@ function ofType(v, kind) {
 }
 
 function checkColumn(name, values, kind) {
-    values.forEach((v, k) => require('ATTR', v === null || ofType(v, kind),
-        `not a valid attribute table (column "${name}" of type ${kind}: row ${k} holds ` +
-        `${JSON.stringify(v).slice(0, 60)})`));
+    for (let k = 0; k < values.length; k++) { // the message only for a value at fault
+        const v = values[k];
+        if (v !== null && !ofType(v, kind)) {
+            throw new StreamError('ATTR', `not a valid attribute table (column "${name}" of type ${kind}: ` +
+                `row ${k} holds ${JSON.stringify(v).slice(0, 60)})`);
+        }
+    }
 }

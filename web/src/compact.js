@@ -74,11 +74,11 @@ export function decodeNodesCompact(payload, n) {
                 const major = Math.abs(Dx) >= Math.abs(Dy) ? 0 : 1;
                 const dm = major === 0 ? Dx : Dy, dn = major === 0 ? Dy : Dx;
                 const len = Math.abs(dm), step = dm >= 0 ? 1 : -1;
-                require('NODE', len > 0, `nodes: node ${k} refers to an empty segment`);
+                if (len === 0) throw new StreamError('NODE', `nodes: node ${k} refers to an empty segment`);
                 const c = magClass(len);
                 const t = rc.sintWith(ZA, c * SIGN_SLOTS, PA, c * PREFIX_SLOTS, S, 0) +
                     Math.floor((tprev + len) / 2);
-                require('NODE', t >= 0 && t <= len, `nodes: node ${k} lies off its segment`);
+                if (!(t >= 0 && t <= len)) throw new StreamError('NODE', `nodes: node ${k} lies off its segment`);
                 const across = rc.sintWith(ZC, 0, PC, 0, S, 0);
                 const am = major === 0 ? ax : ay, an = major === 0 ? ay : ax;
                 const pm = am + step * t;
@@ -175,7 +175,7 @@ export function decodeConstraintsCompact(payload, count, tri, opp, n, vhe = vert
         if (joins[i]) continue;
         prev = rc.bit(CB, prev);
         if (prev) {
-            require('CONS', c < count, `constraints: more than the header's ${count}`);
+            if (c >= count) throw new StreamError('CONS', `constraints: more than the header's ${count}`);
             out[2 * c] = i;
             out[2 * c + 1] = i + 1;
             c++;
@@ -184,9 +184,9 @@ export function decodeConstraintsCompact(payload, count, tri, opp, n, vhe = vert
     let last = 0, lastTo = -1;
     for (; c < count; c++) {
         const a = last + rc.uint(CA, 0), b = a + 2 + rc.uint(CS, 0);
-        require('CONS', b < n, `constraints: (${a}, ${b}) refers to a node that does not exist`);
+        if (b >= n) throw new StreamError('CONS', `constraints: (${a}, ${b}) refers to a node that does not exist`);
         require('CONS', a !== last || b > lastTo, 'constraints: not sorted and distinct');
-        require('CONS', !isEdge(a, b), `constraints: (${a}, ${b}) is a Delaunay edge`);
+        if (isEdge(a, b)) throw new StreamError('CONS', `constraints: (${a}, ${b}) is a Delaunay edge`);
         out[2 * c] = a;
         out[2 * c + 1] = b;
         last = a;
@@ -209,8 +209,10 @@ export function decodeFacesCompact(payload, nRegions) {
         let f = kind === 0 ? seen++ : -1;
         if (kind === 2) {
             const rank = rc.uint(IDX, 0);
-            require('FACE', rank < recent.length, `regions: region ${r} refers to feature rank ${rank}, ` +
-                `only ${recent.length} features have appeared`);
+            if (rank >= recent.length) {
+                throw new StreamError('FACE', `regions: region ${r} refers to feature rank ${rank}, ` +
+                    `only ${recent.length} features have appeared`);
+            }
             f = recent.splice(recent.length - 1 - rank, 1)[0];
         }
         if (kind !== 1) recent.push(f);
