@@ -182,31 +182,33 @@ export class PmcdtLayer {
         const n = P.length / 2, M = T.length / 3;
         // Mercator unit coordinates, relative to the stream's first node (float32 stays exact
         // enough at any zoom of the stream's extent).
-        const mx = new Float64Array(n), my = new Float64Array(n);
+        const [ox, oy] = n ? mercatorUnit(origin[0] + P[0] * scale[0], origin[1] + P[1] * scale[1]) : [0, 0];
+        const xy = new Float32Array(2 * n); // relative to node 0, computed in doubles
         for (let k = 0; k < n; k++) {
-            const [x, y] = mercatorUnit(origin[0] + P[2 * k] * scale[0], origin[1] + P[2 * k + 1] * scale[1]);
-            mx[k] = x;
-            my[k] = y;
+            const lat = Math.max(-85.051129, Math.min(85.051129, origin[1] + P[2 * k + 1] * scale[1]));
+            const sin = Math.sin(lat * Math.PI / 180);
+            xy[2 * k] = (origin[0] + P[2 * k] * scale[0] + 180) / 360 - ox;
+            xy[2 * k + 1] = 0.5 - Math.log((1 + sin) / (1 - sin)) / (4 * Math.PI) - oy;
         }
-        const ox = n ? mx[0] : 0, oy = n ? my[0] : 0;
-        const colours = map.features.map((f, k) => {
+        const rgba = new Uint32Array(map.features.length), rgba8 = new Uint8Array(rgba.buffer);
+        map.features.forEach((f, k) => {
             const c = this.color(f, k);
-            return [c[0], c[1], c[2], c.length > 3 ? c[3] : 255];
+            rgba8.set([c[0], c[1], c[2], c.length > 3 ? c[3] : 255], 4 * k);
         });
         let drawn = 0;
         for (let t = 0; t < M; t++) drawn += map.triangleFace[t] >= 0 ? 1 : 0;
         // 3 vertices per drawn triangle: x, y (float32) and RGBA (4 bytes) = 12 bytes each.
-        const fill = new ArrayBuffer(36 * drawn), f32 = new Float32Array(fill), u8 = new Uint8Array(fill);
+        const fill = new ArrayBuffer(36 * drawn), f32 = new Float32Array(fill), u32 = new Uint32Array(fill);
         let v = 0;
         for (let t = 0; t < M; t++) {
             const face = map.triangleFace[t];
             if (face < 0) continue;
-            const c = colours[face];
+            const c = rgba[face];
             for (let j = 0; j < 3; j++, v++) {
                 const k = T[3 * t + j];
-                f32[3 * v] = mx[k] - ox;
-                f32[3 * v + 1] = my[k] - oy;
-                u8[12 * v + 8] = c[0]; u8[12 * v + 9] = c[1]; u8[12 * v + 10] = c[2]; u8[12 * v + 11] = c[3];
+                f32[3 * v] = xy[2 * k];
+                f32[3 * v + 1] = xy[2 * k + 1];
+                u32[3 * v + 2] = c; // RGBA bytes in memory order
             }
         }
         const E = map.edges.length / 2, ec = this.edgeColor;
@@ -219,8 +221,8 @@ export class PmcdtLayer {
                 if (!map.edgeIsMap[e]) continue;
                 for (let j = 0; j < 2; j++, v++) {
                     const k = map.edges[2 * e + j];
-                    l32[3 * v] = mx[k] - ox;
-                    l32[3 * v + 1] = my[k] - oy;
+                    l32[3 * v] = xy[2 * k];
+                    l32[3 * v + 1] = xy[2 * k + 1];
                     l8[12 * v + 8] = ec[0]; l8[12 * v + 9] = ec[1]; l8[12 * v + 10] = ec[2]; l8[12 * v + 11] = ec[3] ?? 255;
                 }
             }
