@@ -32,15 +32,26 @@ export function constrain(X, Y, tri, opp, cons, vhe = vertexHalfedges(tri, opp, 
     const m = tri.length;
     const isCons = new Uint8Array(m);
     const qpos = new Int32Array(m); // 1 + the position in the queue of a crossed half-edge, or 0
-    const changed = new Uint8Array(m / 3), changedList = [];
+    const changed = new Uint8Array(m / 3), changedList = new Int32Array(m / 3);
+    let nChanged = 0;
     const touch = (e) => {
         const t = (e / 3) | 0;
         if (!changed[t]) {
             changed[t] = 1;
-            changedList.push(t);
+            changedList[nChanged++] = t;
         }
     };
-    let queue = [];
+    // The crossed half-edges of one constraint (a queue, reused by every constraint).
+    let queue = new Int32Array(64), qlen = 0;
+    const enqueue = (h) => {
+        if (qlen === queue.length) {
+            const grown = new Int32Array(2 * qlen);
+            grown.set(queue);
+            queue = grown;
+        }
+        queue[qlen++] = h;
+        qpos[h] = qlen;
+    };
 
     const o3 = (p, q, r) => orient(X[p], Y[p], X[q], Y[q], X[r], Y[r]);
     const link = (a, b) => {
@@ -109,11 +120,10 @@ export function constrain(X, Y, tri, opp, cons, vhe = vertexHalfedges(tri, opp, 
         }
         if (done) continue;
         if (h < 0) throw new Error(`constraint ${k}: no triangle at node ${a} leads to node ${b}`);
-        queue = [];
+        qlen = 0;
         for (;;) { // crossed edges, each oriented from the right of a -> b to its left
             if (isCons[h]) throw new Error(`constraint ${k} crosses another constraint`);
-            queue.push(h);
-            qpos[h] = queue.length;
+            enqueue(h);
             const o = opp[h];
             if (o < 0) throw new Error(`constraint ${k} leaves the convex hull`);
             const v = tri[prevHe(o)];
@@ -122,7 +132,7 @@ export function constrain(X, Y, tri, opp, cons, vhe = vertexHalfedges(tri, opp, 
             if (s === 0) throw through(k, v);
             h = s > 0 ? nextHe(o) : prevHe(o);
         }
-        for (let head = 0; head < queue.length; head++) { // Sloan: flip convex crossings
+        for (let head = 0; head < qlen; head++) { // Sloan: flip convex crossings
             const x = queue[head];
             qpos[x] = 0;
             const f = opp[x];
@@ -130,14 +140,12 @@ export function constrain(X, Y, tri, opp, cons, vhe = vertexHalfedges(tri, opp, 
             if (o3(c, d, tri[x]) * o3(c, d, tri[f]) < 0) {
                 flip(x); // the new diagonal c -> d sits at prevHe(x)
                 if (o3(a, b, c) * o3(a, b, d) < 0) {
-                    queue.push(prevHe(x));
-                    qpos[prevHe(x)] = queue.length;
+                    enqueue(prevHe(x));
                 }
             } else {
-                queue.push(x);
-                qpos[x] = queue.length;
+                enqueue(x);
             }
-            if (head > 100000 + 50 * queue.length) throw new Error(`constraint ${k}: no progress`);
+            if (head > 100000 + 50 * qlen) throw new Error(`constraint ${k}: no progress`);
         }
         let found = false;
         for (const e of fan(a)) {
@@ -147,8 +155,9 @@ export function constrain(X, Y, tri, opp, cons, vhe = vertexHalfedges(tri, opp, 
     }
     // Lawson, never flipping a constraint, from the edges of the changed triangles (its own
     // flips push their neighbours).
-    let stack = new Int32Array(3 * changedList.length + 64), sp = 0;
-    for (const t of changedList) {
+    let stack = new Int32Array(3 * nChanged + 64), sp = 0;
+    for (let i = 0; i < nChanged; i++) {
+        const t = changedList[i];
         for (let e = 3 * t; e < 3 * t + 3; e++) {
             const o = opp[e]; // an edge between two changed triangles once, from its lower side
             if (o >= 0 && !isCons[e] && (o > e || !changed[(o / 3) | 0])) stack[sp++] = e;
