@@ -53,6 +53,17 @@ import test_viewer as tv  # noqa: E402  (the browser harness of the viewer tests
 from pmcdt.codec import decode  # noqa: E402
 
 SECTION = "browser"
+#: Columns of the stage table: the stages `decode(data, {timings})` reports, grouped.
+STAGES = {
+    "nodes (range decoding)": ["nodes"],
+    "Delaunay": ["delaunay"],
+    "constraints (decoding, insertion)": ["constraint decoding", "constraint insertion"],
+    "edges (walk)": ["edges"],
+    "edge bits": ["edge bits"],
+    "regions": ["regions"],
+    "faces, attributes": ["faces", "attributes"],
+    "container, output": ["container", "output"],
+}
 
 
 def chromium_version() -> str:
@@ -87,10 +98,12 @@ async function pmcdt(url) {
     const m = await decodeInWorker(buf);
     const t1 = performance.now();
     layer.setMap(m);
+    const t2 = performance.now();
     await idle();
     const t = performance.now() - t0;
     map.removeLayer('p');
-    return {ms: t, decodeMs: t1 - t0, triangles: m.triangles.length / 3};
+    return {ms: t, decodeMs: t1 - t0, setMapMs: t2 - t1, drawMs: t0 + t - t2,
+            triangles: m.triangles.length / 3};
 }
 async function geojson(url) {
     map.addSource('g', {type: 'geojson', data: {type: 'FeatureCollection', features: []}});
@@ -107,15 +120,18 @@ async function geojson(url) {
 }
 window.run = async (mapUrl, itemsUrl, runs) => {
     await new Promise((r) => (map.loaded() ? r() : map.once('load', r)));
-    const p = [], g = [];
+    const p = [], g = [], parts = {decodeMs: [], setMapMs: [], drawMs: []};
     let info = {};
     for (let i = 0; i < runs + 1; i++) {  // alternating; the first of each warms up
         const a = await pmcdt(mapUrl), b = await geojson(itemsUrl);
         if (i === 0) continue;
         p.push(a.ms); g.push(b.ms);
-        info = {triangles: a.triangles, decodeMs: a.decodeMs, geojsonBytes: b.bytes};
+        for (const k of Object.keys(parts)) parts[k].push(a[k]);
+        info = {triangles: a.triangles, geojsonBytes: b.bytes};
     }
-    return {pmcdtMs: median(p), geojsonMs: median(g), pmcdtAll: p, geojsonAll: g, ...info};
+    return {pmcdtMs: median(p), geojsonMs: median(g), pmcdtAll: p, geojsonAll: g, ...info,
+            decodeMs: median(parts.decodeMs), setMapMs: median(parts.setMapMs),
+            drawMs: median(parts.drawMs)};
 };
 window.ready = true;
 </script></body></html>"""
@@ -205,6 +221,13 @@ def main() -> int:
         ["stream", "bytes", "nodes", "triangles", "first decode ms", "decode ms",
          "delaunator ms", "decode / delaunator"], rows, "lrrrrrrr")
     ratios = [float(r[-1]) for r in rows if r[0].endswith("-compact")]
+    stage_table = markdown_table(
+        ["stream", "delaunator ms", *STAGES, "sum of the stage medians, ms"],
+        [[name, f"{got['delaunatorMs']:.1f}",
+          *(f"{sum(got['stages'].get(k, 0.0) for k in keys):.1f}" for keys in STAGES.values()),
+          f"{sum(got['stages'].values()):.1f}"]
+         for (name, _), got in zip(streams, results) if name.endswith("-compact")],
+        "l" + "r" * (len(STAGES) + 2))
     frame_table = markdown_table(
         ["client", "response to first frame, ms (median)", "each run, ms"],
         [["pmcdt custom layer (decodeInWorker, triangles uploaded)", f"{frame['pmcdtMs']:.0f}",
@@ -237,13 +260,21 @@ from {min(ratios):.1f} to {max(ratios):.1f}.
 
 {table}
 
+Where the time goes, default streams: the median milliseconds of each stage of `decode` in
+the same page (`decode(data, {{timings}})`, the runs above; medians of the parts need not add
+up to the median of the whole), next to delaunator's whole triangulation of the same nodes:
+
+{stage_table}
+
 ### Response to first drawn frame, MapLibre GL JS, counties-10m
 
 The whole map ({frame['features']:,} features, {frame['triangles']:,} triangles) in one page
 of the same chromium, alternating {args.frame_runs} runs of each after a warm-up: from the
 response body in hand to MapLibre's next `idle` event (the frame drawn, nothing pending).
-pmcdt: `decodeInWorker` (median decode {frame['decodeMs']:.0f} ms in the last run), then
-`PmcdtLayer.setMap` uploads the decoded triangles; GeoJSON: `JSON.parse` of `/items`
+pmcdt: `decodeInWorker` (median {frame['decodeMs']:.0f} ms, the transfer back included), then
+`PmcdtLayer.setMap` builds and uploads the vertex buffers of the decoded triangles (median
+{frame['setMapMs']:.0f} ms), then MapLibre draws the frame (median {frame['drawMs']:.0f} ms to
+`idle`); GeoJSON: `JSON.parse` of `/items`
 ({frame['geojsonBytes']:,} characters) and `setData` on a GeoJSON source with a fill layer
 (MapLibre's workers tile it and tessellate with earcut). WebGL runs on SwiftShader
 (`--use-angle=swiftshader --enable-unsafe-swiftshader`): headless chromium has no GPU here, so

@@ -513,27 +513,33 @@ BROWSER_DECODE = """async ({names, runs, drop}) => {
     for (const name of names) {
         const buf = await (await fetch('/__test_streams/' + name)).arrayBuffer();
         let d, err = null;
-        const times = [];
+        const times = [], dl = [], runsStages = [];
+        let dlTriangles = 0, first = 0;
         try {
+            const t00 = performance.now();
+            d = await decode(buf);
+            first = performance.now() - t00;
+            const n = d.points.length / 2, coords = new Float64Array(2 * n);
+            for (let i = 0; i < 2 * n; i++) coords[i] = d.points[i];
+            // Alternating, so that a change of the machine's load falls on both alike.
             for (let r = 0; r < runs; r++) {
+                const timings = {};  // ms per stage
+                runsStages.push(timings);
                 const t0 = performance.now();
-                d = await decode(buf);
+                d = await decode(buf, {timings});
                 times.push(performance.now() - t0);
+                const t1 = performance.now(), t = new Delaunator(coords);
+                dl.push(performance.now() - t1);
+                dlTriangles = t.triangles.length / 3;
             }
         } catch (e) { err = `${e.name}: ${e.message}`; }
         if (err) { out.push({name, err}); continue; }
-        const n = d.points.length / 2, coords = new Float64Array(2 * n);
-        for (let i = 0; i < 2 * n; i++) coords[i] = d.points[i];
-        const dl = [];
-        let dlTriangles = 0;
-        for (let r = 0; r < runs; r++) {
-            const t0 = performance.now(); const t = new Delaunator(coords);
-            dl.push(performance.now() - t0); dlTriangles = t.triangles.length / 3;
-        }
-        out.push({name, bytes: buf.byteLength, nodes: n, triangles: b64(d.triangles),
-                  faces: b64(d.triangleFace), decodeMs: median(times), firstMs: times[0],
-                  delaunatorMs: median(dl),
-                  dlTriangles});
+        const stages = {};  // the median of each stage
+        for (const k of Object.keys(runsStages[0])) stages[k] = median(runsStages.map((t) => t[k]));
+        out.push({name, bytes: buf.byteLength, nodes: d.points.length / 2,
+                  triangles: b64(d.triangles), faces: b64(d.triangleFace),
+                  decodeMs: median(times), firstMs: first, delaunatorMs: median(dl),
+                  dlTriangles, stages});
     }
     return out;
 }"""
@@ -543,9 +549,10 @@ def browser_decode(ctx, base: str, streams: list[tuple[str, bytes]], runs: int,
                    drop_first: bool = False) -> list[dict]:
     """Decode the streams in a page of the live server; times are medians of ``runs``.
 
-    Each stream is fetched from a route handler (no server time), decoded
-    ``runs`` times and triangulated as many times by delaunator on the same
-    points; ``drop_first`` leaves the first (JIT warm-up) call of each out.
+    Each stream is fetched from a route handler (no server time), decoded once, then
+    ``runs`` times alternating with a delaunator triangulation of the same points;
+    ``drop_first`` leaves the first (JIT warm-up) call of each out.  ``stages``: the median
+    milliseconds of each stage of the decode (``decode(data, {timings})``).
     Triangles and faces come back base64-encoded (little-endian int32).
     """
     delaunator = WEB / "node_modules" / "delaunator" / "delaunator.min.js"

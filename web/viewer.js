@@ -500,24 +500,34 @@ async function requestMap() {
             if (state.mode === 'projected') fit(m.crsBounds);
             state.view.ready = true;
         }
-        state.last = {...record, bytes, fetchMs, decodeMs, prepareMs: m.prepareMs,
-            etag: response.headers.get('ETag')};
-        state.streams++;
-        clearMessage();
-        draw();
-        updateStats();
-        document.body.dataset.streams = String(state.streams);
+        shown({...record, bytes, fetchMs, decodeMs, prepareMs: m.prepareMs,
+            etag: response.headers.get('ETag')});
     } catch (e) {
-        if (e.name === 'AbortError') {
-            record.status = 'aborted';
-            return;
-        }
-        record.status = record.status === 'pending' ? 'failed' : record.status;
-        if (seq === state.seq) showMessage(describeError(e), 'error');
-        updateStats();
+        failed(e, record, seq);
     } finally {
         if (seq === state.seq) $('busy').hidden = true;
     }
+}
+
+/** The answer of a request is drawn: the panel and the counters follow. */
+function shown(last) {
+    state.last = last;
+    state.streams++;
+    clearMessage();
+    draw();
+    updateStats();
+    document.body.dataset.streams = String(state.streams);
+}
+
+/** A request failed: said to the user, unless it was aborted (a newer view took over). */
+function failed(e, record, seq) {
+    if (e.name === 'AbortError') {
+        for (const r of state.requests) if (r.status === 'pending') r.status = 'aborted';
+        return;
+    }
+    record.status = record.status === 'pending' ? 'failed' : record.status;
+    if (seq === state.seq) showMessage(describeError(e), 'error');
+    updateStats();
 }
 
 /** A tiled collection's view: the tiles its bbox touches (from /tiles), those not decoded yet
@@ -562,21 +572,10 @@ async function requestTiles(seq, controller, bbox) {
         }));
         if (seq !== state.seq) return;
         forgetTiles();
-        state.last = {...record, bytes, fetchMs: performance.now() - t0, decodeMs,
-            tiles: ts.tiles.length, fetched};
-        state.streams++;
-        clearMessage();
-        draw();
-        updateStats();
-        document.body.dataset.streams = String(state.streams);
+        shown({...record, bytes, fetchMs: performance.now() - t0, decodeMs, tiles: ts.tiles.length,
+            fetched});
     } catch (e) {
-        if (e.name === 'AbortError') {
-            for (const r of state.requests) if (r.status === 'pending') r.status = 'aborted';
-            return;
-        }
-        record.status = record.status === 'pending' ? 'failed' : record.status;
-        if (seq === state.seq) showMessage(describeError(e), 'error');
-        updateStats();
+        failed(e, record, seq);
     } finally {
         if (seq === state.seq) $('busy').hidden = true;
     }

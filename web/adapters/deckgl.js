@@ -4,7 +4,7 @@
 // for the view's bbox stream whenever the view settles.  Needs no import of deck.gl: the page
 // passes in the SolidPolygonLayer class (from @deck.gl/layers).
 
-import {decode, decodeInWorker} from '../pmcdt.js';
+import {fetchMap} from '../src/fetch.js';
 import {featureRgb, isLonLat} from '../src/geometry.js';
 
 /**
@@ -164,17 +164,12 @@ export class PmcdtDeck {
         this.stats.requests++;
         this._inflight++;
         try {
-            const t0 = performance.now();
-            const response = await fetch(u, {signal: controller.signal});
-            if (!response.ok) throw new Error(`pmcdt: ${u} answered ${response.status}`);
-            const buffer = await response.arrayBuffer(), bytes = buffer.byteLength;
-            const tResponse = performance.now();
-            const map = await (this.worker ? decodeInWorker(buffer) : decode(buffer));
+            const {map, bytes, fetchMs, decodeMs} = await fetchMap(u, {signal: controller.signal,
+                worker: this.worker});
             if (seq !== this._seq || !this.deck) return;
             const tDecoded = performance.now();
             this.setMap(map);
-            this.stats.last = {url: u.href, bytes, fetchMs: tResponse - t0, decodeMs: tDecoded - tResponse,
-                layerMs: performance.now() - tDecoded};
+            this.stats.last = {url: u.href, bytes, fetchMs, decodeMs, layerMs: performance.now() - tDecoded};
             this.stats.streams++;
             this.onStream?.({...this.stats.last, features: map.features.length});
         } catch (e) {

@@ -1,7 +1,7 @@
 // Leaflet adapter: a GeoJSON layer fed by pmcdt streams, a new bbox stream for every settled
 // view.  Needs no import of leaflet: the page passes its `L` namespace in.
 
-import {decode, decodeInWorker} from '../pmcdt.js';
+import {fetchMap} from '../src/fetch.js';
 import {featureRgb, toGeoJSON} from '../src/geometry.js';
 
 /** The default style: the feature's colour (the same as the other adapters'), thin borders. */
@@ -38,12 +38,8 @@ export function pmcdtLayer(L, url, {worker = true, bbox = true, ...options} = {}
         const mine = ++seq;
         layer.stats.requests++;
         try {
-            const response = await fetch(u);
-            if (!response.ok) throw new Error(`pmcdt: ${u} answered ${response.status}`);
-            const buffer = await response.arrayBuffer(), bytes = buffer.byteLength, t0 = performance.now();
-            const decoded = await (worker ? decodeInWorker(buffer) : decode(buffer));
+            const {map: decoded, bytes, decodeMs} = await fetchMap(u, {worker});
             if (mine !== seq || !map) return;
-            const decodeMs = performance.now() - t0;
             layer.clearLayers();
             layer.addData(toGeoJSON(decoded));
             layer.stats.streams++;

@@ -4,7 +4,7 @@
 // GeoJSON for an ordinary GeoJSON source.  Needs no import of maplibre-gl: the protocol is
 // registered on the `maplibregl` namespace the page passes in.
 
-import {decode, decodeInWorker} from '../pmcdt.js';
+import {fetchMap} from '../src/fetch.js';
 import {TriangleIndex} from '../src/locate.js';
 import {featureRgb, isLonLat, mercatorUnit, toGeoJSON} from '../src/geometry.js';
 
@@ -35,10 +35,7 @@ export function addPmcdtProtocol(maplibregl, {name = 'pmcdt', worker = true} = {
     maplibregl.addProtocol(name, async (params, abortController) => {
         const scheme = globalThis.location?.protocol === 'https:' ? 'https:' : 'http:';
         const url = scheme + params.url.slice(name.length + 1);
-        const response = await fetch(url, {signal: abortController.signal});
-        if (!response.ok) throw new Error(`pmcdt: ${url} answered ${response.status}`);
-        const buffer = await response.arrayBuffer();
-        const map = await (worker ? decodeInWorker(buffer) : decode(buffer));
+        const {map} = await fetchMap(url, {signal: abortController.signal, worker});
         return {data: toGeoJSON(map)};
     });
 }
@@ -154,17 +151,12 @@ export class PmcdtLayer {
         const controller = this._controller = new AbortController();
         this.stats.requests++;
         try {
-            const t0 = performance.now();
-            const response = await fetch(url, {signal: controller.signal});
-            if (!response.ok) throw new Error(`pmcdt: ${url} answered ${response.status}`);
-            const buffer = await response.arrayBuffer(), bytes = buffer.byteLength;
-            const tResponse = performance.now();
-            const map = await (this.worker ? decodeInWorker(buffer) : decode(buffer));
+            const {map, bytes, fetchMs, decodeMs, tResponse} = await fetchMap(url,
+                {signal: controller.signal, worker: this.worker});
             if (seq !== this._seq || !this.map) return;
             const tDecoded = performance.now();
             this.setMap(map);
-            this.data.timing = {url, bytes, fetchMs: tResponse - t0, tResponse,
-                decodeMs: tDecoded - tResponse, uploadMs: performance.now() - tDecoded};
+            this.data.timing = {url, bytes, fetchMs, tResponse, decodeMs, uploadMs: performance.now() - tDecoded};
         } catch (e) {
             if (e.name === 'AbortError') return;
             this.stats.error = String(e.message ?? e);
