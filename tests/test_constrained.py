@@ -26,6 +26,7 @@ from strategies import examples
 import pmcdt
 from pmcdt import constrained_delaunay, constrained_delaunay_edges
 from pmcdt.constrained import DelaunayMesh
+from pmcdt.geometry import normalize_triangles
 
 DATA = Path(__file__).resolve().parent / "data"
 
@@ -290,14 +291,14 @@ def test_random_constraints_are_canonical_cdt(pts, seed, k):
     # The decoder's path: Delaunay first (its edges as delaunay_edges), then the constraints
     # into the same mesh, gives the same triangles in the same order, and the same edges.
     mesh = DelaunayMesh(p)
-    assert mesh.triangles().tolist() == pmcdt.delaunay(p).tolist()
+    assert mesh.triangles.tolist() == pmcdt.delaunay(p).tolist()
     dt_edges, none = mesh.edges()
     assert dt_edges.tolist() == pmcdt.delaunay_edges(p).tolist() and not none.any()
     mesh.constrain(c)
-    assert mesh.triangles().tolist() == tris.tolist()
+    assert mesh.triangles.tolist() == tris.tolist()
     m_edges, m_flag = mesh.edges()
     assert m_edges.tolist() == edges.tolist() and m_flag.tolist() == flag.tolist()
-    assert mesh.halfedges().tolist() == twins(tris)
+    assert mesh.halfedges.tolist() == twins(tris)
     with pytest.raises(RuntimeError, match="already constrained"):
         mesh.constrain(c)
 
@@ -358,9 +359,9 @@ def test_order_independence(pts, seed, k):
         flip = np.array([rng.random() < 0.5 for _ in range(len(c2))])
         c2[flip] = c2[flip][:, ::-1]
     other = constrained_delaunay(p[perm], c2)
-    # Same triangles after relabelling, and even in the same order.
+    # Same triangles after relabelling: relabelled back, exactly the same array.
     assert tri_set(other, relabel=perm) == tri_set(base)
-    assert np.array_equal(perm[other], base)
+    assert np.array_equal(normalize_triangles(perm[other]).triangles, base)
 
 
 @SETTINGS
@@ -402,7 +403,7 @@ def test_validation_matches_independent_check(pts, seed, k):
     with pytest.raises(ValueError) as info:
         constrained_delaunay(p, c)
     msg = str(info.value)
-    if m := re.match(r"constraints: rows (\d+) and (\d+) are duplicates", msg):
+    if m := re.match(r"constraints (\d+) and (\d+) are duplicates", msg):
         assert key[int(m[1])] == key[int(m[2])]
     elif m := re.match(r"constraints (\d+) \(joining points (\d+) and (\d+)\) and (\d+) "
                        r"\(joining points (\d+) and (\d+)\) cross$", msg):
@@ -558,11 +559,11 @@ def test_constraint_through_point_named():
 
 
 @pytest.mark.parametrize("cons, message", [
-    ([(0, 1), (1, 0)], r"rows 0 and 1 are duplicates \(both join points 0 and 1\)"),
-    ([(0, 1), (2, 3), (2, 3)], r"rows 1 and 2 are duplicates"),
+    ([(0, 1), (1, 0)], r"constraints 0 and 1 are duplicates: both join points 0 and 1"),
+    ([(0, 1), (2, 3), (2, 3)], r"constraints 1 and 2 are duplicates"),
     ([(0, 5)], r"point index outside \[0, 5\) at rows 0"),
     ([(0, 1), (-1, 2)], r"point index outside \[0, 5\) at rows 1"),
-    ([(0, 1), (3, 3)], r"zero-length edges .* at rows 1"),
+    ([(0, 1), (3, 3)], r"constraint 1 \(joining points 3 and 3\) has zero length"),
     ([(0, 1, 2)], r"expected an \(S, 2\) array"),
     ([(0.0, 1.0)], r"expected integer point indices"),
 ])
@@ -579,7 +580,7 @@ def test_core_validates_on_its_own():
                           ([(0, 7)], r"constraint 0 \(joining points 0 and 7\): vertex index 7"),
                           ([(2, 2)], "constraint 0 .* has zero length")]:
         with pytest.raises(ValueError, match=message):
-            _core.constrained_delaunay(p, np.array(cons, dtype=np.int32))
+            _core.DelaunayMesh(p).constrain(np.array(cons, dtype=np.int32))
 
 
 def test_bad_points():

@@ -11,6 +11,7 @@
 #include "bind_util.hpp"
 #include "constrained.hpp"
 #include "delaunay.hpp"
+#include "topology.hpp"
 
 namespace nb = nanobind;
 using namespace pmcdt;
@@ -58,10 +59,12 @@ struct MeshHandle {
     std::vector<Pt> P;
     Mesh M;
     std::vector<char> on;  // per half-edge: on a constraint (empty before constrain)
+    std::vector<std::int32_t> place;  // canonical_places(M.tri), kept until constrain
 
     explicit MeshHandle(const PairsIn& points) : P(to_points(points)) {
         nb::gil_scoped_release release;
         M = delaunay_mesh(P);
+        place = canonical_places(M.tri);
     }
 };
 
@@ -73,18 +76,17 @@ void bind_constrained(nb::module_& m) {
                            "kept for constraint insertion.")
         .def(nb::init<PairsIn>(), nb::arg("points"))
         .def("triangles", [](const MeshHandle& h) {
-            std::vector<std::int32_t> tri(h.M.tri);
-            return to_numpy(std::move(tri), 3);
+            return to_numpy(normalized_triangles(h.M.tri, h.place), 3);
         }, "Triangles (M, 3), as `delaunay` (or `constrained_delaunay` once constrained).")
         .def("halfedges", [](const MeshHandle& h) {
-            std::vector<std::int32_t> opp(h.M.opp);
-            return to_numpy(std::move(opp));
+            return to_numpy(normalized_twins(h.M.opp, h.place));
         }, "Per half-edge 3t + i (from vertex i of triangle t to the next), its twin, or -1 "
            "on the hull.")
         .def("constrain", [](MeshHandle& h, PairsIn constraints) {
             std::vector<std::int32_t> C = to_pairs(constraints);
             nb::gil_scoped_release release;
             constrain_mesh(h.M, h.P, C, &h.on);
+            h.place = canonical_places(h.M.tri);
             return h.M.n_triangles();
         }, nb::arg("constraints"),
            "Insert constraint edges, as `constrained_delaunay` would; returns the triangle count.")
@@ -100,40 +102,4 @@ void bind_constrained(nb::module_& m) {
             return std::make_pair(to_numpy(std::move(edges), 2), to_flags(flags));
         }, "Edges (E, 2), from < to, sorted by (from, to), and per edge whether it lies on a "
            "constraint.");
-
-    m.def(
-        "constrained_delaunay",
-        [](PairsIn points, PairsIn constraints) {
-            const std::vector<Pt> P = to_points(points);
-            std::vector<std::int32_t> C = to_pairs(constraints);
-            std::vector<std::int32_t> tri;
-            {
-                nb::gil_scoped_release release;
-                tri = std::move(constrained_mesh(P, C).tri);
-            }
-            return to_numpy(std::move(tri), 3);
-        },
-        nb::arg("points"), nb::arg("constraints"),
-        "Canonical constrained Delaunay triangles (M, 3) of distinct int32 grid points.");
-
-    m.def(
-        "constrained_delaunay_edges",
-        [](PairsIn points, PairsIn constraints) {
-            const std::vector<Pt> P = to_points(points);
-            std::vector<std::int32_t> C = to_pairs(constraints);
-            std::vector<std::int32_t> edges;
-            std::vector<bool> flags;
-            {
-                nb::gil_scoped_release release;
-                std::vector<char> on;
-                const Mesh M = constrained_mesh(P, C, &on);
-                auto r = edges_and_flags(M, on, std::int32_t(P.size()));
-                edges = std::move(r.first);
-                flags = std::move(r.second);
-            }
-            return std::make_pair(to_numpy(std::move(edges), 2), to_flags(flags));
-        },
-        nb::arg("points"), nb::arg("constraints"),
-        "Constrained Delaunay edges (E, 2), from < to, sorted by (from, to), and a bool flag "
-        "per edge telling whether it lies on a constraint.");
 }

@@ -19,12 +19,12 @@ from numpy.typing import NDArray
 
 from .. import _core
 from ..constrained import DelaunayMesh
-from ..geometry import edge_keys, keys_in, unique_keys
-from ..planarmap.model import Grid
+from ..geometry import edge_keys, keys_in, normalize_triangles, unique_keys
 from . import container
 from .attributes import FeatureTable, attribute_table, encode_table, read_table
 from .container import MAX_INFLATED, StreamError, deflate, inflate, read_varint, require
 from .decoded import DecodedMap
+from .grid import Grid
 from .order import stream_order
 from .tile import read_tile, with_tile
 
@@ -147,9 +147,9 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
     if len(cons_pairs):
         mesh.constrain(cons_pairs)
     # The decoder rebuilds the canonical triangulation: the map must live on exactly it.
-    mesh_tri = mesh.triangles()
-    at = _matching_triangles(tri, mesh_tri)  # triangle k of `tri` is mesh_tri[at[k]]
-    if at is None:
+    mesh_tri = mesh.triangles
+    canon = normalize_triangles(tri)  # row k: tri[canon.order[k]]
+    if not np.array_equal(canon.triangles, mesh_tri):
         raise ValueError("the triangles are not the canonical (constrained) Delaunay "
                          "triangulation of the points; use pmcdt.delaunay, "
                          "pmcdt.constrained_delaunay or pmcdt.canonicalize")
@@ -166,11 +166,8 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
                          "not an edge of the triangulation")
     bits_u8 = np.ascontiguousarray(bits.astype(np.uint8))
     known = known.view(np.uint8)
-    # Regions are numbered canonically (whatever the triangles' order): the mesh's order.
-    region, n_regions = _core.label_regions(mesh_tri, edges, bits_u8, n)
-    feature = np.empty(len(mesh_tri), dtype=np.int64)
-    feature[at] = np.asarray(tm.triangle_feature, np.int64)
-    rfeat = _region_features(region, n_regions, feature)
+    region, n_regions = _core.label_regions(np.ascontiguousarray(tri), edges, bits_u8, n)
+    rfeat = _region_features(region, n_regions, np.asarray(tm.triangle_feature, np.int64))
 
     # Number features in order of first appearance over the regions; features with no area
     # (rows kept with an empty geometry) follow, in the table only.
@@ -211,11 +208,11 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
     else:
         sections["NODE"] = deflate(P.astype("<u4").tobytes())
         sections["EDGE"] = deflate(np.packbits(bits).tobytes())
-        sections["FACE"] = deflate(_paper_seeds(P, tri, region[at], rfeat_new))
+        sections["FACE"] = deflate(_paper_seeds(P, tri, region, rfeat_new))
     data = container.pack(sections)
     if verify:
         own = _Triangulation(P, mesh, cons_pairs, dt_edges, mesh_tri, edges, known)
-        _verify(data, own, rfeat_new[region], raw, written == table)
+        _verify(data, own, rfeat_new[region][canon.order], raw, written == table)
     return data
 
 
@@ -254,32 +251,6 @@ def _paper_seeds(P: NDArray, tri: NDArray, region: NDArray, rfeat: NDArray) -> b
         s = P[tri[first_tri[r]]].sum(axis=0)
         out += _SEED.pack(int(s[0]), int(s[1]), int(rfeat[r]))
     return bytes(out)
-
-
-def _triangle_keys(a: NDArray, b: NDArray) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    """One key per triangle of `a` and of `b`, equal for equal vertex sets."""
-    t = np.sort(np.concatenate([np.asarray(a, np.int64).reshape(-1, 3),
-                                np.asarray(b, np.int64).reshape(-1, 3)]), axis=1)
-    n = int(t.max(initial=0)) + 1
-    if n < 2**21:  # one int64 per triangle
-        key = (t[:, 0] * n + t[:, 1]) * n + t[:, 2]
-    else:
-        key = np.unique(t, axis=0, return_inverse=True)[1].reshape(-1).astype(np.int64)
-    return key[:len(a)], key[len(a):]
-
-
-def _matching_triangles(a: NDArray, b: NDArray) -> NDArray[np.int64] | None:
-    """Where each triangle of `a` is in `b` (the same triangles in another order), or None
-    when `a` and `b` are not the same triangles."""
-    if len(a) != len(b):
-        return None
-    ka, kb = _triangle_keys(a, b)
-    oa, ob = np.argsort(ka), np.argsort(kb)
-    if not np.array_equal(ka[oa], kb[ob]):
-        return None
-    at = np.empty(len(a), dtype=np.int64)
-    at[oa] = ob
-    return at
 
 
 @dataclass
@@ -342,7 +313,7 @@ def decode(data: bytes, _stream_order: bool = False, *, max_nodes: int = MAX_NOD
     grid = Grid(tuple(h["origin"]), tuple(h["scale"]), h["crs"], method="stream")
     dm = DecodedMap.from_stream(g.P, g.steiner.astype(bool), g.tri, g.tri_face, g.edges,
                                 g.bits.astype(bool), g.cons, features, grid, g.header["profile"],
-                                g.mesh.halfedges(), types)
+                                g.mesh.halfedges, types)
     dm = dm if _stream_order else dm.originals_first()
     dm.tile = tile
     return dm
@@ -453,7 +424,7 @@ def _triangulation(P: NDArray[np.int64], payload: bytes, count: int, profile: st
         except ValueError as e:
             raise StreamError("CONS", f"the constraints do not fit the nodes: {e}") from None
     edges, known = mesh.edges()
-    return mesh, cons, mesh.triangles(), edges, known.view(np.uint8)
+    return mesh, cons, mesh.triangles, edges, known.view(np.uint8)
 
 
 def _check_lengths(c: dict, s: dict[str, bytes], profile: str, max_nodes: int) -> None:

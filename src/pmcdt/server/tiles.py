@@ -65,6 +65,31 @@ def load_tilesets(paths: Iterable[str | os.PathLike]) -> dict[str, TileStore]:
     return out
 
 
+def tileset_doc(cid: str, store: TileStore, base: str) -> dict:
+    """A tiled map's entry in ``/collections``: its extent (CRS84 when the grid is lon/lat)
+    and a ``tiles`` link, by which a client (the viewer) knows to fetch it tile by tile."""
+    u = f"{base}/collections/{cid}"
+    g = store.metadata["grid"]
+    boxes = np.asarray([store.tiling.box(x, y) for _z, x, y in store.tiles()], dtype=np.float64)
+    o, sc = np.asarray(g["origin"], np.float64), np.asarray(g["scale"], np.float64)
+    lo, hi = (boxes[:, :2].min(axis=0) * sc + o, boxes[:, 2:].max(axis=0) * sc + o) \
+        if len(boxes) else (o, o)
+    crs = g.get("crs")
+    lonlat = crs is not None and _is_lonlat_crs(crs)
+    doc = {"id": cid, "title": store.path.name,
+           "description": f"a tiled map of {len(store.tiles())} tiles ({store.path.name})",
+           "links": [{"href": f"{u}/tiles", "rel": "tiles", "type": "application/json",
+                      "title": "the tiles"}],
+           "itemType": "feature",
+           "extent": {"spatial": {
+               "bbox": [[float(min(lo[0], hi[0])), float(min(lo[1], hi[1])),
+                         float(max(lo[0], hi[0])), float(max(lo[1], hi[1]))]],
+               "crs": CRS84 if lonlat else crs}}}
+    if lonlat:
+        doc["crs"] = [CRS84]
+    return doc
+
+
 class TiledCollections:
     """Tiled maps as collections: their documents, and per bbox the `Collection` of the
     features stitched from the tiles it touches (the last few kept).
@@ -96,47 +121,19 @@ class TiledCollections:
         return self.crs(cid) is not None
 
     def doc(self, cid: str, b: str) -> dict[str, Any]:
-        """The collection document of a tiled map."""
-        s = self.tilesets[cid]
+        """The collection document of a tiled map: `tileset_doc` with its items and map."""
+        doc = tileset_doc(cid, self.tilesets[cid], b)
         u = f"{b}/collections/{cid}"
-        crs = self.crs(cid)
-        doc = {"id": cid, "title": s.path.name,
-               "description": f"a tiled map of {len(s.tiles())} tiles ({s.path.name}): items "
-                              "and maps are stitched from the tiles a bbox touches",
-               "links": [
-                   {"href": u, "rel": "self", "type": "application/json", "title": cid},
-                   {"href": f"{u}/items", "rel": "items", "type": "application/geo+json",
-                    "title": "features (GeoJSON), stitched from the tiles"},
-                   {"href": f"{u}/map", "rel": "items", "type": MEDIA_TYPE,
-                    "title": "the planar map as a pmcdt stream (clip with bbox)"},
-                   {"href": f"{u}/tiles", "rel": "tiles", "type": "application/json",
-                    "title": "the tiles"}],
-               "itemType": "feature",
-               "extent": {"spatial": {"bbox": [list(self.extent(cid))],
-                                      "crs": CRS84 if crs is not None else None}}}
-        if crs is not None:
-            doc["crs"] = [CRS84]
-            doc["storageCrs"] = CRS84
+        doc["description"] += (": items and maps are stitched from the tiles a bbox "
+                               "touches")
+        doc["links"] = [
+            {"href": u, "rel": "self", "type": "application/json", "title": cid},
+            {"href": f"{u}/items", "rel": "items", "type": "application/geo+json",
+             "title": "features (GeoJSON), stitched from the tiles"},
+            {"href": f"{u}/map", "rel": "items", "type": MEDIA_TYPE,
+             "title": "the planar map as a pmcdt stream (clip with bbox)"},
+            *doc["links"]]
         return doc
-
-    def extent(self, cid: str) -> tuple[float, float, float, float]:
-        """The box of the tiles held, in CRS84 (in the map's coordinates without a CRS)."""
-        s = self.tilesets[cid]
-        boxes = np.asarray([s.tiling.box(x, y) for _z, x, y in s.tiles()], dtype=np.float64)
-        if not len(boxes):
-            return (0.0, 0.0, 0.0, 0.0)
-        g = s.metadata["grid"]
-        o, sc = np.asarray(g["origin"], np.float64), np.asarray(g["scale"], np.float64)
-        lo = boxes[:, :2].min(axis=0) * sc + o
-        hi = boxes[:, 2:].max(axis=0) * sc + o
-        box = (min(lo[0], hi[0]), min(lo[1], hi[1]), max(lo[0], hi[0]), max(lo[1], hi[1]))
-        crs = self.crs(cid)
-        if crs is None or _is_lonlat_crs(crs):
-            return tuple(float(v) for v in box)  # type: ignore[return-value]
-        import pyproj
-
-        tr = pyproj.Transformer.from_crs(crs, "OGC:CRS84", always_xy=True)
-        return tuple(float(v) for v in tr.transform_bounds(*box))  # type: ignore[return-value]
 
     def map_box(self, cid: str, bbox84: tuple[float, float, float, float] | None):
         """A request's bbox (CRS84) in the map's CRS; None stays None (every tile)."""

@@ -51,10 +51,10 @@ def face_sides(points: NDArray[np.int64], segments: NDArray[np.int64]
     seg = np.asarray(segments, dtype=np.int64).reshape(-1, 2)
     side = np.full((len(seg), 2), -1, dtype=np.int32)
     mesh = DelaunayMesh(points)
-    if len(seg) == 0 or len(mesh.triangles()) == 0:  # collinear: no bounded face
+    if len(seg) == 0 or len(mesh.triangles) == 0:  # collinear: no bounded face
         return np.empty(0, dtype=np.int64), side
     mesh.constrain(seg)
-    tri = mesh.triangles()
+    tri = mesh.triangles
     edges, _ = mesh.edges()
     seg_keys = unique_keys(edge_keys(seg))
     marked = np.ascontiguousarray(keys_in(edge_keys(edges), seg_keys).astype(np.uint8))
@@ -64,7 +64,7 @@ def face_sides(points: NDArray[np.int64], segments: NDArray[np.int64]
     a = tri.reshape(-1).astype(np.int64)
     b = tri[:, [1, 2, 0]].reshape(-1).astype(np.int64)
     # A region reaching the hull across an edge that is no segment is the unbounded face.
-    hull = np.flatnonzero(mesh.halfedges() == -1)
+    hull = np.flatnonzero(mesh.halfedges == -1)
     open_hull = hull[~keys_in(edge_keys(np.stack([a[hull], b[hull]], axis=1)), seg_keys)]
     bounded = np.ones(n_regions, dtype=bool)
     bounded[region[open_hull // 3]] = False
