@@ -14,11 +14,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from reference_build import node_polygons, reference_build
 from strategies import examples
-from test_planarmap import MAPS, load
+from test_planarmap import DATA, MAPS, load
 
 from pmcdt import _core
+from pmcdt.io import read_layer
 from pmcdt.planarmap import build_from_polygons
 from pmcdt.planarmap.arrangement import arrange, face_polygons, rings_of, shape_stats
+from pmcdt.planarmap.quantize import choose_grid, to_grid
+from pmcdt.planarmap.repair import geos_repair, repair_on_grid
 
 
 def _rounded(a: float) -> float:
@@ -120,6 +123,52 @@ def test_rings_from_wkb_name_the_feature_at_fault(geom, why):
     wkb = shapely.to_wkb(shapely.box(0, 0, 1, 1))
     with pytest.raises(ValueError, match="feature 0: truncated WKB"):
         _core.wkb_rings(np.frombuffer(wkb[:-3], np.uint8), np.array([0, len(wkb) - 3]), 2.0**30)
+
+
+def assert_repair_as_geos(g):
+    """The compiled repair is valid and equals GEOS's, or differs only within 1.5 cells of the
+    input's rings (the two snap roundings may route a border through different hot pixels:
+    GEOS drops collapsed bits before rounding, the build keeps their vertices as hot pixels)."""
+    got, want = repair_on_grid(g), geos_repair(g)
+    assert shapely.is_valid(got) and shapely.get_type_id(got) in (3, 6)
+    if got.is_empty and want.is_empty:
+        return
+    diff = shapely.symmetric_difference(got, want)
+    zone = shapely.buffer(shapely.boundary(g), 1.5)
+    assert diff.is_empty or shapely.covered_by(diff, zone), float(diff.area)
+    assert abs(got.area - want.area) <= shapely.area(zone)
+
+
+@pytest.mark.parametrize("name", list(MAPS))
+def test_compiled_repair_is_geos_make_valid_on_every_map(name):
+    path, layer, _on_error, _clean = MAPS[name]
+    lay = read_layer(DATA / path, layer)
+    g = lay.geometries[np.isin(shapely.get_type_id(lay.geometries), (3, 6))]
+    grid = choose_grid(shapely.get_coordinates(g), lay.topo_grid)
+    rounded = shapely.transform(to_grid(g, grid, lay.topo_grid is not None), np.rint)
+    for k in np.flatnonzero(~shapely.is_valid(rounded)):
+        assert_repair_as_geos(rounded[k])
+
+
+@st.composite
+def invalid_polygons(draw):
+    """Polygons of random integer rings: self-crossing shells and holes, holes outside or across
+    their shell, overlapping or touching parts, rings collapsed to lines."""
+    def ring():
+        pts = draw(st.lists(st.tuples(st.integers(0, 12), st.integers(0, 12)), min_size=3,
+                            max_size=7))
+        return pts + [pts[0]]
+    parts = []
+    for _ in range(draw(st.integers(1, 3))):
+        holes = [ring() for _ in range(draw(st.integers(0, 2)))]
+        parts.append(shapely.Polygon(ring(), holes))
+    return parts[0] if len(parts) == 1 else shapely.MultiPolygon(parts)
+
+
+@settings(max_examples=examples(200), deadline=None)
+@given(invalid_polygons())
+def test_compiled_repair_is_geos_make_valid_on_random_polygons(g):
+    assert_repair_as_geos(g)
 
 
 @pytest.mark.parametrize("rule", ["last", "largest", "smallest"])

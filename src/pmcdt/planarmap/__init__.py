@@ -252,9 +252,11 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
     note_repairs(fixes, q, "")
     stages.done("quantize")
 
-    def collapse_check(q, before, what):
+    def collapse_check(q, before, what, every=False):
         """Features gone on the grid, and the rings others lost; ``before``: the polygons
-        before rounding of the candidates (all, or those repaired)."""
+        before rounding of the candidates (all, or those repaired).  ``every``: look for lost
+        rings in every candidate (a repair may trace as many rings as it lost), not only in
+        those with fewer rings."""
         keep = ~shapely.is_empty(q)
         idx = np.asarray(list(before), dtype=np.int64)
         prior = np.empty(len(idx), dtype=object)
@@ -263,7 +265,7 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
         for k in np.flatnonzero(~keep):
             problem(ids[rows[k]], rows[k], f"collapses on the grid {what}"
                                            f"(cell {grid.scale[0]:.6g})")
-        lost = (count_rings(q[idx]) < count_rings(prior)) & keep[idx]
+        lost = keep[idx] if every else (count_rings(q[idx]) < count_rings(prior)) & keep[idx]
         for k, g in zip(idx[lost].tolist(), prior[lost]):
             n, area = collapsed_rings(g)
             if n:
@@ -273,7 +275,7 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
 
     # A polygon still valid once rounded kept every ring and its area: only the repaired
     # ones can have lost any.
-    keep = collapse_check(q, {k: g for k, _st, _why, g in fixes}, "")
+    keep = collapse_check(q, {k: g for k, _st, _why, g in fixes}, "", every=True)
     rows, q = rows[keep], q[keep]
     del geoms, fixes
     if release_input:

@@ -10,6 +10,7 @@ from numpy.typing import NDArray
 
 from ..io.layer import TopoGrid
 from .model import GRID_LIMIT, Grid
+from .repair import repair_on_grid
 
 #: Cells kept free around the data on each side (room for the conforming step).
 MARGIN = 1 << 20
@@ -218,10 +219,10 @@ def round_polygons(geoms: NDArray[np.object_], repaired: list | None = None,
     """Round polygons onto the unit grid, each made valid.
 
     Vertices are rounded to the nearest grid point; a polygon that is then
-    invalid (self-touching, crossing rings) is repaired with ``make_valid``
-    (method "structure": exteriors unioned, holes subtracted) and snap-rounded
-    again with the GEOS precision model, so every result is valid with integer
-    vertices.  A ring that collapses (fewer than three distinct points, zero
+    invalid (self-touching, crossing rings) is repaired by the compiled build
+    (`repair.repair_on_grid`: GEOS ``make_valid`` method "structure", exteriors
+    unioned, holes subtracted, then snap rounding on the grid), so every result
+    is valid with integer vertices.  A ring that collapses (fewer than three distinct points, zero
     area) disappears; a feature all of whose rings collapse becomes empty.
     ``to_grid`` (optional) maps coordinates into grid units first, in the same
     pass (no copy of the map in grid units is kept).
@@ -255,18 +256,7 @@ def round_polygons(geoms: NDArray[np.object_], repaired: list | None = None,
         for k, ok, why, g in zip(bad.tolist(), valid_before.tolist(), reason_of.tolist(), before):
             repaired.append((k, "grid" if ok else "input", why, g))
     for k in bad:
-        g = out[k]
-        # Repair first: GEOS snap rounding of an invalid polygon is undefined.
-        g = shapely.make_valid(g, method="structure", keep_collapsed=False)
-        g = shapely.set_precision(g, 1.0)
-        out[k] = g
-    # Keep only the polygonal part (repairs may leave lines or points).
-    for k in bad:
-        g = out[k]
-        if g.geom_type not in ("Polygon", "MultiPolygon"):
-            parts = [p for p in shapely.get_parts(g) if p.geom_type in ("Polygon",
-                                                                          "MultiPolygon")]
-            out[k] = shapely.union_all(parts) if parts else shapely.Polygon()
+        out[k] = repair_on_grid(out[k])
     return out
 
 

@@ -67,7 +67,8 @@ class Collapsed:
 @dataclass
 class Repaired:
     """A feature whose polygon was invalid (in the input, or once rounded onto the grid) and
-    was made valid (``make_valid``, method "structure"), with GEOS's reason and the area it
+    was made valid (the semantics of GEOS ``make_valid`` method "structure", computed by the
+    compiled build: docs/planar-build.md), with GEOS's reason and the area it
     had before and has after (CRS units squared)."""
 
     feature: object
