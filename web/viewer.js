@@ -455,10 +455,7 @@ async function requestMap() {
         return;
     }
     const url = new URL(`collections/${encodeURIComponent(c.id)}/map`, document.baseURI);
-    if (bbox) url.searchParams.set('bbox', bbox.map(fmtCoord).join(','));
-    const record = {url: url.pathname + url.search, bbox: bbox ?? null, view: viewBbox(), status: 'pending'};
-    state.requests.push(record);
-    $('busy').hidden = false;
+    const record = startRequest(url, bbox);
     try {
         const t0 = performance.now();
         const response = await fetch(url, {headers: {Accept: MEDIA_TYPE}, signal: controller.signal});
@@ -509,6 +506,15 @@ async function requestMap() {
     }
 }
 
+/** A request of the view's bbox (null: the whole map) to `url`, recorded; the busy sign on. */
+function startRequest(url, bbox) {
+    if (bbox) url.searchParams.set('bbox', bbox.map(fmtCoord).join(','));
+    const record = {url: url.pathname + url.search, bbox: bbox ?? null, view: viewBbox(), status: 'pending'};
+    state.requests.push(record);
+    $('busy').hidden = false;
+    return record;
+}
+
 /** The answer of a request is drawn: the panel and the counters follow. */
 function shown(last) {
     state.last = last;
@@ -533,11 +539,7 @@ function failed(e, record, seq) {
 /** A tiled collection's view: the tiles its bbox touches (from /tiles), those not decoded yet
  * fetched and decoded in the worker, each drawn as it arrives. */
 async function requestTiles(seq, controller, bbox) {
-    const url = new URL(state.tilesHref, document.baseURI);
-    if (bbox) url.searchParams.set('bbox', bbox.map(fmtCoord).join(','));
-    const record = {url: url.pathname + url.search, bbox: bbox ?? null, view: viewBbox(), status: 'pending'};
-    state.requests.push(record);
-    $('busy').hidden = false;
+    const url = new URL(state.tilesHref, document.baseURI), record = startRequest(url, bbox);
     try {
         const t0 = performance.now();
         const response = await fetch(url, {headers: {Accept: 'application/json'}, signal: controller.signal});
