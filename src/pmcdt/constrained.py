@@ -14,58 +14,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from .geometry import _name_indices, as_grid_points, as_index_pairs
+from .geometry import as_grid_points, as_index_pairs
 
-__all__ = ["DelaunayMesh", "as_constraints", "constrained_delaunay", "constrained_delaunay_edges"]
-
-
-def as_constraints(constraints: ArrayLike, n_points: int,
-                   name: str = "constraints") -> NDArray[np.int32]:
-    """Validate constraint edges and return them as a C-contiguous ``(S, 2)`` int32 array.
-
-    Checks what needs no geometry: shape, integer dtype, indices in range,
-    zero-length and duplicate edges.  Crossings and edges through a point are
-    found by the triangulation itself.
-
-    Parameters
-    ----------
-    constraints : array_like
-        ``(S, 2)`` point indices; ``(0, 2)`` or an empty list for none.
-    n_points : int
-        Number of points the indices refer to.
-
-    Raises
-    ------
-    ValueError
-        Naming the offending rows.
-
-    Examples
-    --------
-    >>> as_constraints([[0, 1], [1, 2]], 3).tolist()
-    [[0, 1], [1, 2]]
-    >>> as_constraints([[0, 1], [1, 0]], 3)
-    Traceback (most recent call last):
-    ...
-    ValueError: constraints: rows 0 and 1 are duplicates (both join points 0 and 1)
-    """
-    c = as_index_pairs(constraints, n_points, name)
-    if len(c) == 0:
-        return c
-    bad = np.flatnonzero(c[:, 0] == c[:, 1])
-    if len(bad):
-        raise ValueError(f"{name}: zero-length edges (both ends the same point) at rows "
-                         f"{_name_indices(bad)}")
-    c = c.astype(np.int64)
-    key = np.minimum(c[:, 0], c[:, 1]) * n_points + np.maximum(c[:, 0], c[:, 1])
-    order = np.argsort(key, kind="stable")
-    dup = np.flatnonzero(key[order[1:]] == key[order[:-1]])
-    if len(dup):
-        i, j = sorted((int(order[dup[0]]), int(order[dup[0] + 1])))
-        lo, hi = sorted(c[i].tolist())
-        raise ValueError(f"{name}: rows {i} and {j} are duplicates (both join points {lo} and "
-                         f"{hi})" + (f"; {len(dup) - 1} more duplicate pairs" if len(dup) > 1
-                                     else ""))
-    return np.ascontiguousarray(c, dtype=np.int32)
+__all__ = ["DelaunayMesh", "constrained_delaunay", "constrained_delaunay_edges"]
 
 
 def constrained_delaunay(points: ArrayLike, constraints: ArrayLike) -> NDArray[np.int32]:
@@ -92,8 +43,8 @@ def constrained_delaunay(points: ArrayLike, constraints: ArrayLike) -> NDArray[n
     Returns
     -------
     ndarray of int32, shape (M, 3)
-        Counter-clockwise triangles as indices into `points`,
-        ``M = 2N - h - 2`` with ``h`` the number of points on the hull; empty
+        Triangles as indices into `points` in the convention of
+        `pmcdt.delaunay`, ``M = 2N - h - 2`` with ``h`` the number of points on the hull; empty
         when fewer than three points or all are collinear (and there are no
         constraints: with constraints that is an error).
 
@@ -119,19 +70,25 @@ def constrained_delaunay(points: ArrayLike, constraints: ArrayLike) -> NDArray[n
     >>> pts = [[0, 0], [4, 1], [5, 5], [1, 4]]
     >>> from pmcdt import delaunay
     >>> delaunay(pts).tolist()
-    [[1, 3, 0], [1, 2, 3]]
+    [[0, 1, 3], [1, 2, 3]]
     >>> constrained_delaunay(pts, [[0, 2]]).tolist()
-    [[2, 3, 0], [1, 2, 0]]
+    [[0, 1, 2], [0, 2, 3]]
     >>> constrained_delaunay(pts, [[0, 2], [1, 3]])
     Traceback (most recent call last):
     ...
     ValueError: constraints 0 (joining points 0 and 2) and 1 (joining points 1 and 3) cross
+
+    No constraints is `pmcdt.delaunay`; constraints on collinear points have no
+    triangulation to hold them:
+
+    >>> constrained_delaunay(pts, []).tolist()
+    [[0, 1, 3], [1, 2, 3]]
+    >>> constrained_delaunay([[0, 0], [1, 1], [2, 2]], [[0, 1]])  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: the points are all collinear (or fewer than 3): there is no triangulation ...
     """
-    p = as_grid_points(points)
-    c = as_constraints(constraints, len(p))
-    tri = _core.constrained_delaunay(p, c)
-    _no_triangles_for(c, len(tri))
-    return tri
+    return _constrained_mesh(points, constraints).triangles
 
 
 def _no_triangles_for(c: NDArray, n_triangles: int) -> None:
@@ -168,11 +125,13 @@ def constrained_delaunay_edges(
     >>> is_constraint.tolist()
     [False, True, False, False, False]
     """
-    p = as_grid_points(points)
-    c = as_constraints(constraints, len(p))
-    edges, flags = _core.constrained_delaunay_edges(p, c)
-    _no_triangles_for(c, len(edges))
-    return edges, flags
+    return _constrained_mesh(points, constraints).edges()
+
+
+def _constrained_mesh(points: ArrayLike, constraints: ArrayLike) -> DelaunayMesh:
+    mesh = DelaunayMesh(points)
+    mesh.constrain(constraints)
+    return mesh
 
 
 class DelaunayMesh:
@@ -196,16 +155,16 @@ class DelaunayMesh:
     Examples
     --------
     >>> m = DelaunayMesh([[0, 0], [4, 1], [5, 5], [1, 4]])
-    >>> m.triangles().tolist()
-    [[1, 3, 0], [1, 2, 3]]
+    >>> m.triangles.tolist()
+    [[0, 1, 3], [1, 2, 3]]
     >>> m.constrain([[0, 2]])
-    >>> m.triangles().tolist()
-    [[2, 3, 0], [1, 2, 0]]
+    >>> m.triangles.tolist()
+    [[0, 1, 2], [0, 2, 3]]
     >>> edges, is_constraint = m.edges()
     >>> edges[is_constraint].tolist()
     [[0, 2]]
-    >>> m.halfedges().tolist()  # the diagonal: half-edge 2 (0 -> 2) and 4 (2 -> 0)
-    [-1, -1, 4, -1, 2, -1]
+    >>> m.halfedges.tolist()  # the diagonal: half-edge 2 (2 -> 0) and 3 (0 -> 2)
+    [-1, -1, 3, 2, -1, -1]
     """
 
     def __init__(self, points: ArrayLike):
@@ -213,9 +172,10 @@ class DelaunayMesh:
         self._mesh = _core.DelaunayMesh(self._points)
         self._constrained = False
 
+    @property
     def triangles(self) -> NDArray[np.int32]:
-        """Counter-clockwise triangles ``(M, 3)``, in the order of `pmcdt.delaunay` (before
-        `constrain`) or of `constrained_delaunay` (after)."""
+        """Triangles ``(M, 3)``: those of `pmcdt.delaunay` (before `constrain`) or of
+        `constrained_delaunay` (after)."""
         return self._mesh.triangles()
 
     def edges(self) -> tuple[NDArray[np.int32], NDArray[np.bool_]]:
@@ -223,16 +183,18 @@ class DelaunayMesh:
         is a constraint (as `constrained_delaunay_edges`)."""
         return self._mesh.edges()
 
+    @property
     def halfedges(self) -> NDArray[np.int32]:
-        """Per half-edge ``3 t + i`` (from vertex ``i`` of triangle ``t`` to the next one), its
-        twin in the neighbouring triangle, or -1 on the hull."""
+        """Per half-edge ``3 t + i`` of `triangles` (from vertex ``i`` of triangle ``t`` to the
+        next one), its twin in the neighbouring triangle, or -1 on the hull."""
         return self._mesh.halfedges()
 
     def constrain(self, constraints: ArrayLike) -> None:
         """Insert constraint edges (once: a second call would change the definition)."""
         if self._constrained:
             raise RuntimeError("DelaunayMesh.constrain: the mesh is already constrained")
-        c = as_constraints(constraints, len(self._points))
+        # Shape, dtype and range here; zero length, duplicates and crossings in the core.
+        c = as_index_pairs(constraints, len(self._points), "constraints")
         n_triangles = self._mesh.constrain(c)
         self._constrained = True
         _no_triangles_for(c, n_triangles)
