@@ -228,6 +228,14 @@ def main() -> int:
           f"{sum(got['stages'].values()):.1f}"]
          for (name, _), got in zip(streams, results) if name.endswith("-compact")],
         "l" + "r" * (len(STAGES) + 2))
+    compact = [(name, got) for (name, _), got in zip(streams, results) if name.endswith("-compact")]
+
+    def stage_ratio(keys: list[str]) -> list[float]:
+        return [sum(got["stages"].get(k, 0.0) for k in keys) / max(got["delaunatorMs"], 1e-3)
+                for _name, got in compact]
+
+    nodes_r, delaunay_r = stage_ratio(["nodes"]), stage_ratio(["delaunay"])
+    missed = sum(r > 1.5 for r in ratios)
     frame_table = markdown_table(
         ["client", "response to first frame, ms (median)", "each run, ms"],
         [["pmcdt custom layer (decodeInWorker, triangles uploaded)", f"{frame['pmcdtMs']:.0f}",
@@ -265,6 +273,22 @@ the same page (`decode(data, {{timings}})`, the runs above; medians of the parts
 up to the median of the whole), next to delaunator's whole triangulation of the same nodes:
 
 {stage_table}
+
+Target: decode / delaunator at most 1.5 on every default stream; missed on {missed} of
+{len(ratios)} in this run. Two stages alone show why: the exact canonical Delaunay
+triangulation costs {min(delaunay_r):.1f}-{max(delaunay_r):.1f}x delaunator's time on the same
+nodes (exact predicates behind the float filter, the canonical tie rule, every collinear hull
+point kept), and the range decoding of the nodes {min(nodes_r):.1f}-{max(nodes_r):.1f}x. The
+node coder makes one adaptive binary decision per bit, strictly one after the other: a unary
+length prefix per coordinate (one decision per bit of the delta's length, each nearly
+certain) and a suffix of nearly incompressible decisions. Where the nodes take many bits
+(nybb: about 33 bits per node), decoding them costs about as much as delaunator's whole
+triangulation, so no work on the other stages can reach 1.5 there without a change of the
+node coding (the length class by a bit-tree of models instead of a unary prefix, the low
+suffix bits as raw bits): a format change, left to a later format version. The other
+stages (constraints, the edge walk, edge bits, regions, attributes) are linear passes over
+flat typed arrays; the small maps lose most to fixed costs (the attribute table, JIT warm-up
+of code paths that a small stream reaches only a few times).
 
 ### Response to first drawn frame, MapLibre GL JS, counties-10m
 
