@@ -16,6 +16,7 @@ import {incircle} from '../vendor/robust-predicates/incircle.js';
 const EPSILON = 2 ** -53;
 const CCW_BOUND = (3 + 16 * EPSILON) * EPSILON;
 const ICC_BOUND = (10 + 96 * EPSILON) * EPSILON;
+const EXACT_INT = 2 ** 53;
 
 /**
  * Sign of orient(p, q, r) = (qx-px)(ry-py) - (qy-py)(rx-px): > 0 when p, q, r
@@ -26,6 +27,10 @@ export function orient(px, py, qx, qy, rx, ry) {
     const bound = CCW_BOUND * (Math.abs(l) + Math.abs(r));
     if (det > bound) return 1;
     if (-det > bound) return -1;
+    // Integer products below 2^53 are exact, and so is their difference here (the filter
+    // failed: l and r have one sign and lie within a factor 2, Sterbenz): collinear grid
+    // points of moderate coordinates need no exact stage.
+    if (Math.abs(l) < EXACT_INT && Math.abs(r) < EXACT_INT) return det > 0 ? 1 : det < 0 ? -1 : 0;
     return 0 - orient2d(px, py, qx, qy, rx, ry); // exact; 0 - x: never -0
 }
 

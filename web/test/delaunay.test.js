@@ -53,6 +53,38 @@ test('orient and incircle signs are exact, with the format\'s conventions', () =
     }
 });
 
+test('orient is exact where its products come near 2^53 (the exact-integer shortcut)', () => {
+    const rnd = lcg(11);
+    for (let i = 0; i < 20000; i++) {
+        // q - p = (a, b), r - p = k (a, b) + a unit or none: collinear or nearly, the products
+        // of (a, b) and k (a, b) around 2^53 in magnitude.
+        const a = 2 ** 26 + Math.floor(rnd() * 2 ** 26), b = Math.floor(rnd() * 2 ** 27);
+        const k = 0.5 + rnd(), px = Math.floor(rnd() * 2 ** 20), py = Math.floor(rnd() * 2 ** 20);
+        const qx = Math.min(2 ** 30 - 1, px + a), qy = Math.min(2 ** 30 - 1, py + b);
+        const rx = Math.min(2 ** 30 - 1, px + Math.round(k * a)) + (i % 3 === 0 ? 1 : 0);
+        const ry = Math.min(2 ** 30 - 1, py + Math.round(k * b)) - (i % 5 === 0 ? 1 : 0);
+        assert.equal(Math.sign(orient(px, py, qx, qy, rx, ry)) + 0, sgn(orientBig(px, py, qx, qy, rx, ry)));
+    }
+    // Determinant exactly +-1 with products of 2^54 to 2^58, where doubles round them: (c, d)
+    // solves a d - b c = 1 (extended Euclid), so (0, 0), (a, b), (c, d) turn counter-clockwise.
+    const egcd = (x, y) => (y === 0n ? [x, 1n, 0n] : (([g, s, t]) => [g, t, s - (x / y) * t])(egcd(y, x % y)));
+    let checked = 0;
+    for (let i = 0; checked < 2000; i++) {
+        const a = BigInt(2 ** 27 + Math.floor(rnd() * 2 ** 29)), b = BigInt(2 ** 27 + Math.floor(rnd() * 2 ** 29));
+        const [g, s0, t0] = egcd(a, b); // a s0 + b t0 = 1: d = s0, c = -t0, shifted along (a, b)
+        if (g !== 1n) continue;
+        let d = s0, c = -t0;
+        const shift = -c / a + (c < 0n ? 1n : 0n);
+        c += shift * a;
+        d += shift * b;
+        if (c < 0n || d < 0n || c >= 2n ** 30n || d >= 2n ** 30n) continue;
+        assert.equal(a * d - b * c, 1n);
+        assert.equal(orient(0, 0, Number(a), Number(b), Number(c), Number(d)), 1);
+        assert.equal(orient(0, 0, Number(c), Number(d), Number(a), Number(b)), -1);
+        checked++;
+    }
+});
+
 test('the perturbed in-circle test follows the rule on cocircular grid quads', () => {
     // All 4-subsets of the lattice points on circles x^2 + y^2 = 25 and 65 (many cocircular).
     for (const [r2, ox, oy] of [[25, 100, 100], [65, 2 ** 30 - 100, 50], [5, 7, 2 ** 29]]) {
