@@ -192,8 +192,8 @@ def test_the_fast_table_parse_accepts_and_rejects_exactly_as_the_checked_one(tex
 
 
 def test_decoded_features_by_columns_read_as_rows(stream, awkward):
-    """A by-columns table decodes to `FeatureRows`: each feature made when asked for, equal to
-    the rows it stands for, and the same GeoDataFrame as from those rows."""
+    """A by-columns table decodes to `FeatureRows`: a list of the rows it stands for (JSON
+    writes it as one), keeping its columns, and the same GeoDataFrame as from those rows."""
     from pmcdt.codec.attributes import FeatureRows
 
     dm = pmcdt.decode(stream)
@@ -201,6 +201,7 @@ def test_decoded_features_by_columns_read_as_rows(stream, awkward):
     rows = list(dm.features)
     assert dm.features == rows and len(rows) == len(awkward)
     assert rows[1] == dm.features[1] and dm.features[1:3] == rows[1:3]
+    assert json.loads(json.dumps(dm.features)) == json.loads(json.dumps(rows))
     a = dm.to_geodataframe()
     dm.features = rows
     b = dm.to_geodataframe()

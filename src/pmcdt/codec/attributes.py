@@ -16,8 +16,8 @@ import datetime as _dt
 import json
 import math
 import re
-from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -403,38 +403,25 @@ def read_attribute_table(attrs: Any) -> tuple[list[dict[str, Any]], dict[str, st
     return features, {c: t for c, t in types.items() if t in TYPES}
 
 
-class FeatureRows(Sequence):
-    """The features of a by-columns table as the list of ``{"id", "properties"}`` objects it
-    stands for (section 7), each made when asked for: the columns are kept as they are.
+class FeatureRows(list):
+    """The features of a by-columns table: the list of ``{"id", "properties"}`` objects it
+    stands for (section 7), made per column with ``zip`` (no value handled alone), which
+    also keeps the columns as they are (`ids`, `columns`) for a frame made per column.
 
     Examples
     --------
     >>> rows = FeatureRows([7, 8], {"name": ["a", "b"], "pk": [7, 8]})
-    >>> rows[1], len(rows), rows == [rows[0], rows[1]]
-    ({'id': 8, 'properties': {'name': 'b', 'pk': 8}}, 2, True)
+    >>> rows[1], len(rows), rows.columns["name"]
+    ({'id': 8, 'properties': {'name': 'b', 'pk': 8}}, 2, ['a', 'b'])
     """
 
     def __init__(self, ids: list[Any], columns: dict[str, list[Any]]):
+        names = list(columns)
+        props = (map(dict, map(partial(zip, names), zip(*columns.values()))) if names
+                 else ({} for _ in ids))
+        super().__init__({"id": i, "properties": p} for i, p in zip(ids, props))
         self.ids = ids
         self.columns = columns
-
-    def __len__(self) -> int:
-        return len(self.ids)
-
-    def __getitem__(self, k):
-        if isinstance(k, slice):
-            return [self[i] for i in range(*k.indices(len(self)))]
-        return {"id": self.ids[k], "properties": {c: v[k] for c, v in self.columns.items()}}
-
-    def __eq__(self, other: object) -> bool:
-        if isinstance(other, FeatureRows):
-            return self.ids == other.ids and self.columns == other.columns
-        return isinstance(other, Sequence) and list(self) == list(other)
-
-    __hash__ = None  # type: ignore[assignment]
-
-    def __repr__(self) -> str:
-        return f"FeatureRows({len(self)} features, columns {list(self.columns)})"
 
 
 def typed_column(values: list[Any], kind: str) -> Any:
