@@ -47,6 +47,7 @@ from sizes import MAPS, add_maps_option  # noqa: E402
 
 import pmcdt  # noqa: E402
 from pmcdt.codec.container import section_sizes  # noqa: E402
+from pmcdt.codec.progressive import encode_progressive, level_info, split_stream  # noqa: E402
 from pmcdt.levels import build_levels, check_level  # noqa: E402
 
 SECTION = "levels"
@@ -86,8 +87,20 @@ def measure(spec) -> dict:
                      "bytes": len(data), "attr": attr, "coverage": cov})
         print(f"  {spec.name} tol {lv.tolerance:.3g}: {len(lv.map.points):,} vertices,"
               f" {len(data):,} B; coverage_simplify {cov[0]:,} vertices", flush=True)
+    t = time.perf_counter()
+    prog = encode_progressive(pm, hierarchy=levels)
+    prog_s = time.perf_counter() - t
+    t = time.perf_counter()
+    pmcdt.decode(prog)
+    prog_decode = time.perf_counter() - t
+    for row, lv in zip(rows, level_info(prog), strict=True):
+        row["prefix"] = lv["bytes"]
+    print(f"  {spec.name} progressive: {len(prog):,} B, {len(prog) / rows[-1]['bytes']:.3f}x the"
+          f" single stream", flush=True)
     return {"spec": spec, "wall": wall, "cpu": cpu, "peak": mem.peak_increase,
-            "rows": rows, "n_levels": len(levels)}
+            "rows": rows, "n_levels": len(levels), "progressive": len(prog),
+            "progressive_attr": len(split_stream(prog)["attributes"]) + 12,
+            "progressive_s": prog_s, "progressive_decode_s": prog_decode}
 
 
 def render(results, started, seconds, loads) -> str:
@@ -104,7 +117,9 @@ def render(results, started, seconds, loads) -> str:
     if note:
         out += [note, ""]
     out += ["*vertices*: of the level; *stream*: the level alone as a single-level stream"
-            " (compact profile), attributes included (*attr*); *valid*: `check_level`; the"
+            " (compact profile), attributes included (*attr*); *prefix*: the bytes of the"
+            " progressive stream (docs/format.md section 10) up to and including the level,"
+            " attributes not included (they come once, last); *valid*: `check_level`; the"
             " coverage columns: `shapely.coverage_simplify` of the exact features at the same"
             " tolerance (distinct vertices; *valid*: a valid coverage with every feature). Its"
             " tolerance drives Visvalingam areas, not a Hausdorff bound, and it merges nothing.",
@@ -116,14 +131,21 @@ def render(results, started, seconds, loads) -> str:
         out += [f"### {r['spec'].name}", "",
                 f"{r['n_levels']} levels built in {r['wall']:.2f} s wall ({r['cpu']:.2f} s CPU),"
                 f" peak memory +{r['peak'] / 2**20:.0f} MiB. Every level standalone:"
-                f" {total:,} bytes = {total / exact:.2f}x the exact stream ({exact:,}).", ""]
+                f" {total:,} bytes = {total / exact:.2f}x the exact stream ({exact:,})."
+                f" **The progressive stream of every level: {r['progressive']:,} bytes ="
+                f" {r['progressive'] / exact:.3f}x the exact stream** (attributes"
+                f" {r['progressive_attr']:,} of them, sent once), encoded in"
+                f" {r['progressive_s']:.2f} s (hierarchy given), its last level decoded in"
+                f" {r['progressive_decode_s']:.2f} s; the coarsest level's prefix is"
+                f" {rows[0]['prefix']:,} bytes.", ""]
         table = [[f"{x['tolerance']:.3g}", f"{x['vertices']:,}", f"{x['features']:,}",
-                  f"{x['faces']:,}", f"{x['bytes']:,}", f"{x['attr']:,}", "yes",
+                  f"{x['faces']:,}", f"{x['bytes']:,}", f"{x['attr']:,}", f"{x['prefix']:,}",
+                  "yes",
                   f"{x['coverage'][0]:,}", "yes" if x["coverage"][1] else "**no**",
                   f"{x['coverage'][2]:.2f}"] for x in rows]
         out += [markdown_table(["tolerance (cells)", "vertices", "features", "faces", "stream B",
-                                "attr B", "valid", "coverage vertices", "coverage valid",
-                                "coverage s"], table, "rrrrrrlrlr"), ""]
+                                "attr B", "prefix B", "valid", "coverage vertices",
+                                "coverage valid", "coverage s"], table, "rrrrrrrlrlr"), ""]
     return "\n".join(out)
 
 

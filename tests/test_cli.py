@@ -221,3 +221,31 @@ def test_overlap_rule_is_passed_to_read(tmp_path):
     assert r.returncode == 0, r.stderr
     r = pmcdt("encode", src, "-o", tmp_path / "x.pmcdt", "--overlap-rule", "nonsense")
     assert r.returncode == 2 and "invalid choice" in r.stderr
+
+
+def test_levels_encode_info_decode_and_render(tmp_path):
+    """encode --levels, info --json levels (coarsest first), decode / render --level K."""
+    import geopandas as gpd
+
+    out = tmp_path / "nl-levels.pmcdt"
+    r = pmcdt("encode", NL, "--object", "gm_features", "--levels", "3", "-o", out)
+    assert r.returncode == 0, r.stderr
+    info = json.loads(pmcdt("info", out, "--json").stdout)
+    levels = info["levels"]
+    assert len(levels) == 3 and levels[-1]["tolerance"] == 0
+    assert [x["tolerance"] for x in levels] == sorted((x["tolerance"] for x in levels),
+                                                       reverse=True)
+    assert levels[0]["bytes"] < levels[1]["bytes"] < levels[2]["bytes"] < out.stat().st_size
+    assert sum(info["sections"].values()) == out.stat().st_size
+    coarse, exact = tmp_path / "l0.gpkg", tmp_path / "last.gpkg"
+    assert pmcdt("decode", out, "--level", "0", "-o", coarse).returncode == 0
+    assert pmcdt("decode", out, "-o", exact).returncode == 0
+    a, b = gpd.read_file(coarse), gpd.read_file(exact)
+    assert len(a) == len(b) == 352
+    n_vertices = [int(g.count_coordinates().sum()) for g in (a.geometry, b.geometry)]
+    assert n_vertices[0] < n_vertices[1]
+    assert pmcdt("render", out, "--level", "0", "-o", tmp_path / "l0.png").returncode == 0
+    r = pmcdt("decode", out, "--level", "5", "-o", tmp_path / "x.gpkg")
+    assert r.returncode == 2 and "levels 0 to 2" in r.stderr and "Traceback" not in r.stderr
+    r = pmcdt("encode", NL, "--object", "gm_features", "--levels", "0", "-o", out)
+    assert r.returncode == 2 and "levels >= 1" in r.stderr

@@ -277,3 +277,24 @@ def test_concurrent_requests_share_one_build(live):
     assert all(r.status_code == 200 for r in answers)
     assert len({r.content for r in answers}) == 1
     assert maps.builds == b0 + 1
+
+
+def test_progressive_map_then_only_its_refinements(client):
+    """level=0 first, then from=0: the refined map is the single-level map of the bbox."""
+    from pmcdt.client import ClientError
+    from pmcdt.codec.progressive import split_stream
+
+    bbox = (-100.0, 35.0, -98.0, 37.0)
+    pmap = client.progressive_map("counties", bbox=bbox, level=0)
+    coarse = pmap.decoded()
+    assert pmap.level == 0 and len(pmap.tolerances) >= 2
+    whole = client.map_bytes("counties", bbox=bbox, level=len(pmap.tolerances) - 1)
+    refinements = client.map_bytes("counties", bbox=bbox, start=0)
+    assert len(refinements) < len(whole) - len(split_stream(whole)["attributes"])
+    client.refine(pmap, "counties", bbox=bbox)
+    fine = pmap.decoded()
+    assert pmap.level == len(pmap.tolerances) - 1
+    assert len(coarse.points) < len(fine.points)
+    assert triangle_set(fine) == triangle_set(client.map("counties", bbox=bbox))
+    with pytest.raises(ClientError, match="levels 0 to"):
+        client.map_bytes("counties", bbox=bbox, level=99)

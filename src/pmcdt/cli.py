@@ -56,6 +56,8 @@ def cmd_encode(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     pm = planar_map_of(args.input, **_read_options(args))
     t1 = time.perf_counter()
+    if args.levels is not None:
+        return _encode_levels(args, pm, t1 - t0)
     cf = triangulate(pm, budget=resolve_budget(args.budget, args.profile))
     t2 = time.perf_counter()
     data = encode_stream(embed(pm, cf), profile=args.profile)
@@ -74,8 +76,27 @@ def cmd_encode(args: argparse.Namespace) -> int:
     return 0
 
 
+def _encode_levels(args: argparse.Namespace, pm, read_seconds: float) -> int:
+    """``encode --levels``: a progressive stream of the map's levels (docs/levels.md)."""
+    from .codec.progressive import encode_progressive, level_info
+
+    if args.profile != "compact":
+        raise ValueError("--levels writes the compact profile only; drop --profile paper")
+    t = time.perf_counter()
+    data = encode_progressive(pm, levels=None if args.levels == 0 else args.levels)
+    seconds = time.perf_counter() - t
+    Path(args.output).write_bytes(data)
+    print(f"{args.input}: {len(pm.features.ids)} features, {len(pm.points):,} vertices")
+    for r in level_info(data):
+        print(f"  level {r['level']}: tolerance {r['tolerance']:.4g} cells, {r['nodes']:,} "
+              f"nodes, {r['features']:,} features, prefix {r['bytes']:,} bytes")
+    print(f"  read {read_seconds:.2f} s, levels and encode {seconds:.2f} s")
+    print(f"wrote {args.output}: {len(data):,} bytes (progressive, compact profile)")
+    return 0
+
+
 def cmd_decode(args: argparse.Namespace) -> int:
-    dm = decode(Path(args.input).read_bytes())
+    dm = decode(Path(args.input).read_bytes(), level=args.level)
     out = Path(args.output)
     if args.crs is not None:
         from dataclasses import replace
@@ -131,6 +152,12 @@ def _driver(path: Path) -> str:
 
 def stream_info(data: bytes) -> dict:
     """Counts, grid and bytes per section of a stream (decoding it fully to check it)."""
+    from .codec.container import is_progressive
+
+    if is_progressive(data):
+        from .codec.progressive import progressive_info
+
+        return progressive_info(data)
     sizes = section_sizes(data)
     dm = decode(data)
     from .codec import read_header
@@ -157,6 +184,9 @@ def cmd_info(args: argparse.Namespace) -> int:
           f"constraints {c['constraints']:,}, faces {c['regions']:,}, features {c['features']:,}")
     for name, size in info["sections"].items():
         print(f"  {name:10s} {size:>10,} bytes")
+    for r in info.get("levels", []):
+        print(f"  level {r['level']}: tolerance {r['tolerance']:.4g} cells, {r['nodes']:,} nodes,"
+              f" {r['features']:,} features, prefix {r['bytes']:,} bytes")
     return 0
 
 
@@ -177,7 +207,7 @@ def cmd_verify(args: argparse.Namespace) -> int:
 def cmd_render(args: argparse.Namespace) -> int:
     from .render import render
 
-    dm = decode(Path(args.input).read_bytes())
+    dm = decode(Path(args.input).read_bytes(), level=args.level)
     bbox = tuple(float(v) for v in args.bbox.split(",")) if args.bbox else None
     if bbox is not None and len(bbox) != 4:
         raise ValueError("--bbox takes xmin,ymin,xmax,ymax")
@@ -284,6 +314,16 @@ def _budget(text: str):
     return v
 
 
+def _levels(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        v = 0
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a number of levels >= 1, got {text!r}")
+    return v
+
+
 def _common() -> argparse.ArgumentParser:
     """The options of every command (before or after its name)."""
     common = argparse.ArgumentParser(add_help=False)
@@ -311,6 +351,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "as an explicit constraint; 'none' conforms every segment (or fails); "
                         "default 'auto': 0 in the compact profile (a constraint costs less than "
                         "a Steiner point there), 64 in the paper profile")
+    p.add_argument("--levels", type=_levels, nargs="?", const=0, metavar="N",
+                   help="write a progressive stream of N levels, coarsest first, the last "
+                        "exact (docs/levels.md; default N: by the map's extent and detail)")
     p.set_defaults(func=cmd_encode)
 
     p = command("decode", help=".pmcdt stream -> GIS file")
@@ -318,6 +361,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, help=".gpkg, .geojson, .shp or .fgb")
     p.add_argument("--tin", help="also write the triangles (with their face) to this file")
     p.add_argument("--crs", help="write this CRS instead of the stream's (EPSG:xxxx or WKT)")
+    p.add_argument("--level", type=int, help="of a progressive stream: 0 the coarsest level "
+                                             "(default: the last, exact one)")
     p.set_defaults(func=cmd_decode)
 
     p = command("info", help="counts, grid and bytes per section of a stream")
@@ -336,6 +381,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("input")
     p.add_argument("-o", "--output", required=True, help=".png or .svg")
     p.add_argument("--bbox", help="xmin,ymin,xmax,ymax in CRS units")
+    p.add_argument("--level", type=int, help="of a progressive stream: 0 the coarsest level "
+                                             "(default: the last, exact one)")
     p.set_defaults(func=cmd_render)
 
     p = command("demo", help="encode, decode and draw the bundled Dutch map")

@@ -166,15 +166,21 @@ class Client:
 
     # -- pmcdt
     def map_bytes(self, collection: str, bbox: Sequence[float] | None = None,
-                  profile: str = "compact") -> bytes | None:
+                  profile: str = "compact", level: int | None = None,
+                  start: int | None = None) -> bytes | None:
         """The pmcdt stream of a collection's map clipped to ``bbox`` (None: nothing there).
 
+        ``level=K``: the progressive stream cut to levels 0 to K (0 the coarsest);
+        ``start=K``: only the refinements from level K on (the server's ``from=K``).
         Revalidates a cached stream with ``If-None-Match``; a 304 answer
         returns the cached bytes.
         """
         params = _bbox_param(bbox)
         if profile != "compact":
             params["profile"] = profile
+        for name, v in (("level", level), ("from", start)):
+            if v is not None:
+                params[name] = str(int(v))
         key = (collection, tuple(sorted(params.items())))
         headers = {"Accept": MEDIA_TYPE}
         cached = self._cache.get(key)
@@ -220,6 +226,33 @@ class Client:
         """
         data = self.map_bytes(collection, bbox, profile)
         return None if data is None else decode(data)
+
+    def progressive_map(self, collection: str, bbox: Sequence[float] | None = None,
+                        level: int = 0):
+        """Levels 0 to `level` of a collection's map (docs/levels.md), to refine later.
+
+        Returns
+        -------
+        ProgressiveMap or None
+            ``.decoded()`` is the level's `DecodedMap`; `refine` fetches only the
+            refinements beyond it.  None when no feature lies in ``bbox``.
+        """
+        from .codec.progressive import open_progressive
+
+        data = self.map_bytes(collection, bbox, level=level)
+        return None if data is None else open_progressive(data)
+
+    def refine(self, pmap, collection: str, bbox: Sequence[float] | None = None,
+               level: int | None = None) -> None:
+        """Bring a `progressive_map` to `level` (default: the exact one) by fetching only the
+        refinements from the level it holds (``from=K``), applied in place."""
+        top = len(pmap.tolerances) - 1 if level is None else level
+        if top <= pmap.level:
+            return
+        data = self.map_bytes(collection, bbox, level=top, start=pmap.level)
+        if data is None:
+            raise ClientError(204, "NoContent", "the map is gone from this bbox", collection)
+        pmap.refine(data)
 
     # -- tiled maps (server/tiles.py)
     def tileset(self, collection: str, bbox: Sequence[float] | None = None) -> dict:

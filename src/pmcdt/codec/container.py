@@ -56,6 +56,12 @@ def version(data: bytes) -> tuple[int, int]:
     return struct.unpack_from("<HH", data, len(MAGIC))
 
 
+def is_progressive(data: bytes) -> bool:
+    """Whether `data` claims the progressive layout of version 2.3 (docs/format.md section 10)."""
+    return len(data) >= len(MAGIC) + 4 and bytes(data[: len(MAGIC)]) == MAGIC and \
+        struct.unpack_from("<HH", data, len(MAGIC)) >= (VERSION[0], 3)
+
+
 def unpack(data: bytes) -> dict[str, bytes]:
     """Split a stream into its sections, checking magic, version, order, lengths and CRCs."""
     data = bytes(data)

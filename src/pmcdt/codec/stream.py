@@ -257,13 +257,16 @@ def _verify(data: bytes, P: NDArray, tri: NDArray, tri_face: NDArray, features: 
                              "the map it was made from (please report this as a bug)")
 
 
-def decode(data: bytes, _stream_order: bool = False, *, max_nodes: int = MAX_NODES,
-           max_inflated: int = MAX_INFLATED) -> DecodedMap:
+def decode(data: bytes, _stream_order: bool = False, *, level: int | None = None,
+           max_nodes: int = MAX_NODES, max_inflated: int = MAX_INFLATED) -> DecodedMap:
     """Decode a .pmcdt stream.
 
     Parameters
     ----------
     data : bytes
+    level : int, optional
+        For a progressive stream (docs/format.md section 10), the level to decode:
+        0 is the coarsest, the default the finest the stream holds.
     max_nodes, max_inflated : int
         This decoder's resource limits: the most nodes, and the most bytes a section may
         inflate to.  A stream beyond them is rejected before anything is allocated.
@@ -275,9 +278,58 @@ def decode(data: bytes, _stream_order: bool = False, *, max_nodes: int = MAX_NOD
         truncated, foreign, inconsistent or beyond the limits; a stream is never decoded
         into a wrong map.  Work and memory are bounded by the stream's length.
     """
+    if container.is_progressive(data):
+        from .progressive import decode_progressive
+
+        return decode_progressive(data, level=level, max_nodes=max_nodes,
+                                  max_inflated=max_inflated)
+    if level is not None:
+        raise ValueError("level= needs a progressive stream (pmcdt encode --levels); this "
+                         "stream has one level")
     s = container.unpack(data)
     minor = container.version(data)[1]
     header = read_header(s["HEAD"])
+    c = header["counts"]
+    profile = header["profile"]
+    g = decode_geometry(s, header, max_nodes, max_inflated)
+    P, steiner, tri, edges, bits, cons = g.points, g.steiner, g.triangles, g.edges, g.bits, g.cons
+    raw = attribute_text(s["ATTR"], minor, max_inflated)
+    try:
+        features, types = parse_table(raw)
+        tile = read_tile(json.loads(raw), P) if b'"tile"' in raw else None
+    except ValueError as e:
+        raise StreamError("ATTR", f"not a valid attribute table ({e})") from None
+    require("ATTR", len(features) == c["features"],
+            f"{len(features)} features, the header says {c['features']}")
+
+    grid = Grid(tuple(header["grid"]["origin"]), tuple(header["grid"]["scale"]),
+                header["grid"]["crs"], method="stream")
+    dm = DecodedMap.from_stream(P, steiner.astype(bool), tri, g.triangle_face, edges,
+                                bits.astype(bool), cons, features, grid, profile,
+                                g.halfedges, types)
+    dm = dm if _stream_order else dm.originals_first()
+    dm.tile = tile
+    return dm
+
+
+@dataclass
+class Geometry:
+    """What the geometry sections (HEAD to FACE) of a stream decode to."""
+
+    points: NDArray[np.int64]
+    steiner: NDArray[np.uint8]
+    triangles: NDArray[np.int32]
+    triangle_face: NDArray[np.int64]
+    edges: NDArray[np.int32]
+    bits: NDArray[np.uint8]
+    cons: NDArray[np.int64]
+    halfedges: NDArray[np.int32]
+
+
+def decode_geometry(s: dict[str, bytes], header: dict, max_nodes: int = MAX_NODES,
+                    max_inflated: int = MAX_INFLATED) -> Geometry:
+    """Nodes, triangulation, edge bits and the feature of every triangle (sections 2-5 of
+    docs/format.md) from the sections of a stream whose header is `header`."""
     c = header["counts"]
     profile = header["profile"]
     n = c["nodes"]
@@ -344,24 +396,7 @@ def decode(data: bytes, _stream_order: bool = False, *, max_nodes: int = MAX_NOD
         rfeat = _read_seeds(raw, P, tri, region, n_regions)
     require("FACE", int(rfeat.max(initial=-1)) < c["features"],
             "a face refers to a feature that does not exist")
-
-    raw = attribute_text(s["ATTR"], minor, max_inflated)
-    try:
-        features, types = parse_table(raw)
-        tile = read_tile(json.loads(raw), P) if b'"tile"' in raw else None
-    except ValueError as e:
-        raise StreamError("ATTR", f"not a valid attribute table ({e})") from None
-    require("ATTR", len(features) == c["features"],
-            f"{len(features)} features, the header says {c['features']}")
-
-    grid = Grid(tuple(header["grid"]["origin"]), tuple(header["grid"]["scale"]),
-                header["grid"]["crs"], method="stream")
-    dm = DecodedMap.from_stream(P, steiner.astype(bool), tri, rfeat[region], edges,
-                                bits.astype(bool), cons, features, grid, profile,
-                                mesh.halfedges(), types)
-    dm = dm if _stream_order else dm.originals_first()
-    dm.tile = tile
-    return dm
+    return Geometry(P, steiner, tri, rfeat[region], edges, bits, cons, mesh.halfedges())
 
 
 def _check_lengths(c: dict, s: dict[str, bytes], profile: str, max_nodes: int) -> None:

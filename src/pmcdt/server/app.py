@@ -106,6 +106,33 @@ def _check_params(request: Request, allowed: Iterable[str]) -> None:
                             f"(allowed: {', '.join(sorted(allowed))})")
 
 
+def _level_params(request: Request, profile: str) -> tuple[int | None, int | None]:
+    """``level=K`` and ``from=K`` of a map request (docs/levels.md), None when absent."""
+    out = []
+    for name in ("level", "from"):
+        text = request.query_params.get(name)
+        if text is not None and not (text.isdigit() and len(text) < 4):
+            raise ApiError(400, f"{name}={text!r} is not a level number (0 = the coarsest)")
+        out.append(None if text is None else int(text))
+    if out != [None, None] and profile != "compact":
+        raise ApiError(400, "level= and from= serve progressive streams, compact profile only")
+    return out[0], out[1]
+
+
+def _level_slice(data: bytes, level: int | None, start: int | None) -> tuple[bytes, str]:
+    """The levels a request asks for, cut from the progressive stream of every level."""
+    from ..codec.progressive import level_stream, refinement_stream, split_stream
+
+    held = len(split_stream(data)["tolerances"])
+    top = held - 1 if level is None else level
+    if top >= held or (start is not None and start > top):
+        raise ApiError(400, f"this map has levels 0 to {held - 1}; asked for "
+                            f"{'level=' + str(level) if level is not None else ''}"
+                            f"{' from=' + str(start) if start is not None else ''}")
+    body = level_stream(data, top) if start is None else refinement_stream(data, start, top)
+    return body, str(held)
+
+
 def _base(request: Request) -> str:
     return str(request.base_url).rstrip("/")
 
@@ -308,7 +335,7 @@ class Server:
 
     async def map(self, request: Request) -> Response:
         c = self._collection(request.path_params["cid"])
-        _check_params(request, {"bbox", "f", "profile"})
+        _check_params(request, {"bbox", "f", "profile", "level", "from"})
         f = request.query_params.get("f")
         if f is not None and f != "pmcdt":
             raise ApiError(400, f"unknown f={f!r} for a map (only pmcdt)")
@@ -320,8 +347,12 @@ class Server:
         profile = request.query_params.get("profile", "compact")
         if profile not in PROFILES:
             raise ApiError(400, f"unknown profile {profile!r} (use {', '.join(PROFILES)})")
-        key = MapKey(c.id, region_of(c, bbox), profile)
+        level, start = _level_params(request, profile)
+        key = MapKey(c.id, region_of(c, bbox), profile,
+                     progressive=level is not None or start is not None)
         etag = etag_of(c, key)
+        if key.progressive:  # one stream of the levels, answered in slices
+            etag = etag[:-1] + f"-{level}-{start}" + '"'
         headers = {"ETag": etag, "Cache-Control": "no-cache", "Vary": "Accept"}
         if _etag_matches(request, etag):
             return Response(status_code=304, headers=headers)
@@ -330,7 +361,10 @@ class Server:
         headers["Pmcdt-Dropped"] = str(r.dropped)
         if r.data is None:
             return Response(status_code=204, headers=headers)
-        return Response(r.data, media_type=MEDIA_TYPE, headers=headers)
+        data = r.data
+        if key.progressive:
+            data, headers["Pmcdt-Levels"] = _level_slice(data, level, start)
+        return Response(data, media_type=MEDIA_TYPE, headers=headers)
 
 
 def create_app(sources: Iterable[str | os.PathLike] | dict[str, Collection], *,

@@ -54,6 +54,7 @@ class MapKey:
     collection: str
     region: tuple[int, ...] | None
     profile: str
+    progressive: bool = False  # a progressive stream of the map's levels (docs/levels.md)
 
 
 @dataclass
@@ -133,7 +134,8 @@ def region_geometry(region: tuple[int, ...]) -> shapely.Geometry:
 
 def etag_of(c: Collection, key: MapKey) -> str:
     """Strong ETag of an encoding: the key, the source's fingerprint, the pmcdt version."""
-    text = f"{c.fingerprint}|{key.region}|{key.profile}|{__version__}"
+    text = f"{c.fingerprint}|{key.region}|{key.profile}|{__version__}" + (
+        "|levels" if key.progressive else "")
     return '"' + hashlib.sha1(text.encode()).hexdigest()[:24] + '"'
 
 
@@ -215,8 +217,13 @@ def build_map(c: Collection, key: MapKey, verify: bool = True) -> MapResult:
         except ValueError as e:
             raise ApiError(422, f"cannot build the map of {c.id!r} in this bbox: {e}",
                            "MapNotBuildable") from None
-    cf = triangulate(pm, budget=resolve_budget("auto", key.profile))
-    data = encode_stream(embed(pm, cf), profile=key.profile, verify=verify)
+    if key.progressive:
+        from ..codec.progressive import encode_progressive
+
+        data = encode_progressive(pm, verify=verify, progress=False)
+    else:
+        cf = triangulate(pm, budget=resolve_budget("auto", key.profile))
+        data = encode_stream(embed(pm, cf), profile=key.profile, verify=verify)
     dt = time.perf_counter() - t0
     log.info("encoded %s region %s (%s): %d features, %d bytes in %.3f s", c.id,
              "whole" if key.region is None else key.region[:4], key.profile,

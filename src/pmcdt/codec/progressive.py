@@ -1,0 +1,826 @@
+"""Progressive multi-scale streams (docs/format.md, section 10).
+
+A progressive stream is the coarsest level of a `pmcdt.levels` hierarchy as the
+geometry sections of a compact stream, then one refinement per finer level, then
+the attributes once.  A refinement lists, per map edge of the level it refines,
+the vertices that come back on it (coded by their place along the edge and their
+small offset across it), the chains that come back inside merged faces, and the
+feature of every face the decoder's new triangulation has (mostly "as before").
+The chain structure is explicit, so no edge bit is sent again; the last level is
+exactly the map a single-level stream gives.
+"""
+
+from __future__ import annotations
+
+import struct
+import zlib
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .. import _core
+from ..constrained import DelaunayMesh
+from ..geometry import edge_keys, keys_in, point_keys, unique_keys
+from ..planarmap.model import Grid
+from . import container
+from .attributes import attribute_table, encode_table, json_features, parse_table
+from .container import MAGIC, MAX_INFLATED, StreamError, read_varint, require
+from .decoded import DecodedMap
+from .stream import (
+    MAX_NODES,
+    RANGE_DECISIONS,
+    _varint,
+    attribute_payload,
+    attribute_text,
+    decode_geometry,
+    read_header,
+)
+
+#: The version progressive streams carry (single-level streams stay 2.2).
+VERSION = (2, 3)
+#: The geometry sections of the coarsest level, as in a single-level stream.
+BASE_TAGS = ("HEAD", "NODE", "EDGE", "CONS", "FACE")
+GRID_LIMIT = 1 << 30
+
+# Contexts of the refinement coder (docs/format.md section 10.3): each a zero flag, a sign
+# flag and an Elias-gamma size class; one suffix table for all.
+C_COUNT, C_ALONG, C_ACROSS = 0, 16, 32   # + size class of the edge / of the spacing
+C_CHAINS, C_LENGTH = 48, 49
+C_DX, C_DY = 50, 52                      # + first-of-chain; C_DY + 2 * class(dx) + first
+C_FACE = 84                              # + whether the face has a prediction
+N_CONTEXTS = 86
+_POW2 = 1 << np.arange(16, dtype=np.int64)
+
+
+def size_class(v: NDArray) -> NDArray[np.int32]:
+    """Bit length of |v|, capped at 15 (as the compact profile's ``mag``)."""
+    return np.minimum(np.searchsorted(_POW2, np.abs(v), side="right"), 15).astype(np.int32)
+
+
+@dataclass
+class LevelState:
+    """A decoded level: nodes in decoder order, the map edges, the triangulation."""
+
+    points: NDArray[np.int64]
+    segments: NDArray[np.int64]      # (S, 2) node pairs a < b, sorted
+    triangles: NDArray[np.int32]
+    triangle_face: NDArray[np.int64]
+    edges: NDArray[np.int32]
+    bits: NDArray[np.uint8]
+    cons: NDArray[np.int64]
+    halfedges: NDArray[np.int32]
+    seen: int                        # features numbered so far (section 10.3, faces)
+
+
+# ---------------------------------------------------------------------------- container
+
+def _section(tag: str, payload: bytes) -> bytes:
+    t = tag.encode("ascii")
+    crc = struct.pack("<I", zlib.crc32(t + payload))
+    return t + struct.pack("<I", len(payload)) + payload + crc
+
+
+def _pack(parts: list[tuple[str, bytes]]) -> bytes:
+    """Magic, version 2.3, the sections, then END with the CRC of everything before it."""
+    out = MAGIC + struct.pack("<HH", *VERSION) + b"".join(_section(t, p) for t, p in parts)
+    return out + _section("END ", struct.pack("<I", zlib.crc32(out)))
+
+
+def _walk(data: bytes) -> list[tuple[str, bytes, int]]:
+    """Every section as (tag, payload, end offset), CRCs checked, END checked and dropped."""
+    data = bytes(data)
+    if len(data) < len(MAGIC) + 4 or data[: len(MAGIC)] != MAGIC:
+        raise StreamError("container", "not a pmcdt stream (bad magic bytes)")
+    pos, out = len(MAGIC) + 4, []
+    while True:
+        if pos + 8 > len(data):
+            raise StreamError("END", f"truncated: the stream ends at byte {len(data)} before END")
+        tag = data[pos: pos + 4].decode("latin-1")
+        (length,) = struct.unpack_from("<I", data, pos + 4)
+        end = pos + 8 + length
+        if end + 4 > len(data):
+            raise StreamError(tag, f"truncated: declares {length} bytes, the stream ends first")
+        payload = data[pos + 8: end]
+        if struct.unpack_from("<I", data, end)[0] != zlib.crc32(data[pos: pos + 4] + payload):
+            raise StreamError(tag, "checksum mismatch (corrupt data)")
+        if tag == "END ":
+            require("END", payload == struct.pack("<I", zlib.crc32(data[:pos])),
+                    "whole-stream checksum mismatch (corrupt container)")
+            require("END", end + 4 == len(data), f"{len(data) - end - 4} unexpected bytes "
+                                                 "after the end")
+            return out
+        out.append((tag, payload, end + 4))
+        pos = end + 4
+
+
+def _expect(found: list[tuple[str, bytes, int]], i: int, tag: str) -> bytes:
+    if i >= len(found) or found[i][0] != tag:
+        got = repr(found[i][0]) if i < len(found) else "the end"
+        raise StreamError(tag.strip(), f"expected section {i + 1} to be {tag}, found {got}")
+    return found[i][1]
+
+
+def split_stream(data: bytes) -> dict[str, Any]:
+    """The parts of a progressive stream: base sections, level table, refinements, ATTR.
+
+    Returns ``{"base": {tag: payload}, "tolerances": [...], "refinements": [payload, ...],
+    "attributes": payload, "ends": [end offset of each level's last section], ...}``.
+    """
+    found = _walk(data)
+    base = {t: _expect(found, i, t) for i, t in enumerate(BASE_TAGS)}
+    tol = read_levels(_expect(found, 5, "LEVS"))
+    refs, ends, i = [], [found[5][2]], 6
+    while i < len(found) and found[i][0] == "REFN":
+        refs.append(found[i][1])
+        ends.append(found[i][2])
+        i += 1
+    require("REFN", len(refs) <= len(tol) - 1,
+            f"{len(refs)} refinements, the level table has {len(tol)} levels")
+    attr = _expect(found, i, "ATTR")
+    require("ATTR", i + 1 == len(found), f"section {found[-1][0]!r} after ATTR")
+    return {"base": base, "tolerances": tol, "refinements": refs, "attributes": attr,
+            "ends": ends, "base_end": found[4][2], "attr_start": found[i - 1][2]}
+
+
+def write_levels(tolerances: list[float]) -> bytes:
+    """LEVS: the number of levels L (varint), then the L - 1 tolerances (f64), coarsest first."""
+    return _varint(len(tolerances)) + struct.pack(f"<{len(tolerances) - 1}d", *tolerances[:-1])
+
+
+def read_levels(payload: bytes) -> list[float]:
+    """The tolerances of LEVS, the last level's (0) included."""
+    n, pos = read_varint(payload, 0, "LEVS", "the level count")
+    require("LEVS", 1 <= n <= 64, f"{n} levels (1 to 64 allowed)")
+    require("LEVS", len(payload) == pos + 8 * (n - 1),
+            f"{len(payload)} bytes, {pos + 8 * (n - 1)} expected for {n} levels")
+    tol = list(struct.unpack_from(f"<{n - 1}d", payload, pos))
+    ok = all(np.isfinite(t) and t > 0 for t in tol) and all(
+        a > b for a, b in zip(tol, tol[1:], strict=False))
+    require("LEVS", ok, f"the tolerances {tol} are not positive and strictly decreasing")
+    return tol + [0.0]
+
+
+# ---------------------------------------------------------------------------- geometry
+
+def triangulate(P: NDArray[np.int64], segments: NDArray[np.int64], section: str,
+                seen: int) -> tuple[LevelState, NDArray[np.int32], int]:
+    """The canonical constrained triangulation of a level, its map edges marked, its regions.
+
+    The map edges that are not Delaunay edges go in as constraints: exactly what a
+    single-level compact stream of the same map sends, hence the same triangulation.
+    """
+    try:
+        mesh = DelaunayMesh(P)
+    except ValueError as e:
+        raise StreamError(section, f"the nodes do not triangulate: {e}") from None
+    skeys = edge_keys(segments)
+    cons = segments[~keys_in(skeys, edge_keys(mesh.edges()[0]))]
+    if len(cons):
+        try:
+            mesh.constrain(cons)
+        except ValueError as e:
+            raise StreamError(section, f"the map edges do not fit the nodes: {e}") from None
+    tri = mesh.triangles()
+    edges, known = mesh.edges()
+    bits = np.ascontiguousarray(keys_in(edge_keys(edges), skeys).astype(np.uint8))
+    require(section, int(bits.sum()) == len(segments),
+            "a map edge passes through a node (it is not an edge of the triangulation)")
+    region, n_regions = _core.label_regions(np.ascontiguousarray(tri), edges, bits, len(P))
+    st = LevelState(P, segments, tri, np.empty(0, np.int64), edges, bits,
+                    edges[known].astype(np.int64), mesh.halfedges(), seen)
+    return st, region, n_regions
+
+
+def _halfedge_lookup(tri: NDArray) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """Sorted directed half-edge keys ``a << 32 | b`` of the triangles, and each one's triangle."""
+    t = np.asarray(tri, dtype=np.int64)
+    keys = ((t << 32) | t[:, [1, 2, 0]]).ravel()
+    order = np.argsort(keys)
+    return keys[order], order // 3
+
+
+def _left_triangle(lookup, a: NDArray, b: NDArray) -> NDArray[np.int64]:
+    """The triangle left of each directed edge a -> b, -1 where there is none (the hull)."""
+    keys, tri_of = lookup
+    k = (a.astype(np.int64) << 32) | b.astype(np.int64)
+    if len(keys) == 0:
+        return np.full(len(k), -1, dtype=np.int64)
+    i = np.minimum(np.searchsorted(keys, k), len(keys) - 1)
+    return np.where(keys[i] == k, tri_of[i], -1)
+
+
+class Reader:
+    """Symbols from a refinement payload, the decisions it may hold counted (section 10.3)."""
+
+    def __init__(self, payload: bytes) -> None:
+        try:
+            self.dec = _core.SymbolDecoder(payload, N_CONTEXTS)
+        except ValueError as e:
+            raise StreamError("REFN", str(e)) from None
+        self.budget = RANGE_DECISIONS * len(payload)
+        self.used = 0
+
+    def get(self, ctx: NDArray, what: str, **info) -> NDArray[np.int64]:
+        self.used += len(ctx)
+        require("REFN", self.used <= self.budget,
+                f"more symbols ({what}) than {self.budget // RANGE_DECISIONS:,} bytes can hold")
+        try:
+            return self.dec.get(np.ascontiguousarray(ctx, dtype=np.int32))
+        except ValueError as e:
+            raise StreamError("REFN", f"{what}: {e}") from None
+
+
+def refine(st: LevelState, read: Callable, n_features: int, max_nodes: int = MAX_NODES
+           ) -> LevelState:
+    """Apply one refinement to a decoded level (docs/format.md section 10.3).
+
+    `read(contexts, what, **info)` returns the next symbols, one per context: a
+    `Reader` when decoding, the encoder's own values when encoding.
+    """
+    P, S = st.points, st.segments
+    n = len(P)
+    a, b = S[:, 0], S[:, 1]
+    D = P[b] - P[a]
+    major = np.where(np.abs(D[:, 0]) >= np.abs(D[:, 1]), 0, 1)
+    rows = np.arange(len(S))
+    length = np.abs(D[rows, major])
+    # 1. Vertices coming back on the edges of the level.
+    count = read(C_COUNT + size_class(length), "counts")
+    require("REFN", bool(np.all(count >= 0)), "a negative vertex count")
+    total = int(count.sum())
+    require("REFN", reader_room(read, 2 * total), "more inserted nodes than the payload can hold")
+    require("REFN", n + total <= max_nodes,
+            f"{n + total:,} nodes, beyond this decoder's limit of {max_nodes:,} (max_nodes)")
+    seg = np.repeat(rows, count)
+    first = np.cumsum(count) - count
+    i = np.arange(total, dtype=np.int64) - first[seg] + 1
+    L, c1 = length[seg], count[seg] + 1
+    spacing = L // c1
+    ctx = np.stack([C_ALONG + size_class(spacing), C_ACROSS + size_class(spacing)], axis=1)
+    off = read(ctx.ravel(), "inserted nodes", segment=seg, index=i).reshape(-1, 2)
+    m, o = major[seg], 1 - major[seg]
+    A = P[a[seg]]
+    Dm, Dn = D[seg, m], D[seg, o]
+    step = np.sign(Dm)
+    t = off[:, 0] + (i * L) // c1
+    pm = A[np.arange(total), m] + step * t
+    require("REFN", bool(np.all((pm >= 0) & (pm < GRID_LIMIT))), "an inserted node is off the grid")
+    pn = A[np.arange(total), o] + (2 * t * Dn + L) // (2 * L) + off[:, 1]
+    require("REFN", bool(np.all((pn >= 0) & (pn < GRID_LIMIT))), "an inserted node is off the grid")
+    Q = np.empty((total, 2), dtype=np.int64)
+    Q[np.arange(total), m] = pm
+    Q[np.arange(total), o] = pn
+    # 2. Chains coming back (faces that split again), as coordinates.
+    g = int(read(np.array([C_CHAINS]), "chain count")[0])
+    require("REFN", g >= 0, "a negative chain count")
+    lens = read(np.full(g, C_LENGTH), "chain lengths") + 2
+    require("REFN", bool(np.all(lens >= 2)), "a chain of fewer than 2 points")
+    n_pts = int(lens.sum())
+    require("REFN", reader_room(read, 2 * n_pts), "more chain points than the payload can hold")
+    starts = np.cumsum(lens) - lens
+    is_first = np.zeros(n_pts, dtype=np.int32)
+    is_first[starts] = 1
+    dx = read(C_DX + is_first, "chain x")
+    dy = read(C_DY + 2 * size_class(dx) + is_first, "chain y")
+    C = np.cumsum(np.stack([dx, dy], axis=1), axis=0)
+    require("REFN", bool(np.all((C >= 0) & (C < GRID_LIMIT))), "a chain point is off the grid")
+    # Node ids: the level's, the inserted ones, then chain points that are no node yet.
+    keys = point_keys(np.concatenate([P, Q]))
+    order = np.argsort(keys, kind="stable")
+    sk = keys[order]
+    require("REFN", bool(np.all(sk[1:] != sk[:-1])), "an inserted node is already a node")
+    ck = point_keys(C)
+    j = np.minimum(np.searchsorted(sk, ck), max(len(sk) - 1, 0))
+    hit = sk[j] == ck if len(sk) else np.zeros(n_pts, dtype=bool)
+    cid = np.where(hit, order[j], -1)
+    newk, first_at, inv = np.unique(ck[~hit], return_index=True, return_inverse=True)
+    rank = np.empty(len(newk), dtype=np.int64)
+    rank[np.argsort(first_at, kind="stable")] = np.arange(len(newk))
+    cid[~hit] = n + total + rank[inv]
+    n_new = n + total + len(newk)
+    require("REFN", n_new <= max_nodes,
+            f"{n_new:,} nodes, beyond this decoder's limit of {max_nodes:,} (max_nodes)")
+    new_pts = np.concatenate([P, Q, C[~hit][np.sort(first_at)]]) if len(newk) else \
+        np.concatenate([P, Q])
+    # The map edges of the finer level: each edge of the level as its path, then the chains.
+    seq_owner = np.concatenate([rows, seg, rows])
+    seq_pos = np.concatenate([np.zeros(len(S)), i, count + 1.0])
+    seq_node = np.concatenate([a, n + np.arange(total), b])
+    o2 = np.lexsort((seq_pos, seq_owner))
+    owner, node = seq_owner[o2], seq_node[o2]
+    same = owner[1:] == owner[:-1]
+    old_from, old_to, old_of = node[:-1][same], node[1:][same], owner[:-1][same]
+    in_chain = np.ones(max(n_pts - 1, 0), dtype=bool)
+    in_chain[starts[1:] - 1] = False
+    ch_from, ch_to = cid[:-1][in_chain], cid[1:][in_chain]
+    require("REFN", bool(np.all(ch_from != ch_to)), "a chain repeats a point")
+    pa = np.concatenate([old_from, ch_from])
+    pb = np.concatenate([old_to, ch_to])
+    segs = np.stack([np.minimum(pa, pb), np.maximum(pa, pb)], axis=1)
+    sk2 = edge_keys(segs)
+    so = np.argsort(sk2, kind="stable")
+    require("REFN", bool(np.all(sk2[so][1:] != sk2[so][:-1])), "a map edge appears twice")
+    new, region, n_regions = triangulate(new_pts, segs[so], "REFN", st.seen)
+    # 3. Faces: the feature of every region, predicted from the sides of the level's edges.
+    look = _halfedge_lookup(st.triangles)
+    face = np.concatenate([st.triangle_face, [-1]])
+    left = face[_left_triangle(look, a, b)]
+    right = face[_left_triangle(look, b, a)]
+    look2 = _halfedge_lookup(new.triangles)
+    hf = np.concatenate([old_from, old_to])
+    ht = np.concatenate([old_to, old_from])
+    lab = np.concatenate([left[old_of], right[old_of]])
+    tri = _left_triangle(look2, hf, ht)
+    ok = tri >= 0
+    hk = (hf[ok] << 32) | ht[ok]
+    hr, lab = region[tri[ok]], lab[ok]
+    ho = np.argsort(hk)
+    hr, lab = hr[ho], lab[ho]
+    r_first, idx = np.unique(hr, return_index=True)
+    has = np.zeros(n_regions, dtype=np.int32)
+    pred = np.full(n_regions, -1, dtype=np.int64)
+    has[r_first], pred[r_first] = 1, lab[idx]
+    sym = read(C_FACE + has, "faces", prediction=pred, has=has, state=new, region=region)
+    require("REFN", bool(np.all(sym >= 0)), "a negative face symbol")
+    require("REFN", bool(np.all((sym != 0) | (has == 1))), "a face without prediction keeps it")
+    is_new = sym == 1
+    seen_before = st.seen + np.cumsum(is_new) - is_new
+    rfeat = np.where(sym == 0, pred, np.where(is_new, seen_before, np.where(sym == 2, -1, sym - 3)))
+    require("REFN", bool(np.all((sym < 3) | (sym - 3 < seen_before))),
+            "a face names a feature not yet numbered")
+    new.seen = st.seen + int(is_new.sum())
+    require("REFN", new.seen <= n_features, f"{new.seen} features, the header says {n_features}")
+    new.triangle_face = rfeat[region]
+    return new
+
+
+def reader_room(read: Callable, k: int) -> bool:
+    """Whether a decoding `read` may still give k symbols (always true when encoding)."""
+    r = getattr(read, "__self__", None)
+    return not isinstance(r, Reader) or r.used + k <= r.budget
+
+
+# ---------------------------------------------------------------------------- decoding
+
+def base_state(base: dict[str, bytes], header: dict, max_nodes: int, max_inflated: int
+               ) -> LevelState:
+    """The coarsest level from its geometry sections (a compact stream's HEAD to FACE)."""
+    require("HEAD", header["profile"] == "compact", "a progressive stream is compact")
+    g = decode_geometry(base, header, max_nodes, max_inflated)
+    require("NODE", not g.steiner.any(), "a progressive stream has no Steiner points")
+    segs = g.edges[g.bits.astype(bool)].astype(np.int64)
+    seen = int(g.triangle_face.max(initial=-1)) + 1
+    return LevelState(g.points, segs, g.triangles, g.triangle_face, g.edges, g.bits, g.cons,
+                      g.halfedges, seen)
+
+
+@dataclass
+class ProgressiveMap:
+    """A progressive stream being decoded: the finest level so far, refined as data arrives.
+
+    Attributes
+    ----------
+    state : LevelState
+        The current level's nodes, map edges and triangulation.
+    level : int
+        Its index (0: the coarsest).
+    tolerances : list of float
+        Every level's tolerance in grid cells, coarsest first (the last is 0).
+    header : dict
+        The stream's header (its counts are those of level 0).
+    features : list of dict
+        The attribute table (placeholders ``{"id": k}`` until ATTR has been read).
+    """
+
+    state: LevelState
+    level: int
+    tolerances: list[float]
+    header: dict
+    features: list[dict[str, Any]]
+    column_types: dict[str, str]
+    base_crc: int
+    max_nodes: int = MAX_NODES
+    pending: list[bytes] = field(default_factory=list)  # refinements read but not applied
+
+    @property
+    def n_features(self) -> int:
+        return self.header["counts"]["features"]
+
+    def apply(self, payload: bytes) -> None:
+        """Apply the refinement from the current level to the next."""
+        if self.level + 1 >= len(self.tolerances):
+            raise StreamError("REFN", f"a refinement beyond the last level ({self.level})")
+        self.state = refine(self.state, Reader(payload).get, self.n_features, self.max_nodes)
+        self.level += 1
+
+    def refine(self, data: bytes) -> None:
+        """Apply a refinement stream (`refinement_stream`, the server's ``from=`` answer)."""
+        found = _walk(data)
+        base = _expect(found, 0, "BASE")
+        k, pos = read_varint(base, 0, "BASE", "the level")
+        require("BASE", len(base) == pos + 4, "not a level and a CRC")
+        require("BASE", struct.unpack_from("<I", base, pos)[0] == self.base_crc,
+                "the refinements are of another stream")
+        require("BASE", k == self.level, f"the refinements start at level {k}, this map is at "
+                                          f"level {self.level}")
+        for i in range(1, len(found)):
+            self.apply(_expect(found, i, "REFN"))
+
+    def decoded(self) -> DecodedMap:
+        """The current level as a `DecodedMap` (features merged away: rows without geometry)."""
+        s, h = self.state, self.header
+        grid = Grid(tuple(h["grid"]["origin"]), tuple(h["grid"]["scale"]), h["grid"]["crs"],
+                    method="stream")
+        dm = DecodedMap.from_stream(s.points, np.zeros(len(s.points), dtype=bool), s.triangles,
+                                    s.triangle_face, s.edges, s.bits.astype(bool), s.cons,
+                                    self.features, grid, "compact", s.halfedges,
+                                    self.column_types)
+        dm.level = self.level
+        dm.tolerance = self.tolerances[self.level]
+        return dm
+
+
+def open_progressive(data: bytes, prefix: bool = False, level: int | None = None, *,
+                     max_nodes: int = MAX_NODES, max_inflated: int = MAX_INFLATED
+                     ) -> ProgressiveMap:
+    """Decode a progressive stream (whole, cut to a level, or a prefix) up to a level.
+
+    Parameters
+    ----------
+    data : bytes
+        A progressive stream, or with ``prefix=True`` its first bytes up to the end of a
+        level (`level_info` lists each level's prefix length): no ATTR, no END.
+    level : int, optional
+        Apply the refinements up to this level (default: every one the stream holds);
+        the others stay in ``pending``.
+    """
+    if prefix:
+        found = _walk_prefix(data)
+        parts = {"base": {t: _expect(found, i, t) for i, t in enumerate(BASE_TAGS)},
+                 "tolerances": read_levels(_expect(found, 5, "LEVS")),
+                 "refinements": [_expect(found, i, "REFN") for i in range(6, len(found))],
+                 "attributes": None}
+        require("REFN", len(parts["refinements"]) < len(parts["tolerances"]),
+                "more refinements than the level table has levels")
+    else:
+        parts = split_stream(data)
+    held = len(parts["refinements"])
+    level = held if level is None else level
+    if not 0 <= level <= held:
+        raise ValueError(f"level {level} is not in this stream: it holds levels 0 to {held}"
+                         f" of {len(parts['tolerances'])}")
+    header = read_header(parts["base"]["HEAD"])
+    st = base_state(parts["base"], header, max_nodes, max_inflated)
+    F = header["counts"]["features"]
+    features: list[dict[str, Any]] = [{"id": k, "properties": {}} for k in range(F)]
+    types: dict[str, str] = {}
+    if parts["attributes"] is not None:
+        raw = attribute_text(parts["attributes"], VERSION[1], max_inflated)
+        try:
+            features, types = parse_table(raw)
+        except ValueError as e:
+            raise StreamError("ATTR", f"not a valid attribute table ({e})") from None
+        require("ATTR", len(features) == F, f"{len(features)} features, the header says {F}")
+    pm = ProgressiveMap(st, 0, parts["tolerances"], header, features, types,
+                        base_crc(parts["base"], parts["tolerances"]), max_nodes,
+                        list(parts["refinements"]))
+    for _ in range(level):
+        pm.apply(pm.pending.pop(0))
+    return pm
+
+
+def _walk_prefix(data: bytes) -> list[tuple[str, bytes, int]]:
+    """The sections of a stream prefix: whole sections, CRCs checked, no END."""
+    data = bytes(data)
+    require("container", len(data) >= 12 and data[:8] == MAGIC, "not a pmcdt stream prefix")
+    pos, out = 12, []
+    while pos < len(data):
+        require("container", pos + 8 <= len(data), "the prefix ends inside a section")
+        tag = data[pos: pos + 4].decode("latin-1")
+        (length,) = struct.unpack_from("<I", data, pos + 4)
+        end = pos + 8 + length
+        require(tag, end + 4 <= len(data), "the prefix ends inside this section")
+        payload = data[pos + 8: end]
+        require(tag, struct.unpack_from("<I", data, end)[0] ==
+                zlib.crc32(data[pos: pos + 4] + payload), "checksum mismatch (corrupt data)")
+        out.append((tag, payload, end + 4))
+        pos = end + 4
+    return out
+
+
+def base_crc(base: dict[str, bytes], tolerances: list[float]) -> int:
+    """CRC-32 of the base sections' payloads and the level table: names one hierarchy."""
+    crc = 0
+    for t in BASE_TAGS:
+        crc = zlib.crc32(base[t], crc)
+    return zlib.crc32(write_levels(tolerances), crc)
+
+
+def decode_progressive(data: bytes, level: int | None = None, prefix: bool = False, *,
+                       max_nodes: int = MAX_NODES, max_inflated: int = MAX_INFLATED
+                       ) -> DecodedMap:
+    """Decode level `level` (default: the finest held) of a progressive stream."""
+    return open_progressive(data, prefix, level, max_nodes=max_nodes,
+                            max_inflated=max_inflated).decoded()
+
+
+# ---------------------------------------------------------------------------- encoding
+
+def _exact_ids(exact_keys: NDArray[np.int64], points: NDArray) -> NDArray[np.int64]:
+    """Index of each point among the exact map's (sorted) vertices."""
+    k = point_keys(points)
+    i = np.searchsorted(exact_keys, k)
+    if not np.array_equal(exact_keys[np.minimum(i, len(exact_keys) - 1)], k):
+        raise AssertionError("a level vertex is not a vertex of the exact map")
+    return i
+
+
+class _Writer:
+    """The encoder's side of `refine`: hands over prepared values, coding them as it goes."""
+
+    def __init__(self, values: dict[str, NDArray], faces: Callable) -> None:
+        self.enc = _core.SymbolEncoder(N_CONTEXTS)
+        self.values, self.faces = values, faces
+
+    def get(self, ctx: NDArray, what: str, **info) -> NDArray[np.int64]:
+        v = self.faces(**info) if what == "faces" else self.values[what]
+        v = np.ascontiguousarray(v, dtype=np.int64).ravel()
+        if len(v) != len(ctx):
+            raise AssertionError(f"progressive encoder: {len(v)} {what} for {len(ctx)} contexts")
+        self.enc.put(np.ascontiguousarray(ctx, dtype=np.int32), v)
+        return v
+
+
+def encode_progressive(pm, levels: int | None = None, tolerances=None, verify: bool = True,
+                       progress: bool | None = None, hierarchy: list | None = None) -> bytes:
+    """Encode a planar map as a progressive stream of its `pmcdt.levels` hierarchy.
+
+    Parameters
+    ----------
+    pm : PlanarMap
+    levels, tolerances :
+        As `pmcdt.levels.build_levels` (default: its default tolerances).
+    hierarchy : list of Level, optional
+        ``build_levels(pm, ...)`` when already at hand.
+    verify : bool
+        Decode every level again: each must have exactly its level's map edges, and
+        the last exactly the triangulation and features of the single-level stream.
+
+    Returns
+    -------
+    bytes
+    """
+    from ..conforming import conforming_delaunay
+    from ..embed import embed
+    from ..levels import build_levels
+    from .stream import encode
+
+    if hierarchy is None:
+        hierarchy = build_levels(pm, tolerances=tolerances, levels=levels, progress=progress)
+    exact_keys = point_keys(pm.points)
+    tm_exact = embed(pm, conforming_delaunay(pm.points, pm.segments, budget=0))
+    lv0 = hierarchy[0]
+    tm0 = embed(lv0.map, conforming_delaunay(lv0.map.points, lv0.map.segments, budget=0))
+    tf = np.where(tm0.triangle_feature >= 0,
+                  lv0.feature_index[np.maximum(tm0.triangle_feature, 0)], -1)
+    tm0 = replace(tm0, triangle_feature=tf, features=tm_exact.features,
+                  column_types=tm_exact.column_types)
+    single = container.unpack(encode(tm0, "compact", verify=verify))
+    base = {t: single[t] for t in BASE_TAGS}
+    header = read_header(base["HEAD"])
+    st = base_state(base, header, MAX_NODES, MAX_INFLATED)
+    # Stream feature numbers: level 0's from its FACE section, matched triangle by triangle.
+    stream_of = np.full(pm.n_features, -1, dtype=np.int64)
+    ta = _triangle_keys(_exact_ids(exact_keys, st.points)[st.triangles])
+    tb = _triangle_keys(_exact_ids(exact_keys, lv0.map.points)[tm0.triangles])
+    ia, ib = np.argsort(ta), np.argsort(tb)
+    fa, fb = st.triangle_face[ia], tf[ib]
+    stream_of[fb[fb >= 0]] = fa[fb >= 0]
+    tol = [lv.tolerance for lv in hierarchy]
+    refs = []
+    for k in range(len(hierarchy) - 1):
+        values, truth = _refinement_values(pm, hierarchy[k], hierarchy[k + 1], st, exact_keys)
+        w = _Writer(values, _face_symbols(truth, stream_of))
+        st = refine(st, w.get, pm.n_features)
+        refs.append(w.enc.finish())
+        if verify:
+            _check_edges(st, hierarchy[k + 1].map, exact_keys)
+    # Features never shown (no geometry at any level) come last, in the exact map's order.
+    unseen = np.flatnonzero(stream_of < 0)
+    stream_of[unseen] = st.seen + np.arange(len(unseen))
+    order = np.argsort(stream_of)
+    features = json_features([tm_exact.features[f] for f in order], tm_exact.column_types)
+    attr = attribute_payload(encode_table(attribute_table(features, tm_exact.column_types)))
+    parts = [(t, base[t]) for t in BASE_TAGS] + [("LEVS", write_levels(tol))]
+    data = _pack(parts + [("REFN", r) for r in refs] + [("ATTR", attr)])
+    if verify:
+        _verify_last(data, tm_exact, stream_of, exact_keys)
+    return data
+
+
+def _triangle_keys(t: NDArray) -> NDArray:
+    """One sortable key per triangle from its three (exact) vertex ids."""
+    s = np.sort(t.astype(np.int64), axis=1)
+    n = int(s.max(initial=0)) + 1
+    return (s[:, 0] * n + s[:, 1]) * n + s[:, 2]
+
+
+def _refinement_values(pm, coarse, fine, st: LevelState, exact_keys):
+    """The symbols of the refinement from level `coarse` to `fine` but its faces'."""
+    from ..levels.chains import find_chains
+
+    N = len(pm.points)
+    ids = _exact_ids(exact_keys, st.points)      # decoder node -> exact vertex
+    alive_c = np.zeros(N, dtype=bool)
+    alive_c[_exact_ids(exact_keys, coarse.map.points)] = True
+    alive_f = np.zeros(N, dtype=bool)
+    alive_f[_exact_ids(exact_keys, fine.map.points)] = True
+    shown = coarse.face_shown_as
+    sid = pm.segment_face_ids
+    side = np.where(sid >= 0, shown[np.maximum(sid, 0)], -1)
+    chains = find_chains(N, pm.segments, side[:, 0] != side[:, 1], anchor_ok=alive_c)
+    inserted: dict[tuple[int, int], list[int]] = {}
+    seq, offs = chains.seq.tolist(), chains.offsets.tolist()
+    ac, af = alive_c.tolist(), alive_f.tolist()
+    for c in range(len(chains)):
+        prev, run = seq[offs[c]], []
+        for v in seq[offs[c] + 1: offs[c + 1]]:
+            if ac[v]:
+                inserted[(prev, v)] = run
+                prev, run = v, []
+            elif af[v]:
+                run.append(v)
+    P = st.points
+    a, b = st.segments[:, 0], st.segments[:, 1]
+    ea, eb = ids[a].tolist(), ids[b].tolist()
+    counts, offsets, pieces = [], [], []
+    for s_, (u, w) in enumerate(zip(ea, eb, strict=True)):
+        run = inserted.get((u, w))
+        if run is None:
+            run = inserted[(w, u)][::-1]
+        counts.append(len(run))
+        path = [u] + run + [w]
+        pieces += list(zip(path[:-1], path[1:], strict=True))
+        if run:
+            offsets.append(_offsets(P[a[s_]], P[b[s_]], pm.points[run]))
+    if len(inserted) != len(st.segments):
+        raise AssertionError("progressive encoder: the level's edges are not its chains' pieces")
+    # Chains coming back: the finer level's edges that no edge of this level becomes.
+    fine_ids = _exact_ids(exact_keys, fine.map.points)
+    fs = fine_ids[fine.map.segments]
+    done = unique_keys(edge_keys(np.array(pieces, dtype=np.int64).reshape(-1, 2)))
+    rest = fs[~keys_in(edge_keys(fs), done)]
+    ch = find_chains(N, rest) if len(rest) else None
+    values: dict[str, NDArray] = {
+        "counts": np.array(counts, dtype=np.int64),
+        "inserted nodes": np.concatenate(offsets) if offsets else np.empty((0, 2), np.int64)}
+    if ch is None:
+        values.update({"chain count": np.array([0]), "chain lengths": np.empty(0, np.int64),
+                       "chain x": np.empty(0, np.int64), "chain y": np.empty(0, np.int64)})
+    else:
+        lens = np.diff(ch.offsets)
+        xy = pm.points[ch.seq]
+        d = np.diff(np.concatenate([[[0, 0]], xy]), axis=0)
+        values.update({"chain count": np.array([len(lens)]), "chain lengths": lens - 2,
+                       "chain x": d[:, 0], "chain y": d[:, 1]})
+    # The truth for the faces: the feature (exact index) on each side of the finer level's edges.
+    sf = fine.map.segment_faces
+    faces = np.where(sf >= 0, fine.feature_index[np.maximum(sf, 0)], -1)
+    truth = (pm.points[fs], faces)
+    return values, truth
+
+
+def _offsets(A: NDArray, B: NDArray, X: NDArray) -> NDArray[np.int64]:
+    """(along, across) of the points X coming back on edge A -> B (section 10.3, step 1)."""
+    D = B - A
+    m = 0 if abs(D[0]) >= abs(D[1]) else 1
+    o = 1 - m
+    L = abs(int(D[m]))
+    c1 = len(X) + 1
+    i = np.arange(1, c1, dtype=np.int64)
+    t = (X[:, m] - A[m]) * np.sign(D[m])
+    along = t - (i * L) // c1
+    across = X[:, o] - (A[o] + (2 * t * D[o] + L) // (2 * L))
+    return np.stack([along, across], axis=1)
+
+
+def _face_symbols(truth, stream_of: NDArray[np.int64]) -> Callable:
+    """The encoder's face symbols, given what `refine` predicts (section 10.3, step 3)."""
+    from ..embed import triangle_features
+
+    seg_xy, seg_faces = truth
+
+    def faces(prediction, has, state, region, **_):
+        order = np.argsort(point_keys(state.points))
+        sk = point_keys(state.points)[order]
+        node = order[np.searchsorted(sk, point_keys(seg_xy.reshape(-1, 2)))].reshape(-1, 2)
+        tf = triangle_features(state.points, state.triangles, node, seg_faces)
+        n_regions = len(prediction)
+        rtruth = np.full(n_regions, -1, dtype=np.int64)
+        rtruth[region] = tf
+        sym = np.empty(n_regions, dtype=np.int64)
+        seen = state.seen
+        for r, f in enumerate(rtruth.tolist()):
+            s = -1 if f < 0 else int(stream_of[f])
+            if f >= 0 and s < 0:  # a feature shown for the first time: the next number
+                stream_of[f] = seen
+                seen += 1
+                sym[r] = 1
+            elif has[r] and prediction[r] == s:
+                sym[r] = 0
+            else:
+                sym[r] = 2 if s < 0 else 3 + s
+        return sym
+
+    return faces
+
+
+def _check_edges(st: LevelState, level_map, exact_keys) -> None:
+    got = unique_keys(edge_keys(_exact_ids(exact_keys, st.points)[st.segments]))
+    want = unique_keys(edge_keys(_exact_ids(exact_keys, level_map.points)[level_map.segments]))
+    if not np.array_equal(got, want):
+        raise AssertionError("pmcdt progressive encoder self-check failed: a level decodes to "
+                             "other map edges (please report this as a bug)")
+
+
+def _verify_last(data: bytes, tm, stream_of: NDArray, exact_keys) -> None:
+    d = decode_progressive(data)
+    ok = len(d.points) == len(tm.points)
+    if ok:
+        ta = _triangle_keys(_exact_ids(exact_keys, d.points)[d.triangles])
+        tb = _triangle_keys(np.asarray(tm.triangles, dtype=np.int64))
+        fa = d.triangle_face[np.argsort(ta)]
+        fb = np.where(tm.triangle_feature >= 0, stream_of[np.maximum(tm.triangle_feature, 0)],
+                      -1)[np.argsort(tb)]
+        ok = np.array_equal(np.sort(ta), np.sort(tb)) and np.array_equal(fa, fb)
+    if not ok:
+        raise AssertionError("pmcdt progressive encoder self-check failed: the last level is "
+                             "not the single-level map (please report this as a bug)")
+
+
+# ---------------------------------------------------------------------------- serving
+
+def level_stream(data: bytes, level: int) -> bytes:
+    """The stream cut to levels 0 to `level`: what ``map?level=K`` serves (attributes kept)."""
+    parts = split_stream(data)
+    _check_level(parts, level)
+    base = [(t, parts["base"][t]) for t in BASE_TAGS]
+    levs = ("LEVS", write_levels(parts["tolerances"]))
+    refs = [("REFN", r) for r in parts["refinements"][:level]]
+    return _pack(base + [levs] + refs + [("ATTR", parts["attributes"])])
+
+
+def refinement_stream(data: bytes, start: int, level: int | None = None) -> bytes:
+    """The refinements from level `start` up to `level` (default: the last): ``from=K``."""
+    parts = split_stream(data)
+    level = len(parts["refinements"]) if level is None else level
+    _check_level(parts, level)
+    if not 0 <= start <= level:
+        raise ValueError(f"from={start} must lie between 0 and the level {level}")
+    head = _varint(start) + struct.pack("<I", base_crc(parts["base"], parts["tolerances"]))
+    return _pack([("BASE", head)] + [("REFN", r) for r in parts["refinements"][start:level]])
+
+
+def _check_level(parts: dict, level: int) -> None:
+    held = len(parts["refinements"])
+    if not 0 <= level <= held:
+        raise ValueError(f"level {level} is not in this stream: it holds levels 0 to {held}")
+
+
+def level_info(data: bytes) -> list[dict[str, Any]]:
+    """Per level, coarsest first: tolerance (grid cells), bytes of the prefix up to it, nodes."""
+    return _levels_of(data)[0]
+
+
+def _levels_of(data: bytes) -> tuple[list[dict[str, Any]], ProgressiveMap]:
+    parts = split_stream(data)
+    pm = open_progressive(data, level=0)
+    out = []
+    for k, end in enumerate(parts["ends"]):
+        if k:
+            pm.apply(pm.pending.pop(0))
+        out.append({"level": k, "tolerance": parts["tolerances"][k], "bytes": end,
+                    "nodes": len(pm.state.points), "map_edges": len(pm.state.segments),
+                    "features": len(np.unique(pm.state.triangle_face[
+                        pm.state.triangle_face >= 0]))})
+    return out, pm
+
+
+def progressive_info(data: bytes) -> dict[str, Any]:
+    """What ``pmcdt info`` shows of a progressive stream: its header, sections and levels."""
+    parts = split_stream(data)
+    header = read_header(parts["base"]["HEAD"])
+    sizes: dict[str, int] = {"container": len(MAGIC) + 4}
+    for tag, payload, _ in _walk(data):
+        key = tag.strip()
+        sizes[key] = sizes.get(key, 0) + len(payload) + 12
+    sizes["END"] = 16
+    levels, pm = _levels_of(data)
+    P = pm.state.points
+    bbox = P.min(axis=0).tolist() + P.max(axis=0).tolist() if len(P) else None
+    return {"bytes": len(data), "profile": header["profile"], "grid": header["grid"],
+            "bbox": bbox, "counts": header["counts"] | {"steiner": 0}, "sections": sizes,
+            "levels": levels, "attributes": len(parts["attributes"]) + 12}
