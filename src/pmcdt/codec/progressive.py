@@ -53,6 +53,8 @@ C_DX, C_DY = 50, 52                      # + first-of-chain; C_DY + 2 * class(dx
 C_FACE = 84                              # + whether the face has a prediction
 N_CONTEXTS = 86
 _POW2 = 1 << np.arange(16, dtype=np.int64)
+#: The most nodes that come back on one edge (keeps every product of section 10.3 exact).
+MAX_PER_EDGE = 1 << 22
 
 
 def size_class(v: NDArray) -> NDArray[np.int32]:
@@ -249,7 +251,8 @@ def refine(st: LevelState, read: Callable, n_features: int, max_nodes: int = MAX
     length = np.abs(D[rows, major])
     # 1. Vertices coming back on the edges of the level.
     count = read(C_COUNT + size_class(length), "counts")
-    require("REFN", bool(np.all(count >= 0)), "a negative vertex count")
+    require("REFN", bool(np.all((count >= 0) & (count <= MAX_PER_EDGE))),
+            f"a vertex count outside 0 to {MAX_PER_EDGE:,} on one edge")
     total = int(count.sum())
     require("REFN", reader_room(read, 2 * total), "more inserted nodes than the payload can hold")
     require("REFN", n + total <= max_nodes,
