@@ -43,6 +43,11 @@ from _common import (  # noqa: E402
     utc_now,
     write_doc_section,
 )
+from _levels_anchors import (  # noqa: E402
+    coverage_anchor,
+    mvt_pyramid,
+    neighbour_pairs,
+)
 from sizes import MAPS, add_maps_option  # noqa: E402
 
 import pmcdt  # noqa: E402
@@ -95,12 +100,18 @@ def measure(spec) -> dict:
     prog_decode = time.perf_counter() - t
     for row, lv in zip(rows, level_info(prog), strict=True):
         row["prefix"] = lv["bytes"]
+    exact_union, pairs = shapely.union_all(polys), neighbour_pairs(pm)
+    for row, lv in zip(rows, levels, strict=True):
+        row["anchor"] = coverage_anchor(polys, lv.tolerance, exact_union, pairs)
+    t = time.perf_counter()
+    mvt = mvt_pyramid(polys, exact_union, pairs)
+    print(f"  {spec.name} MVT pyramid in {time.perf_counter() - t:.0f} s", flush=True)
     print(f"  {spec.name} progressive: {len(prog):,} B, {len(prog) / rows[-1]['bytes']:.3f}x the"
           f" single stream", flush=True)
     return {"spec": spec, "wall": wall, "cpu": cpu, "peak": mem.peak_increase,
             "rows": rows, "n_levels": len(levels), "progressive": len(prog),
             "progressive_attr": len(split_stream(prog)["attributes"]) + 12,
-            "progressive_s": prog_s, "progressive_decode_s": prog_decode}
+            "progressive_s": prog_s, "progressive_decode_s": prog_decode, "mvt": mvt}
 
 
 def render(results, started, seconds, loads) -> str:
@@ -146,6 +157,31 @@ def render(results, started, seconds, loads) -> str:
         out += [markdown_table(["tolerance (cells)", "vertices", "features", "faces", "stream B",
                                 "attr B", "prefix B", "valid", "coverage vertices",
                                 "coverage valid", "coverage s"], table, "rrrrrrrlrlr"), ""]
+        prev = 0
+        table = []
+        for x in rows:
+            a = x["anchor"]
+            table.append([f"{x['tolerance']:.3g}", f"{x['prefix']:,}", f"{x['prefix'] - prev:,}",
+                          "0 / 0", f"{a['vertices']:,}",
+                          "-" if a["brotli"] is None else f"{a['brotli']:,}",
+                          f"{a['gaps']} / {a['overlaps']}"])
+            prev = x["prefix"]
+        out += ["Geometry side by side (attributes left out of both): *prefix*: our stream up to"
+                " the level; *step*: what going to that level costs (the refinement); gaps /"
+                " overlaps between neighbours (ours: none, every level is a valid planar map);"
+                " `coverage_simplify` at the same tolerance as TopoJSON + brotli -q 11.", "",
+                markdown_table(["tolerance (cells)", "prefix B", "step B", "gaps / overlaps",
+                                "coverage vertices", "coverage TopoJSON+brotli B",
+                                "coverage gaps / overlaps"], table, "rrrrrrr"), ""]
+        table = [[str(m["zoom"]), f"{m['tolerance']:.3g}", f"{m['tiles']:,}", f"{m['bytes']:,}",
+                  f"{m['view']:,}", f"{m['gaps']} / {m['overlaps']}"] for m in r["mvt"]]
+        out += ["A Mapbox Vector Tile pyramid of the same features (`mapbox-vector-tile`, extent"
+                " 4096, raw protobuf): zoom z cuts the map's square extent into 2^z x 2^z"
+                " tiles, each feature simplified on its own by one tile unit (*tolerance*, grid"
+                " cells). *view B*: the tiles of a 1024-pixel view at the map's centre, what"
+                " zooming in to z downloads again (nothing of zoom z-1 is reused).", "",
+                markdown_table(["zoom", "tolerance (cells)", "tiles", "bytes", "view B",
+                                "gaps / overlaps"], table, "rrrrrr"), ""]
     return "\n".join(out)
 
 

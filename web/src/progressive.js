@@ -18,8 +18,8 @@ const BASE_TAGS = ['HEAD', 'NODE', 'EDGE', 'CONS', 'FACE'];
 const GRID_LIMIT = 2 ** 30;
 const MAX_PER_EDGE = 2 ** 22;
 // Contexts of section 10.3.
-const C_COUNT = 0, C_ALONG = 16, C_ACROSS = 32, C_CHAINS = 48, C_LENGTH = 49, C_DX = 50, C_DY = 52;
-const C_FACE = 84, N_CONTEXTS = 86;
+const C_COUNT = 0, C_ALONG = 16, C_ACROSS = 32, C_CHAINS = 48, C_LENGTH = 49, C_FX = 50, C_FY = 51;
+const C_DX = 67, C_DY = 115, C_FACE = 163, N_CONTEXTS = 165;
 
 /** Bit length of |v| capped at 15. */
 function cls(v) {
@@ -291,19 +291,31 @@ export function refine(st, payload, nFeatures, maxNodes = MAX_NODES) {
         T += l;
     }
     require('REFN', rd.room(2 * T), 'more chain points than the payload can hold');
-    const first = new Array(T).fill(0);
+    const first = new Uint8Array(T);
     for (let j = 0, p = 0; j < g; p += lens[j], j++) first[p] = 1;
-    const dxs = rd.get(first.map((f) => C_DX + f), 'chain x');
-    const dys = rd.get(dxs.map((dx, j) => C_DY + 2 * cls(dx) + first[j]), 'chain y');
-    let cx = 0, cy = 0;
-    const cid = new Array(T);
-    const pts = [];
+    const pts = [], cid = new Array(T), one = [0];
+    let cx = 0, cy = 0, pdx = 0, pdy = 0;
     for (let j = 0; j < T; j++) {
-        cx += dxs[j];
-        cy += dys[j];
+        let dx, dy;
+        if (first[j]) {
+            one[0] = C_FX;
+            dx = rd.get(one, 'chain x')[0];
+            one[0] = C_FY + cls(dx);
+            dy = rd.get(one, 'chain y')[0];
+            pdx = pdy = 0;
+        } else {
+            one[0] = C_DX + 3 * cls(pdx) + Math.sign(pdx) + 1;
+            dx = rd.get(one, 'chain x')[0];
+            one[0] = C_DY + 3 * cls(dx) + Math.sign(pdy) + 1;
+            dy = rd.get(one, 'chain y')[0];
+            pdx = dx;
+            pdy = dy;
+        }
+        cx += dx;
+        cy += dy;
+        require('REFN', cx >= 0 && cx < GRID_LIMIT && cy >= 0 && cy < GRID_LIMIT, 'a chain point is off the grid');
         pts.push([cx, cy]);
     }
-    for (const [x, y] of pts) require('REFN', x >= 0 && x < GRID_LIMIT && y >= 0 && y < GRID_LIMIT, 'a chain point is off the grid');
     for (let j = 0; j < T; j++) {
         const kk = `${pts[j][0]},${pts[j][1]}`;
         let id = where.get(kk);

@@ -49,9 +49,10 @@ GRID_LIMIT = 1 << 30
 # flag and an Elias-gamma size class; one suffix table for all.
 C_COUNT, C_ALONG, C_ACROSS = 0, 16, 32   # + size class of the edge / of the spacing
 C_CHAINS, C_LENGTH = 48, 49
-C_DX, C_DY = 50, 52                      # + first-of-chain; C_DY + 2 * class(dx) + first
-C_FACE = 84                              # + whether the face has a prediction
-N_CONTEXTS = 86
+C_FX, C_FY = 50, 51                      # a chain's first point: C_FY + class(dx)
+C_DX, C_DY = 67, 115                     # + 3 class(pdx) + sign(pdx); + 3 class(dx) + sign(pdy)
+C_FACE = 163                             # + whether the face has a prediction
+N_CONTEXTS = 165
 _POW2 = 1 << np.arange(16, dtype=np.int64)
 #: The most nodes that come back on one edge (keeps every product of section 10.3 exact).
 MAX_PER_EDGE = 1 << 22
@@ -284,12 +285,7 @@ def refine(st: LevelState, read: Callable, n_features: int, max_nodes: int = MAX
     n_pts = int(lens.sum())
     require("REFN", reader_room(read, 2 * n_pts), "more chain points than the payload can hold")
     starts = np.cumsum(lens) - lens
-    is_first = np.zeros(n_pts, dtype=np.int32)
-    is_first[starts] = 1
-    dx = read(C_DX + is_first, "chain x")
-    dy = read(C_DY + 2 * size_class(dx) + is_first, "chain y")
-    C = np.cumsum(np.stack([dx, dy], axis=1), axis=0)
-    require("REFN", bool(np.all((C >= 0) & (C < GRID_LIMIT))), "a chain point is off the grid")
+    C = _chain_points(read, starts.tolist(), n_pts)
     # Node ids: the level's, the inserted ones, then chain points that are no node yet.
     keys = point_keys(np.concatenate([P, Q]))
     order = np.argsort(keys, kind="stable")
@@ -358,6 +354,36 @@ def refine(st: LevelState, read: Callable, n_features: int, max_nodes: int = MAX
     require("REFN", new.seen <= n_features, f"{new.seen} features, the header says {n_features}")
     new.triangle_face = rfeat[region]
     return new
+
+
+def _chain_points(read: Callable, starts: list[int], n_pts: int) -> NDArray[np.int64]:
+    """Step 2's points: deltas from the previous point, each in the context of the last."""
+    out = np.empty((n_pts, 2), dtype=np.int64)
+    first = set(starts)
+    x = y = pdx = pdy = 0
+    one = np.empty(1, dtype=np.int32)
+    for j in range(n_pts):
+        if j in first:
+            one[0] = C_FX
+            dx = int(read(one, "chain x")[0])
+            one[0] = C_FY + _cls(dx)
+            dy = int(read(one, "chain y")[0])
+            pdx = pdy = 0
+        else:
+            one[0] = C_DX + 3 * _cls(pdx) + (pdx > 0) - (pdx < 0) + 1
+            dx = int(read(one, "chain x")[0])
+            one[0] = C_DY + 3 * _cls(dx) + (pdy > 0) - (pdy < 0) + 1
+            dy = int(read(one, "chain y")[0])
+            pdx, pdy = dx, dy
+        x, y = x + dx, y + dy
+        require("REFN", 0 <= x < GRID_LIMIT and 0 <= y < GRID_LIMIT,
+                "a chain point is off the grid")
+        out[j] = x, y
+    return out
+
+
+def _cls(v: int) -> int:
+    return min(abs(v).bit_length(), 15)
 
 
 def reader_room(read: Callable, k: int) -> bool:
@@ -546,10 +572,16 @@ class _Writer:
 
     def __init__(self, values: dict[str, NDArray], faces: Callable) -> None:
         self.enc = _core.SymbolEncoder(N_CONTEXTS)
-        self.values, self.faces = values, faces
+        self.faces = faces
+        self.values = {k: np.asarray(v, dtype=np.int64).ravel().tolist() for k, v in values.items()}
+        self.taken = dict.fromkeys(values, 0)
 
     def get(self, ctx: NDArray, what: str, **info) -> NDArray[np.int64]:
-        v = self.faces(**info) if what == "faces" else self.values[what]
+        if what == "faces":
+            v = self.faces(**info)
+        else:  # the next len(ctx) values of that kind
+            i = self.taken[what]
+            v, self.taken[what] = self.values[what][i: i + len(ctx)], i + len(ctx)
         v = np.ascontiguousarray(v, dtype=np.int64).ravel()
         if len(v) != len(ctx):
             raise AssertionError(f"progressive encoder: {len(v)} {what} for {len(ctx)} contexts")
@@ -676,7 +708,7 @@ def _refinement_values(pm, coarse, fine, st: LevelState, exact_keys):
     fs = fine_ids[fine.map.segments]
     done = unique_keys(edge_keys(np.array(pieces, dtype=np.int64).reshape(-1, 2)))
     rest = fs[~keys_in(edge_keys(fs), done)]
-    ch = find_chains(N, rest) if len(rest) else None
+    ch = _nearest_order(find_chains(N, rest), pm.points) if len(rest) else None
     values: dict[str, NDArray] = {
         "counts": np.array(counts, dtype=np.int64),
         "inserted nodes": np.concatenate(offsets) if offsets else np.empty((0, 2), np.int64)}
@@ -684,8 +716,9 @@ def _refinement_values(pm, coarse, fine, st: LevelState, exact_keys):
         values.update({"chain count": np.array([0]), "chain lengths": np.empty(0, np.int64),
                        "chain x": np.empty(0, np.int64), "chain y": np.empty(0, np.int64)})
     else:
-        lens = np.diff(ch.offsets)
-        xy = pm.points[ch.seq]
+        seqs = ch
+        lens = np.array([len(q) for q in seqs], dtype=np.int64)
+        xy = pm.points[np.concatenate(seqs)]
         d = np.diff(np.concatenate([[[0, 0]], xy]), axis=0)
         values.update({"chain count": np.array([len(lens)]), "chain lengths": lens - 2,
                        "chain x": d[:, 0], "chain y": d[:, 1]})
@@ -694,6 +727,27 @@ def _refinement_values(pm, coarse, fine, st: LevelState, exact_keys):
     faces = np.where(sf >= 0, fine.feature_index[np.maximum(sf, 0)], -1)
     truth = (pm.points[fs], faces)
     return values, truth
+
+
+def _nearest_order(chains, points: NDArray) -> list[NDArray[np.int64]]:
+    """The chains in a greedy nearest-end order from (0, 0), each turned to start at the end
+    nearest the previous chain's last point (short jumps cost few bits)."""
+    seqs = [chains.seq[chains.offsets[c]: chains.offsets[c + 1]] for c in range(len(chains))]
+    ends = np.array([[q[0], q[-1]] for q in seqs], dtype=np.int64)
+    A, B = points[ends[:, 0]], points[ends[:, 1]]
+    left = np.ones(len(seqs), dtype=bool)
+    here = np.zeros(2, dtype=np.int64)
+    out = []
+    for _ in range(len(seqs)):
+        da = np.abs(A - here).sum(axis=1)
+        db = np.abs(B - here).sum(axis=1)
+        d = np.where(left, np.minimum(da, db), np.iinfo(np.int64).max)
+        c = int(np.argmin(d))
+        left[c] = False
+        q = seqs[c] if da[c] <= db[c] else seqs[c][::-1]
+        out.append(q)
+        here = points[q[-1]]
+    return out
 
 
 def _offsets(A: NDArray, B: NDArray, X: NDArray) -> NDArray[np.int64]:
