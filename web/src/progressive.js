@@ -212,14 +212,37 @@ function triangulate(X, Y, segs) {
     return {triangles, halfedges, edges, bits, region, count};
 }
 
-/** Directed half-edge a -> b to its triangle (a Map over a * n + b). */
-function halfedgeMap(tri, n) {
-    const m = new Map();
-    for (let e = 0; e < tri.length; e++) {
-        const a = tri[e], b = tri[e % 3 === 2 ? e - 2 : e + 1];
-        m.set(a * n + b, (e / 3) | 0);
-    }
-    return m;
+/** Half-edges grouped by origin node: `leftOf(a, b)` is the triangle left of a -> b, or -1. */
+function starIndex(tri, n) {
+    const start = new Int32Array(n + 1), m = tri.length;
+    for (let e = 0; e < m; e++) start[tri[e] + 1]++;
+    for (let v = 0; v < n; v++) start[v + 1] += start[v];
+    const fill = start.slice(0, n), he = new Int32Array(m);
+    for (let e = 0; e < m; e++) he[fill[tri[e]]++] = e;
+    return (a, b) => {
+        for (let i = start[a]; i < start[a + 1]; i++) {
+            const e = he[i];
+            if (tri[e % 3 === 2 ? e - 2 : e + 1] === b) return (e / 3) | 0;
+        }
+        return -1;
+    };
+}
+
+/** Node ids sorted by (x, y), to find a point by binary search. */
+function sortedNodes(X, Y, n) {
+    const order = new Int32Array(n);
+    for (let k = 0; k < n; k++) order[k] = k;
+    order.sort((i, j) => X[i] - X[j] || Y[i] - Y[j]);
+    const find = (x, y) => {
+        let lo = 0, hi = n;
+        while (lo < hi) {
+            const mid = (lo + hi) >> 1, k = order[mid];
+            if (X[k] < x || (X[k] === x && Y[k] < y)) lo = mid + 1;
+            else hi = mid;
+        }
+        return lo < n && X[order[lo]] === x && Y[order[lo]] === y ? order[lo] : -1;
+    };
+    return {order, find};
 }
 
 /** Apply one refinement (section 10.3) to a level state; returns the finer level's. */
@@ -228,7 +251,7 @@ export function refine(st, payload, nFeatures, maxNodes = MAX_NODES) {
     const {X, Y, segs} = st;
     const n = X.length, S = segs.length / 2;
     // 1. Nodes coming back on the edges.
-    const major = new Uint8Array(S), len = new Array(S), ctx = new Array(S);
+    const major = new Uint8Array(S), len = new Float64Array(S), ctx = new Array(S);
     for (let s = 0; s < S; s++) {
         const a = segs[2 * s], b = segs[2 * s + 1], dx = X[b] - X[a], dy = Y[b] - Y[a];
         major[s] = Math.abs(dx) >= Math.abs(dy) ? 0 : 1;
@@ -243,43 +266,42 @@ export function refine(st, payload, nFeatures, maxNodes = MAX_NODES) {
     }
     require('REFN', rd.room(2 * total), 'more inserted nodes than the payload can hold');
     require('REFN', n + total <= maxNodes, `${n + total} nodes, beyond this decoder's limit of ${maxNodes} (max_nodes)`);
-    const octx = [];
-    for (let s = 0; s < S; s++) {
-        const sp = Math.floor(len[s] / (count[s] + 1));
-        for (let i = 0; i < count[s]; i++) octx.push(C_ALONG + cls(sp), C_ACROSS + cls(sp));
+    const octx = new Array(2 * total);
+    for (let s = 0, q = 0; s < S; s++) {
+        const sp = Math.floor(len[s] / (count[s] + 1)), ca = C_ALONG + cls(sp), cc = C_ACROSS + cls(sp);
+        for (let i = 0; i < count[s]; i++, q++) {
+            octx[2 * q] = ca;
+            octx[2 * q + 1] = cc;
+        }
     }
     const off = rd.get(octx, 'inserted nodes');
-    const NX = Array.from(X), NY = Array.from(Y);
-    const paths = [];  // per edge: its node path
-    let q = 0;
-    for (let s = 0; s < S; s++) {
+    let NX = new Int32Array(n + total), NY = new Int32Array(n + total);
+    NX.set(X);
+    NY.set(Y);
+    for (let s = 0, q = 0; s < S; s++) {
         const a = segs[2 * s], b = segs[2 * s + 1], c = count[s], L = len[s], c1 = c + 1;
-        const A = [X[a], Y[a]], D = [X[b] - X[a], Y[b] - Y[a]], m = major[s], o = 1 - m;
-        const step = Math.sign(D[m]);
-        const path = [a];
+        const m = major[s], Am = m === 0 ? X[a] : Y[a], An = m === 0 ? Y[a] : X[a];
+        const Dm = m === 0 ? X[b] - X[a] : Y[b] - Y[a], Dn = m === 0 ? Y[b] - Y[a] : X[b] - X[a];
+        const step = Math.sign(Dm);
         for (let i = 1; i <= c; i++, q++) {
             const t = off[2 * q] + floorDiv(i * L, c1);
-            const pm = A[m] + step * t;
+            const pm = Am + step * t;
             require('REFN', pm >= 0 && pm < GRID_LIMIT, 'an inserted node is off the grid');
-            const r = (2n * BigInt(t) * BigInt(D[o]) + BigInt(L)), d2 = 2n * BigInt(L);
-            const fl = r >= 0n ? r / d2 : -((-r + d2 - 1n) / d2);
-            const pn = A[o] + Number(fl) + off[2 * q + 1];
+            // round(t Dn / L): exact in doubles while |t Dn| < 2^52, else in BigInt.
+            const tn = 2 * t * Dn;
+            const fl = Math.abs(tn) < 2 ** 52 ? floorDiv(tn + L, 2 * L)
+                : Number(((r, d) => (r >= 0n ? r / d : -((-r + d - 1n) / d)))(
+                    2n * BigInt(t) * BigInt(Dn) + BigInt(L), 2n * BigInt(L)));
+            const pn = An + fl + off[2 * q + 1];
             require('REFN', pn >= 0 && pn < GRID_LIMIT, 'an inserted node is off the grid');
-            const p = [0, 0];
-            p[m] = pm;
-            p[o] = pn;
-            path.push(NX.length);
-            NX.push(p[0]);
-            NY.push(p[1]);
+            NX[n + q] = m === 0 ? pm : pn;
+            NY[n + q] = m === 0 ? pn : pm;
         }
-        path.push(b);
-        paths.push(path);
     }
-    const where = new Map();  // "x,y" -> node (x * 2^30 + y would not be exact)
-    for (let k = 0; k < NX.length; k++) {
-        const kk = `${NX[k]},${NY[k]}`;
-        require('REFN', !where.has(kk), 'an inserted node is already a node');
-        where.set(kk, k);
+    let nodes = sortedNodes(NX, NY, n + total);
+    for (let i = 1; i < n + total; i++) {
+        const u = nodes.order[i - 1], v = nodes.order[i];
+        require('REFN', NX[u] !== NX[v] || NY[u] !== NY[v], 'an inserted node is already a node');
     }
     // 2. Chains coming back.
     const g = rd.get([C_CHAINS], 'chain count')[0];
@@ -293,7 +315,7 @@ export function refine(st, payload, nFeatures, maxNodes = MAX_NODES) {
     require('REFN', rd.room(2 * T), 'more chain points than the payload can hold');
     const first = new Uint8Array(T);
     for (let j = 0, p = 0; j < g; p += lens[j], j++) first[p] = 1;
-    const pts = [], cid = new Array(T), one = [0];
+    const PX = new Float64Array(T), PY = new Float64Array(T), one = [0];
     let cx = 0, cy = 0, pdx = 0, pdy = 0;
     for (let j = 0; j < T; j++) {
         let dx, dy;
@@ -314,68 +336,103 @@ export function refine(st, payload, nFeatures, maxNodes = MAX_NODES) {
         cx += dx;
         cy += dy;
         require('REFN', cx >= 0 && cx < GRID_LIMIT && cy >= 0 && cy < GRID_LIMIT, 'a chain point is off the grid');
-        pts.push([cx, cy]);
+        PX[j] = cx;
+        PY[j] = cy;
     }
+    // Chain points that are no node yet: new nodes, in order of first appearance.
+    const cid = new Int32Array(T).fill(-1);
+    const fresh = [];
     for (let j = 0; j < T; j++) {
-        const kk = `${pts[j][0]},${pts[j][1]}`;
-        let id = where.get(kk);
-        if (id === undefined) {
-            id = NX.length;
-            NX.push(pts[j][0]);
-            NY.push(pts[j][1]);
-            where.set(kk, id);
+        cid[j] = nodes.find(PX[j], PY[j]);
+        if (cid[j] < 0) fresh.push(j);
+    }
+    if (fresh.length) {
+        fresh.sort((i, j) => PX[i] - PX[j] || PY[i] - PY[j] || i - j);
+        const firstOf = new Int32Array(fresh.length);
+        let groups = 0;
+        for (let i = 0; i < fresh.length; i++) {
+            const j = fresh[i];
+            if (i === 0 || PX[j] !== PX[fresh[i - 1]] || PY[j] !== PY[fresh[i - 1]]) firstOf[groups++] = j;
         }
-        cid[j] = id;
+        const starts = Array.from(firstOf.subarray(0, groups)).sort((i, j) => i - j);
+        require('REFN', n + total + groups <= maxNodes,
+            `${n + total + groups} nodes, beyond this decoder's limit of ${maxNodes} (max_nodes)`);
+        const X3 = new Int32Array(n + total + groups), Y3 = new Int32Array(n + total + groups);
+        X3.set(NX);
+        Y3.set(NY);
+        starts.forEach((j, r) => {
+            X3[n + total + r] = PX[j];
+            Y3[n + total + r] = PY[j];
+        });
+        NX = X3;
+        NY = Y3;
+        nodes = sortedNodes(NX, NY, NX.length);
+        for (let j = 0; j < T; j++) if (cid[j] < 0) cid[j] = nodes.find(PX[j], PY[j]);
     }
-    require('REFN', NX.length <= maxNodes, `${NX.length} nodes, beyond this decoder's limit of ${maxNodes} (max_nodes)`);
-    // 3. The finer level's edges.
-    const pairs = [];  // [from, to, owner edge or -1]
-    for (let s = 0; s < S; s++) {
-        const p = paths[s];
-        for (let i = 0; i + 1 < p.length; i++) pairs.push([p[i], p[i + 1], s]);
+    // 3. The finer level's edges: each edge of the level as its path, then the chains.
+    const nOld = S + total;
+    let nPairs = nOld;
+    for (let j = 0; j < g; j++) nPairs += lens[j] - 1;
+    const pf = new Int32Array(nPairs), pt = new Int32Array(nPairs), owner = new Int32Array(nOld);
+    for (let s = 0, q = 0, k = 0; s < S; s++) {
+        let prev = segs[2 * s];
+        for (let i = 0; i < count[s]; i++, q++, k++) {
+            pf[k] = prev;
+            pt[k] = n + q;
+            owner[k] = s;
+            prev = n + q;
+        }
+        pf[k] = prev;
+        pt[k] = segs[2 * s + 1];
+        owner[k++] = s;
     }
-    const oldPieces = pairs.length;
-    for (let j = 0, p = 0; j < g; p += lens[j], j++) {
-        for (let i = p; i + 1 < p + lens[j]; i++) {
+    for (let j = 0, p = 0, k = nOld; j < g; p += lens[j], j++) {
+        for (let i = p; i + 1 < p + lens[j]; i++, k++) {
             require('REFN', cid[i] !== cid[i + 1], 'a chain repeats a point');
-            pairs.push([cid[i], cid[i + 1], -1]);
+            pf[k] = cid[i];
+            pt[k] = cid[i + 1];
         }
     }
-    const N = NX.length;
-    const und = pairs.map(([a, b]) => (a < b ? [a, b] : [b, a])).sort((u, v) => u[0] - v[0] || u[1] - v[1]);
-    for (let i = 1; i < und.length; i++) {
-        require('REFN', und[i][0] !== und[i - 1][0] || und[i][1] !== und[i - 1][1], 'a map edge appears twice');
+    const N = NX.length, keys = new Float64Array(nPairs);
+    for (let k = 0; k < nPairs; k++) keys[k] = Math.min(pf[k], pt[k]) * N + Math.max(pf[k], pt[k]);
+    keys.sort();
+    const newSegs = new Int32Array(2 * nPairs);
+    for (let k = 0; k < nPairs; k++) {
+        require('REFN', k === 0 || keys[k] !== keys[k - 1], 'a map edge appears twice');
+        newSegs[2 * k] = Math.floor(keys[k] / N);
+        newSegs[2 * k + 1] = keys[k] - newSegs[2 * k] * N;
     }
-    const newSegs = Int32Array.from(und.flat());
-    const X2 = Int32Array.from(NX), Y2 = Int32Array.from(NY);
-    const tr = triangulate(X2, Y2, newSegs);
+    const tr = triangulate(NX, NY, newSegs);
     // 4. Faces, predicted from the sides of the coarser level's edges.
-    const h1 = halfedgeMap(st.triangles, n), h2 = halfedgeMap(tr.triangles, N);
-    const side = (a, b) => {
-        const t = h1.get(a * n + b);
-        return t === undefined ? -1 : st.triangleFace[t];
-    };
-    const best = new Array(tr.count).fill(Infinity), pred = new Array(tr.count).fill(-1);
-    for (let i = 0; i < oldPieces; i++) {
-        const [p, qq, s] = pairs[i], a = segs[2 * s], b = segs[2 * s + 1];
-        for (const [u, v, lab] of [[p, qq, side(a, b)], [qq, p, side(b, a)]]) {
-            const t = h2.get(u * N + v);
-            if (t === undefined) continue;
-            const r = tr.region[t], k = u * N + v;
-            if (k < best[r]) {
-                best[r] = k;
-                pred[r] = lab;
+    const left1 = starIndex(st.triangles, n), left2 = starIndex(tr.triangles, N);
+    const sideL = new Int32Array(S), sideR = new Int32Array(S);
+    for (let s = 0; s < S; s++) {
+        const a = segs[2 * s], b = segs[2 * s + 1], tl = left1(a, b), tr1 = left1(b, a);
+        sideL[s] = tl < 0 ? -1 : st.triangleFace[tl];
+        sideR[s] = tr1 < 0 ? -1 : st.triangleFace[tr1];
+    }
+    const best = new Float64Array(tr.count).fill(Infinity), pred = new Int32Array(tr.count).fill(-1);
+    for (let k = 0; k < nOld; k++) {
+        const p = pf[k], q = pt[k], s = owner[k];
+        for (let side = 0; side < 2; side++) {
+            const u = side ? q : p, v = side ? p : q, t = left2(u, v);
+            if (t < 0) continue;
+            const r = tr.region[t], key = u * N + v;
+            if (key < best[r]) {
+                best[r] = key;
+                pred[r] = side ? sideR[s] : sideL[s];
             }
         }
     }
-    const has = best.map((b) => (b < Infinity ? 1 : 0));
-    const sym = rd.get(has.map((h) => C_FACE + h), 'faces');
+    const has = new Array(tr.count);
+    for (let r = 0; r < tr.count; r++) has[r] = C_FACE + (best[r] < Infinity ? 1 : 0);
+    const sym = rd.get(has, 'faces');
     let seen = st.seen;
     const rfeat = new Int32Array(tr.count);
     for (let r = 0; r < tr.count; r++) {
         const s = sym[r];
         require('REFN', s >= 0, 'a negative face symbol');
-        require('REFN', s !== 0 || has[r] === 1, 'a face without prediction keeps it');
+        require('REFN', s !== 0 || best[r] < Infinity, 'a face without prediction keeps it');
         if (s === 0) rfeat[r] = pred[r];
         else if (s === 1) rfeat[r] = seen++;
         else if (s === 2) rfeat[r] = -1;
@@ -387,7 +444,7 @@ export function refine(st, payload, nFeatures, maxNodes = MAX_NODES) {
     require('REFN', seen <= nFeatures, `${seen} features, the header says ${nFeatures}`);
     const triangleFace = new Int32Array(tr.triangles.length / 3);
     for (let t = 0; t < triangleFace.length; t++) triangleFace[t] = rfeat[tr.region[t]];
-    return {X: X2, Y: Y2, segs: newSegs, triangles: tr.triangles, halfedges: tr.halfedges, edges: tr.edges,
+    return {X: NX, Y: NY, segs: newSegs, triangles: tr.triangles, halfedges: tr.halfedges, edges: tr.edges,
         bits: tr.bits, region: tr.region, faces: rfeat, triangleFace, seen};
 }
 
