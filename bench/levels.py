@@ -100,6 +100,10 @@ def measure(spec) -> dict:
     prog_decode = time.perf_counter() - t
     for row, lv in zip(rows, level_info(prog), strict=True):
         row["prefix"] = lv["bytes"]
+    # One level coarser (tolerance 4x the coarsest default), for a smaller first picture.
+    tol = [lv.tolerance for lv in levels[:-1]]
+    coarser = encode_progressive(pm, tolerances=[4 * tol[0], 2 * tol[0]] + tol, progress=False)
+    coarser_info = level_info(coarser)
     exact_union, pairs = shapely.union_all(polys), neighbour_pairs(pm)
     for row, lv in zip(rows, levels, strict=True):
         row["anchor"] = coverage_anchor(polys, lv.tolerance, exact_union, pairs)
@@ -111,7 +115,9 @@ def measure(spec) -> dict:
     return {"spec": spec, "wall": wall, "cpu": cpu, "peak": mem.peak_increase,
             "rows": rows, "n_levels": len(levels), "progressive": len(prog),
             "progressive_attr": len(split_stream(prog)["attributes"]) + 12,
-            "progressive_s": prog_s, "progressive_decode_s": prog_decode, "mvt": mvt}
+            "progressive_s": prog_s, "progressive_decode_s": prog_decode, "mvt": mvt,
+            "coarser": (len(coarser), coarser_info[0]["tolerance"], coarser_info[0]["bytes"],
+                        coarser_info[0]["features"])}
 
 
 def render(results, started, seconds, loads) -> str:
@@ -148,7 +154,10 @@ def render(results, started, seconds, loads) -> str:
                 f" {r['progressive_attr']:,} of them, sent once), encoded in"
                 f" {r['progressive_s']:.2f} s (hierarchy given), its last level decoded in"
                 f" {r['progressive_decode_s']:.2f} s; the coarsest level's prefix is"
-                f" {rows[0]['prefix']:,} bytes.", ""]
+                f" {rows[0]['prefix']:,} bytes. With two coarser levels (tolerance"
+                f" {r['coarser'][1]:.4g}: {r['coarser'][3]:,} features shown) the first"
+                f" picture takes {r['coarser'][2]:,} bytes and the whole stream"
+                f" {r['coarser'][0]:,} = {r['coarser'][0] / exact:.3f}x.", ""]
         table = [[f"{x['tolerance']:.3g}", f"{x['vertices']:,}", f"{x['features']:,}",
                   f"{x['faces']:,}", f"{x['bytes']:,}", f"{x['attr']:,}", f"{x['prefix']:,}",
                   "yes",

@@ -22,12 +22,14 @@ import {decodeNodesCompact, decodeEdgeBitsCompact, decodeFacesCompact, decodeCon
 import {decodeNodesPaper, decodeEdgeBitsPaper, decodeFacesPaper} from './src/paper.js';
 import {delaunay} from './src/delaunay.js';
 import {sortedEdges, labelRegions} from './src/regions.js';
+import {isProgressive, decodeProgressive} from './src/progressive.js';
 
 export {StreamError};
 export {delaunay} from './src/delaunay.js';
 export {crc32} from './src/container.js';
 
 export {PROFILES, parseHeader} from './src/header.js';
+export {openProgressive, decodeProgressive, isProgressive} from './src/progressive.js';
 export const MEDIA_TYPE = 'application/vnd.pmcdt';
 const GRID_LIMIT = 2 ** 30;
 
@@ -70,6 +72,8 @@ export async function decode(data, limits = {}) {
 export function decodeSync(data, {maxNodes = MAX_NODES, maxInflated = MAX_INFLATED} = {}) {
     const bytes = data instanceof ArrayBuffer ? new Uint8Array(data)
         : new Uint8Array(data.buffer, data.byteOffset, data.byteLength);
+    // Version 2.3, a progressive stream (docs/format.md section 10): its finest level held.
+    if (isProgressive(bytes)) return decodeProgressive(bytes, {maxNodes, maxInflated});
     const s = unpack(bytes);
     const minor = version(bytes)[1];
     const header = parseHeader(s.HEAD);

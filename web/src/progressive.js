@@ -454,10 +454,17 @@ function toBytes(data) {
     return data instanceof ArrayBuffer ? new Uint8Array(data) : new Uint8Array(data.buffer, data.byteOffset, data.byteLength);
 }
 
-/** Whether `data` is a progressive stream (minor version 3 or more). */
+/** Whether `data` is a progressive stream: minor version 3 or more, `LEVS` its sixth section
+ * (the framing only; the decoder checks the rest). */
 export function isProgressive(data) {
     const b = toBytes(data);
-    return b.length >= 12 && MAGIC.every((x, i) => b[i] === x) && b[8] + 256 * b[9] === 2 && b[10] + 256 * b[11] >= 3;
+    if (!(b.length >= 12 && MAGIC.every((x, i) => b[i] === x) && b[8] + 256 * b[9] === 2 && b[10] + 256 * b[11] >= 3)) return false;
+    let pos = 12;
+    for (let k = 0; k < 5; k++) {
+        if (pos + 8 > b.length) return false;
+        pos += 12 + (b[pos + 4] | (b[pos + 5] << 8) | (b[pos + 6] << 16)) + b[pos + 7] * 2 ** 24;
+    }
+    return pos + 4 <= b.length && String.fromCharCode(...b.subarray(pos, pos + 4)) === 'LEVS';
 }
 
 /**

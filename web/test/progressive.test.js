@@ -112,3 +112,9 @@ for (const name of ['nl', 'columbus', 'nested']) {
         }
     });
 }
+
+test('decode() of pmcdt.js reads a progressive stream (its finest level)', {skip}, async () => {
+    const {decode} = await import('../pmcdt.js');
+    const ref = JSON.parse(readFileSync(join(fixtures(), 'nl.json')));
+    sameLevel(await decode(read('nl.pmcdt')), ref.levels[ref.levels.length - 1]);
+});

@@ -57,9 +57,17 @@ def version(data: bytes) -> tuple[int, int]:
 
 
 def is_progressive(data: bytes) -> bool:
-    """Whether `data` claims the progressive layout of version 2.3 (docs/format.md section 10)."""
-    return len(data) >= len(MAGIC) + 4 and bytes(data[: len(MAGIC)]) == MAGIC and \
-        struct.unpack_from("<HH", data, len(MAGIC)) >= (VERSION[0], 3)
+    """Whether `data` has the progressive layout of version 2.3 (docs/format.md section 10): a
+    minor version of 3 or more and `LEVS` as its sixth section (framing only, no CRC checked)."""
+    if len(data) < len(MAGIC) + 4 or bytes(data[: len(MAGIC)]) != MAGIC or \
+            struct.unpack_from("<HH", data, len(MAGIC)) < (VERSION[0], 3):
+        return False
+    pos = len(MAGIC) + 4
+    for _ in range(5):
+        if pos + 8 > len(data):
+            return False
+        pos += 12 + struct.unpack_from("<I", data, pos + 4)[0]
+    return bytes(data[pos: pos + 4]) == b"LEVS"
 
 
 def unpack(data: bytes) -> dict[str, bytes]:

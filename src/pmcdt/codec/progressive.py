@@ -691,16 +691,15 @@ def _refinement_values(pm, coarse, fine, st: LevelState, exact_keys):
     P = st.points
     a, b = st.segments[:, 0], st.segments[:, 1]
     ea, eb = ids[a].tolist(), ids[b].tolist()
-    counts, offsets, pieces = [], [], []
-    for s_, (u, w) in enumerate(zip(ea, eb, strict=True)):
+    counts, runs, pieces = [], [], []
+    for u, w in zip(ea, eb, strict=True):
         run = inserted.get((u, w))
         if run is None:
             run = inserted[(w, u)][::-1]
         counts.append(len(run))
+        runs += run
         path = [u] + run + [w]
         pieces += list(zip(path[:-1], path[1:], strict=True))
-        if run:
-            offsets.append(_offsets(P[a[s_]], P[b[s_]], pm.points[run]))
     if len(inserted) != len(st.segments):
         raise AssertionError("progressive encoder: the level's edges are not its chains' pieces")
     # Chains coming back: the finer level's edges that no edge of this level becomes.
@@ -711,7 +710,8 @@ def _refinement_values(pm, coarse, fine, st: LevelState, exact_keys):
     ch = _nearest_order(find_chains(N, rest), pm.points) if len(rest) else None
     values: dict[str, NDArray] = {
         "counts": np.array(counts, dtype=np.int64),
-        "inserted nodes": np.concatenate(offsets) if offsets else np.empty((0, 2), np.int64)}
+        "inserted nodes": _offsets(P[a], P[b], np.array(counts, dtype=np.int64),
+                                   pm.points[np.array(runs, dtype=np.int64)])}
     if ch is None:
         values.update({"chain count": np.array([0]), "chain lengths": np.empty(0, np.int64),
                        "chain x": np.empty(0, np.int64), "chain y": np.empty(0, np.int64)})
@@ -750,17 +750,21 @@ def _nearest_order(chains, points: NDArray) -> list[NDArray[np.int64]]:
     return out
 
 
-def _offsets(A: NDArray, B: NDArray, X: NDArray) -> NDArray[np.int64]:
-    """(along, across) of the points X coming back on edge A -> B (section 10.3, step 1)."""
-    D = B - A
-    m = 0 if abs(D[0]) >= abs(D[1]) else 1
+def _offsets(A: NDArray, B: NDArray, counts: NDArray, X: NDArray) -> NDArray[np.int64]:
+    """(along, across) of the points X coming back on the edges A -> B, `counts[s]` of them on
+    edge s, in order from A (section 10.3, step 1)."""
+    seg = np.repeat(np.arange(len(A)), counts)
+    i = np.arange(len(seg), dtype=np.int64) - (np.cumsum(counts) - counts)[seg] + 1
+    D = (B - A)[seg]
+    Aseg = A[seg]
+    m = np.where(np.abs(D[:, 0]) >= np.abs(D[:, 1]), 0, 1)
     o = 1 - m
-    L = abs(int(D[m]))
-    c1 = len(X) + 1
-    i = np.arange(1, c1, dtype=np.int64)
-    t = (X[:, m] - A[m]) * np.sign(D[m])
+    r = np.arange(len(seg))
+    L = np.abs(D[r, m])
+    c1 = counts[seg] + 1
+    t = (X[r, m] - Aseg[r, m]) * np.sign(D[r, m])
     along = t - (i * L) // c1
-    across = X[:, o] - (A[o] + (2 * t * D[o] + L) // (2 * L))
+    across = X[r, o] - (Aseg[r, o] + (2 * t * D[r, o] + L) // (2 * L))
     return np.stack([along, across], axis=1)
 
 
