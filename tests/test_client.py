@@ -298,3 +298,12 @@ def test_progressive_map_then_only_its_refinements(client):
     assert triangle_set(fine) == triangle_set(client.map("counties", bbox=bbox))
     with pytest.raises(ClientError, match="levels 0 to"):
         client.map_bytes("counties", bbox=bbox, level=99)
+
+
+def test_map_level_parameters_are_checked(live):
+    url = live[0] + "/collections/counties/map"
+    for params, words in (({"level": "x"}, "not a level number"),
+                          ({"level": "0", "profile": "paper"}, "compact profile only"),
+                          ({"level": "1", "from": "2"}, "levels 0 to")):
+        r = httpx.get(url, params={"bbox": "-100,35,-98,37", **params}, timeout=120)
+        assert r.status_code == 400 and words in r.text, (params, r.text)
