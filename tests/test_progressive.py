@@ -157,6 +157,23 @@ def _crafted(data: bytes, values: dict, faces=None) -> bytes:
     return _repack(data, lambda s: s.__setitem__(6, ["REFN", payload]))
 
 
+def _zero_counts(data: bytes) -> list[tuple[int, int]]:
+    """(context, 0) for every edge of level 0: no vertex comes back."""
+    s = P.open_progressive(data, level=0).state
+    d = s.points[s.segments[:, 1]] - s.points[s.segments[:, 0]]
+    return [(int(c), 0) for c in P.C_COUNT + P.size_class(np.abs(d).max(axis=1))]
+
+
+def _raw(data: bytes, symbols: list[tuple[int, int]]) -> bytes:
+    """A first refinement of the given (context, value) symbols, coded as they are."""
+    from pmcdt import _core
+
+    e = _core.SymbolEncoder(P.N_CONTEXTS)
+    e.put(np.array([c for c, _ in symbols], np.int32), np.array([v for _, v in symbols]))
+    payload = e.finish()
+    return _repack(data, lambda s: s.__setitem__(6, ["REFN", payload]))
+
+
 def _no_change(data: bytes, **chains) -> dict:
     n = len(P.open_progressive(data, level=0).state.segments)
     v = {"counts": np.zeros(n, np.int64), "inserted nodes": np.empty(0, np.int64),
@@ -181,6 +198,8 @@ def hostile_cases() -> list[tuple[str, bytes, str, str]]:
          "REFN", "short"),
         ("more vertices than bytes", _crafted(data, _no_change(data, counts=np.full(
             n, 10**6, np.int64))), "REFN", "can hold"),
+        ("more chains than bytes", _raw(data, [*_zero_counts(data), (P.C_CHAINS, 10**9)]),
+         "REFN", "more chains"),
         ("inserted node on a node", _crafted(data, {**_no_change(data), **on_a}), "REFN",
          "already a node"),
         ("a map edge twice", _crafted(data, _no_change(

@@ -306,6 +306,7 @@ export function refine(st, payload, nFeatures, maxNodes = MAX_NODES) {
     // 2. Chains coming back.
     const g = rd.get([C_CHAINS], 'chain count')[0];
     require('REFN', g >= 0, 'a negative chain count');
+    require('REFN', rd.room(g), 'more chains than the payload can hold');
     const lens = rd.get(new Array(g).fill(C_LENGTH), 'chain lengths').map((v) => v + 2);
     let T = 0;
     for (const l of lens) {

@@ -53,6 +53,14 @@ for name, (path, layer, levels) in maps.items():
         (out / f"{name}-bad.txt").write_text("accepted")
     except P.StreamError as e:
         (out / f"{name}-bad.txt").write_text(e.section)
+# The hostile cases of tests/test_progressive.py, with the stream they are made from.
+sys.path.insert(0, str(data_dir.parent))
+from test_progressive import hostile_cases, stream
+(out / "hostile-base.pmcdt").write_bytes(stream("nl-gemeenten"))
+cases = hostile_cases()
+for i, (case, data, section, _) in enumerate(cases):
+    (out / f"hostile-{i}.pmcdt").write_bytes(data)
+(out / "hostile.json").write_text(json.dumps([[c[0], c[2]] for c in cases]))
 `;
 
 let dir = null;
@@ -117,4 +125,19 @@ test('decode() of pmcdt.js reads a progressive stream (its finest level)', {skip
     const {decode} = await import('../pmcdt.js');
     const ref = JSON.parse(readFileSync(join(fixtures(), 'nl.json')));
     sameLevel(await decode(read('nl.pmcdt')), ref.levels[ref.levels.length - 1]);
+});
+
+test('the hostile progressive streams of the Python tests are rejected naming the same section', {skip}, () => {
+    const cases = JSON.parse(readFileSync(join(fixtures(), 'hostile.json')));
+    assert.ok(cases.length >= 10);
+    cases.forEach(([name, section], i) => {
+        const bytes = read(`hostile-${i}.pmcdt`);
+        const run = section === 'BASE' ? () => openProgressive(read('hostile-base.pmcdt'), {level: 0}).refine(bytes)
+            : () => decodeProgressive(bytes, {level: 1});
+        assert.throws(run, (e) => {
+            assert.ok(e instanceof StreamError, `${name}: ${e}`);
+            assert.equal(e.section, section, `${name}: ${e.message}`);
+            return true;
+        });
+    });
 });

@@ -280,6 +280,7 @@ def refine(st: LevelState, read: Callable, n_features: int, max_nodes: int = MAX
     # 2. Chains coming back (faces that split again), as coordinates.
     g = int(read(np.array([C_CHAINS]), "chain count")[0])
     require("REFN", g >= 0, "a negative chain count")
+    require("REFN", reader_room(read, g), "more chains than the payload can hold")
     lens = read(np.full(g, C_LENGTH), "chain lengths") + 2
     require("REFN", bool(np.all(lens >= 2)), "a chain of fewer than 2 points")
     n_pts = int(lens.sum())
