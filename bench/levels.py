@@ -72,6 +72,25 @@ def coverage_row(polys: np.ndarray, tolerance: float) -> tuple[int, bool, float]
     return distinct, ok, dt
 
 
+def node_timings(progressive: bytes, single: bytes) -> dict | None:
+    """The browser decoder in Node (bench/levels_node.mjs): level 0, each refinement, and the
+    single-level stream from scratch, in ms; None without node."""
+    import json
+    import shutil
+    import subprocess
+    import tempfile
+
+    if shutil.which("node") is None:
+        return None
+    with tempfile.TemporaryDirectory() as tmp:
+        a, b = Path(tmp) / "levels.pmcdt", Path(tmp) / "single.pmcdt"
+        a.write_bytes(progressive)
+        b.write_bytes(single)
+        r = subprocess.run(["node", str(Path(__file__).with_name("levels_node.mjs")), str(a),
+                            str(b)], capture_output=True, text=True, timeout=600)
+    return json.loads(r.stdout) if r.returncode == 0 else None
+
+
 def measure(spec) -> dict:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -107,6 +126,7 @@ def measure(spec) -> dict:
     exact_union, pairs = shapely.union_all(polys), neighbour_pairs(pm)
     for row, lv in zip(rows, levels, strict=True):
         row["anchor"] = coverage_anchor(polys, lv.tolerance, exact_union, pairs)
+    js = node_timings(prog, pmcdt.encode(pm))
     t = time.perf_counter()
     mvt = mvt_pyramid(polys, exact_union, pairs)
     print(f"  {spec.name} MVT pyramid in {time.perf_counter() - t:.0f} s", flush=True)
@@ -115,7 +135,7 @@ def measure(spec) -> dict:
     return {"spec": spec, "wall": wall, "cpu": cpu, "peak": mem.peak_increase,
             "rows": rows, "n_levels": len(levels), "progressive": len(prog),
             "progressive_attr": len(split_stream(prog)["attributes"]) + 12,
-            "progressive_s": prog_s, "progressive_decode_s": prog_decode, "mvt": mvt,
+            "progressive_s": prog_s, "progressive_decode_s": prog_decode, "mvt": mvt, "js": js,
             "coarser": (len(coarser), coarser_info[0]["tolerance"], coarser_info[0]["bytes"],
                         coarser_info[0]["features"])}
 
@@ -158,6 +178,14 @@ def render(results, started, seconds, loads) -> str:
                 f" {r['coarser'][1]:.4g}: {r['coarser'][3]:,} features shown) the first"
                 f" picture takes {r['coarser'][2]:,} bytes and the whole stream"
                 f" {r['coarser'][0]:,} = {r['coarser'][0] / exact:.3f}x.", ""]
+        js = r["js"]
+        if js:
+            out += [f"The browser decoder (web/src/progressive.js in Node, median of 5): level 0"
+                    f" in {js['level0']:.0f} ms, then the refinements in"
+                    f" {', '.join(f'{x:.0f}' for x in js['refine'])} ms; the single-level"
+                    f" stream from scratch in {js['single']:.0f} ms. A refinement re-triangulates"
+                    " the finer level (no incremental insertion yet), so the last one costs"
+                    " about a decode from scratch.", ""]
         table = [[f"{x['tolerance']:.3g}", f"{x['vertices']:,}", f"{x['features']:,}",
                   f"{x['faces']:,}", f"{x['bytes']:,}", f"{x['attr']:,}", f"{x['prefix']:,}",
                   "yes",

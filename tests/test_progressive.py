@@ -245,3 +245,20 @@ def test_hostile_progressive_streams_are_rejected_naming_the_section(case):
 def test_level_of_a_single_level_stream_is_refused():
     with pytest.raises(ValueError, match="progressive"):
         pmcdt.decode(pmcdt.encode(load("columbus")), level=0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, P.N_CONTEXTS - 1),
+                          st.integers(-(2**32) + 1, 2**32 - 1)), max_size=300))
+def test_symbol_coder_round_trip(symbols):
+    from pmcdt import _core
+
+    ctx = np.array([c for c, _ in symbols], dtype=np.int32)
+    vals = np.array([v for _, v in symbols], dtype=np.int64)
+    e = _core.SymbolEncoder(P.N_CONTEXTS)
+    e.put(ctx[: len(ctx) // 2], vals[: len(ctx) // 2])  # two batches: the state carries over
+    e.put(ctx[len(ctx) // 2:], vals[len(ctx) // 2:])
+    d = _core.SymbolDecoder(e.finish(), P.N_CONTEXTS)
+    assert d.get(ctx).tolist() == vals.tolist()
+    with pytest.raises(ValueError, match="context"):
+        d.get(np.array([P.N_CONTEXTS], dtype=np.int32))
