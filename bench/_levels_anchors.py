@@ -3,8 +3,8 @@
 Both on the map's own grid (coordinates in grid cells), so that tolerances mean the same as a
 level's. Gaps and overlaps are counted between the exact map's neighbours (features that share a
 segment): an *overlap* is a pair whose simplified shapes share more than half a cell of area; a
-*gap* a hole of more than half a cell in the union of the simplified shapes that lies inside
-the exact coverage (a sliver between neighbours, not a bay of the coast moving).
+*gap* a hole of more than half a cell in the union of the simplified shapes that overlaps no
+hole of the exact union (a sliver between neighbours, not a lake whose shore moved).
 """
 
 from __future__ import annotations
@@ -27,17 +27,23 @@ def neighbour_pairs(pm) -> np.ndarray:
     return np.unique(np.sort(sf, axis=1), axis=0)
 
 
+def holes_of(union) -> np.ndarray:
+    """The holes of a (multi)polygon as polygons."""
+    rings = [r for p in shapely.get_parts(union) for r in p.interiors]
+    return shapely.polygons(rings) if rings else np.empty(0, dtype=object)
+
+
 def gaps_overlaps(exact_union, shapes: np.ndarray, pairs: np.ndarray) -> tuple[int, int]:
     """(gaps, overlaps) of simplified feature shapes against the exact coverage."""
     a, b = shapes[pairs[:, 0]], shapes[pairs[:, 1]]
     ok = ~(shapely.is_empty(a) | shapely.is_empty(b))
     inter = shapely.area(shapely.intersection(a[ok], b[ok]))
     overlaps = int((inter > MIN_AREA).sum())
-    union = shapely.get_parts(shapely.union_all(shapes[~shapely.is_empty(shapes)]))
-    rings = [r for p in union for r in p.interiors]
-    holes = shapely.polygons(rings) if rings else np.empty(0, dtype=object)
-    inside = shapely.area(shapely.intersection(holes, exact_union)) if len(holes) else []
-    return int((np.asarray(inside) > MIN_AREA).sum()), overlaps
+    holes = holes_of(shapely.union_all(shapes[~shapely.is_empty(shapes)]))
+    holes = holes[shapely.area(holes) > MIN_AREA]
+    lakes = shapely.union_all(holes_of(exact_union))
+    shared = shapely.area(shapely.intersection(holes, lakes)) if len(holes) else np.empty(0)
+    return int((shared <= MIN_AREA).sum()), overlaps
 
 
 def coverage_anchor(polys: np.ndarray, tolerance: float, exact_union, pairs) -> dict:
@@ -69,7 +75,9 @@ def mvt_pyramid(polys: np.ndarray, exact_union, pairs, view_px: int = 1024) -> l
 
     x0, y0, x1, y1 = shapely.total_bounds(polys)
     side = max(x1 - x0, y1 - y0)
-    cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+    # The view: around the median of the features' points (where the data is, not the box's
+    # middle, which may be sea).
+    cx, cy = np.median(shapely.get_coordinates(shapely.point_on_surface(polys)), axis=0)
     out = []
     for z in ZOOMS:
         size = side / 2**z

@@ -215,7 +215,7 @@ def render(results, started, seconds, loads) -> str:
         out += ["A Mapbox Vector Tile pyramid of the same features (`mapbox-vector-tile`, extent"
                 " 4096, raw protobuf): zoom z cuts the map's square extent into 2^z x 2^z"
                 " tiles, each feature simplified on its own by one tile unit (*tolerance*, grid"
-                " cells). *view B*: the tiles of a 1024-pixel view at the map's centre, what"
+                " cells). *view B*: the tiles of a 1024-pixel view at the features' median, what"
                 " zooming in to z downloads again (nothing of zoom z-1 is reused).", "",
                 markdown_table(["zoom", "tolerance (cells)", "tiles", "bytes", "view B",
                                 "gaps / overlaps"], table, "rrrrrr"), ""]
