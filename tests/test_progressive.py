@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from test_levels import default_levels
+from strategies import examples
+from test_levels import default_levels, raster_maps, wiggly_maps
 from test_planarmap import MAPS, load
 
 import pmcdt
@@ -23,6 +24,7 @@ from pmcdt.codec import progressive as P
 from pmcdt.codec.attributes import json_value
 from pmcdt.embed import triangle_features
 from pmcdt.geometry import point_keys
+from pmcdt.levels import build_levels
 
 _STREAMS: dict[str, bytes] = {}
 
@@ -70,7 +72,29 @@ def same_map(a, b, by_index: bool = False) -> None:
 
 @pytest.mark.parametrize("name", list(MAPS))
 def test_every_level_decodes_to_its_levels_map(name):
-    pm, levels, data = load(name), default_levels(name), stream(name)
+    assert_levels_decode(load(name), default_levels(name), stream(name))
+
+
+@settings(max_examples=examples(30), deadline=None)
+@given(raster_maps())
+def test_random_maps_every_level_decodes_exactly(case):
+    pm, tolerances = case
+    levels = build_levels(pm, tolerances=tolerances, progress=False)
+    data = P.encode_progressive(pm, hierarchy=levels)  # checks its last level itself
+    assert_levels_decode(pm, levels, data)
+    same_map(pmcdt.decode(data), pmcdt.decode(pmcdt.encode(pm)))
+
+
+@settings(max_examples=examples(12), deadline=None)
+@given(wiggly_maps())
+def test_wiggly_maps_every_level_decodes_exactly(case):
+    pm, tolerances = case
+    levels = build_levels(pm, tolerances=tolerances, progress=False)
+    assert_levels_decode(pm, levels, P.encode_progressive(pm, hierarchy=levels))
+
+
+def assert_levels_decode(pm, levels, data) -> None:
+    """Every level of `data` is its level's map: nodes, map edges, feature per triangle."""
     info = P.level_info(data)
     assert [r["tolerance"] for r in info] == [lv.tolerance for lv in levels]
     assert [r["bytes"] for r in info] == sorted(r["bytes"] for r in info)
