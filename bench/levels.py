@@ -52,8 +52,9 @@ from sizes import MAPS, add_maps_option  # noqa: E402
 
 import pmcdt  # noqa: E402
 from pmcdt.codec.container import section_sizes  # noqa: E402
-from pmcdt.codec.progressive import encode_progressive, level_info, split_stream  # noqa: E402
+from pmcdt.codec.progressive import level_info, split_stream  # noqa: E402
 from pmcdt.levels import build_levels, check_level  # noqa: E402
+from pmcdt.levels.stream import encode_progressive  # noqa: E402
 
 SECTION = "levels"
 #: The shared maps, or the repository's copy of them when run from a worktree elsewhere.

@@ -25,6 +25,7 @@ from pmcdt.codec.attributes import json_value
 from pmcdt.embed import triangle_features
 from pmcdt.geometry import point_keys
 from pmcdt.levels import build_levels
+from pmcdt.levels.stream import encode_progressive
 
 _STREAMS: dict[str, bytes] = {}
 
@@ -32,7 +33,7 @@ _STREAMS: dict[str, bytes] = {}
 def stream(name: str) -> bytes:
     """The progressive stream of a shared map's default hierarchy, encoded once."""
     if name not in _STREAMS:
-        _STREAMS[name] = P.encode_progressive(load(name), hierarchy=default_levels(name))
+        _STREAMS[name] = encode_progressive(load(name), hierarchy=default_levels(name))
     return _STREAMS[name]
 
 
@@ -80,7 +81,7 @@ def test_every_level_decodes_to_its_levels_map(name):
 def test_random_maps_every_level_decodes_exactly(case):
     pm, tolerances = case
     levels = build_levels(pm, tolerances=tolerances, progress=False)
-    data = P.encode_progressive(pm, hierarchy=levels)  # checks its last level itself
+    data = encode_progressive(pm, hierarchy=levels)  # checks its last level itself
     assert_levels_decode(pm, levels, data)
     same_map(pmcdt.decode(data), pmcdt.decode(pmcdt.encode(pm)))
 
@@ -90,7 +91,7 @@ def test_random_maps_every_level_decodes_exactly(case):
 def test_wiggly_maps_every_level_decodes_exactly(case):
     pm, tolerances = case
     levels = build_levels(pm, tolerances=tolerances, progress=False)
-    assert_levels_decode(pm, levels, P.encode_progressive(pm, hierarchy=levels))
+    assert_levels_decode(pm, levels, encode_progressive(pm, hierarchy=levels))
 
 
 def assert_levels_decode(pm, levels, data) -> None:

@@ -76,7 +76,8 @@ def _print_encoded(name: str, res) -> None:
 
 def _encode_levels(args: argparse.Namespace, job) -> int:
     """``encode --levels``: a progressive stream of the map's levels (docs/levels.md)."""
-    from .codec.progressive import encode_progressive, level_info
+    from .codec.progressive import level_info
+    from .levels.stream import encode_progressive
 
     if args.profile != "compact":
         raise ValueError("--levels writes the compact profile only; drop --profile paper")

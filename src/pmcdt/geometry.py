@@ -4,17 +4,23 @@ Every function takes points on the integer grid of docs/design.md: an
 ``(N, 2)`` array of integers in ``[0, 2**30)``.  Coordinates of that size keep
 every predicate exact in 64- and 128-bit integer arithmetic, so no decision in
 pmcdt ever depends on floating-point rounding.
+
+Every triangle array of pmcdt follows one convention (docs/design.md, "API
+conventions"): counter-clockwise, each row starting at its smallest index, the
+rows sorted; every index array is int32.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 
-__all__ = ["GRID_LIMIT", "as_grid_points", "as_index_pairs", "canonicalize", "delaunay",
-           "delaunay_edges", "triangle_edges"]
+__all__ = ["GRID_LIMIT", "as_grid_points", "as_index_pairs", "as_triangles", "canonicalize",
+           "delaunay", "delaunay_edges", "normalize_triangles", "triangle_edges"]
 
 #: Exclusive upper bound of a grid coordinate (30 bits per axis).
 GRID_LIMIT = 1 << 30
@@ -124,7 +130,8 @@ def delaunay(points: ArrayLike) -> NDArray[np.int32]:
     Returns
     -------
     ndarray of int32, shape (M, 3)
-        Counter-clockwise triangles as indices into `points`;
+        Triangles as indices into `points` in the one convention
+        (counter-clockwise, starting at the smallest index, rows sorted);
         ``M = 2N - h - 2`` with ``h`` the number of points on the hull.  Empty
         ``(0, 3)`` when there are fewer than 3 points or all are collinear.
 
@@ -140,7 +147,16 @@ def delaunay(points: ArrayLike) -> NDArray[np.int32]:
     point, (4, 4).
 
     >>> delaunay([[0, 0], [4, 0], [0, 4], [4, 4]]).tolist()
-    [[2, 0, 1], [1, 3, 2]]
+    [[0, 1, 2], [1, 3, 2]]
+
+    No points, or collinear ones, have no triangle:
+
+    >>> delaunay([]).shape, delaunay([[0, 0], [1, 1], [2, 2]]).shape
+    ((0, 3), (0, 3))
+    >>> delaunay([[0, 0], [1, 0], [0, 1], [1, 0]])
+    Traceback (most recent call last):
+    ...
+    ValueError: duplicate points: 1 and 3 are both (1, 0)
     """
     return _core.delaunay(as_grid_points(points))
 
@@ -161,14 +177,73 @@ def delaunay_edges(points: ArrayLike) -> NDArray[np.int32]:
     return _core.delaunay_edges(as_grid_points(points))
 
 
-def triangle_edges(triangles: ArrayLike, n_points: int) -> NDArray[np.int32]:
-    """Undirected edges of a triangle list, ``from < to``, sorted by ``(from, to)``."""
-    t = np.ascontiguousarray(np.asarray(triangles, dtype=np.int64).reshape(-1, 3))
-    if len(t) and (t.min() < 0 or t.max() >= n_points):
-        bad = np.flatnonzero(((t < 0) | (t >= n_points)).any(axis=1))
+def as_triangles(triangles: ArrayLike, n_points: int) -> NDArray[np.int32]:
+    """Validate ``(M, 3)`` vertex indices into `n_points` points as C-contiguous int32.
+
+    >>> as_triangles([[0, 1, 3]], 3)
+    Traceback (most recent call last):
+    ...
+    ValueError: triangles: vertex index outside [0, 3) at rows 0
+    """
+    t = np.asarray(triangles)
+    if t.size == 0:
+        return np.empty((0, 3), dtype=np.int32)
+    if t.ndim != 2 or t.shape[1] != 3 or not np.issubdtype(t.dtype, np.integer):
+        raise ValueError(f"triangles: expected an (M, 3) integer array, got shape {t.shape} "
+                         f"and dtype {t.dtype}")
+    bad = np.flatnonzero(((t < 0) | (t >= n_points)).any(axis=1))
+    if len(bad):
         raise ValueError(f"triangles: vertex index outside [0, {n_points}) at rows "
                          f"{_name_indices(bad)}")
-    return _core.triangle_edges(t.astype(np.int32), int(n_points))
+    return np.ascontiguousarray(t, dtype=np.int32)
+
+
+def triangle_edges(triangles: ArrayLike, n_points: int) -> NDArray[np.int32]:
+    """Undirected edges of a triangle list, ``from < to``, sorted by ``(from, to)``."""
+    return _core.triangle_edges(as_triangles(triangles, n_points), int(n_points))
+
+
+@dataclass(frozen=True)
+class Normalized:
+    """Result of `normalize_triangles`.
+
+    Attributes
+    ----------
+    triangles : ndarray of int32, shape (M, 3)
+        In the one convention.
+    order : ndarray of int32, shape (M,)
+        Row ``k`` of `triangles` is row ``order[k]`` of the input, rotated.
+    halfedges : ndarray of int32, shape (3 M,) or None
+        The input's half-edge twins renumbered for `triangles` (None when none were given).
+    """
+
+    triangles: NDArray[np.int32]
+    order: NDArray[np.int32]
+    halfedges: NDArray[np.int32] | None
+
+
+def normalize_triangles(triangles: ArrayLike, halfedges: ArrayLike | None = None) -> Normalized:
+    """Triangles in the one convention, for triangles relabelled or from elsewhere.
+
+    Each row is rotated to start at its smallest index (the orientation is
+    kept) and the rows are sorted; half-edge twins (of half-edge ``3 t + i``,
+    from vertex ``i`` of triangle ``t`` to the next, or -1) follow the rows.
+
+    Examples
+    --------
+    The two triangles of a square, rows swapped and rotated; their shared edge
+    is half-edges 2 and 5, then 5 and 1:
+
+    >>> r = normalize_triangles([[1, 3, 2], [2, 0, 1]], [-1, -1, 5, -1, -1, 2])
+    >>> r.triangles.tolist(), r.order.tolist(), r.halfedges.tolist()
+    ([[0, 1, 2], [1, 3, 2]], [1, 0], [-1, 5, -1, -1, -1, 1])
+    >>> normalize_triangles([]).triangles.shape
+    (0, 3)
+    """
+    t = as_triangles(triangles, GRID_LIMIT)
+    h = np.empty(0, dtype=np.int32) if halfedges is None else np.asarray(halfedges).ravel()
+    tri, order, twins = _core.normalize_triangles(t, np.ascontiguousarray(h, dtype=np.int32))
+    return Normalized(tri, order, None if halfedges is None else twins)
 
 
 def edge_keys(edges: ArrayLike) -> NDArray[np.int64]:
@@ -236,8 +311,7 @@ def canonicalize(points: ArrayLike, triangles: ArrayLike) -> NDArray[np.int32]:
     Returns
     -------
     ndarray of int32, shape (M, 3)
-        Counter-clockwise canonical triangles, the same set as
-        ``delaunay(points)``.
+        Exactly ``delaunay(points)``.
 
     Raises
     ------
@@ -253,16 +327,12 @@ def canonicalize(points: ArrayLike, triangles: ArrayLike) -> NDArray[np.int32]:
     >>> pts = [[0, 0], [4, 0], [0, 4], [4, 4]]
     >>> canonicalize(pts, [[0, 1, 3], [0, 3, 2]]).tolist()
     [[0, 1, 2], [1, 3, 2]]
+    >>> canonicalize(pts, [[0, 1, 3]])
+    Traceback (most recent call last):
+    ...
+    ValueError: not a triangulation of the points: point 2 is not a vertex of any triangle
+    >>> canonicalize([], []).shape
+    (0, 3)
     """
     p = as_grid_points(points)
-    t = np.asarray(triangles)
-    if t.size == 0:
-        t = np.empty((0, 3), dtype=np.int32)
-    if t.ndim != 2 or t.shape[1] != 3 or not np.issubdtype(t.dtype, np.integer):
-        raise ValueError(f"triangles: expected an (M, 3) integer array, got shape {t.shape} "
-                         f"and dtype {t.dtype}")
-    bad = np.flatnonzero(((t < 0) | (t >= len(p))).any(axis=1))
-    if len(bad):
-        raise ValueError(f"triangles: vertex index outside [0, {len(p)}) at rows "
-                         f"{_name_indices(bad)}")
-    return _core.canonicalize(p, np.ascontiguousarray(t, dtype=np.int32))
+    return _core.canonicalize(p, as_triangles(triangles, len(p)))

@@ -10,8 +10,7 @@ import {RANGE_DECISIONS, MAX_NODES} from './header.js';
 import {RangeDecoder, models, PREFIX_SLOTS, SUFFIX_SLOTS} from './rangecoder.js';
 import {delaunay} from './delaunay.js';
 import {constrain} from './constrained.js';
-import {sortedEdges, labelRegions} from './regions.js';
-import {findEdge} from './compact.js';
+import {vertexHalfedges, sortedEdges, halfedgeBits, labelRegions} from './regions.js';
 import {decodeSync} from '../pmcdt.js';
 
 const BASE_TAGS = ['HEAD', 'NODE', 'EDGE', 'CONS', 'FACE'];
@@ -178,6 +177,17 @@ class Symbols {
     }
 }
 
+/** Index of edge (a, b), a < b, in a sorted edge list, or -1. */
+function findEdge(edges, a, b) {
+    let lo = 0, hi = edges.length / 2;
+    while (lo < hi) {
+        const mid = (lo + hi) >> 1;
+        if (edges[2 * mid] < a || (edges[2 * mid] === a && edges[2 * mid + 1] < b)) lo = mid + 1;
+        else hi = mid;
+    }
+    return lo < edges.length / 2 && edges[2 * lo] === a && edges[2 * lo + 1] === b ? lo : -1;
+}
+
 /** The level's triangulation: Delaunay, then its map edges that are not Delaunay edges forced in. */
 function triangulate(X, Y, segs) {
     const n = X.length;
@@ -188,16 +198,17 @@ function triangulate(X, Y, segs) {
         throw new StreamError('REFN', `the nodes do not triangulate: ${e.message}`);
     }
     const {triangles, halfedges} = mesh;
-    const dt = sortedEdges(triangles, halfedges, n).edges, cons = [];
+    const vertices = vertexHalfedges(triangles, halfedges, n); // kept current by `constrain`
+    const dt = sortedEdges(triangles, halfedges, n, vertices).edges, cons = [];
     for (let i = 0; i < segs.length; i += 2) if (findEdge(dt, segs[i], segs[i + 1]) < 0) cons.push(segs[i], segs[i + 1]);
     if (cons.length) {
         try {
-            constrain(X, Y, triangles, halfedges, Uint32Array.from(cons));
+            constrain(X, Y, triangles, halfedges, Uint32Array.from(cons), vertices.vhe);
         } catch (e) {
             throw new StreamError('REFN', `the map edges do not fit the nodes: ${e.message}`);
         }
     }
-    const {edges, heEdge} = sortedEdges(triangles, halfedges, n);
+    const {edges, rep, order} = sortedEdges(triangles, halfedges, n, vertices);
     const bits = new Uint8Array(edges.length / 2);
     let K = 0;
     for (let i = 0; i < segs.length; i += 2) {
@@ -208,7 +219,7 @@ function triangulate(X, Y, segs) {
         }
     }
     require('REFN', K === segs.length / 2, 'a map edge passes through a node (it is not an edge of the triangulation)');
-    const {region, count} = labelRegions(triangles, halfedges, heEdge, bits, n);
+    const {region, count} = labelRegions(halfedges, halfedgeBits(bits, rep, halfedges), order);
     return {triangles, halfedges, edges, bits, region, count};
 }
 

@@ -25,6 +25,7 @@ import numpy as np
 warnings.simplefilter("ignore")
 import pmcdt
 from pmcdt.codec import progressive as P
+from pmcdt.levels.stream import encode_progressive
 out = Path(sys.argv[1])
 data_dir = Path(sys.argv[2])
 maps = {"nl": ("real/nl-gemeenten.topo.json", "gm_features", 3),
@@ -32,7 +33,7 @@ maps = {"nl": ("real/nl-gemeenten.topo.json", "gm_features", 3),
         "nested": ("synthetic/nested.geojson", None, None)}
 for name, (path, layer, levels) in maps.items():
     pm = pmcdt.read(data_dir / path, layer=layer, on_error="warn")
-    data = P.encode_progressive(pm, levels=levels, progress=False)
+    data = encode_progressive(pm, levels=levels, progress=False)
     (out / f"{name}.pmcdt").write_bytes(data)
     (out / f"{name}-0.pmcdt").write_bytes(P.level_stream(data, 0))
     (out / f"{name}-from0.pmcdt").write_bytes(P.refinement_stream(data, 0))

@@ -217,7 +217,7 @@ def build_map(c: Collection, key: MapKey, verify: bool = True) -> MapResult:
             raise ApiError(422, f"cannot build the map of {c.id!r} in this bbox: {e}",
                            "MapNotBuildable") from None
     if key.progressive:
-        from ..codec.progressive import encode_progressive
+        from ..levels.stream import encode_progressive
 
         data = encode_progressive(pm, verify=verify, progress=False)
     else:
