@@ -33,7 +33,7 @@ from .stream import (
     RANGE_DECISIONS,
     _varint,
     attribute_text,
-    decode_geometry,
+    decode_sections,
     read_header,
 )
 
@@ -397,12 +397,12 @@ def base_state(base: dict[str, bytes], header: dict, max_nodes: int, max_inflate
                ) -> LevelState:
     """The coarsest level from its geometry sections (a compact stream's HEAD to FACE)."""
     require("HEAD", header["profile"] == "compact", "a progressive stream is compact")
-    g = decode_geometry(base, header, max_nodes, max_inflated)
+    g = decode_sections(base, VERSION[1], max_nodes, max_inflated)
     require("NODE", not g.steiner.any(), "a progressive stream has no Steiner points")
     segs = g.edges[g.bits.astype(bool)].astype(np.int64)
-    seen = int(g.triangle_face.max(initial=-1)) + 1
-    return LevelState(g.points, segs, g.triangles, g.triangle_face, g.edges, g.bits, g.cons,
-                      g.halfedges, seen)
+    seen = int(g.tri_face.max(initial=-1)) + 1
+    return LevelState(g.P, segs, g.tri, g.tri_face, g.edges, g.bits, g.cons, g.mesh.halfedges,
+                      seen)
 
 
 @dataclass

@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..codec import container
-from ..codec.attributes import attribute_table, encode_table, json_features
+from ..codec.attributes import encode_table
 from ..codec.progressive import (
     BASE_TAGS,
     MAX_INFLATED,
@@ -28,7 +28,7 @@ from ..codec.progressive import (
     refine,
     write_levels,
 )
-from ..codec.stream import attribute_payload, encode, read_header
+from ..codec.stream import _feature_table, attribute_payload, encode, read_header
 from ..conforming import conforming_delaunay
 from ..embed import embed, triangle_features
 from ..geometry import edge_keys, keys_in, point_keys, unique_keys
@@ -98,8 +98,8 @@ def encode_progressive(pm, levels: int | None = None, tolerances=None, verify: b
     unseen = np.flatnonzero(stream_of < 0)
     stream_of[unseen] = st.seen + np.arange(len(unseen))
     order = np.argsort(stream_of)
-    features = json_features([tm_exact.features[f] for f in order], tm_exact.column_types)
-    attr = attribute_payload(encode_table(attribute_table(features, tm_exact.column_types)))
+    attr = attribute_payload(encode_table(_feature_table(tm_exact.features, order,
+                                                         tm_exact.column_types)))
     parts = [(t, base[t]) for t in BASE_TAGS] + [("LEVS", write_levels(tol))]
     data = _pack(parts + [("REFN", r) for r in refs] + [("ATTR", attr)])
     if verify:
