@@ -280,13 +280,16 @@ def _verify(data: bytes, own: _Triangulation, tri_face: NDArray, raw: bytes,
                              "the map it was made from (please report this as a bug)")
 
 
-def decode(data: bytes, _stream_order: bool = False, *, max_nodes: int = MAX_NODES,
-           max_inflated: int = MAX_INFLATED) -> DecodedMap:
+def decode(data: bytes, _stream_order: bool = False, *, level: int | None = None,
+           max_nodes: int = MAX_NODES, max_inflated: int = MAX_INFLATED) -> DecodedMap:
     """Decode a .pmcdt stream.
 
     Parameters
     ----------
     data : bytes
+    level : int, optional
+        For a progressive stream (docs/format.md section 10), the level to decode:
+        0 is the coarsest, the default the finest the stream holds.
     max_nodes, max_inflated : int
         This decoder's resource limits: the most nodes, and the most bytes a section may
         inflate to.  A stream beyond them is rejected before anything is allocated.
@@ -298,6 +301,14 @@ def decode(data: bytes, _stream_order: bool = False, *, max_nodes: int = MAX_NOD
         truncated, foreign, inconsistent or beyond the limits; a stream is never decoded
         into a wrong map.  Work and memory are bounded by the stream's length.
     """
+    if container.is_progressive(data):
+        from .progressive import decode_progressive
+
+        return decode_progressive(data, level=level, max_nodes=max_nodes,
+                                  max_inflated=max_inflated)
+    if level is not None:
+        raise ValueError("level= needs a progressive stream (pmcdt encode --levels); this "
+                         "stream has one level")
     g = _decode_geometry(data, max_nodes, max_inflated)
     c = g.header["counts"]
     raw = attribute_text(g.sections["ATTR"], g.minor, max_inflated)
@@ -340,8 +351,15 @@ def _decode_geometry(data: bytes, max_nodes: int, max_inflated: int,
                      own: _Triangulation | None = None) -> _Geometry:
     """Every section of a stream but ATTR decoded and checked (`decode` reads ATTR); `own`,
     the encoder's triangulation, is taken when the nodes and constraints decode to its."""
-    s = container.unpack(data)
-    minor = container.version(data)[1]
+    return decode_sections(container.unpack(data), container.version(data)[1], max_nodes,
+                           max_inflated, own)
+
+
+def decode_sections(s: dict[str, bytes], minor: int, max_nodes: int = MAX_NODES,
+                    max_inflated: int = MAX_INFLATED, own: _Triangulation | None = None
+                    ) -> _Geometry:
+    """`_decode_geometry` of a stream already split into its sections: HEAD to FACE are all
+    it reads (the base of a progressive stream, docs/format.md section 10, has no ATTR)."""
     header = read_header(s["HEAD"])
     c = header["counts"]
     profile = header["profile"]

@@ -55,6 +55,7 @@ class MapKey:
     collection: str
     region: tuple[int, ...] | None
     profile: str
+    progressive: bool = False  # a progressive stream of the map's levels (docs/levels.md)
 
 
 @dataclass
@@ -134,7 +135,8 @@ def region_geometry(region: tuple[int, ...]) -> shapely.Geometry:
 
 def etag_of(c: Collection, key: MapKey) -> str:
     """Strong ETag of an encoding: the key, the source's fingerprint, the pmcdt version."""
-    text = f"{c.fingerprint}|{key.region}|{key.profile}|{__version__}"
+    text = f"{c.fingerprint}|{key.region}|{key.profile}|{__version__}" + (
+        "|levels" if key.progressive else "")
     return '"' + hashlib.sha1(text.encode()).hexdigest()[:24] + '"'
 
 
@@ -214,7 +216,12 @@ def build_map(c: Collection, key: MapKey, verify: bool = True) -> MapResult:
         except ValueError as e:
             raise ApiError(422, f"cannot build the map of {c.id!r} in this bbox: {e}",
                            "MapNotBuildable") from None
-    data = Pipeline(profile=key.profile, verify=verify).encode(pm).data
+    if key.progressive:
+        from ..levels.stream import encode_progressive
+
+        data = encode_progressive(pm, verify=verify, progress=False)
+    else:
+        data = Pipeline(profile=key.profile, verify=verify).encode(pm).data
     dt = time.perf_counter() - t0
     log.info("encoded %s region %s (%s): %d features, %d bytes in %.3f s", c.id,
              "whole" if key.region is None else key.region[:4], key.profile,
