@@ -657,12 +657,17 @@ def test_real_map_states():
 
 
 def test_real_map_with_crossings_is_rejected():
-    """counties-10m has proper crossings (data/SOURCES.md): a ValueError names two of them."""
+    """counties-10m has proper crossings and arcs through other arcs' vertices
+    (data/SOURCES.md): a ValueError names one such fault, which must be genuine."""
     path = DATA / "real" / "counties-10m.json"
     pts, cons = load_topojson_edges(path)
-    with pytest.raises(ValueError, match=r"constraints \d+ .* cross") as info:
+    with pytest.raises(ValueError, match=r"constraints? \d+ .*(cross|passes through)") as info:
         constrained_delaunay(pts, cons)
-    m = re.match(r"constraints (\d+) \(.*\) and (\d+) \(", str(info.value))
-    i, j = int(m[1]), int(m[2])
     p = [tuple(map(int, q)) for q in pts]
-    assert _conflict(p, tuple(cons[i]), tuple(cons[j]))
+    m = re.match(r"constraints (\d+) \(.*\) and (\d+) \(", str(info.value))
+    if m:
+        assert _conflict(p, tuple(cons[int(m[1])]), tuple(cons[int(m[2])]))
+        return
+    m = re.match(r"constraint (\d+) .* passes through point (\d+) ", str(info.value))
+    (a, b), c = cons[int(m[1])], int(m[2])
+    assert orient(p[a], p[b], p[c]) == 0 and c not in (a, b)

@@ -321,6 +321,88 @@ void test_dyadic_shells() {
     CHECK(dyadic_between(0.3, 0.4) == 0.375);
 }
 
+// A constrained triangulation: the constraints are edges, and every other edge is locally
+// Delaunay under the canonical test (the definition; unique).
+void check_cdt(const Mesh& m, const std::vector<Pt>& P, const std::vector<char>& on,
+               const std::vector<i32>& C) {
+    check_topology(m);
+    for (i32 e = 0; e < i32(m.tri.size()); ++e) {
+        const i32 o = m.opp[e];
+        if (o < 0 || on[e]) continue;
+        CHECK(!incircle_perturbed(P[m.tri[e]], P[m.tri[next_he(e)]], P[m.tri[prev_he(e)]],
+                                  P[m.tri[prev_he(o)]]));
+    }
+    for (std::size_t k = 0; k < C.size(); k += 2) CHECK(m.has_edge(C[k], C[k + 1]));
+}
+
+void test_constraint_insertion_work_is_linear() {
+    // Adversarial families: one constraint across chains bulging towards it (flips
+    // took 18 per crossed edge at 5,000 crossings), and nearly parallel constraints
+    // between two rows (each crossed the edges the one before left: 250,000 crossings
+    // for 1,000 points when inserted in order).  The work per crossed edge stays
+    // bounded, and so does the total crossed for the parallel ones (random order).
+    for (const int k : {200, 800, 3200}) {
+        std::vector<Pt> P{{0, 1000000}, {k + 1, 1000000}};
+        for (int i = 1; i <= k; ++i) {
+            const double t = double(i) * (k + 1 - i) / (double(k) * k);
+            const int d = 1 + std::max(0, int((0.25 - t) * 4000));
+            P.push_back({i, 1000000 + d});
+            P.push_back({i, 1000000 - d});
+        }
+        InsertionWork w;
+        std::vector<char> on;
+        const std::vector<i32> C{0, 1};
+        const Mesh m = constrained_mesh(P, C, &on, &w);
+        check_cdt(m, P, on, C);
+        CHECK(w.crossed > k / 4 && w.fallbacks == 0 && w.flips == 0 && w.legal == 0);
+        CHECK(w.tests <= 4 * w.crossed);
+    }
+    for (const int k : {200, 800, 3200}) {
+        std::vector<Pt> P;
+        std::vector<i32> C;
+        for (int i = 0; i < k; ++i) {
+            P.push_back({10 * i, 1000});
+            P.push_back({10 * i + 5, 0});
+        }
+        for (int i = 0; i + k / 2 < k; ++i) C.insert(C.end(), {2 * i, 2 * (i + k / 2) + 1});
+        InsertionWork w;
+        std::vector<char> on;
+        const Mesh m = constrained_mesh(P, C, &on, &w);
+        check_cdt(m, P, on, C);
+        const double n = double(P.size());
+        CHECK(w.crossed <= n * std::log2(n) && w.fallbacks == 0);
+        CHECK(w.tests <= 4 * w.crossed && w.flips + w.legal == 0);
+    }
+    // Random points and random non-crossing constraints (a noded random graph's
+    // Delaunay-free edges): the same triangles as inserting each into the plain
+    // Delaunay triangulation one by one and flipping, checked by the definition.
+    for (unsigned seed = 1; seed <= 20; ++seed) {
+        const std::vector<Pt> P = random_points(400, 3000, seed);
+        std::mt19937 rng(seed);
+        std::vector<i32> C;
+        for (int tries = 0; tries < 200; ++tries) {
+            const i32 a = i32(rng() % P.size()), b = i32(rng() % P.size());
+            if (a == b) continue;
+            bool ok = true;
+            for (std::size_t k = 0; ok && k < C.size(); k += 2) {
+                const i32 c = C[k], d = C[k + 1];
+                if ((c == a && d == b) || (c == b && d == a)) ok = false;
+                else if (c != a && c != b && d != a && d != b)
+                    ok = segment_conflict(P[a], P[b], P[c], P[d]) == 0;
+                else ok = segment_conflict(P[a], P[b], P[c], P[d]) == 0 &&
+                          !(orient(P[a], P[b], P[c]) == 0 && orient(P[a], P[b], P[d]) == 0);
+            }
+            for (std::size_t v = 0; ok && v < P.size(); ++v) ok = !on_interior(P[a], P[b], P[v]);
+            if (ok) C.insert(C.end(), {a, b});
+        }
+        InsertionWork w;
+        std::vector<char> on;
+        const Mesh m = constrained_mesh(P, C, &on, &w);
+        check_cdt(m, P, on, C);
+        CHECK(w.tests + w.flips + w.legal <= 8 * w.crossed + 8);
+    }
+}
+
 void test_conforming_result_passes_its_verifier() {
     // A segment the Delaunay triangulation lacks, conformed and as a constraint.
     const std::vector<Pt> P{{0, 2}, {10, 2}, {5, 3}, {5, 1}};
@@ -397,6 +479,7 @@ int main() {
     run("csr is a stable bucketing", test_csr_is_a_stable_bucketing);
     run("pslg validator names the fault", test_pslg_validator_names_the_fault);
     run("constrained mesh contains its constraints", test_constrained_mesh_contains_its_constraints);
+    run("constraint insertion work is linear", test_constraint_insertion_work_is_linear);
     run("piece index matches brute force", test_piece_index_matches_brute_force);
     run("removal pass keeps only needed points", test_removal_pass_keeps_only_needed_points);
     run("dyadic shells", test_dyadic_shells);

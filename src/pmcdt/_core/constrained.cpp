@@ -4,10 +4,16 @@
 // one at a time.  For a constraint ab that is not already an edge, walk from
 // a towards b through the triangles the open segment crosses (exact orient
 // tests; a vertex on the open segment or a crossed constraint is an input
-// error).  The crossed edges are then removed by Sloan's flips (flip any
-// crossed edge whose quadrilateral is strictly convex, until none crosses),
-// and Lawson flips with the canonical in-circle test, never flipping a
-// constraint, restore local Delaunayness from every edge of the region.
+// error, found before anything changes).  The crossed triangles form a cavity:
+// on each side of ab, the polygon between ab and the cavity's vertices there.
+// Each is retriangulated as its own constrained Delaunay triangulation
+// (Shewchuk and Brown's randomized cavity algorithm: expected time linear in
+// the crossed edges), in the same triangle slots; nothing outside changes.
+// When a vertex hangs into the cavity on a single edge (the polygon repeats a
+// vertex) the crossed edges are flipped away instead (Sloan: flip any crossed
+// edge whose quadrilateral is strictly convex), then Lawson flips with the
+// canonical in-circle test, never flipping a constraint, restore local
+// Delaunayness from every edge of the region.
 //
 // Why this is the canonical answer: a constrained triangulation in which
 // every non-constraint edge is locally Delaunay is the constrained Delaunay
@@ -16,24 +22,24 @@
 // symbolic perturbation of the heights, i.e. a consistent lifting of points
 // in general position.  Lawson flips lower the lifted surface, so they end,
 // and the CDT under such a lifting is unique.  Hence the result does not
-// depend on the order of insertion or of the flips.
+// depend on the order of insertion, of the flips or of the cavity algorithm.
 //
-// (Retriangulating the crossed region as two pseudo-polygons, Anglada's
-// recursion, is faster in theory but assumes the region is a simple polygon
-// on each side; in a CDT a vertex can hang into it on a single edge, which the
-// flip-based insertion handles without special cases.)
-//
-// Constraints are inserted in an order defined by their coordinates, each
-// from its lexicographically smaller end, so the output (triangle order
-// included) depends only on the geometry.
+// Constraints are inserted in an order defined by their coordinates (then a
+// fixed pseudo-random permutation of it), each from its lexicographically
+// smaller end, so the output (triangle order included) depends only on the
+// geometry.
 #include "constrained.hpp"
 
 #include <algorithm>
+#include <array>
+#include <cstdint>
 #include <numeric>
 #include <stdexcept>
 #include <string>
+#include <unordered_map>
 
 #include "delaunay.hpp"
+#include "pslg.hpp"  // edge_key
 
 namespace pmcdt {
 
@@ -62,8 +68,8 @@ inline bool ahead(Pt a, Pt b, Pt v) {
 
 class Inserter {
    public:
-    Inserter(const std::vector<Pt>& P, const std::vector<i32>& C, Mesh& M)
-        : P_(P), C_(C), M_(M), cid_(M.tri.size(), -1), qpos_(M.tri.size(), -1) {
+    Inserter(const std::vector<Pt>& P, const std::vector<i32>& C, Mesh& M, InsertionWork& work)
+        : P_(P), C_(C), M_(M), work_(work), cid_(M.tri.size(), -1), qpos_(M.tri.size(), -1) {
         if (M.vhe.size() != P.size()) M.index_vertices(i32(P.size()));
     }
 
@@ -108,6 +114,7 @@ class Inserter {
     // Returns 1 when v-t is already an edge (now marked), 2 when the open
     // segment leaves the triangle through its edge opposite v, 0 otherwise.
     int probe(i32 ci, i32 v, i32 t, i32 e) {
+        ++work_.probed;
         const i32 u = M_.tri[next_he(e)], w = M_.tri[prev_he(e)];
         if (u == t) {
             mark(e, ci);
@@ -139,6 +146,7 @@ class Inserter {
         for (;;) {
             if (cid_[h] >= 0) throw_cross(ci, cid_[h]);
             enqueue(h);
+            ++work_.crossed;
             const i32 o = M_.opp[h];
             if (o < 0) throw std::logic_error("pmcdt: constraint walk left the hull");
             slots_.push_back(o / 3);
@@ -149,6 +157,9 @@ class Inserter {
             h = s > 0 ? next_he(o)   // v is left: cross u -> v
                       : prev_he(o);  // v is right: cross v -> w
         }
+
+        if (retriangulate(ci, a, b)) return;
+        ++work_.fallbacks;
 
         // Sloan's segment insertion: flip a crossed edge whenever its
         // quadrilateral is strictly convex; the new diagonal goes back into the
@@ -167,6 +178,7 @@ class Inserter {
             const int sx = sign(orient(P_[c], P_[d], P_[M_.tri[x]]));
             const int sy = sign(orient(P_[c], P_[d], P_[M_.tri[f]]));
             if (sx * sy < 0) {
+                ++work_.flips;
                 flip(x);  // the new diagonal c -> d sits at prev_he(x)
                 const int sc = sign(orient(P_[a], P_[b], P_[c]));
                 const int sd = sign(orient(P_[a], P_[b], P_[d]));
@@ -203,6 +215,169 @@ class Inserter {
         queue_.push_back(h);
     }
 
+    // The cavity of the crossed triangles (slots_, crossed half-edges in
+    // queue_) retriangulated directly: on each side of a -> b the constrained
+    // Delaunay triangulation of the polygon between the segment and the chain of
+    // cavity vertices on that side (polygon_cdt), written into the same slots
+    // and linked to the unchanged triangles around.  Returns false, changing
+    // nothing, when a chain repeats a vertex (one hangs into the cavity on a
+    // single edge): the flips handle that.
+    bool retriangulate(i32 ci, i32 a, i32 b) {
+        upper_.assign({a});
+        lower_.assign({a});
+        for (const i32 h : queue_) {  // h runs from the right of a -> b to its left
+            const i32 r = M_.tri[h], l = M_.tri[next_he(h)];
+            if (lower_.back() != r) lower_.push_back(r);
+            if (upper_.back() != l) upper_.push_back(l);
+        }
+        upper_.push_back(b);
+        lower_.push_back(b);
+        if (upper_.size() + lower_.size() - 4 != slots_.size()) return false;
+        seen_.clear();
+        for (const i32 v : upper_) seen_.push_back(v);
+        for (std::size_t k = 1; k + 1 < lower_.size(); ++k) seen_.push_back(lower_[k]);
+        std::sort(seen_.begin(), seen_.end());
+        if (std::adjacent_find(seen_.begin(), seen_.end()) != seen_.end()) return false;
+        // The cavity's outer edges: per directed edge (x, y) of a cavity triangle that
+        // is not crossed, its twin outside and its mark.
+        outer_.clear();
+        for (const i32 t : slots_) qpos_[3 * t] = qpos_[3 * t + 1] = qpos_[3 * t + 2] = -2;
+        for (const i32 h : queue_) qpos_[h] = qpos_[M_.opp[h]] = -3;
+        for (const i32 t : slots_)
+            for (i32 k = 0; k < 3; ++k) {
+                const i32 g = 3 * t + k;
+                if (qpos_[g] == -3) continue;
+                const i32 o = M_.opp[g];
+                if (o >= 0 && qpos_[o] == -2) return restore_qpos();  // an inner edge left
+                outer_.push_back({edge_key(M_.tri[g], M_.tri[next_he(g)]), M_.tri[g], o, cid_[g]});
+            }
+        std::sort(outer_.begin(), outer_.end(),
+                  [](const Outer& x, const Outer& y) { return x.key < y.key; });
+        // New triangles (ccw), upper polygon from base a -> b, lower from b -> a.
+        tris_.clear();
+        std::reverse(lower_.begin(), lower_.end());
+        polygon_cdt(upper_);
+        polygon_cdt(lower_);
+        if (tris_.size() != slots_.size()) throw std::logic_error("pmcdt: cavity triangle count");
+        // Write them into the slots, then link: inner twins by a sorted list of
+        // directed edges, outer edges to the twins recorded above.
+        inner_.clear();
+        for (std::size_t n = 0; n < tris_.size(); ++n) {
+            const i32 t = slots_[n];
+            M_.set_triangle(t, tris_[n][0], tris_[n][1], tris_[n][2]);
+            for (i32 k = 0; k < 3; ++k) {
+                const i32 g = 3 * t + k;
+                qpos_[g] = -1;
+                cid_[g] = -1;
+                M_.opp[g] = -1;
+                inner_.push_back({edge_key(M_.tri[g], M_.tri[next_he(g)]), M_.tri[g], g, -1});
+            }
+        }
+        std::sort(inner_.begin(), inner_.end(), [](const Outer& x, const Outer& y) {
+            return x.key < y.key || (x.key == y.key && x.from < y.from);
+        });
+        std::size_t q = 0;
+        for (std::size_t n = 0; n < inner_.size(); ++n) {
+            const Outer& g = inner_[n];
+            if (n + 1 < inner_.size() && inner_[n + 1].key == g.key) {  // two new triangles
+                M_.link(g.he, inner_[n + 1].he);
+                ++n;
+                continue;
+            }
+            while (q < outer_.size() && outer_[q].key < g.key) ++q;
+            if (q == outer_.size() || outer_[q].key != g.key || outer_[q].from != g.from)
+                throw std::logic_error("pmcdt: cavity edge without its outer twin");
+            M_.link(g.he, outer_[q].he);
+            cid_[g.he] = outer_[q].mark;
+        }
+        bool marked = false;
+        for (const Outer& g : inner_)
+            if (M_.tri[g.he] == a && M_.tri[next_he(g.he)] == b) {
+                mark(g.he, ci);
+                marked = true;
+            }
+        if (!marked) throw std::logic_error("pmcdt: inserted constraint edge not found");
+        return true;
+    }
+
+    // The constrained Delaunay triangulation of the polygon V[0] -> V[last] (the
+    // base) back along V, V lying left of the base, appended to tris_: Shewchuk
+    // and Brown's cavity algorithm.  The chain vertices are removed from a linked
+    // list in a random order, then put back in the opposite order, each by digging
+    // out the triangles whose circle holds it (or that it would overlap) from the
+    // list edge it returns to; expected time linear in the chain.
+    void polygon_cdt(const std::vector<i32>& V) {
+        const i32 m = i32(V.size());
+        if (m < 3) return;
+        nxt_.resize(m);
+        prv_.resize(m);
+        perm_.resize(m - 2);
+        for (i32 i = 0; i < m; ++i) nxt_[i] = i + 1, prv_[i] = i - 1;
+        for (i32 i = 0; i < m - 2; ++i) perm_[i] = i + 1;
+        for (i32 k = m - 3; k > 0; --k) std::swap(perm_[k], perm_[std::size_t(random() % u64(k + 1))]);
+        for (i32 k = m - 3; k > 0; --k) {
+            const i32 u = perm_[k];
+            nxt_[prv_[u]] = nxt_[u];
+            prv_[nxt_[u]] = prv_[u];
+        }
+        apex_.clear();
+        add(0, m - 1, perm_[0]);
+        for (i32 k = 1; k < m - 2; ++k) {
+            const i32 u = perm_[k];
+            dig(V, u, prv_[u], nxt_[u]);
+        }
+        // Collected by a walk from the base (deterministic, linear).
+        span_.assign({{0, m - 1}});
+        while (!span_.empty()) {
+            const auto [x, y] = span_.back();
+            span_.pop_back();
+            const auto it = apex_.find(edge_dir(x, y));
+            if (it == apex_.end()) continue;
+            const i32 c = it->second;
+            tris_.push_back({V[x], V[y], V[c]});
+            span_.push_back({c, y});  // the triangles across (y, c) and (c, x)
+            span_.push_back({x, c});
+        }
+    }
+
+    static u64 edge_dir(i32 x, i32 y) { return (u64(u32(x)) << 32) | u32(y); }
+    void add(i32 x, i32 y, i32 c) {  // triangle (x, y, c), ccw
+        apex_[edge_dir(x, y)] = c;
+        apex_[edge_dir(y, c)] = x;
+        apex_[edge_dir(c, x)] = y;
+    }
+    // u returns to the polygon beyond the edge x -> y (u on its left, unless the
+    // polygon so far overlaps itself there).
+    void dig(const std::vector<i32>& V, i32 u, i32 x, i32 y) {
+        const auto it = apex_.find(edge_dir(y, x));
+        if (it != apex_.end()) {
+            const i32 z = it->second;  // the triangle (y, x, z) across
+            ++work_.tests;
+            if (orient(P_[V[x]], P_[V[y]], P_[V[u]]) <= 0 ||
+                incircle_perturbed(P_[V[y]], P_[V[x]], P_[V[z]], P_[V[u]])) {
+                apex_.erase(edge_dir(y, x));
+                apex_.erase(edge_dir(x, z));
+                apex_.erase(edge_dir(z, y));
+                dig(V, u, x, z);
+                dig(V, u, z, y);
+                return;
+            }
+        }
+        add(x, y, u);
+    }
+    u64 random() {
+        u64 z = (rng_ += 0x9e3779b97f4a7c15ull);
+        z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+        z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+        return z ^ (z >> 31);
+    }
+
+    bool restore_qpos() {
+        for (const i32 t : slots_) qpos_[3 * t] = qpos_[3 * t + 1] = qpos_[3 * t + 2] = -1;
+        for (std::size_t q = 0; q < queue_.size(); ++q) qpos_[queue_[q]] = i32(q);
+        return false;
+    }
+
     [[noreturn]] void throw_cross(i32 ci, i32 cj) const {
         if (cj < ci) std::swap(ci, cj);
         throw std::invalid_argument("constraints " + std::to_string(ci) + " (joining points " +
@@ -227,6 +402,7 @@ class Inserter {
     void legalize() {
         M_.legalize(P_, stack_, Legalize::All, [this](i32 e) { return cid_[e] >= 0; },
                     [this](i32 e) {
+                        ++work_.legal;
                         carry_flip(M_, cid_, e, -1);
                         carry_flip(M_, qpos_, e, -1);
                     });
@@ -235,10 +411,21 @@ class Inserter {
     const std::vector<Pt>& P_;
     const std::vector<i32>& C_;
     Mesh& M_;
+    InsertionWork& work_;
     std::vector<i32> cid_;  // constraint id per half-edge, -1 when none
     std::vector<i32> qpos_;  // position of a half-edge in queue_, -1 when not queued
     // Scratch, reused across insertions.
-    std::vector<i32> slots_, queue_, stack_;
+    std::vector<i32> slots_, queue_, stack_, upper_, lower_, seen_;
+    struct Outer {
+        u64 key;
+        i32 from, he, mark;
+    };
+    std::vector<Outer> outer_, inner_;
+    std::vector<std::array<i32, 3>> tris_;
+    std::vector<i32> nxt_, prv_, perm_;
+    std::vector<std::pair<i32, i32>> span_;
+    std::unordered_map<u64, i32> apex_;  // per directed edge of a cavity triangle: its apex
+    u64 rng_ = 0;
 };
 
 // All points collinear (or fewer than three): no triangles, and a constraint
@@ -271,7 +458,7 @@ void check_indices(const std::vector<i32>& C, i32 n) {
 
 // constrain_mesh once the constraints' indices are checked.
 void insert_constraints(Mesh& M, const std::vector<Pt>& P, const std::vector<i32>& C,
-                        std::vector<char>* is_constraint_he) {
+                        std::vector<char>* is_constraint_he, InsertionWork* work) {
     const i32 S = i32(C.size() / 2);
 
     // Canonical insertion order: by the coordinates of the lexicographically
@@ -297,13 +484,29 @@ void insert_constraints(Mesh& M, const std::vector<Pt>& P, const std::vector<i32
                 " are duplicates: both join points " + std::to_string(lo(order[k])) + " and " +
                 std::to_string(hi(order[k])));
 
+    // Then a fixed pseudo-random permutation of that order (Fisher-Yates with a
+    // SplitMix64 stream of a fixed seed: the same on every platform).  Inserted
+    // in sorted order, nearly parallel constraints can each cross edges the one
+    // before created, quadratic in all; in random order the expected total is
+    // near linear, as in randomized incremental construction.  The result does
+    // not depend on the order, and the order still depends only on the geometry.
+    std::uint64_t state = 0x9e3779b97f4a7c15ull;
+    for (i32 k = S - 1; k > 0; --k) {
+        std::uint64_t z = (state += 0x9e3779b97f4a7c15ull);
+        z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+        z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+        z ^= z >> 31;
+        std::swap(order[k], order[std::size_t(z % std::uint64_t(k + 1))]);
+    }
+
     if (M.tri.empty()) {
         check_collinear(P, C);
         if (is_constraint_he) is_constraint_he->clear();
         return;
     }
 
-    Inserter ins(P, C, M);
+    InsertionWork ignored;
+    Inserter ins(P, C, M, work ? *work : ignored);
     for (const i32 ci : order) ins.insert(ci);
     if (is_constraint_he) {
         const std::vector<i32>& cid = ins.cid();
@@ -315,17 +518,17 @@ void insert_constraints(Mesh& M, const std::vector<Pt>& P, const std::vector<i32
 }  // namespace
 
 Mesh constrained_mesh(const std::vector<Pt>& P, const std::vector<i32>& C,
-                      std::vector<char>* is_constraint_he) {
+                      std::vector<char>* is_constraint_he, InsertionWork* work) {
     check_indices(C, i32(P.size()));  // before the triangulation names duplicate points
     Mesh M = delaunay_mesh(P);
-    insert_constraints(M, P, C, is_constraint_he);
+    insert_constraints(M, P, C, is_constraint_he, work);
     return M;
 }
 
 void constrain_mesh(Mesh& M, const std::vector<Pt>& P, const std::vector<i32>& C,
-                    std::vector<char>* is_constraint_he) {
+                    std::vector<char>* is_constraint_he, InsertionWork* work) {
     check_indices(C, i32(P.size()));
-    insert_constraints(M, P, C, is_constraint_he);
+    insert_constraints(M, P, C, is_constraint_he, work);
 }
 
 }  // namespace pmcdt

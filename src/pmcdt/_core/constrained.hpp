@@ -2,6 +2,7 @@
 // edges (docs/design.md).
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include "mesh.hpp"
@@ -28,8 +29,19 @@ namespace pmcdt {
 // constraint at fault: crossing another (both named), passing through a point
 // (the point named), zero length, duplicate (both named), index out of range;
 // and, from delaunay_mesh, naming duplicate points.
+// Work done by the insertion, for tests that bound it: every count is summed
+// over the constraints.
+struct InsertionWork {
+    std::int64_t probed = 0;   // triangles looked at around the ends to find the first crossed one
+    std::int64_t crossed = 0;  // edges crossed by the constraints (in the mesh at their insertion)
+    std::int64_t flips = 0;    // flips removing crossed edges
+    std::int64_t legal = 0;    // Lawson flips restoring local Delaunayness afterwards
+    std::int64_t tests = 0;    // in-circle tests retriangulating cavities directly
+    std::int64_t fallbacks = 0;  // cavities left to the flips (a vertex hanging into them)
+};
+
 Mesh constrained_mesh(const std::vector<Pt>& P, const std::vector<i32>& constraints,
-                      std::vector<char>* is_constraint_he = nullptr);
+                      std::vector<char>* is_constraint_he = nullptr, InsertionWork* work = nullptr);
 
 // The same in place, from M = delaunay_mesh(P): constrained_mesh is
 // delaunay_mesh followed by this.  A decoder that has already built the
@@ -37,6 +49,6 @@ Mesh constrained_mesh(const std::vector<Pt>& P, const std::vector<i32>& constrai
 // building it twice.  M must be the canonical Delaunay triangulation of P
 // (not checked); the errors are those of constrained_mesh.
 void constrain_mesh(Mesh& M, const std::vector<Pt>& P, const std::vector<i32>& constraints,
-                    std::vector<char>* is_constraint_he = nullptr);
+                    std::vector<char>* is_constraint_he = nullptr, InsertionWork* work = nullptr);
 
 }  // namespace pmcdt
