@@ -2,6 +2,7 @@
 // independent range-coded payloads with context models.
 
 import {StreamError, require} from './errors.js';
+import {vertexHalfedges} from './regions.js';
 import {RangeDecoder, models, PREFIX_SLOTS, SUFFIX_SLOTS, UINT_SLOTS, SIGN_SLOTS} from './rangecoder.js';
 
 const MAG_CLASSES = 16;
@@ -73,11 +74,11 @@ export function decodeNodesCompact(payload, n) {
                 const major = Math.abs(Dx) >= Math.abs(Dy) ? 0 : 1;
                 const dm = major === 0 ? Dx : Dy, dn = major === 0 ? Dy : Dx;
                 const len = Math.abs(dm), step = dm >= 0 ? 1 : -1;
-                require('NODE', len > 0, `nodes: node ${k} refers to an empty segment`);
+                if (len === 0) throw new StreamError('NODE', `nodes: node ${k} refers to an empty segment`);
                 const c = magClass(len);
                 const t = rc.sintWith(ZA, c * SIGN_SLOTS, PA, c * PREFIX_SLOTS, S, 0) +
                     Math.floor((tprev + len) / 2);
-                require('NODE', t >= 0 && t <= len, `nodes: node ${k} lies off its segment`);
+                if (!(t >= 0 && t <= len)) throw new StreamError('NODE', `nodes: node ${k} lies off its segment`);
                 const across = rc.sintWith(ZC, 0, PC, 0, S, 0);
                 const am = major === 0 ? ax : ay, an = major === 0 ? ay : ax;
                 const pm = am + step * t;
@@ -143,47 +144,38 @@ export function decodeEdgeBitsCompact(payload, edges, steiner, n, known) {
     return bits;
 }
 
-/** Index of edge (a, b), a < b, in the sorted edge list, or -1. */
-export function findEdge(edges, a, b) {
-    let lo = 0, hi = edges.length / 2;
-    while (lo < hi) {
-        const mid = (lo + hi) >> 1;
-        if (edges[2 * mid] < a || (edges[2 * mid] === a && edges[2 * mid + 1] < b)) lo = mid + 1;
-        else hi = mid;
-    }
-    return lo < edges.length / 2 && edges[2 * lo] === a && edges[2 * lo + 1] === b ? lo : -1;
-}
-
 /** Section 4 (compact): the `count` constraints, read against the unconstrained Delaunay
- * triangulation (`tri`, `opp`: triangles and twin half-edges); flat pairs, the consecutive ones
- * first. */
-export function decodeConstraintsCompact(payload, count, tri, opp, n) {
+ * triangulation (`tri`, `opp`: triangles and twin half-edges; `vhe`: a half-edge leaving each
+ * node, the hull one on the hull); flat pairs, the consecutive ones first. */
+export function decodeConstraintsCompact(payload, count, tri, opp, n, vhe = vertexHalfedges(tri, opp, n).vhe) {
     const rc = new RangeDecoder(payload, 'CONS');
     const CB = models(2), CA = models(UINT_SLOTS), CS = models(UINT_SLOTS);
     const out = new Uint32Array(2 * count);
-    const m = tri.length, nextHe = (e) => (e % 3 === 2 ? e - 2 : e + 1);
-    // joins[i]: (i, i + 1) is an edge; adjacency (CSR over half-edges) for the other pairs.
-    const joins = new Uint8Array(n), start = new Int32Array(n + 1), nbr = new Int32Array(m);
+    const m = tri.length;
+    const joins = new Uint8Array(n); // joins[i]: (i, i + 1) is an edge
     for (let e = 0; e < m; e++) {
-        const a = tri[e], b = tri[nextHe(e)];
+        const a = tri[e], b = tri[e % 3 === 2 ? e - 2 : e + 1];
         if (b === a + 1) joins[a] = 1;
-        else if (a === b + 1) joins[b] = 1;
-        start[a + 1]++;
+        else if (a === b + 1) joins[b] = 1; // a hull edge has one half-edge
     }
-    for (let v = 0; v < n; v++) start[v + 1] += start[v];
-    const fill = start.slice(0, n);
-    for (let e = 0; e < m; e++) nbr[fill[tri[e]]++] = tri[nextHe(e)];
-    const isEdge = (a, b) => {
-        for (let j = start[a]; j < start[a + 1]; j++) if (nbr[j] === b) return true;
-        for (let j = start[b]; j < start[b + 1]; j++) if (nbr[j] === a) return true; // hull
-        return false;
+    const isEdge = (a, b) => { // the fan of a, counter-clockwise from its hull half-edge
+        let e = vhe[a];
+        const start = e;
+        if (e < 0) return false; // no triangle at all
+        for (;;) {
+            if (tri[e % 3 === 2 ? e - 2 : e + 1] === b) return true;
+            const p = e % 3 === 0 ? e + 2 : e - 1;
+            if (tri[p] === b) return true;
+            e = opp[p];
+            if (e < 0 || e === start) return false;
+        }
     };
     let c = 0, prev = 0;
     for (let i = 0; i + 1 < n; i++) {
         if (joins[i]) continue;
         prev = rc.bit(CB, prev);
         if (prev) {
-            require('CONS', c < count, `constraints: more than the header's ${count}`);
+            if (c >= count) throw new StreamError('CONS', `constraints: more than the header's ${count}`);
             out[2 * c] = i;
             out[2 * c + 1] = i + 1;
             c++;
@@ -192,9 +184,9 @@ export function decodeConstraintsCompact(payload, count, tri, opp, n) {
     let last = 0, lastTo = -1;
     for (; c < count; c++) {
         const a = last + rc.uint(CA, 0), b = a + 2 + rc.uint(CS, 0);
-        require('CONS', b < n, `constraints: (${a}, ${b}) refers to a node that does not exist`);
+        if (b >= n) throw new StreamError('CONS', `constraints: (${a}, ${b}) refers to a node that does not exist`);
         require('CONS', a !== last || b > lastTo, 'constraints: not sorted and distinct');
-        require('CONS', !isEdge(a, b), `constraints: (${a}, ${b}) is a Delaunay edge`);
+        if (isEdge(a, b)) throw new StreamError('CONS', `constraints: (${a}, ${b}) is a Delaunay edge`);
         out[2 * c] = a;
         out[2 * c + 1] = b;
         last = a;
@@ -217,8 +209,10 @@ export function decodeFacesCompact(payload, nRegions) {
         let f = kind === 0 ? seen++ : -1;
         if (kind === 2) {
             const rank = rc.uint(IDX, 0);
-            require('FACE', rank < recent.length, `regions: region ${r} refers to feature rank ${rank}, ` +
-                `only ${recent.length} features have appeared`);
+            if (rank >= recent.length) {
+                throw new StreamError('FACE', `regions: region ${r} refers to feature rank ${rank}, ` +
+                    `only ${recent.length} features have appeared`);
+            }
             f = recent.splice(recent.length - 1 - rank, 1)[0];
         }
         if (kind !== 1) recent.push(f);
