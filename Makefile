@@ -72,6 +72,7 @@ bench: $(VENV)/.installed-test web/node_modules/.installed chromium
 	cd bench/js && npm ci --silent
 	$(BIN)/python bench/delaunay.py
 	$(BIN)/python bench/conforming.py
+	$(BIN)/python bench/fans.py
 	$(BIN)/python bench/sizes.py
 	$(BIN)/python bench/codec.py
 	$(BIN)/python bench/load.py
