@@ -69,7 +69,11 @@ def _print_encoded(name: str, res) -> None:
     if report:
         print("  " + report.replace("\n", "\n  "))
     print(f"  {res.steiner:,} Steiner points, {res.constraints:,} explicit constraints")
-    print("  " + ", ".join(f"{k} {v:.2f} s" for k, v in res.seconds.items()))
+    print("  " + _timings(res))
+
+
+def _timings(res) -> str:
+    return ", ".join(f"{k} {v:.2f} s" for k, v in res.seconds.items())
 
 
 def cmd_decode(args: argparse.Namespace) -> int:
@@ -226,8 +230,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
           f"{sizes['paper']:,} bytes")
     print(f"  compact stream as `pmcdt encode` makes it (the segments that are not Delaunay "
           f"edges sent as constraints, no Steiner point): {len(default):,} bytes")
-    print("  " + ", ".join(f"{k} {v:.2f} s" for k, v in res.seconds.items())
-          + f", decode {t1 - t0:.2f} s")
+    print(f"  {_timings(res)}, decode {t1 - t0:.2f} s")
     print(f"  wrote {out / 'nl.pmcdt'}, {out / 'nl-compact.pmcdt'}, {out / 'nl-paper.pmcdt'} "
           f"and {out / 'nl.png'}")
     if not args.no_serve:

@@ -42,7 +42,8 @@ NB_MODULE(_core, m) {
             std::vector<std::int32_t> tri;
             {
                 nb::gil_scoped_release release;
-                tri = normalized_triangles(delaunay_mesh(P).tri);
+                tri = std::move(delaunay_mesh(P).tri);  // the rest of the mesh freed first
+                normalize_triangles(tri);
             }
             return to_numpy(std::move(tri), 3);
         },
@@ -128,7 +129,8 @@ NB_MODULE(_core, m) {
             {
                 nb::gil_scoped_release release;
                 check_distinct(P);
-                tri = normalized_triangles(canonicalize(P, std::move(tri)).tri);
+                tri = std::move(canonicalize(P, std::move(tri)).tri);
+                normalize_triangles(tri);
             }
             return to_numpy(std::move(tri), 3);
         },

@@ -6,7 +6,7 @@
 #include <numeric>
 #include <stdexcept>
 #include <string>
-#include <tuple>
+#include <utility>
 
 #include "csr.hpp"
 
@@ -66,31 +66,29 @@ std::vector<i32> sorted_edges(const Mesh& mesh, i32 n) {
 }
 
 // The triangles rotated to start at their smallest index, sorted, each with its input
-// index: a counting sort on that smallest index, then the rows that share it (the few
-// triangles a vertex leads) sorted on the rest.  Two counter-clockwise triangles of one
+// index: a counting sort on that smallest index, then each bucket (the few triangles a
+// vertex leads) sorted on the rest.  Two counter-clockwise triangles of one
 // triangulation never share a directed edge, so (first, second) is a total order; for a
 // set that is not a triangulation the third index breaks ties.
 std::vector<CanonicalRow> canonical_rows(const std::vector<i32>& tri) {
     const std::size_t m = tri.size() / 3;
-    std::vector<CanonicalRow> rows(m);
     i32 n = 0;
-    for (std::size_t t = 0; t < m; ++t) {
-        const i32* v = tri.data() + 3 * t;
-        const int r = smallest_first(v);
-        rows[t] = {v[r], v[(r + 1) % 3], v[(r + 2) % 3], i32(t)};
-        n = std::max(n, rows[t].a + 1);
-    }
-    Csr<CanonicalRow> by_first(std::size_t(n), [&](auto&& add) {
-        for (const CanonicalRow& x : rows) add(std::size_t(x.a), x);
+    for (const i32 v : tri) n = std::max(n, v + 1);
+    Csr<CanonicalRow> by_lead(std::size_t(n), [&](auto&& add) {
+        for (std::size_t t = 0; t < m; ++t) {
+            const i32* v = tri.data() + 3 * t;
+            const int r = smallest_first(v);
+            add(std::size_t(v[r]), CanonicalRow{v[r], v[(r + 1) % 3], v[(r + 2) % 3], i32(t)});
+        }
     });
     auto rest = [](const CanonicalRow& x, const CanonicalRow& y) {
-        return std::tie(x.b, x.c) < std::tie(y.b, y.c);
+        return std::pair(x.b, x.c) < std::pair(y.b, y.c);
     };
     for (std::size_t v = 0; v < std::size_t(n); ++v)
-        if (by_first.end(v) - by_first.begin(v) > 1)
-            std::sort(by_first.items.begin() + by_first.begin(v),
-                      by_first.items.begin() + by_first.end(v), rest);
-    return std::move(by_first.items);
+        if (by_lead.end(v) - by_lead.begin(v) > 1)
+            std::sort(by_lead.items.begin() + by_lead.begin(v),
+                      by_lead.items.begin() + by_lead.end(v), rest);
+    return std::move(by_lead.items);
 }
 
 std::vector<i32> canonical_places(const std::vector<i32>& tri) {
@@ -109,14 +107,18 @@ std::vector<i32> normalized_triangles(const std::vector<i32>& tri, const std::ve
     return out;
 }
 
-std::vector<i32> normalized_triangles(const std::vector<i32>& tri) {
+void normalize_triangles(std::vector<i32>& tri) {
     const std::vector<CanonicalRow> rows = canonical_rows(tri);
-    std::vector<i32> out(tri.size());
     for (std::size_t k = 0; k < rows.size(); ++k) {
-        out[3 * k] = rows[k].a;
-        out[3 * k + 1] = rows[k].b;
-        out[3 * k + 2] = rows[k].c;
+        tri[3 * k] = rows[k].a;
+        tri[3 * k + 1] = rows[k].b;
+        tri[3 * k + 2] = rows[k].c;
     }
+}
+
+std::vector<i32> normalized_triangles(const std::vector<i32>& tri) {
+    std::vector<i32> out(tri);
+    normalize_triangles(out);
     return out;
 }
 

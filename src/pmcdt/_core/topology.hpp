@@ -29,9 +29,8 @@ inline std::vector<std::size_t> edge_offsets(const i32* edges, std::size_t n_edg
 }
 
 // The canonical triangle convention: each triangle (counter-clockwise) rotated
-// to start at its smallest index, the triangles sorted.
-
-// The position (0, 1 or 2) of a triangle's smallest index.
+// to start at its smallest index, the triangles sorted.  smallest_first: the
+// position (0, 1 or 2) of a triangle's smallest index.
 inline int smallest_first(const i32* v) {
     return v[0] < v[1] ? (v[0] < v[2] ? 0 : 2) : (v[1] < v[2] ? 1 : 2);
 }
@@ -54,6 +53,7 @@ inline i32 moved_halfedge(i32 e, const std::vector<i32>& place) {
 // The triangles in the canonical order (`place` as from canonical_places).
 std::vector<i32> normalized_triangles(const std::vector<i32>& tri, const std::vector<i32>& place);
 std::vector<i32> normalized_triangles(const std::vector<i32>& tri);
+void normalize_triangles(std::vector<i32>& tri);  // in place, no second copy of the rows
 
 // Half-edge twins (-1 on the hull) renumbered for the canonical order.
 std::vector<i32> normalized_twins(const std::vector<i32>& opp, const std::vector<i32>& place);
