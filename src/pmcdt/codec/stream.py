@@ -9,8 +9,8 @@ each face and the attributes; the decoder rebuilds the triangulation itself.
 
 from __future__ import annotations
 
-import json
 import struct
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -21,7 +21,7 @@ from .. import _core
 from ..constrained import DelaunayMesh
 from ..geometry import edge_keys, keys_in, normalize_triangles, unique_keys
 from . import container
-from .attributes import attribute_table, encode_table, json_features, parse_table
+from .attributes import FeatureTable, attribute_table, encode_table, read_table
 from .container import MAX_INFLATED, StreamError, deflate, inflate, read_varint, require
 from .decoded import DecodedMap
 from .grid import Grid
@@ -56,7 +56,8 @@ class TriangulatedMap:
         The canonical triangulation of `points` (constrained by `constraints`).
     triangle_feature : (M,) int
         Feature index of every triangle, -1 outside every feature.
-    features : list of dict
+    features : FeatureTable or list of dict
+        The ids and attribute columns (`attributes.FeatureTable`), or one
         ``{"id": ..., "properties": {...}}`` per feature index.
     grid : Grid
     constraints : (C, 2) int
@@ -72,7 +73,7 @@ class TriangulatedMap:
     map_edges: NDArray[np.int64]
     triangles: NDArray[np.int32]
     triangle_feature: NDArray[np.int64]
-    features: list[dict[str, Any]]
+    features: FeatureTable | list[dict[str, Any]]
     grid: Grid
     constraints: NDArray[np.int64] = field(default_factory=lambda: np.empty((0, 2), np.int64))
     column_types: dict[str, str] = field(default_factory=dict)
@@ -146,8 +147,9 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
     if len(cons_pairs):
         mesh.constrain(cons_pairs)
     # The decoder rebuilds the canonical triangulation: the map must live on exactly it.
-    canon = normalize_triangles(tri)
-    if not np.array_equal(canon.triangles, mesh.triangles):
+    mesh_tri = mesh.triangles
+    canon = normalize_triangles(tri)  # row k: tri[canon.order[k]]
+    if not np.array_equal(canon.triangles, mesh_tri):
         raise ValueError("the triangles are not the canonical (constrained) Delaunay "
                          "triangulation of the points; use pmcdt.delaunay, "
                          "pmcdt.constrained_delaunay or pmcdt.canonicalize")
@@ -169,13 +171,18 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
 
     # Number features in order of first appearance over the regions; features with no area
     # (rows kept with an empty geometry) follow, in the table only.
-    first = [int(f) for f in dict.fromkeys(rfeat.tolist()) if f >= 0]
-    first += sorted(set(range(len(tm.features))) - set(first))
-    renum = np.full(len(tm.features) + 1, -1, dtype=np.int64)
+    n_feat = len(tm.features)
+    seen, where = np.unique(rfeat, return_index=True)
+    where, seen = where[seen >= 0], seen[seen >= 0]
+    unseen = np.ones(n_feat, dtype=bool)
+    unseen[seen] = False
+    first = np.concatenate([seen[np.argsort(where)], np.flatnonzero(unseen)])
+    renum = np.full(n_feat + 1, -1, dtype=np.int64)
     renum[first] = np.arange(len(first))
     rfeat_new = np.where(rfeat >= 0, renum[rfeat], -1)
-    # As a decoder reads them back (the table and the self-check both need them so).
-    features = json_features([tm.features[f] for f in first], tm.column_types)
+    table = with_tile(_feature_table(tm.features, first, tm.column_types), tm.tile)
+    raw = encode_table(table)
+    written = written_table(raw)
 
     header = {
         "profile": profile,
@@ -184,7 +191,7 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         "counts": {"nodes": n, "original": int(tm.n_original), "triangles": len(tri),
                    "edges": len(edges), "map_edges": int(bits.sum()),
                    "constraints": len(cons_pairs), "regions": int(n_regions),
-                   "features": len(features)},
+                   "features": n_feat},
     }
     sections = {
         "HEAD": _write_header(header),
@@ -192,8 +199,7 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         "CONS": b"" if len(cons_pairs) == 0 else (
             _core.encode_constraints(cons_pairs.astype(np.int32), dt_edges, n)
             if profile == "compact" else deflate(cons_pairs.astype("<u4").tobytes())),
-        "ATTR": attribute_payload(encode_table(with_tile(
-            attribute_table(features, tm.column_types), tm.tile))),
+        "ATTR": _varint(len(raw)) + deflate(raw),
     }
     if profile == "compact":
         sections["NODE"] = _core.encode_nodes(P, steiner)
@@ -205,16 +211,31 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         sections["FACE"] = deflate(_paper_seeds(P, tri, region, rfeat_new))
     data = container.pack(sections)
     if verify:
-        _verify(data, P, canon.triangles, rfeat_new[region][canon.order], features)
+        own = _Triangulation(P, mesh, cons_pairs, dt_edges, mesh_tri, edges, known)
+        _verify(data, own, rfeat_new[region][canon.order], raw, written == table)
     return data
+
+
+def _feature_table(features: FeatureTable | list[dict[str, Any]], rows: NDArray[np.int64],
+                   types: dict[str, str]) -> dict[str, Any]:
+    """The ATTR table of the features `rows`, in that order."""
+    if isinstance(features, FeatureTable):
+        return features.take(rows).table(types)
+    return attribute_table([features[k] for k in rows.tolist()], types)
+
+
+def written_table(raw: bytes) -> Any:
+    """The JSON value a decoder reads from an ATTR text; what a decoder would reject, the
+    encoder never writes (ValueError)."""
+    try:
+        return read_table(raw)[0]
+    except ValueError as e:
+        raise ValueError(f"the attributes cannot be written: {e}") from None
 
 
 def attribute_payload(raw: bytes) -> bytes:
     """ATTR (since 2.2): the inflated size as a varint, then the zlib stream."""
-    try:
-        parse_table(raw)  # what a decoder would reject, the encoder never writes
-    except ValueError as e:
-        raise ValueError(f"the attributes cannot be written: {e}") from None
+    written_table(raw)
     return _varint(len(raw)) + deflate(raw)
 
 
@@ -232,12 +253,29 @@ def _paper_seeds(P: NDArray, tri: NDArray, region: NDArray, rfeat: NDArray) -> b
     return bytes(out)
 
 
-def _verify(data: bytes, P: NDArray, tri: NDArray, tri_face: NDArray, features: list) -> None:
-    """Decode the stream again: the same nodes, triangles (`tri` in the convention of
-    `pmcdt.delaunay`), faces and features."""
-    d = decode(data, _stream_order=True)
-    if not (np.array_equal(d.points, P) and np.array_equal(tri, d.triangles)
-            and np.array_equal(tri_face, d.triangle_face) and d.features == features):
+@dataclass
+class _Triangulation:
+    """The encoder's canonical triangulation of its nodes, which its self-check reuses."""
+
+    P: NDArray[np.int64]
+    mesh: DelaunayMesh
+    cons: NDArray[np.int64]
+    dt_edges: NDArray[np.int32] | None  # the Delaunay edges, before the constraints
+    tri: NDArray[np.int32]
+    edges: NDArray[np.int32]
+    known: NDArray[np.uint8]
+
+
+def _verify(data: bytes, own: _Triangulation, tri_face: NDArray, raw: bytes,
+            same_table: bool) -> None:
+    """The stream decodes to the map it was made from: the same nodes, constraints and
+    triangle faces, and the ATTR text the encoder checked (`same_table`: a decoder reads it
+    back as the table it was written from).  Every section is decoded and checked as
+    `decode` does; only the triangulation of the nodes is not computed again when the nodes
+    and constraints decode to the encoder's own (it is a function of them)."""
+    g = _decode_geometry(data, MAX_NODES, MAX_INFLATED, own)
+    if not (same_table and attribute_text(g.sections["ATTR"], g.minor) == raw
+            and g.tri is own.tri and np.array_equal(g.tri_face, tri_face)):
         raise AssertionError("pmcdt encoder self-check failed: the stream does not decode to "
                              "the map it was made from (please report this as a bug)")
 
@@ -260,6 +298,48 @@ def decode(data: bytes, _stream_order: bool = False, *, max_nodes: int = MAX_NOD
         truncated, foreign, inconsistent or beyond the limits; a stream is never decoded
         into a wrong map.  Work and memory are bounded by the stream's length.
     """
+    g = _decode_geometry(data, max_nodes, max_inflated)
+    c = g.header["counts"]
+    raw = attribute_text(g.sections["ATTR"], g.minor, max_inflated)
+    try:
+        table, features, types = read_table(raw)
+        tile = read_tile(table, g.P) if "tile" in table else None
+    except ValueError as e:
+        raise StreamError("ATTR", f"not a valid attribute table ({e})") from None
+    require("ATTR", len(features) == c["features"],
+            f"{len(features)} features, the header says {c['features']}")
+
+    h = g.header["grid"]
+    grid = Grid(tuple(h["origin"]), tuple(h["scale"]), h["crs"], method="stream")
+    dm = DecodedMap.from_stream(g.P, g.steiner.astype(bool), g.tri, g.tri_face, g.edges,
+                                g.bits.astype(bool), g.cons, features, grid, g.header["profile"],
+                                g.mesh.halfedges, types)
+    dm = dm if _stream_order else dm.originals_first()
+    dm.tile = tile
+    return dm
+
+
+@dataclass
+class _Geometry:
+    """A stream decoded but for its attributes."""
+
+    sections: dict[str, bytes]
+    minor: int
+    header: dict
+    P: NDArray[np.int64]
+    steiner: NDArray[np.uint8]
+    mesh: DelaunayMesh
+    tri: NDArray[np.int32]
+    tri_face: NDArray[np.int64]
+    edges: NDArray[np.int32]
+    bits: NDArray[np.uint8]
+    cons: NDArray[np.int64]
+
+
+def _decode_geometry(data: bytes, max_nodes: int, max_inflated: int,
+                     own: _Triangulation | None = None) -> _Geometry:
+    """Every section of a stream but ATTR decoded and checked (`decode` reads ATTR); `own`,
+    the encoder's triangulation, is taken when the nodes and constraints decode to its."""
     s = container.unpack(data)
     minor = container.version(data)[1]
     header = read_header(s["HEAD"])
@@ -280,23 +360,10 @@ def decode(data: bytes, _stream_order: bool = False, *, max_nodes: int = MAX_NOD
     require("NODE", int((steiner == 0).sum()) == c["original"],
             f"{int((steiner == 0).sum())} original nodes, the header says {c['original']}")
 
-    # One Delaunay triangulation: the compact CONS section is read against its edges, then
-    # the constraints go into the same mesh (docs/format.md section 4).
-    try:
-        mesh = DelaunayMesh(P)
-    except ValueError as e:
-        raise StreamError("NODE", f"the nodes do not triangulate: {e}") from None
-    cons = _read_constraints(s["CONS"], c["constraints"], n, profile, mesh, max_inflated)
-    if len(cons):
-        try:
-            mesh.constrain(cons)
-        except ValueError as e:
-            raise StreamError("CONS", f"the constraints do not fit the nodes: {e}") from None
-    tri = mesh.triangles
+    mesh, cons, tri, edges, known = _triangulation(P, s["CONS"], c["constraints"], profile,
+                                                   max_inflated, own)
     require("NODE", len(tri) == c["triangles"],
             f"the triangulation has {len(tri)} triangles, the header says {c['triangles']}")
-    edges, known = mesh.edges()
-    known = known.view(np.uint8)
     require("EDGE", len(edges) == c["edges"],
             f"the triangulation has {len(edges)} edges, the header says {c['edges']}")
 
@@ -330,23 +397,34 @@ def decode(data: bytes, _stream_order: bool = False, *, max_nodes: int = MAX_NOD
     require("FACE", int(rfeat.max(initial=-1)) < c["features"],
             "a face refers to a feature that does not exist")
 
-    raw = attribute_text(s["ATTR"], minor, max_inflated)
-    try:
-        features, types = parse_table(raw)
-        tile = read_tile(json.loads(raw), P) if b'"tile"' in raw else None
-    except ValueError as e:
-        raise StreamError("ATTR", f"not a valid attribute table ({e})") from None
-    require("ATTR", len(features) == c["features"],
-            f"{len(features)} features, the header says {c['features']}")
+    return _Geometry(s, minor, header, P, steiner, mesh, tri, rfeat[region], edges, bits, cons)
 
-    grid = Grid(tuple(header["grid"]["origin"]), tuple(header["grid"]["scale"]),
-                header["grid"]["crs"], method="stream")
-    dm = DecodedMap.from_stream(P, steiner.astype(bool), tri, rfeat[region], edges,
-                                bits.astype(bool), cons, features, grid, profile,
-                                mesh.halfedges, types)
-    dm = dm if _stream_order else dm.originals_first()
-    dm.tile = tile
-    return dm
+
+def _triangulation(P: NDArray[np.int64], payload: bytes, count: int, profile: str,
+                   max_inflated: int, own: _Triangulation | None):
+    """The constraints of the CONS section and the canonical triangulation of the nodes with
+    them: (mesh, constraints, triangles, edges, constraint flags).  One Delaunay
+    triangulation: the compact CONS section is read against its edges, then the constraints
+    go into the same mesh (docs/format.md section 4).  The encoder's own (`own`) is taken
+    when the nodes and constraints are its: the triangulation is a function of them."""
+    n = len(P)
+    if own is not None and np.array_equal(P, own.P) and (own.dt_edges is not None or
+                                                          count == 0):
+        cons = _read_constraints(payload, count, n, profile, lambda: own.dt_edges, max_inflated)
+        if np.array_equal(cons, own.cons):
+            return own.mesh, cons, own.tri, own.edges, own.known
+    try:
+        mesh = DelaunayMesh(P)
+    except ValueError as e:
+        raise StreamError("NODE", f"the nodes do not triangulate: {e}") from None
+    cons = _read_constraints(payload, count, n, profile, lambda: mesh.edges()[0], max_inflated)
+    if len(cons):
+        try:
+            mesh.constrain(cons)
+        except ValueError as e:
+            raise StreamError("CONS", f"the constraints do not fit the nodes: {e}") from None
+    edges, known = mesh.edges()
+    return mesh, cons, mesh.triangles, edges, known.view(np.uint8)
 
 
 def _check_lengths(c: dict, s: dict[str, bytes], profile: str, max_nodes: int) -> None:
@@ -379,17 +457,16 @@ def attribute_text(payload: bytes, minor: int = container.VERSION[1],
 
 
 def _read_constraints(payload: bytes, count: int, n: int, profile: str,
-                      mesh: DelaunayMesh, max_inflated: int = MAX_INFLATED
-                      ) -> NDArray[np.int64]:
-    """The CONS section: sorted (from, to) pairs (section 4 of docs/format.md); `mesh` is the
-    Delaunay triangulation of the `n` nodes, not yet constrained."""
+                      dt_edges: Callable[[], NDArray[np.int32]],
+                      max_inflated: int = MAX_INFLATED) -> NDArray[np.int64]:
+    """The CONS section: sorted (from, to) pairs (section 4 of docs/format.md); `dt_edges`
+    gives the edges of the Delaunay triangulation of the `n` nodes, not yet constrained."""
     if count == 0:
         require("CONS", payload == b"", "no constraints, yet the payload is not empty")
         return np.empty((0, 2), dtype=np.int64)
     if profile == "compact":
-        dt_edges = mesh.edges()[0]
         try:
-            cons = _core.decode_constraints(payload, count, dt_edges, n).astype(np.int64)
+            cons = _core.decode_constraints(payload, count, dt_edges(), n).astype(np.int64)
         except ValueError as e:
             raise StreamError("CONS", str(e)) from None
         return cons[np.lexsort((cons[:, 1], cons[:, 0]))]

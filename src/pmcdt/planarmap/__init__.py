@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 from ..io import Layer, read_layer, select_ids
 from .arrangement import RULES, arrange, shape_stats
 from .model import GRID_LIMIT, Features, Grid, PlanarMap
-from .quantize import choose_grid, collapsed_rings, count_rings, round_polygons, to_grid
+from .quantize import choose_grid, collapsed_rings, count_rings, grid_transform, round_polygons
 from .report import Collapsed, Dropped, Gap, Overlap, Repaired, Report
 from .snap import snap_polygons
 
@@ -157,10 +157,12 @@ def _gap_neighbours(sf: NDArray[np.int32], sfe: NDArray[np.int32],
 def build(lay: Layer, id_field: str | None = None, precision: float | None = None,
           bits: int | None = None, snap: float | None = None, overlap_rule: str = "first",
           on_error: str = "keep", progress: bool | None = None,
-          crs: str | None = None, noding: str | None = None) -> PlanarMap:
+          crs: str | None = None, noding: str | None = None,
+          release_input: bool = False) -> PlanarMap:
     """Build a planar map from a layer (see :func:`read` for the parameters; ``noding=
     "snap rounding"`` snap-rounds even where noding could be exact, as `arrangement.arrange`
-    with ``snap``)."""
+    with ``snap``; ``release_input`` drops the layer's geometries once they are on the grid,
+    for a caller that does not use the layer again: one copy of the map less at the peak)."""
     if on_error not in ON_ERROR:
         raise ValueError(f"on_error must be one of {list(ON_ERROR)}, got {on_error!r}")
     if overlap_rule not in RULES:
@@ -176,13 +178,13 @@ def build(lay: Layer, id_field: str | None = None, precision: float | None = Non
     problem = _Problems(on_error, report, lay.source)
     try:
         return _build(lay, id_field, precision, bits, snap, overlap_rule, problem, stages, crs,
-                      noding)
+                      noding, release_input)
     finally:
         stages.close()
 
 
 def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
-           noding=None) -> PlanarMap:
+           noding=None, release_input=False) -> PlanarMap:
     report = problem.report
     if len(lay) == 0:
         raise ValueError(f"{lay.source}: empty layer" + (f" {lay.layer!r}" if lay.layer else ""))
@@ -190,20 +192,21 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
     report.id_source = id_source
     report.notes += lay.notes
 
-    rows, polys = [], []
-    for row, g in enumerate(lay.geometries):
-        poly, reason = _polygonal(g)
+    geoms = lay.geometries.copy()
+    tid = shapely.get_type_id(geoms)  # -1 for a missing geometry
+    usable = np.isin(tid, (shapely.GeometryType.POLYGON, shapely.GeometryType.MULTIPOLYGON))
+    usable &= ~shapely.is_empty(geoms)
+    for row in np.flatnonzero(~usable):  # the rare others, one by one
+        poly, reason = _polygonal(geoms[row])
         if reason:
             problem(ids[row], row, reason)
-            continue
-        rows.append(row)
-        polys.append(poly)
-    if not rows:
+        else:
+            geoms[row], usable[row] = poly, True
+    rows = np.flatnonzero(usable).astype(np.int64)
+    if not len(rows):
         raise ValueError(f"{lay.source}: no polygon features to build a map from"
                          + _first_problems(report))
-    rows = np.asarray(rows, dtype=np.int64)
-    geoms = np.empty(len(polys), dtype=object)
-    geoms[:] = polys
+    geoms = geoms[rows]
 
     # --- grid and quantization
     topo = lay.topo_grid
@@ -216,15 +219,16 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
     report.input_vertices = len(xy)
     report.z_dropped = int(np.count_nonzero(shapely.has_z(geoms)))
     grid = choose_grid(xy, topo, precision, bits)
-    del xy  # every array that is no longer needed goes: peak memory is the map's
+    if not (release_input and report.z_dropped == 0):
+        del xy  # every array that is no longer needed goes: peak memory is the map's
+        xy = None  # (else the geometries, ours, are rounded in place from xy)
     grid = replace(grid, crs=crs if crs is not None else lay.crs)
     report.grid = str(grid)
-    g_grid = to_grid(geoms, grid, topo is not None)
+    shift = None
     if topo is not None:
         shift = np.rint((np.asarray(grid.origin) - np.asarray(topo.translate))
                         / np.asarray(topo.scale))
         if shift.any():
-            g_grid = shapely.transform(g_grid, lambda c: c - shift)
             report.notes.append(f"TopoJSON indices shifted by {shift.tolist()} cells into range")
     def in_crs(why: str) -> str:
         # GEOS names the place in grid units: "Self-intersection[1048577 1048577]".
@@ -235,36 +239,45 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
                 float(m[3]) * grid.scale[1] + grid.origin[1])
         return f"{m[1].lower()} at ({x:.10g}, {y:.10g})"
 
-    def note_repairs(fixes, before, after, stage):
-        for k, st, why in fixes:
+    def note_repairs(fixes, after, stage):
+        for k, st, why, before in fixes:
             report.repaired.append(Repaired(
                 feature=ids[rows[k]], stage=stage or st, reason=in_crs(why),
-                area_before=float(shapely.area(before[k])) * grid.cell_area,
+                area_before=float(shapely.area(before)) * grid.cell_area,
                 area_after=float(shapely.area(after[k])) * grid.cell_area))
 
     fixes: list = []
-    q = round_polygons(g_grid, fixes)
-    note_repairs(fixes, g_grid, q, "")
+    q = round_polygons(geoms, fixes, grid_transform(grid, topo is not None, shift), xy)
+    del xy
+    note_repairs(fixes, q, "")
     stages.done("quantize")
 
     def collapse_check(q, before, what):
-        keep = np.ones(len(q), dtype=bool)
-        gone = shapely.is_empty(q) | (shapely.area(q) <= 0)
-        for k in np.flatnonzero(gone):
+        """Features gone on the grid, and the rings others lost; ``before``: the polygons
+        before rounding of the candidates (all, or those repaired)."""
+        keep = ~shapely.is_empty(q)
+        idx = np.asarray(list(before), dtype=np.int64)
+        prior = np.empty(len(idx), dtype=object)
+        prior[:] = [before[k] for k in idx.tolist()]
+        keep[idx] &= shapely.area(q[idx]) > 0
+        for k in np.flatnonzero(~keep):
             problem(ids[rows[k]], rows[k], f"collapses on the grid {what}"
                                            f"(cell {grid.scale[0]:.6g})")
-            keep[k] = False
-        lost = (count_rings(q) < count_rings(before)) & keep
-        for k in np.flatnonzero(lost):
-            n, area = collapsed_rings(before[k])
+        lost = (count_rings(q[idx]) < count_rings(prior)) & keep[idx]
+        for k, g in zip(idx[lost].tolist(), prior[lost]):
+            n, area = collapsed_rings(g)
             if n:
                 report.collapsed.append(Collapsed(feature=ids[rows[k]], rings=n,
                                                   area=area * grid.cell_area))
         return keep
 
-    keep = collapse_check(q, g_grid, "")
+    # A polygon still valid once rounded kept every ring and its area: only the repaired
+    # ones can have lost any.
+    keep = collapse_check(q, {k: g for k, _st, _why, g in fixes}, "")
     rows, q = rows[keep], q[keep]
-    del g_grid, geoms, polys
+    del geoms, fixes
+    if release_input:
+        lay.geometries = None
     if not len(rows):
         raise ValueError(f"{lay.source}: every feature collapsed on the grid"
                          + _first_problems(report))
@@ -276,8 +289,8 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
         snapped, stats = snap_polygons(q, snap, progress=lambda it: stages.wrap(it, "snapping"))
         fixes = []
         q2 = round_polygons(snapped, fixes)
-        note_repairs(fixes, snapped, q2, "snapping")
-        keep = collapse_check(q2, q, "once snapped ")
+        note_repairs(fixes, q2, "snapping")
+        keep = collapse_check(q2, dict(enumerate(q)), "once snapped ")
         rows, q = rows[keep], q2[keep]
         feature_area = shapely.area(q)
         stats.slivers_before = n_sl
@@ -310,13 +323,20 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
     seg_faces, face_feature = arr.segment_features, arr.face_feature
     stages.done("dissolve")
 
-    # --- features that got no face (covered by others under the rule)
+    # --- features that got no face: covered by others under the rule, or, narrower than a
+    # cell, gone in snap rounding (its hot pixels route a half-cell triangle's diagonal along
+    # its other two sides)
     present = np.zeros(len(rows), dtype=bool)
     present[face_feature[face_feature >= 0]] = True
     if not present.all():
+        covers = np.zeros(len(rows), dtype=bool)
+        covers[arr.cover_feature] = True
         for k in np.flatnonzero(~present):
-            problem(fid[k], rows[k], f"is entirely covered by other features and gets no area"
-                                     f" under overlap_rule={rule!r}")
+            why = (f"is entirely covered by other features and gets no area under"
+                   f" overlap_rule={rule!r}" if covers[k] else
+                   f"vanishes in snap rounding (area {feature_area[k]:.3g} cells: narrower than"
+                   f" a cell; a finer grid, precision=, keeps it)")
+            problem(fid[k], rows[k], why)
         remap = np.cumsum(present) - 1
         remap = np.r_[remap, -1]  # index -1 stays -1
         seg_faces = remap[seg_faces].astype(np.int32)
@@ -426,7 +446,8 @@ def read(source, layer: str | None = None, id_field: str | None = None,
     lay = read_layer(source, layer)
     dt = time.perf_counter() - t
     pm = build(lay, id_field=id_field, precision=precision, bits=bits, snap=snap,
-               overlap_rule=overlap_rule, on_error=on_error, progress=progress, crs=crs)
+               overlap_rule=overlap_rule, on_error=on_error, progress=progress, crs=crs,
+               release_input=not hasattr(source, "geometry"))  # a GeoDataFrame stays whole
     pm.report.timings = {"read": dt, **pm.report.timings}
     return pm
 
