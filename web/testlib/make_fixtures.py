@@ -53,7 +53,7 @@ def main(out: Path) -> None:
         (out / f"{name}.json").write_text(json.dumps({
             "points": d.points.tolist(), "triangles": d.triangles.tolist(),
             "triangleFace": d.triangle_face.tolist(), "edges": d.edges.tolist(),
-            "edgeIsMap": d.edge_is_map.astype(int).tolist(), "features": d.features,
+            "edgeIsMap": d.edge_is_map.astype(int).tolist(), "features": list(d.features),
             "nOriginal": d.n_original}))
 
     # The default encoding of a real-looking map: explicit constraints, no Steiner point.
@@ -64,7 +64,7 @@ def main(out: Path) -> None:
     (out / "hybrid.json").write_text(json.dumps({
         "points": d.points.tolist(), "triangles": d.triangles.tolist(),
         "triangleFace": d.triangle_face.tolist(), "edges": d.edges.tolist(),
-        "edgeIsMap": d.edge_is_map.astype(int).tolist(), "features": d.features,
+        "edgeIsMap": d.edge_is_map.astype(int).tolist(), "features": list(d.features),
         "nOriginal": d.n_original}))
 
     # Compact streams with Steiner points (the default encoding sends none): a conformed map
@@ -78,7 +78,7 @@ def main(out: Path) -> None:
         (out / f"{name}.json").write_text(json.dumps({
             "points": d.points.tolist(), "triangles": d.triangles.tolist(),
             "triangleFace": d.triangle_face.tolist(), "edges": d.edges.tolist(),
-            "edgeIsMap": d.edge_is_map.astype(int).tolist(), "features": d.features,
+            "edgeIsMap": d.edge_is_map.astype(int).tolist(), "features": list(d.features),
             "nOriginal": d.n_original, "steiner": d.is_steiner.astype(int).tolist()}))
 
     rng = np.random.default_rng(0)
