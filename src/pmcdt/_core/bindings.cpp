@@ -43,7 +43,8 @@ NB_MODULE(_core, m) {
             std::vector<std::int32_t> tri;
             {
                 nb::gil_scoped_release release;
-                tri = normalized_triangles(delaunay_mesh(P).tri);
+                tri = std::move(delaunay_mesh(P).tri);  // the rest of the mesh freed first
+                normalize_triangles(tri);
             }
             return to_numpy(std::move(tri), 3);
         },
@@ -129,7 +130,8 @@ NB_MODULE(_core, m) {
             {
                 nb::gil_scoped_release release;
                 check_distinct(P);
-                tri = normalized_triangles(canonicalize(P, std::move(tri)).tri);
+                tri = std::move(canonicalize(P, std::move(tri)).tri);
+                normalize_triangles(tri);
             }
             return to_numpy(std::move(tri), 3);
         },
