@@ -13,15 +13,8 @@ from functools import cmp_to_key
 
 import numpy as np
 
+from ..geometry import _name_indices as _listed
 from .model import GRID_LIMIT
-
-_MAX_LISTED = 5
-
-
-def _listed(rows) -> str:
-    rows = [int(r) for r in rows]
-    text = ", ".join(str(r) for r in rows[:_MAX_LISTED])
-    return text + (f" and {len(rows) - _MAX_LISTED} more" if len(rows) > _MAX_LISTED else "")
 
 
 def orient(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
