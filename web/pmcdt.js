@@ -16,12 +16,11 @@ import {unpack, inflate, version, MAX_INFLATED} from './src/container.js';
 import {parseHeader, checkLengths, MAX_NODES} from './src/header.js';
 import {readAttributeText, parseTable} from './src/attributes.js';
 import {StreamError, require} from './src/errors.js';
-import {constrain} from './src/constrained.js';
+import {delaunayMesh, constrainMesh} from './src/canonical.js';
 import {decodeNodesCompact, decodeEdgeBitsCompact, decodeFacesCompact, decodeConstraintsCompact}
     from './src/compact.js';
 import {decodeNodesPaper, decodeEdgeBitsPaper, decodeFacesPaper} from './src/paper.js';
-import {delaunay} from './src/delaunay.js';
-import {vertexHalfedges, sortedEdges, halfedgeBits, labelRegions} from './src/regions.js';
+import {sortedEdges, halfedgeBits, labelRegions} from './src/regions.js';
 import {isProgressive, decodeProgressive} from './src/progressive.js';
 
 export {StreamError};
@@ -107,14 +106,8 @@ export function decodeSync(data, {maxNodes = MAX_NODES, maxInflated = MAX_INFLAT
                 `at node ${k} (${x}, ${y})`);
         }
     }
-    let mesh;
-    try {
-        mesh = delaunay(X, Y);
-    } catch (e) {
-        throw new StreamError('NODE', `the nodes do not triangulate: ${e.message}`);
-    }
-    const {triangles, halfedges} = mesh;
-    const vertices = vertexHalfedges(triangles, halfedges, n); // kept current by `constrain`
+    const mesh = delaunayMesh(X, Y, 'NODE');
+    const {triangles, halfedges, vertices} = mesh; // `vertices` kept current by `constrain`
     lap('delaunay');
     let pairs = new Uint32Array(0);
     if (c.constraints === 0) {
@@ -138,13 +131,7 @@ export function decodeSync(data, {maxNodes = MAX_NODES, maxInflated = MAX_INFLAT
     }
     lap('constraint decoding');
     let isCons = null; // 1 on the half-edges of the explicit constraints
-    if (pairs.length) {
-        try {
-            isCons = constrain(X, Y, triangles, halfedges, pairs, vertices.vhe);
-        } catch (e) {
-            throw new StreamError('CONS', `the constraints do not fit the nodes: ${e.message}`);
-        }
-    }
+    if (pairs.length) isCons = constrainMesh(X, Y, mesh, pairs, 'CONS', 'the constraints');
     lap('constraint insertion');
     const M = triangles.length / 3;
     require('NODE', M === c.triangles, `the triangulation has ${M} triangles, the header says ${c.triangles}`);

@@ -8,9 +8,8 @@ import {MAGIC, crc32, readVarint} from './container.js';
 import {StreamError, require} from './errors.js';
 import {RANGE_DECISIONS, MAX_NODES} from './header.js';
 import {RangeDecoder, models, PREFIX_SLOTS, SUFFIX_SLOTS} from './rangecoder.js';
-import {delaunay} from './delaunay.js';
-import {constrain} from './constrained.js';
-import {vertexHalfedges, sortedEdges, halfedgeBits, labelRegions} from './regions.js';
+import {delaunayMesh, constrainMesh} from './canonical.js';
+import {sortedEdges, halfedgeBits, labelRegions} from './regions.js';
 import {decodeSync} from '../pmcdt.js';
 
 const BASE_TAGS = ['HEAD', 'NODE', 'EDGE', 'CONS', 'FACE'];
@@ -191,23 +190,11 @@ function findEdge(edges, a, b) {
 /** The level's triangulation: Delaunay, then its map edges that are not Delaunay edges forced in. */
 function triangulate(X, Y, segs) {
     const n = X.length;
-    let mesh;
-    try {
-        mesh = delaunay(X, Y);
-    } catch (e) {
-        throw new StreamError('REFN', `the nodes do not triangulate: ${e.message}`);
-    }
-    const {triangles, halfedges} = mesh;
-    const vertices = vertexHalfedges(triangles, halfedges, n); // kept current by `constrain`
+    const mesh = delaunayMesh(X, Y, 'REFN');
+    const {triangles, halfedges, vertices} = mesh; // `vertices` kept current by `constrain`
     const dt = sortedEdges(triangles, halfedges, n, vertices).edges, cons = [];
     for (let i = 0; i < segs.length; i += 2) if (findEdge(dt, segs[i], segs[i + 1]) < 0) cons.push(segs[i], segs[i + 1]);
-    if (cons.length) {
-        try {
-            constrain(X, Y, triangles, halfedges, Uint32Array.from(cons), vertices.vhe);
-        } catch (e) {
-            throw new StreamError('REFN', `the map edges do not fit the nodes: ${e.message}`);
-        }
-    }
+    if (cons.length) constrainMesh(X, Y, mesh, Uint32Array.from(cons), 'REFN', 'the map edges');
     const {edges, rep, order} = sortedEdges(triangles, halfedges, n, vertices);
     const bits = new Uint8Array(edges.length / 2);
     let K = 0;
