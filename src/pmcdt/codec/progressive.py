@@ -22,7 +22,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import _core
-from ..constrained import DelaunayMesh
 from ..geometry import edge_keys, keys_in, point_keys
 from .attributes import parse_table
 from .container import MAGIC, MAX_INFLATED, StreamError, read_varint, require
@@ -33,7 +32,9 @@ from .stream import (
     RANGE_DECISIONS,
     _varint,
     attribute_text,
+    constrain_mesh,
     decode_sections,
+    delaunay_mesh,
     read_header,
 )
 
@@ -173,17 +174,10 @@ def triangulate(P: NDArray[np.int64], segments: NDArray[np.int64], section: str,
     The map edges that are not Delaunay edges go in as constraints: exactly what a
     single-level compact stream of the same map sends, hence the same triangulation.
     """
-    try:
-        mesh = DelaunayMesh(P)
-    except ValueError as e:
-        raise StreamError(section, f"the nodes do not triangulate: {e}") from None
+    mesh = delaunay_mesh(P, section)
     skeys = edge_keys(segments)
     cons = segments[~keys_in(skeys, edge_keys(mesh.edges()[0]))]
-    if len(cons):
-        try:
-            mesh.constrain(cons)
-        except ValueError as e:
-            raise StreamError(section, f"the map edges do not fit the nodes: {e}") from None
+    constrain_mesh(mesh, cons, section, "the map edges")
     tri = mesh.triangles
     edges, known = mesh.edges()
     bits = np.ascontiguousarray(keys_in(edge_keys(edges), skeys).astype(np.uint8))

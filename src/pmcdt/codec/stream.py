@@ -431,18 +431,28 @@ def _triangulation(P: NDArray[np.int64], payload: bytes, count: int, profile: st
         cons = _read_constraints(payload, count, n, profile, lambda: own.dt_edges, max_inflated)
         if np.array_equal(cons, own.cons):
             return own.mesh, cons, own.tri, own.edges, own.known
-    try:
-        mesh = DelaunayMesh(P)
-    except ValueError as e:
-        raise StreamError("NODE", f"the nodes do not triangulate: {e}") from None
+    mesh = delaunay_mesh(P, "NODE")
     cons = _read_constraints(payload, count, n, profile, lambda: mesh.edges()[0], max_inflated)
+    constrain_mesh(mesh, cons, "CONS", "the constraints")
+    edges, known = mesh.edges()
+    return mesh, cons, mesh.triangles, edges, known.view(np.uint8)
+
+
+def delaunay_mesh(P: NDArray[np.int64], section: str) -> DelaunayMesh:
+    """The Delaunay triangulation of a stream's nodes; a failure names `section`."""
+    try:
+        return DelaunayMesh(P)
+    except ValueError as e:
+        raise StreamError(section, f"the nodes do not triangulate: {e}") from None
+
+
+def constrain_mesh(mesh: DelaunayMesh, cons: NDArray, section: str, what: str) -> None:
+    """`cons` put into `mesh` (docs/format.md section 3); a failure names `section`, `what`."""
     if len(cons):
         try:
             mesh.constrain(cons)
         except ValueError as e:
-            raise StreamError("CONS", f"the constraints do not fit the nodes: {e}") from None
-    edges, known = mesh.edges()
-    return mesh, cons, mesh.triangles, edges, known.view(np.uint8)
+            raise StreamError(section, f"{what} do not fit the nodes: {e}") from None
 
 
 def _check_lengths(c: dict, s: dict[str, bytes], profile: str, max_nodes: int) -> None:
