@@ -9,7 +9,10 @@ import {StreamError, require} from './errors.js';
 import {RANGE_DECISIONS, MAX_NODES} from './header.js';
 import {RangeDecoder, models, PREFIX_SLOTS, SUFFIX_SLOTS} from './rangecoder.js';
 import {delaunayMesh, constrainMesh} from './canonical.js';
-import {sortedEdges, halfedgeBits, labelRegions} from './regions.js';
+import {nextHe, prevHe} from './delaunay.js';
+import {inCirclePerturbed} from './predicates.js';
+import {sortedEdges, halfedgeBits, labelRegions, vertexHalfedges} from './regions.js';
+import {insertNodes} from './insert.js';
 import {decodeSync} from '../pmcdt.js';
 
 const BASE_TAGS = ['HEAD', 'NODE', 'EDGE', 'CONS', 'FACE'];
@@ -187,27 +190,91 @@ function findEdge(edges, a, b) {
     return lo < edges.length / 2 && edges[2 * lo] === a && edges[2 * lo + 1] === b ? lo : -1;
 }
 
-/** The level's triangulation: Delaunay, then its map edges that are not Delaunay edges forced in. */
-function triangulate(X, Y, segs) {
-    const n = X.length;
-    const mesh = delaunayMesh(X, Y, 'REFN');
-    const {triangles, halfedges, vertices} = mesh; // `vertices` kept current by `constrain`
-    const dt = sortedEdges(triangles, halfedges, n, vertices).edges, cons = [];
-    for (let i = 0; i < segs.length; i += 2) if (findEdge(dt, segs[i], segs[i + 1]) < 0) cons.push(segs[i], segs[i + 1]);
-    if (cons.length) constrainMesh(X, Y, mesh, Uint32Array.from(cons), 'REFN', 'the map edges');
-    const {edges, rep, order} = sortedEdges(triangles, halfedges, n, vertices);
-    const bits = new Uint8Array(edges.length / 2);
-    let K = 0;
+/**
+ * The map edges in a mesh: its sorted edges (`sortedEdges`), the bit of each, and the map
+ * edges that are not edges of the mesh (flattened pairs).
+ */
+function mapEdges(mesh, n, segs) {
+    const sorted = sortedEdges(mesh.triangles, mesh.halfedges, n, mesh.vertices);
+    const bits = new Uint8Array(sorted.edges.length / 2), missing = [];
     for (let i = 0; i < segs.length; i += 2) {
-        const e = findEdge(edges, segs[i], segs[i + 1]);
-        if (e >= 0) {
-            bits[e] = 1;
-            K++;
+        const e = findEdge(sorted.edges, segs[i], segs[i + 1]);
+        if (e >= 0) bits[e] = 1;
+        else missing.push(segs[i], segs[i + 1]);
+    }
+    return {sorted, bits, missing};
+}
+
+/**
+ * The map edges of a mesh that fail the canonical in-circle test: in a constrained
+ * triangulation, those that are there only because they are constraints.
+ */
+function heldEdges(X, Y, mesh, m) {
+    const {triangles: T, halfedges: O} = mesh, {edges, rep} = m.sorted, out = [];
+    for (let j = 0; j < m.bits.length; j++) {
+        if (!m.bits[j] || O[rep[j]] < 0) continue;
+        const e = rep[j], a = T[e], b = T[nextHe(e)], c = T[prevHe(e)], d = T[prevHe(O[e])];
+        if (inCirclePerturbed(X[a], Y[a], X[b], Y[b], X[c], Y[c], X[d], Y[d])) out.push(edges[2 * j], edges[2 * j + 1]);
+    }
+    return out;
+}
+
+/**
+ * The level's triangulation: the map edges forced into the Delaunay triangulation of its
+ * nodes or, given `mesh` (`insertedMesh`: the coarser level's with the new nodes in), into
+ * that.  There the missing map edges go in with those that fail the in-circle test (the rest
+ * hold without being constraints, and the check below proves it; if one did not, every map
+ * edge goes in): the unique constrained triangulation either way.
+ */
+function triangulate(X, Y, segs, mesh = null) {
+    const n = X.length, force = (pairs) => constrainMesh(X, Y, mesh, Uint32Array.from(pairs), 'REFN', 'the map edges');
+    const incremental = mesh !== null;
+    if (!incremental) mesh = delaunayMesh(X, Y, 'REFN');
+    let m = mapEdges(mesh, n, segs);
+    if (m.missing.length) {
+        force(incremental ? [...m.missing, ...heldEdges(X, Y, mesh, m)] : m.missing);
+        m = mapEdges(mesh, n, segs);
+    }
+    if (m.missing.length && incremental) {
+        force(segs);
+        m = mapEdges(mesh, n, segs);
+    }
+    require('REFN', m.missing.length === 0, 'a map edge passes through a node (it is not an edge of the triangulation)');
+    const {triangles, halfedges} = mesh, {edges, rep, order} = m.sorted, bits = m.bits;
+    const {region, count} = labelRegions(halfedges, halfedgeBits(bits, rep, halfedges), order);
+    return {triangles, halfedges, edges, bits, rep, region, count};
+}
+
+/**
+ * The coarser level's triangulation with the refinement's nodes inserted (`insertNodes`): its
+ * map edges stay constraints but those that get nodes back (`count[s] > 0`); a node inserted
+ * on map edge s starts its walk at the edge's first node.  Null when the level has no triangle
+ * (fewer than 3 nodes, or all on a line): the finer level is then triangulated from scratch.
+ */
+function insertedMesh(st, X, Y, count) {
+    const n = st.X.length, N = X.length;
+    if (st.triangles.length === 0) return null;
+    const rep = st.rep ?? sortedEdges(st.triangles, st.halfedges, n).rep;
+    const cons = new Uint8Array(st.halfedges.length), freed = [];
+    for (let j = 0, s = 0; j < rep.length; j++) {
+        if (!st.bits[j]) continue;
+        const e = rep[j], o = st.halfedges[e];
+        if (count[s++] > 0) {
+            freed.push(e);
+        } else {
+            cons[e] = 1;
+            if (o >= 0) cons[o] = 1;
         }
     }
-    require('REFN', K === segs.length / 2, 'a map edge passes through a node (it is not an edge of the triangulation)');
-    const {region, count} = labelRegions(halfedges, halfedgeBits(bits, rep, halfedges), order);
-    return {triangles, halfedges, edges, bits, region, count};
+    const hint = new Int32Array(N - n).fill(-1);
+    for (let s = 0, q = 0; s < count.length; s++) for (let i = 0; i < count[s]; i++) hint[q++] = st.segs[2 * s];
+    let mesh;
+    try {
+        mesh = insertNodes(X, Y, st.triangles, st.halfedges, cons, Int32Array.from(freed), hint);
+    } catch (e) {
+        throw new StreamError('REFN', `the inserted nodes do not fit the level: ${e.message}`);
+    }
+    return {...mesh, vertices: vertexHalfedges(mesh.triangles, mesh.halfedges, N)};
 }
 
 /** Half-edges grouped by origin node: `leftOf(a, b)` is the triangle left of a -> b, or -1. */
@@ -243,8 +310,12 @@ function sortedNodes(X, Y, n) {
     return {order, find};
 }
 
-/** Apply one refinement (section 10.3) to a level state; returns the finer level's. */
-export function refine(st, payload, nFeatures, maxNodes = MAX_NODES) {
+/**
+ * Apply one refinement (section 10.3) to a level state; returns the finer level's.  The new
+ * nodes go into the triangulation the state holds (`incremental`, the default) or every node
+ * is triangulated again (the same triangles, in another order: a reference and a benchmark).
+ */
+export function refine(st, payload, nFeatures, maxNodes = MAX_NODES, incremental = true) {
     const rd = new Symbols(payload);
     const {X, Y, segs} = st;
     const n = X.length, S = segs.length / 2;
@@ -401,7 +472,8 @@ export function refine(st, payload, nFeatures, maxNodes = MAX_NODES) {
         newSegs[2 * k] = Math.floor(keys[k] / N);
         newSegs[2 * k + 1] = keys[k] - newSegs[2 * k] * N;
     }
-    const tr = triangulate(NX, NY, newSegs);
+    const tr = incremental ? triangulate(NX, NY, newSegs, insertedMesh(st, NX, NY, count))
+        : triangulate(NX, NY, newSegs);
     // 4. Faces, predicted from the sides of the coarser level's edges.
     const left1 = starIndex(st.triangles, n), left2 = starIndex(tr.triangles, N);
     const sideL = new Int32Array(S), sideR = new Int32Array(S);
@@ -444,7 +516,7 @@ export function refine(st, payload, nFeatures, maxNodes = MAX_NODES) {
     const triangleFace = new Int32Array(tr.triangles.length / 3);
     for (let t = 0; t < triangleFace.length; t++) triangleFace[t] = rfeat[tr.region[t]];
     return {X: NX, Y: NY, segs: newSegs, triangles: tr.triangles, halfedges: tr.halfedges, edges: tr.edges,
-        bits: tr.bits, region: tr.region, faces: rfeat, triangleFace, seen};
+        bits: tr.bits, rep: tr.rep, region: tr.region, faces: rfeat, triangleFace, seen};
 }
 
 // ---------------------------------------------------------------- the API
@@ -478,6 +550,7 @@ export class ProgressiveMap {
         this.baseCrc = baseCrc;
         this.maxNodes = maxNodes;
         this.level = 0;
+        this.incremental = true; // false: every refinement triangulates all nodes again
         const segs = [];
         for (let e = 0; e < base.edgeIsMap.length; e++) if (base.edgeIsMap[e]) segs.push(base.edges[2 * e], base.edges[2 * e + 1]);
         const n = base.points.length / 2;
@@ -495,7 +568,7 @@ export class ProgressiveMap {
 
     apply(payload) {
         require('REFN', this.level + 1 < this.tolerances.length, `a refinement beyond the last level (${this.level})`);
-        this.state = refine(this.state, payload, this.base.header.counts.features, this.maxNodes);
+        this.state = refine(this.state, payload, this.base.header.counts.features, this.maxNodes, this.incremental);
         this.level++;
     }
 
