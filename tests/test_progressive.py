@@ -7,8 +7,12 @@ triangle the same feature, and the last level exactly the map of the single-leve
 
 from __future__ import annotations
 
+import hashlib
+import json
 import struct
+import subprocess
 import zlib
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -28,6 +32,7 @@ from pmcdt.levels import build_levels
 from pmcdt.levels.stream import encode_progressive
 
 _STREAMS: dict[str, bytes] = {}
+WEB = Path(__file__).resolve().parents[1] / "web"
 
 
 def stream(name: str) -> bytes:
@@ -287,3 +292,40 @@ def test_symbol_coder_round_trip(symbols):
     assert d.get(ctx).tolist() == vals.tolist()
     with pytest.raises(ValueError, match="context"):
         d.get(np.array([P.N_CONTEXTS], dtype=np.int32))
+
+
+# ---------------------------------------------------------------------------- browser decoder
+
+def level_digest(state) -> dict:
+    """What web/tools/levels_digest.js prints of a level: a SHA-256 of its triangles (sorted
+    "x,y" nodes and the feature, lines sorted) and its map-edge count."""
+    P, T = state.points, np.asarray(state.triangles, dtype=np.int64)
+    lines = []
+    for t, f in zip(T.tolist(), state.triangle_face.tolist(), strict=True):
+        v = sorted((int(P[i, 0]), int(P[i, 1])) for i in t)
+        lines.append(",".join(str(c) for p in v for c in p) + f",{f}")
+    sha = hashlib.sha256("\n".join(sorted(lines)).encode()).hexdigest()
+    return {"sha": sha, "edges": len(state.segments)}
+
+
+def test_browser_refinements_by_insertion_equal_every_level_of_every_shared_map(tmp_path):
+    """The browser decoder inserts each refinement's nodes into the triangulation it holds:
+    every level of every shared map must be Python's, triangle for triangle, and the same as
+    the browser decoder's own triangulation from scratch."""
+    names = list(MAPS)
+    paths = []
+    for name in names:
+        paths.append(tmp_path / f"{name}.pmcdt")
+        paths[-1].write_bytes(stream(name))
+    r = subprocess.run(["node", str(WEB / "tools" / "levels_digest.js"), *map(str, paths)],
+                       cwd=WEB, capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, f"node failed:\n{r.stderr}"
+    for name, line in zip(names, r.stdout.splitlines(), strict=True):
+        got = json.loads(line)
+        pm = P.open_progressive(stream(name), level=0)
+        want = [level_digest(pm.state)]
+        while pm.pending:
+            pm.apply(pm.pending.pop(0))
+            want.append(level_digest(pm.state))
+        assert got["inserted"] == want, name
+        assert got["scratch"] == want, name
