@@ -205,40 +205,62 @@ function mapEdges(mesh, n, segs) {
     return {sorted, bits, missing};
 }
 
+/** A half-edge of edge a-b (either way) found in the fan of a, or -1 when a-b is no edge. */
+function halfedgeOf(T, O, vhe, a, b) {
+    const start = vhe[a];
+    let e = start;
+    do {
+        if (T[nextHe(e)] === b) return e;
+        const p = prevHe(e);
+        if (T[p] === b) return p;
+        e = O[p];
+    } while (e >= 0 && e !== start);
+    return -1;
+}
+
 /**
- * The map edges of a mesh that fail the canonical in-circle test: in a constrained
- * triangulation, those that are there only because they are constraints.
+ * The map edges a mesh misses, and those it has that fail the canonical in-circle test (in a
+ * constrained triangulation: there only because they are constraints), as flattened pairs.
  */
-function heldEdges(X, Y, mesh, m) {
-    const {triangles: T, halfedges: O} = mesh, {edges, rep} = m.sorted, out = [];
-    for (let j = 0; j < m.bits.length; j++) {
-        if (!m.bits[j] || O[rep[j]] < 0) continue;
-        const e = rep[j], a = T[e], b = T[nextHe(e)], c = T[prevHe(e)], d = T[prevHe(O[e])];
-        if (inCirclePerturbed(X[a], Y[a], X[b], Y[b], X[c], Y[c], X[d], Y[d])) out.push(edges[2 * j], edges[2 * j + 1]);
+function missingAndHeld(X, Y, mesh, segs) {
+    const {triangles: T, halfedges: O} = mesh, vhe = mesh.vertices.vhe, missing = [], held = [];
+    for (let i = 0; i < segs.length; i += 2) {
+        const e = halfedgeOf(T, O, vhe, segs[i], segs[i + 1]);
+        if (e < 0) {
+            missing.push(segs[i], segs[i + 1]);
+        } else if (O[e] >= 0) {
+            const a = T[e], b = T[nextHe(e)], c = T[prevHe(e)], d = T[prevHe(O[e])];
+            if (inCirclePerturbed(X[a], Y[a], X[b], Y[b], X[c], Y[c], X[d], Y[d])) held.push(segs[i], segs[i + 1]);
+        }
     }
-    return out;
+    return {missing, held};
 }
 
 /**
  * The level's triangulation: the map edges forced into the Delaunay triangulation of its
  * nodes or, given `mesh` (`insertedMesh`: the coarser level's with the new nodes in), into
  * that.  There the missing map edges go in with those that fail the in-circle test (the rest
- * hold without being constraints, and the check below proves it; if one did not, every map
+ * hold without being constraints, and a second look proves it; if one did not, every map
  * edge goes in): the unique constrained triangulation either way.
  */
 function triangulate(X, Y, segs, mesh = null) {
     const n = X.length, force = (pairs) => constrainMesh(X, Y, mesh, Uint32Array.from(pairs), 'REFN', 'the map edges');
-    const incremental = mesh !== null;
-    if (!incremental) mesh = delaunayMesh(X, Y, 'REFN');
-    let m = mapEdges(mesh, n, segs);
-    if (m.missing.length) {
-        force(incremental ? [...m.missing, ...heldEdges(X, Y, mesh, m)] : m.missing);
+    let m = null;
+    if (mesh === null) {
+        mesh = delaunayMesh(X, Y, 'REFN');
         m = mapEdges(mesh, n, segs);
+        if (m.missing.length) {
+            force(m.missing);
+            m = null;
+        }
+    } else {
+        const {missing, held} = missingAndHeld(X, Y, mesh, segs);
+        if (missing.length) {
+            force([...missing, ...held]);
+            if (missingAndHeld(X, Y, mesh, segs).missing.length) force(segs);
+        }
     }
-    if (m.missing.length && incremental) {
-        force(segs);
-        m = mapEdges(mesh, n, segs);
-    }
+    if (m === null) m = mapEdges(mesh, n, segs);
     require('REFN', m.missing.length === 0, 'a map edge passes through a node (it is not an edge of the triangulation)');
     const {triangles, halfedges} = mesh, {edges, rep, order} = m.sorted, bits = m.bits;
     const {region, count} = labelRegions(halfedges, halfedgeBits(bits, rep, halfedges), order);
@@ -277,27 +299,47 @@ function insertedMesh(st, X, Y, count) {
     return {...mesh, vertices: vertexHalfedges(mesh.triangles, mesh.halfedges, N)};
 }
 
-/** Half-edges grouped by origin node: `leftOf(a, b)` is the triangle left of a -> b, or -1. */
-function starIndex(tri, n) {
-    const start = new Int32Array(n + 1), m = tri.length;
-    for (let e = 0; e < m; e++) start[tri[e] + 1]++;
-    for (let v = 0; v < n; v++) start[v + 1] += start[v];
-    const fill = start.slice(0, n), he = new Int32Array(m);
-    for (let e = 0; e < m; e++) he[fill[tri[e]]++] = e;
-    return (a, b) => {
-        for (let i = start[a]; i < start[a + 1]; i++) {
-            const e = he[i];
-            if (tri[e % 3 === 2 ? e - 2 : e + 1] === b) return (e / 3) | 0;
+/**
+ * The map edges of the finer level from its pieces (pf[k], pt[k]): pairs a < b sorted by a then
+ * b (a counting sort by a, each node's few pieces sorted by b), and the piece at each place.
+ */
+function sortPieces(pf, pt, N) {
+    const P = pf.length, start = new Int32Array(N + 1);
+    for (let k = 0; k < P; k++) start[Math.min(pf[k], pt[k]) + 1]++;
+    for (let v = 0; v < N; v++) start[v + 1] += start[v];
+    const fill = start.slice(0, N), at = new Int32Array(P), hi = new Int32Array(P);
+    for (let k = 0; k < P; k++) at[fill[Math.min(pf[k], pt[k])]++] = k;
+    for (let k = 0; k < P; k++) hi[k] = Math.max(pf[k], pt[k]);
+    const segs = new Int32Array(2 * P);
+    for (let v = 0; v < N; v++) {
+        if (start[v + 1] - start[v] > 32) {
+            at.set(at.subarray(start[v], start[v + 1]).sort((x, y) => hi[x] - hi[y]), start[v]);
         }
-        return -1;
-    };
+        for (let i = start[v] + 1; i < start[v + 1]; i++) {
+            const k = at[i];
+            let q = i - 1;
+            while (q >= start[v] && hi[at[q]] > hi[k]) at[q + 1] = at[q--];
+            at[q + 1] = k;
+        }
+        for (let i = start[v]; i < start[v + 1]; i++) {
+            require('REFN', i === start[v] || hi[at[i]] !== hi[at[i - 1]], 'a map edge appears twice');
+            segs[2 * i] = v;
+            segs[2 * i + 1] = hi[at[i]];
+        }
+    }
+    return {segs, at};
 }
 
-/** Node ids sorted by (x, y), to find a point by binary search. */
-function sortedNodes(X, Y, n) {
+/**
+ * Node ids sorted by (x, y), to find a point by binary search: the ids from `sorted.length` on
+ * are sorted and merged into `sorted` (the coarser level's order), if given.
+ */
+function sortedNodes(X, Y, n, sorted = new Int32Array(0)) {
+    const less = (i, j) => X[i] < X[j] || (X[i] === X[j] && Y[i] < Y[j]);
+    const fresh = Array.from({length: n - sorted.length}, (_, k) => sorted.length + k);
+    fresh.sort((i, j) => X[i] - X[j] || Y[i] - Y[j]);
     const order = new Int32Array(n);
-    for (let k = 0; k < n; k++) order[k] = k;
-    order.sort((i, j) => X[i] - X[j] || Y[i] - Y[j]);
+    for (let i = 0, j = 0, k = 0; k < n; k++) order[k] = j >= fresh.length || (i < sorted.length && less(sorted[i], fresh[j])) ? sorted[i++] : fresh[j++];
     const find = (x, y) => {
         let lo = 0, hi = n;
         while (lo < hi) {
@@ -308,6 +350,20 @@ function sortedNodes(X, Y, n) {
         return lo < n && X[order[lo]] === x && Y[order[lo]] === y ? order[lo] : -1;
     };
     return {order, find};
+}
+
+/** Per map edge of a level (segs order), the triangle left and right of it (-1: none). */
+function segmentSides(st) {
+    const rep = st.rep ?? (st.rep = sortedEdges(st.triangles, st.halfedges, st.X.length).rep);
+    const S = st.segs.length / 2, left = new Int32Array(S), right = new Int32Array(S), O = st.halfedges;
+    for (let j = 0, s = 0; j < rep.length; j++) {
+        if (!st.bits[j]) continue;
+        const e = rep[j], t = (e / 3) | 0, u = O[e] < 0 ? -1 : (O[e] / 3) | 0;
+        const forward = st.triangles[e] === st.segs[2 * s];
+        left[s] = forward ? t : u;
+        right[s++] = forward ? u : t;
+    }
+    return {left, right};
 }
 
 /**
@@ -367,7 +423,7 @@ export function refine(st, payload, nFeatures, maxNodes = MAX_NODES, incremental
             NY[n + q] = m === 0 ? pn : pm;
         }
     }
-    let nodes = sortedNodes(NX, NY, n + total);
+    let nodes = sortedNodes(NX, NY, n + total, st.order ?? (st.order = sortedNodes(X, Y, n).order));
     for (let i = 1; i < n + total; i++) {
         const u = nodes.order[i - 1], v = nodes.order[i];
         require('REFN', NX[u] !== NX[v] || NY[u] !== NY[v], 'an inserted node is already a node');
@@ -436,7 +492,7 @@ export function refine(st, payload, nFeatures, maxNodes = MAX_NODES, incremental
         });
         NX = X3;
         NY = Y3;
-        nodes = sortedNodes(NX, NY, NX.length);
+        nodes = sortedNodes(NX, NY, NX.length, nodes.order);
         for (let j = 0; j < T; j++) if (cid[j] < 0) cid[j] = nodes.find(PX[j], PY[j]);
     }
     // 3. The finer level's edges: each edge of the level as its path, then the chains.
@@ -463,30 +519,28 @@ export function refine(st, payload, nFeatures, maxNodes = MAX_NODES, incremental
             pt[k] = cid[i + 1];
         }
     }
-    const N = NX.length, keys = new Float64Array(nPairs);
-    for (let k = 0; k < nPairs; k++) keys[k] = Math.min(pf[k], pt[k]) * N + Math.max(pf[k], pt[k]);
-    keys.sort();
-    const newSegs = new Int32Array(2 * nPairs);
-    for (let k = 0; k < nPairs; k++) {
-        require('REFN', k === 0 || keys[k] !== keys[k - 1], 'a map edge appears twice');
-        newSegs[2 * k] = Math.floor(keys[k] / N);
-        newSegs[2 * k + 1] = keys[k] - newSegs[2 * k] * N;
-    }
+    const N = NX.length, {segs: newSegs, at} = sortPieces(pf, pt, N);
     const tr = incremental ? triangulate(NX, NY, newSegs, insertedMesh(st, NX, NY, count))
         : triangulate(NX, NY, newSegs);
     // 4. Faces, predicted from the sides of the coarser level's edges.
-    const left1 = starIndex(st.triangles, n), left2 = starIndex(tr.triangles, N);
-    const sideL = new Int32Array(S), sideR = new Int32Array(S);
+    const sides = segmentSides(st), sideL = new Int32Array(S), sideR = new Int32Array(S);
     for (let s = 0; s < S; s++) {
-        const a = segs[2 * s], b = segs[2 * s + 1], tl = left1(a, b), tr1 = left1(b, a);
+        const tl = sides.left[s], tr1 = sides.right[s];
         sideL[s] = tl < 0 ? -1 : st.triangleFace[tl];
         sideR[s] = tr1 < 0 ? -1 : st.triangleFace[tr1];
     }
+    // Each region's prediction: the side of the old edge piece p -> q (or q -> p) bordering it
+    // with the least key u N + v.
     const best = new Float64Array(tr.count).fill(Infinity), pred = new Int32Array(tr.count).fill(-1);
-    for (let k = 0; k < nOld; k++) {
+    const O2 = tr.halfedges;
+    for (let j = 0, i = 0; j < tr.bits.length; j++) {
+        if (!tr.bits[j]) continue;
+        const k = at[i++];
+        if (k >= nOld) continue;
+        const e = tr.rep[j], twin = O2[e] < 0 ? -1 : (O2[e] / 3) | 0, fwd = tr.triangles[e] === pf[k];
         const p = pf[k], q = pt[k], s = owner[k];
         for (let side = 0; side < 2; side++) {
-            const u = side ? q : p, v = side ? p : q, t = left2(u, v);
+            const u = side ? q : p, v = side ? p : q, t = fwd === !side ? (e / 3) | 0 : twin;
             if (t < 0) continue;
             const r = tr.region[t], key = u * N + v;
             if (key < best[r]) {
@@ -516,7 +570,7 @@ export function refine(st, payload, nFeatures, maxNodes = MAX_NODES, incremental
     const triangleFace = new Int32Array(tr.triangles.length / 3);
     for (let t = 0; t < triangleFace.length; t++) triangleFace[t] = rfeat[tr.region[t]];
     return {X: NX, Y: NY, segs: newSegs, triangles: tr.triangles, halfedges: tr.halfedges, edges: tr.edges,
-        bits: tr.bits, rep: tr.rep, region: tr.region, faces: rfeat, triangleFace, seen};
+        bits: tr.bits, rep: tr.rep, order: nodes.order, region: tr.region, faces: rfeat, triangleFace, seen};
 }
 
 // ---------------------------------------------------------------- the API
