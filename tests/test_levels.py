@@ -60,12 +60,18 @@ def test_every_level_of_every_map_is_valid_and_within_its_tolerance(name):
     assert sizes == sorted(sizes)
 
 
-def test_counties_coarsest_level_is_much_smaller():
+def test_counties_coarsest_level_is_a_first_picture_under_10_kb():
+    from pmcdt.codec.progressive import level_info
+    from pmcdt.levels.stream import encode_progressive
+
     pm = load("counties")
-    coarse = default_levels("counties")[0]
+    levels = default_levels("counties")
+    coarse = levels[0]
     assert coarse.tolerance > 64
-    assert len(coarse.map.points) < 0.3 * len(pm.points)
-    assert coarse.map.n_features > 0.95 * pm.n_features
+    assert len(coarse.map.points) < 0.15 * len(pm.points)
+    # Counties under a pixel of the thumbnail merge; most stay.
+    assert 0.4 * pm.n_features < coarse.map.n_features < 0.9 * pm.n_features
+    assert level_info(encode_progressive(pm, hierarchy=levels))[0]["bytes"] < 10_000
 
 
 # --------------------------------------------------------------- random maps

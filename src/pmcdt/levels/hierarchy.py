@@ -15,8 +15,12 @@ from .chains import Chains, find_chains
 from .merge import FaceMerger
 from .simplify import simplify_chains
 
-#: The coarsest default tolerance is the map's extent over this (half a pixel of a 512-pixel view).
-OVERVIEW_PIXELS = 1024
+#: The coarsest default tolerance is the map's extent over this: one pixel of a whole-map
+#: thumbnail this wide, the first picture a client needs (counties-10m then fits in 10 KB).
+OVERVIEW_PIXELS = 192
+#: Each default tolerance is the one before over this: a level every two zoom levels (fewer,
+#: larger refinements cost fewer bytes in all than one per zoom level).
+LEVEL_STEP = 4
 #: At most this many levels by default (the exact one included).
 MAX_DEFAULT_LEVELS = 8
 
@@ -72,7 +76,7 @@ class Level:
 
 
 def default_tolerances(pm: PlanarMap, levels: int | None = None) -> list[float]:
-    """Tolerances in grid cells, coarsest first, each half the one before.
+    """Tolerances in grid cells, coarsest first, each `LEVEL_STEP` times the next.
 
     Parameters
     ----------
@@ -95,9 +99,9 @@ def default_tolerances(pm: PlanarMap, levels: int | None = None) -> list[float]:
     >>> import shapely
     >>> pm = build_from_polygons([shapely.box(0, 0, 4096, 2048), shapely.box(4096, 0, 8192, 2048)])
     >>> default_tolerances(pm)  # long straight segments: finer levels would change nothing
-    [8.0]
+    [42.666666666666664]
     >>> default_tolerances(pm, levels=4)
-    [8.0, 4.0, 2.0]
+    [42.666666666666664, 10.666666666666666, 2.6666666666666665]
     """
     P = pm.points
     extent = float((P.max(axis=0) - P.min(axis=0)).max()) if len(P) else 0.0
@@ -105,10 +109,11 @@ def default_tolerances(pm: PlanarMap, levels: int | None = None) -> list[float]:
     if levels is None:
         d = P[pm.segments[:, 1]] - P[pm.segments[:, 0]]
         finest = max(float(np.median(np.hypot(d[:, 0], d[:, 1]))) / 8 if len(d) else 1.0, 1.0)
-        levels = min(int(math.floor(math.log2(max(top / finest, 1.0)))) + 2, MAX_DEFAULT_LEVELS)
+        steps = math.log(max(top / finest, 1.0), LEVEL_STEP)
+        levels = min(int(math.floor(steps)) + 2, MAX_DEFAULT_LEVELS)
     if levels < 1:
         raise ValueError(f"levels must be at least 1 (the exact map), got {levels}")
-    return [top / 2.0 ** k for k in range(levels - 1)]
+    return [top / float(LEVEL_STEP) ** k for k in range(levels - 1)]
 
 
 def _check_tolerances(tolerances) -> list[float]:
