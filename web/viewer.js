@@ -24,6 +24,7 @@
 
 import {decode, decodeInWorker, StreamError, MEDIA_TYPE} from './pmcdt.js';
 import {TriangleIndex} from './src/locate.js';
+import {LevelStream} from './src/refine.js';
 
 const CRS84_URIS = new Set(['http://www.opengis.net/def/crs/OGC/1.3/CRS84',
     'http://www.opengis.net/def/crs/EPSG/0/4326']);
@@ -50,6 +51,7 @@ const state = {
     map: null,             // the last stream, prepared for drawing (see prepare())
     overview: null,        // the whole map, drawn beneath clipped streams for context
     tilesHref: null,       // a tiled collection's tiles URL (its tiles replace the /map streams)
+    levels: null,          // `#id&levels`: the whole map's levels, refined on zoom (src/refine.js)
     tileset: null,         // its last /tiles answer: tiling, grid, the tiles of the view
     tileMaps: new Map(),   // "z/x/y" -> the tile's stream, prepared
     viewTiles: [],         // the keys of the tiles covering the view
@@ -71,7 +73,8 @@ const state = {
 function fromHash() {
     const h = location.hash.slice(1), i = h.indexOf('&');
     const q = new URLSearchParams(i < 0 ? '' : h.slice(i + 1));
-    return {id: decodeURIComponent(i < 0 ? h : h.slice(0, i)), basemap: q.get('basemap') ?? ''};
+    return {id: decodeURIComponent(i < 0 ? h : h.slice(0, i)), basemap: q.get('basemap') ?? '',
+        levels: q.has('levels')};
 }
 
 function setHash(id, basemap) {
@@ -454,6 +457,10 @@ async function requestMap() {
         requestTiles(seq, controller, bbox);
         return;
     }
+    if (state.levels) {
+        requestLevel(seq, controller);
+        return;
+    }
     const url = new URL(`collections/${encodeURIComponent(c.id)}/map`, document.baseURI);
     const record = startRequest(url, bbox);
     try {
@@ -499,6 +506,42 @@ async function requestMap() {
         }
         shown({...record, bytes, fetchMs, decodeMs, prepareMs: m.prepareMs,
             etag: response.headers.get('ETag')});
+    } catch (e) {
+        failed(e, record, seq);
+    } finally {
+        if (seq === state.seq) $('busy').hidden = true;
+    }
+}
+
+/** The view's pixel in grid cells (the finer direction). */
+function cellsPerPixel(grid) {
+    const [w, h] = size(), [x0, y0] = screenToCrs(w / 2, h / 2), [x1, y1] = screenToCrs(w / 2 + 1, h / 2 + 1);
+    return Math.min(Math.abs(x1 - x0) / Math.abs(grid.scale[0]), Math.abs(y1 - y0) / Math.abs(grid.scale[1]));
+}
+
+/** `#id&levels`: the next step of the whole map's levels (level 0, then the refinements the
+ * view needs), drawn when in; then the next one, until the view's level is held. */
+async function requestLevel(seq, controller) {
+    const lv = state.levels, url = lv.next(lv.grid ? cellsPerPixel(lv.grid) : 0);
+    if (url === null) return;
+    const record = startRequest(url, null);
+    try {
+        const t0 = performance.now();
+        const response = await fetch(url, {headers: {Accept: MEDIA_TYPE}, signal: controller.signal});
+        record.status = response.status;
+        if (!response.ok) throw new HttpError(response.status, await errorDescription(response));
+        const buffer = await response.arrayBuffer(), fetchMs = performance.now() - t0, t1 = performance.now();
+        const m = prepare(lv.take(buffer));  // applied even if a newer view came: it is kept
+        const decodeMs = performance.now() - t1;
+        state.map = state.overview = m;
+        if (state.mode === 'projected' && !state.toCrs84) setProjectedEstimate(m);
+        if (!state.view.ready) {
+            if (state.mode === 'projected') fit(m.crsBounds);
+            state.view.ready = true;
+        }
+        shown({...record, bytes: buffer.byteLength, fetchMs, decodeMs, level: m.d.level});
+        state.last.pictureMs = performance.now() - t0;  // the request to the picture drawn
+        if (seq === state.seq) requestMap();
     } catch (e) {
         failed(e, record, seq);
     } finally {
@@ -792,6 +835,8 @@ function selectCollection(id) {
         : sourceCrs && !CRS84_URIS.has(sourceCrs) ? 'projected' : 'lonlat';
     state.map = state.overview = state.toCrs84 = state.last = state.tileset = null;
     state.tilesHref = c.links?.find((l) => l.rel === 'tiles')?.href ?? null;
+    state.levels = fromHash().levels && !state.tilesHref
+        ? new LevelStream(new URL(`collections/${encodeURIComponent(c.id)}/map`, document.baseURI)) : null;
     state.tileMaps.clear();
     state.viewTiles = [];
     resetView();

@@ -41,7 +41,16 @@ from .collections import CRS84, Collection, load_collections
 from .errors import ApiError, api_error, http_error, server_error
 from .features import items_body, parse_bbox, parse_int, parse_limit
 from .guard import HEADER_TIMEOUT, server_config
-from .maps import MapCache, MapKey, build_map, etag_of, region_of, start_workers, stop_workers
+from .maps import (
+    MapCache,
+    MapKey,
+    build_map,
+    etag_of,
+    level_for_zoom,
+    region_of,
+    start_workers,
+    stop_workers,
+)
 from .openapi import OPENAPI_MEDIA_TYPE, openapi_document
 
 log = logging.getLogger("pmcdt.server")
@@ -107,24 +116,35 @@ def _check_params(request: Request, allowed: Iterable[str]) -> None:
                             f"(allowed: {', '.join(sorted(allowed))})")
 
 
-def _level_params(request: Request, profile: str) -> tuple[int | None, int | None]:
-    """``level=K`` and ``from=K`` of a map request (docs/levels.md), None when absent."""
+def _level_params(request: Request, profile: str
+                  ) -> tuple[int | None, int | None, int | None]:
+    """``level=K``, ``from=K`` and ``zoom=Z`` of a map request (docs/levels.md), None when
+    absent."""
     out = []
-    for name in ("level", "from"):
+    for name in ("level", "from", "zoom"):
         text = request.query_params.get(name)
-        if text is not None and not (text.isdigit() and len(text) < 4):
-            raise ApiError(400, f"{name}={text!r} is not a level number (0 = the coarsest)")
+        if text is not None and not (text.isdigit() and len(text) < 3 + (name != "zoom")):
+            what = "a zoom (0 to 99)" if name == "zoom" else "a level number (0 = the coarsest)"
+            raise ApiError(400, f"{name}={text!r} is not {what}")
         out.append(None if text is None else int(text))
-    if out != [None, None] and profile != "compact":
-        raise ApiError(400, "level= and from= serve progressive streams, compact profile only")
-    return out[0], out[1]
+    if out != [None, None, None] and profile != "compact":
+        raise ApiError(400, "level=, from= and zoom= serve progressive streams, compact "
+                            "profile only")
+    if out[0] is not None and out[2] is not None:
+        raise ApiError(400, "give level= or zoom= (which names a level), not both")
+    return out[0], out[1], out[2]
 
 
-def _level_slice(data: bytes, level: int | None, start: int | None) -> tuple[bytes, str]:
+def _level_slice(data: bytes, level: int | None, start: int | None, zoom: int | None,
+                 c: Collection, key: MapKey) -> tuple[bytes, str]:
     """The levels a request asks for, cut from the progressive stream of every level."""
     from ..codec.progressive import level_stream, refinement_stream, split_stream
 
-    held = len(split_stream(data)["tolerances"])
+    tolerances = split_stream(data)["tolerances"]
+    held = len(tolerances)
+    if zoom is not None:
+        level = level_for_zoom(tolerances, c, key.region, zoom)
+        start = None if start is None else min(start, level)
     top = held - 1 if level is None else level
     if top >= held or (start is not None and start > top):
         raise ApiError(400, f"this map has levels 0 to {held - 1}; asked for "
@@ -353,7 +373,7 @@ class Server:
 
     async def map(self, request: Request) -> Response:
         c = await self._collection_for(request)
-        _check_params(request, {"bbox", "f", "profile", "level", "from"})
+        _check_params(request, {"bbox", "f", "profile", "level", "from", "zoom"})
         f = request.query_params.get("f")
         if f is not None and f != "pmcdt":
             raise ApiError(400, f"unknown f={f!r} for a map (only pmcdt)")
@@ -365,12 +385,12 @@ class Server:
         profile = request.query_params.get("profile", "compact")
         if profile not in PROFILES:
             raise ApiError(400, f"unknown profile {profile!r} (use {', '.join(PROFILES)})")
-        level, start = _level_params(request, profile)
+        level, start, zoom = _level_params(request, profile)
         key = MapKey(c.id, region_of(c, bbox), profile,
-                     progressive=level is not None or start is not None)
+                     progressive=(level, start, zoom) != (None, None, None))
         etag = etag_of(c, key)
         if key.progressive:  # one stream of the levels, answered in slices
-            etag = etag[:-1] + f"-{level}-{start}" + '"'
+            etag = etag[:-1] + f"-{level}-{start}-{zoom}" + '"'
         headers = {"ETag": etag, "Cache-Control": "no-cache", "Vary": "Accept"}
         if _etag_matches(request, etag):
             return Response(status_code=304, headers=headers)
@@ -384,7 +404,7 @@ class Server:
             return Response(status_code=204, headers=headers)
         data = r.data
         if key.progressive:
-            data, headers["Pmcdt-Levels"] = _level_slice(data, level, start)
+            data, headers["Pmcdt-Levels"] = _level_slice(data, level, start, zoom, c, key)
         return Response(data, media_type=MEDIA_TYPE, headers=headers)
 
 

@@ -123,6 +123,27 @@ def region_of(c: Collection, bbox: tuple[float, float, float, float] | None
     return tuple(int(v) for v in gi.reshape(-1))
 
 
+#: Zoom z draws the map (or the requested area) this many times 2**z pixels wide.
+ZOOM_PIXELS = 256
+#: A level serves a zoom when its tolerance is at most this many of its pixels (as the viewer's
+#: web/src/refine.js decides).
+LEVEL_PIXELS = 1.5
+
+
+def level_for_zoom(tolerances: list[float], c: Collection, region: tuple[int, ...] | None,
+                   zoom: int) -> int:
+    """The coarsest level that serves ``zoom=`` (docs/levels.md): its tolerance, in grid
+    cells, at most `LEVEL_PIXELS` pixels of the area drawn ``ZOOM_PIXELS * 2**zoom`` wide."""
+    if region is None:
+        x0, y0, x1, y1 = c.extent_grid
+    else:
+        xs, ys = region[0::2], region[1::2]
+        x0, y0, x1, y1 = min(xs), min(ys), max(xs), max(ys)
+    pixel = max(x1 - x0, y1 - y0, 1.0) / (ZOOM_PIXELS * 2.0 ** zoom)
+    return next((k for k, t in enumerate(tolerances) if t <= LEVEL_PIXELS * pixel),
+                len(tolerances) - 1)
+
+
 def region_geometry(region: tuple[int, ...]) -> shapely.Geometry:
     """The shapely polygon of a region tuple (grid units)."""
     if len(region) == 4:
