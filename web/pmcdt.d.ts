@@ -81,3 +81,47 @@ export function parseHeader(payload: Uint8Array | ArrayBuffer): Header;
 export function gridToCrs(grid: Grid, i: number, j: number): [number, number];
 export function crc32(bytes: Uint8Array, crc?: number): number;
 export function delaunay(X: ArrayLike<number>, Y: ArrayLike<number>): {triangles: Int32Array, halfedges: Int32Array};
+
+// ---- Progressive streams (docs/format.md section 10; web/src/progressive.js)
+
+/** A level of a progressive stream: a decoded map plus its level and tolerance. */
+export interface DecodedLevel extends DecodedMap {
+    /** 0: the coarsest */
+    level: number;
+    /** in grid cells (0 for the exact, last level) */
+    tolerance: number;
+}
+
+export interface ProgressiveOptions {
+    /** apply the refinements up to this level (default: every one the data holds) */
+    level?: number;
+    /** `data` is a prefix of a stream up to a level's end: no attributes, no END */
+    prefix?: boolean;
+    maxNodes?: number;
+    maxInflated?: number;
+}
+
+/** A progressive stream decoded up to a level, refined in place as more data comes. */
+export class ProgressiveMap {
+    /** the level held (0: the coarsest) */
+    readonly level: number;
+    /** every level's tolerance in grid cells, coarsest first (the last is 0) */
+    readonly tolerances: number[];
+    /** REFN payloads read but not applied yet */
+    readonly pending: Uint8Array[];
+    /** false: every refinement triangulates all nodes again (the same triangles) */
+    incremental: boolean;
+    /** the level held, as `decodeSync` gives a map */
+    map(): DecodedLevel;
+    /** apply a refinement stream (a server's `map?from=K` answer) */
+    refine(data: ArrayBuffer | ArrayBufferView): void;
+    /** apply one REFN payload */
+    apply(payload: Uint8Array): void;
+}
+
+export function openProgressive(data: ArrayBuffer | ArrayBufferView,
+    options?: ProgressiveOptions): ProgressiveMap;
+export function decodeProgressive(data: ArrayBuffer | ArrayBufferView,
+    options?: ProgressiveOptions): DecodedLevel;
+/** whether `data` is a progressive stream (its framing only) */
+export function isProgressive(data: ArrayBuffer | ArrayBufferView): boolean;
