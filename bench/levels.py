@@ -181,12 +181,13 @@ def render(results, started, seconds, loads) -> str:
                 f" {r['coarser'][0]:,} = {r['coarser'][0] / exact:.3f}x.", ""]
         js = r["js"]
         if js:
+            ratio = ", ".join(f"{a:.0f} / {b:.0f}" for a, b in zip(js["refine"], js["scratch"],
+                                                                    strict=True))
             out += [f"The browser decoder (web/src/progressive.js in Node, median of 5): level 0"
-                    f" in {js['level0']:.0f} ms, then the refinements in"
-                    f" {', '.join(f'{x:.0f}' for x in js['refine'])} ms; the single-level"
-                    f" stream from scratch in {js['single']:.0f} ms. A refinement re-triangulates"
-                    " the finer level (no incremental insertion yet), so the last one costs"
-                    " about a decode from scratch.", ""]
+                    f" in {js['level0']:.0f} ms, then each refinement inserted into the"
+                    f" triangulation held / with every node triangulated again (the same"
+                    f" triangles): {ratio} ms; the single-level stream from scratch in"
+                    f" {js['single']:.0f} ms.", ""]
         table = [[f"{x['tolerance']:.3g}", f"{x['vertices']:,}", f"{x['features']:,}",
                   f"{x['faces']:,}", f"{x['bytes']:,}", f"{x['attr']:,}", f"{x['prefix']:,}",
                   "yes",

@@ -540,7 +540,8 @@ async function requestLevel(seq, controller) {
             state.view.ready = true;
         }
         shown({...record, bytes: buffer.byteLength, fetchMs, decodeMs, level: m.d.level});
-        state.last.pictureMs = performance.now() - t0;  // the request to the picture drawn
+        Object.assign(record, {bytes: buffer.byteLength, fetchMs, decodeMs});
+        record.pictureMs = state.last.pictureMs = performance.now() - t0;  // request to picture
         if (seq === state.seq) requestMap();
     } catch (e) {
         failed(e, record, seq);
