@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import re
+import sys
+import types
 from pathlib import Path
 
 import numpy as np
@@ -22,11 +25,59 @@ def crs_string(crs) -> str | None:
     """
     if crs is None or crs == "":
         return None
+    if isinstance(crs, str) and _EPSG.fullmatch(crs):
+        return crs.upper()  # what GDAL reports for a CRS it identifies: no pyproj needed
     import pyproj
 
     c = pyproj.CRS.from_user_input(crs)
     epsg = c.to_epsg()
     return f"EPSG:{epsg}" if epsg is not None else c.to_wkt()
+
+
+_EPSG = re.compile(r"(?i)EPSG:[1-9][0-9]*")
+#: What ``pyogrio._compat`` imports only to learn whether it is installed and its version
+#: (pandas and geopandas alone cost 0.5 s and 100 MB): stand-ins answer while pyogrio loads.
+_PROBED = ("pandas", "geopandas", "pyproj", "pyarrow")
+
+
+def _stand_in(name: str) -> types.ModuleType | None:
+    """A module with only the installed distribution's ``__version__``, or None (absent)."""
+    from importlib import metadata
+
+    try:
+        version = metadata.version(name)
+    except metadata.PackageNotFoundError:
+        return None
+    mod = types.ModuleType(name)
+    mod.__version__ = version
+    return mod
+
+
+def import_pyogrio() -> types.ModuleType:
+    """``pyogrio`` (with ``pyogrio.raw`` and ``pyogrio.errors``) without importing pandas,
+    geopandas, pyproj or pyarrow.
+
+    pyogrio's ``_compat`` imports them only to record whether they are installed and their
+    versions; while it loads, stand-ins that carry the installed versions take their place in
+    ``sys.modules`` (None, an import error, for one not installed), so its flags are the ones a
+    plain import gives; the real modules load, as usual, when something imports them.
+    """
+    if "pyogrio" in sys.modules:
+        import pyogrio
+        import pyogrio.raw  # noqa: F401
+
+        return pyogrio
+    placed = {m: _stand_in(m) for m in _PROBED if m not in sys.modules}
+    sys.modules.update(placed)
+    try:
+        import pyogrio
+        import pyogrio.errors  # noqa: F401
+        import pyogrio.raw  # noqa: F401
+    finally:
+        for m, mod in placed.items():
+            if sys.modules.get(m) is mod:
+                del sys.modules[m]
+    return pyogrio
 
 
 def _lonlat_plausible(geoms: np.ndarray) -> bool:
@@ -47,8 +98,7 @@ def read_gdal(path: Path, layer: str | None = None, skip: int = 0,
         If the file cannot be opened, the layer does not exist (the message
         lists the layers), or the file has several layers and none was chosen.
     """
-    import pyogrio
-    import pyogrio.raw
+    pyogrio = import_pyogrio()
     from pyogrio.errors import DataLayerError, DataSourceError
 
     try:
