@@ -307,12 +307,52 @@ Pass node_pass(const std::vector<DirSeg>& segs, bool may_snap, bool force_snap,
     return r;
 }
 
+// The copies of one segment (the border two neighbours share, a ring entered both ways
+// round) node alike: each distinct segment is noded once, from its lower endpoint, its
+// `feature` the index of its group of copies.  Per group, the copies' features and
+// directions (+1: from the lower endpoint).
+struct Copies {
+    std::vector<std::int64_t> off{0};
+    std::vector<std::int32_t> feature, w;
+};
+
+std::vector<DirSeg> distinct_segments(const std::vector<DirSeg>& segs, Copies& C) {
+    struct Key {
+        u64 lo, hi;
+        std::uint32_t i;
+    };
+    std::vector<Key> keys(segs.size());
+    for (std::size_t i = 0; i < segs.size(); ++i) {
+        const u64 a = lex_key(segs[i].a), b = lex_key(segs[i].b);
+        keys[i] = {std::min(a, b), std::max(a, b), std::uint32_t(i)};
+    }
+    radix_sort(keys, [](const Key& k) { return k.hi; });
+    radix_sort(keys, [](const Key& k) { return k.lo; });
+    std::vector<DirSeg> out;
+    out.reserve(segs.size());
+    C.feature.reserve(segs.size()), C.w.reserve(segs.size());
+    for (std::size_t k = 0; k < keys.size(); ++k) {
+        const DirSeg& s = segs[keys[k].i];
+        const bool up = lex_less(s.a, s.b);
+        if (k == 0 || keys[k].lo != keys[k - 1].lo || keys[k].hi != keys[k - 1].hi) {
+            if (k > 0) C.off.push_back(std::int64_t(C.feature.size()));
+            out.push_back(up ? DirSeg{s.a, s.b, std::int32_t(out.size())}
+                             : DirSeg{s.b, s.a, std::int32_t(out.size())});
+        }
+        C.feature.push_back(s.feature), C.w.push_back(up ? 1 : -1);
+    }
+    if (!keys.empty()) C.off.push_back(std::int64_t(C.feature.size()));
+    return out;
+}
+
 }  // namespace
 
 Noded node_segments(std::vector<DirSeg> segs, bool snap) {
     Noded N;
     segs.erase(std::remove_if(segs.begin(), segs.end(), [](const DirSeg& s) { return s.a == s.b; }),
                segs.end());
+    Copies copies;
+    segs = distinct_segments(segs, copies);
     // The first pass nodes exactly, or snap-rounds (one pass, as Hobby's) when a
     // crossing is off the grid.  Then exact splitting of the fragments at any
     // point on them (hot pixel centres they pass through), testing only what the
@@ -357,8 +397,10 @@ Noded node_segments(std::vector<DirSeg> segs, bool snap) {
     for (std::size_t i = 0; i < S; ++i) {
         const std::int32_t ia = end_id[2 * i], ib = end_id[2 * i + 1];
         const DirSeg& s = segs[i];
-        if (ia < ib) runs.push_back({ia, ib, s.feature, 1, s.moved});
-        else runs.push_back({ib, ia, s.feature, -1, s.moved});
+        const std::int32_t d = ia < ib ? 1 : -1;
+        for (std::int64_t c = copies.off[s.feature]; c < copies.off[s.feature + 1]; ++c)
+            runs.push_back({std::min(ia, ib), std::max(ia, ib), copies.feature[c], d * copies.w[c],
+                            s.moved});
     }
     std::vector<DirSeg>().swap(segs);
     std::vector<std::int32_t>().swap(end_id);
