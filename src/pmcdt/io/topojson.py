@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import re
+from itertools import chain
 from pathlib import Path
 
 import numpy as np
@@ -77,8 +78,13 @@ def _column(values: list) -> np.ndarray:
 
 
 class _Arcs:
-    def __init__(self, topo: dict, quantized: bool):
+    def __init__(self, topo: dict, quantized: bool, flat=None):
+        """``flat``: the arcs as `_flat_arcs` gives them, when it did."""
         self.quantized = quantized
+        if flat is not None:
+            xy, off = flat
+            self.arcs = [xy[a:b] for a, b in zip(off[:-1].tolist(), off[1:].tolist())]
+            return
         self.arcs = []
         for k, a in enumerate(topo.get("arcs", [])):
             arr = np.asarray(a, dtype=np.int64 if quantized else np.float64)
@@ -148,11 +154,52 @@ def _number(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
-def validate_topology(topo, where: str) -> None:
+def _flat_arcs(arcs: list, quantized: bool):
+    """Every arc's positions in one array (absolute: quantized deltas summed, int64; else
+    float64) and the arcs' offsets, in one pass over the numbers, when every arc is a
+    non-empty list of positions of two plain numbers (integers when quantized) whose sums
+    stay within ±2^53; else None, and `_arc_problem` looks at each arc to name the one at
+    fault."""
+    try:
+        lens = np.fromiter(map(len, arcs), dtype=np.int64, count=len(arcs))
+        positions = list(chain.from_iterable(arcs))
+        if not len(lens) or not lens.all() or set(map(type, positions)) != {list}:
+            return None
+        if (np.fromiter(map(len, positions), dtype=np.int64, count=len(positions)) != 2).any():
+            return None
+        values = list(chain.from_iterable(positions))
+        if not set(map(type, values)) <= ({int} if quantized else {int, float}):
+            return None  # bools, strings, nested lists, floats in a quantized topology
+        xy = np.fromiter(values, dtype=np.int64 if quantized else np.float64,
+                         count=len(values)).reshape(-1, 2)
+    except (TypeError, OverflowError):
+        return None
+    off = np.zeros(len(lens) + 1, dtype=np.int64)
+    np.cumsum(lens, out=off[1:])
+    mag = np.abs(xy.astype(np.float64))
+    if not (mag < _COORD_LIMIT).all():  # NaN and infinities too
+        return None
+    if quantized:
+        # Each arc's partial sums are bounded by its sum of magnitudes: below 2^52 (float
+        # rounding aside, below 2^53), the wrapping int64 sums over all arcs, less the sum
+        # before each arc, are the exact positions.
+        if not (np.add.reduceat(mag, off[:-1], axis=0) < _COORD_LIMIT / 2).all():
+            return None
+        cs = np.cumsum(xy, axis=0)
+        before = np.vstack([np.zeros((1, 2), dtype=np.int64), cs[off[1:-1] - 1]])
+        xy = cs - np.repeat(before, lens, axis=0)
+    return xy, off
+
+
+def validate_topology(topo, where: str):
     """Check a whole TopoJSON document before anything is built from it: its members' types,
     every arc's positions (numbers, finite, within ±2^53; integers when quantized), the
     transform, and in every object every geometry's type, arc indices (integers within the
     arcs) and coordinates.
+
+    Returns
+    -------
+    The arcs as `_flat_arcs` gives them, or None where it does not (then `_Arcs` builds them).
 
     Raises
     ------
@@ -167,7 +214,8 @@ def validate_topology(topo, where: str) -> None:
     arcs = topo.get("arcs", [])
     if not isinstance(arcs, list):
         raise ValueError(f"{where}: TopoJSON 'arcs' must be a list, not {type(arcs).__name__}")
-    for k, a in enumerate(arcs):
+    flat = _flat_arcs(arcs, transform is not None)
+    for k, a in enumerate(arcs if flat is None else ()):
         problem = _arc_problem(a, transform is not None)
         if problem:
             raise ValueError(f"{where}: TopoJSON arc {k} {problem}")
@@ -200,6 +248,7 @@ def validate_topology(topo, where: str) -> None:
             if problem:
                 who = f" (id {g['id']!r})" if g.get("id") is not None else ""
                 raise ValueError(f"{at}{who}: {problem}")
+    return flat
 
 
 def _check_transform(t, where: str) -> None:
@@ -306,7 +355,7 @@ def read_topojson(path: Path, layer: str | None = None) -> Layer:
             raise ValueError(f"{path}: not valid JSON ({e})") from None
         except RecursionError:
             raise ValueError(f"{path}: JSON nested too deep to be TopoJSON") from None
-    validate_topology(topo, str(path))
+    flat = validate_topology(topo, str(path))
     objects = topo["objects"]
     names = list(objects)
     if layer is None:
@@ -321,7 +370,7 @@ def read_topojson(path: Path, layer: str | None = None) -> Layer:
     members = obj.get("geometries", []) if obj.get("type") == "GeometryCollection" else [obj]
 
     transform = topo.get("transform")
-    arcs = _Arcs(topo, quantized=transform is not None)
+    arcs = _Arcs(topo, quantized=transform is not None, flat=flat)
     geoms = np.empty(len(members), dtype=object)
     for i, g in enumerate(members):
         geoms[i] = _geometry(g, arcs)
