@@ -75,19 +75,18 @@ Arrangement arrange_rings(std::vector<DirSeg> segs, bool snap) {
     A.right.assign(E, -1);
     A.cover_off.assign(1, 0);
     if (N.points.size() < 3) return A;
+    Mesh M;
+    std::vector<char> on;  // per half-edge: on a noded segment
     try {
-        A.M = constrained_mesh(N.points, N.edges, &A.on);
+        M = constrained_mesh(N.points, N.edges, &on);
     } catch (const std::invalid_argument& e) {
         throw std::runtime_error(std::string("noding left the segments unnoded: ") + e.what());
     }
-    const Mesh& M = A.M;
-    const std::vector<char>& on = A.on;
     const std::size_t H = M.tri.size(), T = H / 3;
     if (T == 0) return A;
 
     // Edge index of every constraint half-edge (-1 elsewhere).
-    std::vector<std::int32_t>& he_edge = A.he_edge;
-    he_edge.assign(H, -1);
+    std::vector<std::int32_t> he_edge(H, -1);
     // The edges are sorted by (a, b): those from point a are a short run.
     std::vector<std::int64_t> from(N.points.size() + 1, 0);
     for (std::size_t e = 0; e < E; ++e) ++from[std::size_t(N.edges[2 * e]) + 1];
@@ -105,8 +104,7 @@ Arrangement arrange_rings(std::vector<DirSeg> segs, bool snap) {
 
     // Fine faces: flood fill between constraint edges; regions reaching a
     // non-constraint hull edge are the outside (-1).
-    std::vector<std::int32_t>& tface = A.tface;
-    tface.assign(T, -2);
+    std::vector<std::int32_t> tface(T, -2);
     std::vector<std::int32_t> stack;
     std::int32_t& F = A.F;
     for (std::size_t t0 = 0; t0 < T; ++t0) {

@@ -12,15 +12,12 @@
 namespace pmcdt {
 
 // The arrangement of directed ring segments (each feature's interior on the
-// left): the noded graph, its constrained Delaunay triangulation, and the fine
-// faces (the faces of every noded segment) with the features covering each
-// (positive winding number).
+// left): the noded graph and the fine faces (the faces of every noded segment)
+// with the features covering each (positive winding number), found on the
+// constrained Delaunay triangulation of the noded graph, which is dropped then
+// (the largest part of the build's memory).
 struct Arrangement {
     Noded N;
-    Mesh M;
-    std::vector<char> on;                  // per half-edge: on a noded segment
-    std::vector<std::int32_t> he_edge;     // per half-edge: its noded segment, or -1
-    std::vector<std::int32_t> tface;       // per triangle: its fine face, -1 outside
     std::int32_t F = 0;                    // fine faces
     std::vector<std::int32_t> left, right; // per noded segment: fine face left / right of a -> b
     std::vector<std::int64_t> fine_area2;  // twice the area of each fine face

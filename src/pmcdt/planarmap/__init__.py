@@ -215,6 +215,8 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
         t, s = np.asarray(topo.translate), np.asarray(topo.scale)
         geoms = shapely.transform(geoms, lambda c: c * s + t)
         topo = None
+    if release_input:  # the source's geometries are referenced by `geoms` alone from here
+        lay.geometries = None
     xy = shapely.get_coordinates(geoms)
     report.input_vertices = len(xy)
     report.z_dropped = int(np.count_nonzero(shapely.has_z(geoms)))
@@ -278,8 +280,6 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
     keep = collapse_check(q, {k: g for k, _st, _why, g in fixes}, "", every=True)
     rows, q = rows[keep], q[keep]
     del geoms, fixes
-    if release_input:
-        lay.geometries = None
     if not len(rows):
         raise ValueError(f"{lay.source}: every feature collapsed on the grid"
                          + _first_problems(report))

@@ -50,12 +50,23 @@ def _extent_cells(lo: np.ndarray, hi: np.ndarray, step: float) -> float:
     return float(np.max((hi - lo) / step))
 
 
+#: Coordinates taken at a time by the whole-map checks (bounds their temporary arrays).
+CHUNK = 1 << 20
+
+
+def _chunks(v: np.ndarray):
+    return (v[k:k + CHUNK] for k in range(0, len(v), CHUNK))
+
+
 def _on_step(v: np.ndarray, mult: float) -> bool:
     """Whether every value is an integer multiple of ``1 / mult`` (within tolerance)."""
-    q = v * mult
-    if not np.all(np.abs(q) < 2.0 ** 44):  # beyond this, float rounding fakes integers
-        return False
-    return bool(np.all(np.abs(q - np.rint(q)) <= ON_GRID_TOL))
+    for c in _chunks(v):
+        q = c * mult
+        if not np.all(np.abs(q) < 2.0 ** 44):  # beyond this, float rounding fakes integers
+            return False
+        if not np.all(np.abs(q - np.rint(q)) <= ON_GRID_TOL):
+            return False
+    return True
 
 
 def find_lossless_step(xy: NDArray[np.float64], max_cells: int) -> tuple[float, str] | None:
@@ -192,19 +203,20 @@ def quantization_error(grid: Grid, xy: NDArray[np.float64]) -> float:
     """Largest per-axis distance (CRS units) between a coordinate and its grid point."""
     if len(xy) == 0:
         return 0.0
-    back = grid.to_crs_coords(grid.from_crs_coords(xy))
-    return float(np.max(np.abs(back - xy)))
+    return max(float(np.max(np.abs(grid.to_crs_coords(grid.from_crs_coords(c)) - c)))
+               for c in _chunks(xy))
 
 
 def grid_transform(grid: Grid, topo: bool, shift=None):
     """The coordinate map into grid units (still floats, not yet rounded): none for TopoJSON
-    integers (which are grid units) unless they are shifted by whole cells."""
+    integers (which are grid units) unless they are shifted by whole cells.  It takes an
+    optional ``out`` (the input itself: transformed in place)."""
     if topo:
         if shift is None or not np.any(shift):
             return None
-        return lambda c: c - shift
+        return lambda c, out=None: np.subtract(c, shift, out=out)
     o, s = np.asarray(grid.origin), np.asarray(grid.scale)
-    return lambda c: (c - o) / s
+    return lambda c, out=None: np.divide(np.subtract(c, o, out=out), s, out=out)
 
 
 def to_grid(geoms: NDArray[np.object_], grid: Grid, topo: bool) -> NDArray[np.object_]:
@@ -231,11 +243,12 @@ def round_polygons(geoms: NDArray[np.object_], repaired: list | None = None,
     ``before`` is the polygon in grid units before rounding.  Only these polygons
     can have lost rings or area.
     ``in_place``: the 2D coordinates of ``geoms`` (as ``shapely.get_coordinates`` gives
-    them), from a caller that owns the geometries: they are rounded in place, without a
-    second copy of the map; the polygons before rounding are rebuilt only for those repaired.
+    them, float64), from a caller that owns the geometries: they are rounded in place, without
+    a second copy of the map, and ``in_place`` itself becomes grid units; the polygons before
+    rounding are rebuilt only for those repaired.
     """
     if in_place is not None:
-        grid_xy = in_place if to_grid is None else to_grid(in_place)
+        grid_xy = in_place if to_grid is None else to_grid(in_place, out=in_place)
         shapely.set_coordinates(geoms, np.rint(grid_xy))
         out = geoms
     elif to_grid is None:
