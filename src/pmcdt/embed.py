@@ -16,7 +16,6 @@ from numpy.typing import NDArray
 from . import _core
 from .codec import TriangulatedMap
 from .codec.attributes import FeatureTable, column_types
-from .geometry import edge_keys, keys_in, triangle_edges, unique_keys
 
 
 def chain_edges(chain_offsets: NDArray, chain_nodes: NDArray) -> tuple[NDArray, NDArray]:
@@ -32,37 +31,16 @@ def chain_edges(chain_offsets: NDArray, chain_nodes: NDArray) -> tuple[NDArray, 
 
 def triangle_features(points: NDArray, triangles: NDArray, pairs: NDArray, pair_faces: NDArray
                       ) -> NDArray[np.int64]:
-    """Feature of every triangle from the directed map edges and their (left, right) features."""
-    n = len(points)
-    tri = np.ascontiguousarray(triangles, dtype=np.int32)
-    edges = triangle_edges(tri, n)
-    marked = keys_in(edge_keys(edges), unique_keys(edge_keys(pairs))).astype(np.uint8)
-    region, n_regions = _core.label_regions(tri, edges, marked, n)
+    """Feature of every triangle from the directed map edges and their (left, right) features.
 
-    # Directed half-edges of the triangles: triangle t lies left of (a -> b).
-    a = tri.reshape(-1).astype(np.int64)
-    b = tri[:, [1, 2, 0]].reshape(-1).astype(np.int64)
-    t_of = np.repeat(np.arange(len(tri)), 3)
-    fwd = (pairs[:, 0] << 32) | pairs[:, 1]
-    bwd = (pairs[:, 1] << 32) | pairs[:, 0]
-    keys = np.concatenate([fwd, bwd])
-    side = np.concatenate([pair_faces[:, 0], pair_faces[:, 1]])  # left of fwd, left of bwd
-    order = np.argsort(keys)
-    hk = (a << 32) | b
-    pos = np.clip(np.searchsorted(keys[order], hk), 0, len(keys) - 1)
-    hit = keys[order][pos] == hk
-    feat_of_he = side[order][pos][hit]
-    reg_of_he = region[t_of[hit]]
-
-    rfeat = np.full(n_regions, -2, dtype=np.int64)
-    rfeat[reg_of_he] = feat_of_he
-    bad = np.flatnonzero(rfeat[reg_of_he] != feat_of_he)
-    if len(bad):
-        r = int(reg_of_he[bad[0]])
-        raise ValueError(f"inconsistent planar map: one face is bounded by edges that give it "
-                         f"features {int(rfeat[r])} and {int(feat_of_he[bad[0]])}")
-    rfeat[rfeat == -2] = -1  # a region touching no map edge lies outside every feature
-    return rfeat[region]
+    One compiled pass (`_core.side_labels`): the triangles joined across edges that are no
+    map edge form regions, and each takes the feature its bounding edges give it.
+    """
+    tri = np.ascontiguousarray(triangles, dtype=np.int32).reshape(-1, 3)
+    pairs = np.ascontiguousarray(pairs, dtype=np.int64).reshape(-1, 2)
+    faces = np.asarray(pair_faces, dtype=np.int64).reshape(-1, 2)
+    return _core.side_labels(tri, len(points), pairs, np.ascontiguousarray(faces[:, 0]),
+                             np.ascontiguousarray(faces[:, 1]))
 
 
 def embed(planar_map, conforming) -> TriangulatedMap:

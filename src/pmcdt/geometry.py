@@ -252,8 +252,9 @@ def edge_keys(edges: ArrayLike) -> NDArray[np.int64]:
     >>> edge_keys([[3, 1], [1, 3], [0, 2]]).tolist()
     [4294967299, 4294967299, 2]
     """
-    e = np.sort(np.asarray(edges, dtype=np.int64).reshape(-1, 2), axis=1)
-    return (e[:, 0] << 32) | e[:, 1]
+    e = np.asarray(edges).reshape(-1, 2)
+    a, b = e[:, 0].astype(np.int64), e[:, 1].astype(np.int64)
+    return (np.minimum(a, b) << 32) | np.maximum(a, b)  # np.sort(axis=1) is 5x slower
 
 
 def point_keys(points: ArrayLike) -> NDArray[np.int64]:

@@ -21,6 +21,7 @@ void bind_conforming(nanobind::module_&);
 void bind_constrained(nanobind::module_&);  // bind_constrained.cpp
 void bind_order(nanobind::module_&);        // bind_order.cpp
 void bind_planar(nanobind::module_&);       // bind_planar.cpp
+void bind_sides(nanobind::module_&);        // bind_sides.cpp
 void bind_symbols(nanobind::module_&);      // bind_symbols.cpp
 
 namespace {
@@ -143,5 +144,6 @@ NB_MODULE(_core, m) {
     bind_constrained(m);
     bind_order(m);
     bind_planar(m);
+    bind_sides(m);
     bind_symbols(m);
 }

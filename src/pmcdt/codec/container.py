@@ -178,8 +178,20 @@ def inflate(section: str, payload: bytes, size: int | None = None, at_most: int 
     return out
 
 
-def deflate(payload: bytes) -> bytes:
-    return zlib.compress(payload, 9)
+def deflate(payload: bytes, level: int = 9) -> bytes:
+    return zlib.compress(payload, level)
+
+
+#: Attribute texts longer than this are deflated at level 6, not 9: on the 1.2 MB table of
+#: 100,000 parcels level 9 took 2.6x level 6's time for 0.6 % of the compressed table
+#: (0.2 % of the stream); below it the time is small and level 9 stays.
+ATTR_FAST_DEFLATE = 1 << 20
+
+
+def deflate_attributes(raw: bytes) -> bytes:
+    """The zlib stream of an ATTR text (docs/format.md, section 7): level 9, or 6 for a
+    text beyond `ATTR_FAST_DEFLATE` bytes (any level decodes alike)."""
+    return deflate(raw, 6 if len(raw) > ATTR_FAST_DEFLATE else 9)
 
 
 def require(section: str, ok: bool, message: str) -> None:

@@ -22,7 +22,15 @@ from ..constrained import DelaunayMesh
 from ..geometry import edge_keys, keys_in, normalize_triangles, unique_keys
 from . import container
 from .attributes import FeatureTable, attribute_table, encode_table, read_table
-from .container import MAX_INFLATED, StreamError, deflate, inflate, read_varint, require
+from .container import (
+    MAX_INFLATED,
+    StreamError,
+    deflate,
+    deflate_attributes,
+    inflate,
+    read_varint,
+    require,
+)
 from .decoded import DecodedMap
 from .grid import Grid
 from .order import stream_order
@@ -199,7 +207,7 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         "CONS": b"" if len(cons_pairs) == 0 else (
             _core.encode_constraints(cons_pairs.astype(np.int32), dt_edges, n)
             if profile == "compact" else deflate(cons_pairs.astype("<u4").tobytes())),
-        "ATTR": _varint(len(raw)) + deflate(raw),
+        "ATTR": _varint(len(raw)) + deflate_attributes(raw),
     }
     if profile == "compact":
         sections["NODE"] = _core.encode_nodes(P, steiner)
@@ -228,7 +236,7 @@ def written_table(raw: bytes) -> Any:
     """The JSON value a decoder reads from an ATTR text; what a decoder would reject, the
     encoder never writes (ValueError)."""
     try:
-        return read_table(raw)[0]
+        return read_table(raw, rows=False)[0]
     except ValueError as e:
         raise ValueError(f"the attributes cannot be written: {e}") from None
 
@@ -236,7 +244,7 @@ def written_table(raw: bytes) -> Any:
 def attribute_payload(raw: bytes) -> bytes:
     """ATTR (since 2.2): the inflated size as a varint, then the zlib stream."""
     written_table(raw)
-    return _varint(len(raw)) + deflate(raw)
+    return _varint(len(raw)) + deflate_attributes(raw)
 
 
 _SEED = struct.Struct("<qqi")
