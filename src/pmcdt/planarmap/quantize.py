@@ -36,11 +36,15 @@ def lossless_witnesses(xy: NDArray[np.float64]) -> NDArray[np.float64]:
         return xy
     rows = [int(np.argmin(xy[:, 0])), int(np.argmax(xy[:, 0])), int(np.argmin(xy[:, 1])),
             int(np.argmax(xy[:, 1]))]
+    def off(q: NDArray[np.float64]) -> NDArray[np.intp]:
+        return np.flatnonzero(~(np.abs(q) < 2.0 ** 44).all(axis=1)
+                              | (np.abs(q - np.rint(q)) > ON_GRID_TOL).any(axis=1))
+
     for _step, mult, _kind in STEPS:
-        q = xy * mult
-        off = ~(np.abs(q) < 2.0 ** 44).all(axis=1) | (np.abs(q - np.rint(q)) > ON_GRID_TOL).any(
-            axis=1)
-        hit = np.flatnonzero(off)
+        # A witness found already is often off this step too: then no scan of every row.
+        if len(off(xy[rows] * mult)):
+            continue
+        hit = off(xy * mult)
         if len(hit):
             rows.append(int(hit[0]))
     return xy[sorted(set(rows))]

@@ -12,6 +12,7 @@ feature per face); a tile whose cut cannot be made safely is an error naming the
 
 from __future__ import annotations
 
+import bisect
 import hashlib
 from dataclasses import dataclass, field
 from fractions import Fraction
@@ -20,7 +21,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
-from ..geometry import point_keys
+from ..geometry import edge_keys, keys_in, point_keys, unique_keys
 from ..planarmap.model import Features, PlanarMap
 from .faces import face_sides
 
@@ -101,7 +102,7 @@ class _Side:
         starts = [m[0] for m in merged]
         gaps: dict[int, list[Fraction]] = {}
         for c in sorted(self.crossings):
-            g = int(np.searchsorted(starts, int(c), side="right")) - 1
+            g = bisect.bisect_right(starts, int(c)) - 1
             gaps.setdefault(g, []).append(c)
         out: dict[Fraction, int] = {}
         for g, cs in gaps.items():
@@ -232,10 +233,19 @@ def cut_to_box(pm: PlanarMap, box: tuple[int, int, int, int], check: bool = True
                            "another tile size (--tile-size or --zoom)") from None
     pkeys, tkeys = point_keys(P), point_keys(tile.points)
     cuts = tile.points[~np.isin(tkeys, pkeys)]
-    tseg = tile.points[tile.segments].reshape(-1, 4)
-    kept = {tuple(r) for r in tseg.tolist()} | {(r[2], r[3], r[0], r[1]) for r in tseg.tolist()}
-    rows = [r for r in border[0].tolist() if tuple(r) in kept]
-    return TileCut(tile, cuts, digests, np.asarray(rows, dtype=np.int64).reshape(-1, 4))
+    return TileCut(tile, cuts, digests, border[0][_are_segments(tile, border[0])])
+
+
+def _are_segments(pm: PlanarMap, rows: NDArray[np.int64]) -> NDArray[np.bool_]:
+    """Which ``x0, y0, x1, y1`` rows are segments of `pm` (either way round)."""
+    keys = point_keys(pm.points)
+    order = np.argsort(keys)
+    ends = point_keys(rows.reshape(-1, 2))
+    pos = np.minimum(np.searchsorted(keys[order], ends), max(len(keys) - 1, 0))
+    found = (keys[order][pos] == ends).reshape(-1, 2).all(axis=1) if len(keys) else \
+        np.zeros(len(rows), dtype=bool)
+    idx = order[pos].reshape(-1, 2)
+    return found & keys_in(edge_keys(idx), unique_keys(edge_keys(pm.segments)))
 
 
 def _outside_is_empty(seg_xy: NDArray[np.int64], known: NDArray[np.int64], box):
@@ -276,7 +286,9 @@ def _tile_map(pm: PlanarMap, seg_xy: NDArray[np.int64], known: NDArray[np.int64]
     """The tile's PlanarMap from its segments (as coordinates) and the features known on
     their sides (-2: the tile's inside, found from the faces)."""
     ends = seg_xy.reshape(-1, 2)
-    points, inv = np.unique(ends, axis=0, return_inverse=True)
+    # Sorted distinct points by their int64 keys (np.unique(axis=0) sorts rows, 10x slower).
+    keys, first, inv = np.unique(point_keys(ends), return_index=True, return_inverse=True)
+    points = ends[first]
     seg = inv.reshape(-1, 2)
     flip = seg[:, 0] > seg[:, 1]
     seg = np.where(flip[:, None], seg[:, ::-1], seg)

@@ -203,7 +203,7 @@ def partition(batch: Batch, p: Plan, tiling: Tiling, scratch: str, index: int) -
             x, y = int(tx[sel[0]]), int(ty[sel[0]])
             r = ok[k[sel]]
             frag = {"rows": rows[r], "ids": p.ids[rows[r]], "wkb": shapely.to_wkb(g[r]),
-                    "columns": {c: v[r] for c, v in lay.columns.items()}}
+                    "bounds": b[k[sel]], "columns": {c: v[r] for c, v in lay.columns.items()}}
             d = Path(scratch) / f"{x}_{y}"
             d.mkdir(parents=True, exist_ok=True)
             with open(d / f"{index:06d}.pkl", "wb") as fh:
@@ -217,6 +217,7 @@ def partition(batch: Batch, p: Plan, tiling: Tiling, scratch: str, index: int) -
         d = Path(scratch) / "0_0"
         d.mkdir(parents=True, exist_ok=True)
         frag = {"rows": rows[bad], "ids": p.ids[rows[bad]], "wkb": None,
+                "bounds": np.full((len(bad), 4), np.nan),
                 "geometries": np.asarray(lay.geometries, dtype=object)[bad],
                 "columns": {c: v[bad] for c, v in lay.columns.items()}}
         with open(d / f"{index:06d}-bad.pkl", "wb") as fh:
@@ -247,8 +248,7 @@ def segment_reach(geoms: np.ndarray, tiling: Tiling) -> dict[tuple[int, int], li
         return out
     order = np.lexsort((ty, tx))
     k, tx, ty = k[order], tx[order], ty[order]
-    boxes = np.asarray([tiling.box(x, y) for x, y in zip(tx.tolist(), ty.tolist())],
-                       dtype=np.float64)
+    boxes = tiling.boxes(tx, ty).astype(np.float64)
     sb = seg[k]
     near = ((sb[:, :2] >= boxes[:, :2] - 1) & (sb[:, 2:] <= boxes[:, 2:] + 1)).all(axis=1)
     start = np.flatnonzero(np.r_[True, (np.diff(tx) != 0) | (np.diff(ty) != 0)])
@@ -314,25 +314,28 @@ def read_fragments(scratch: str, tiles: list[tuple[int, int]],
                 frags.append(pickle.load(fh))
     if not frags:
         return None
-    geoms = np.concatenate([fr["geometries"] if fr["wkb"] is None else
-                            shapely.from_wkb(fr["wkb"]) for fr in frags])
     rows = np.concatenate([fr["rows"] for fr in frags])
     keep = np.ones(len(rows), dtype=bool)
     if within is not None:
-        has = np.array([g is not None and not g.is_empty for g in geoms], dtype=bool)
-        b = np.full((len(geoms), 4), np.nan)
-        b[has] = shapely.bounds(geoms[has])
+        # The boxes written with the fragments: only the features kept are parsed.
+        b = np.concatenate([fr["bounds"] for fr in frags])[:, None]
         w = np.asarray(within, dtype=np.float64).reshape(-1, 4)[None]
-        b = b[:, None]
-        keep = ~has | ((b[..., 0] <= w[..., 2] + 1) & (b[..., 2] >= w[..., 0] - 1)
-                       & (b[..., 1] <= w[..., 3] + 1) & (b[..., 3] >= w[..., 1] - 1)).any(axis=1)
+        keep = np.isnan(b[:, 0, 0]) | ((b[..., 0] <= w[..., 2] + 1) & (b[..., 2] >= w[..., 0] - 1)
+                                       & (b[..., 1] <= w[..., 3] + 1)
+                                       & (b[..., 3] >= w[..., 1] - 1)).any(axis=1)
     _, first = np.unique(rows, return_index=True)
     sel = first[keep[first]]
     order = sel[np.argsort(rows[sel], kind="stable")]
+    none = [np.full(len(fr["rows"]), None, dtype=object) for fr in frags]
+    wkb = np.concatenate([n if fr["wkb"] is None else fr["wkb"] for fr, n in zip(frags, none)])
+    geoms = np.concatenate([fr["geometries"] if fr["wkb"] is None else n
+                            for fr, n in zip(frags, none)])[order]
+    parse = np.flatnonzero(wkb[order] != None)  # noqa: E711 - elementwise
+    geoms[parse] = shapely.from_wkb(wkb[order][parse])
     names = list(frags[0]["columns"])
     return {"rows": rows[order],
             "ids": np.concatenate([fr["ids"] for fr in frags])[order],
-            "geometries": geoms[order],
+            "geometries": geoms,
             "columns": {c: np.concatenate([fr["columns"][c] for fr in frags])[order]
                         for c in names}}
 

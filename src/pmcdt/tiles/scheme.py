@@ -65,6 +65,18 @@ class Tiling:
         return (min(ox + x * s, top), min(oy + y * s, top),
                 min(ox + (x + 1) * s, top), min(oy + (y + 1) * s, top))
 
+    def boxes(self, x: NDArray[np.integer], y: NDArray[np.integer]) -> NDArray[np.int64]:
+        """`box` of many tiles at once: ``(len(x), 4)`` int64.
+
+        >>> Tiling((100, 100), 250, 2).boxes(np.array([1]), np.array([0])).tolist()
+        [[350, 100, 600, 350]]
+        """
+        x, y = np.asarray(x, dtype=np.int64), np.asarray(y, dtype=np.int64)
+        ox, oy = self.origin
+        s = self.size
+        out = np.stack([ox + x * s, oy + y * s, ox + (x + 1) * s, oy + (y + 1) * s], axis=1)
+        return np.minimum(out, GRID_LIMIT - 1)
+
     def touching(self, bounds: NDArray[np.float64], margin: float = 1.0):
         """For boxes ``(xmin, ymin, xmax, ymax)`` (grid units, floats), the tiles each one
         touches when grown by `margin` cells: ``(box_index, x, y)`` int64 arrays."""

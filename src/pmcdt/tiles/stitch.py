@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections import defaultdict
 from collections.abc import Callable, Iterable
+from itertools import chain
 from typing import Any
 
 import numpy as np
@@ -69,32 +70,49 @@ class Stitcher:
         bk = _key(b.reshape(-1, 2, 2))
         border = {(int(u), int(v)) for u, v in bk} | {(int(v), int(u)) for u, v in bk}
         keys = _key(dm.points)
-        is_cut = np.isin(keys, cuts)
-        geoms = None
-        for f, rings in enumerate(dm.feature_rings()):
-            fid = dm.features[f]["id"]
-            self.properties.setdefault(fid, dm.features[f].get("properties", {}))
+        rings = dm._rings()
+        e, feat_of_edge = _ring_edges(rings, keys)
+        nf = len(rings)
+        # Per feature: whether a vertex is a cut node, and its edges along the tile's border
+        # (both ends on the box's sides first, the few of those then looked up).
+        cut_count = np.bincount(feat_of_edge[np.isin(e[:, 0], cuts)], minlength=nf)
+        xy = np.stack([e >> 31, e & ((1 << 31) - 1)], axis=-1)
+        on_box = ((xy[..., 0] == x0) | (xy[..., 0] == x1) | (xy[..., 1] == y0)
+                  | (xy[..., 1] == y1)).all(axis=1)
+        on_border: dict[int, list[tuple[int, int]]] = defaultdict(list)
+        for k in np.flatnonzero(on_box).tolist():
+            u, v = int(e[k, 0]), int(e[k, 1])
+            if (u, v) in border:
+                on_border[int(feat_of_edge[k])].append((u, v))
+        side = _side_of_tile(dm.tile)
+        bounds = np.searchsorted(feat_of_edge, np.arange(nf + 1))
+        ids = dm.features.ids if hasattr(dm.features, "ids") else [f["id"] for f in dm.features]
+        whole = []
+        for f, fid in enumerate(ids):
+            if fid not in self.properties:
+                self.properties[fid] = dm.features[f].get("properties", {})
             self.tiles_of[fid] += 1
-            verts = [np.asarray(r, dtype=np.int64) for r in rings]
-            ring_edges = [np.stack([keys[v], keys[np.roll(v, -1)]], axis=1) for v in verts]
-            on_border = [(int(u), int(v)) for e in ring_edges for u, v in e.tolist()
-                         if (int(u), int(v)) in border]
-            if on_border:
-                side = _side_of_tile(dm.tile)
-                for u, v in on_border:
+            edges_here = on_border.get(f)
+            if edges_here:
+                for u, v in edges_here:
                     self.open[fid][(u, v)] = side(u, v)
-            if self.tiles_of[fid] == 1 and not on_border and \
-                    not any(is_cut[v].any() for v in verts):
-                if geoms is None:
-                    from ..codec.decoded import _shapely_polygons
-
-                    geoms = _shapely_polygons(dm.points.astype(np.float64),
-                                              dm.feature_polygons())
-                self.whole[fid] = geoms[f]
+            elif self.tiles_of[fid] == 1 and not cut_count[f]:
+                whole.append(f)
                 continue
             if fid in self.whole:  # a second tile: the first one's piece becomes edges too
                 self.edges[fid].append(_edges_of(self.whole.pop(fid)))
-            self.edges[fid].extend(ring_edges)
+            self.edges[fid].append(e[bounds[f]:bounds[f + 1]])
+        if whole:
+            from ..codec.decoded import _assign_holes, _shapely_polygons
+
+            polys = []
+            for f in whole:
+                shells = [r for r, sign in rings[f] if sign > 0]
+                holes = [r for r, sign in rings[f] if sign < 0]
+                polys.append(_assign_holes(dm.points, shells, holes))
+            geoms = _shapely_polygons(dm.points.astype(np.float64), polys)
+            for f, g in zip(whole, geoms):
+                self.whole[ids[f]] = g
 
     def feature(self, fid) -> Any:
         """The geometry of one feature (grid coordinates)."""
@@ -117,6 +135,21 @@ class Stitcher:
         """Every feature's geometry (grid coordinates), by id (or those of `only`)."""
         return {fid: self.feature(fid) for fid in self.tiles_of
                 if only is None or fid in only}
+
+
+def _ring_edges(rings: list, keys: NDArray[np.int64]):
+    """The directed edges ``(u, v)`` (point keys) of every ring of every feature, grouped by
+    feature in order, and the feature of each edge."""
+    flat_rings = [r for rs in rings for r, _sign in rs]
+    lens = np.fromiter(map(len, flat_rings), dtype=np.int64, count=len(flat_rings))
+    per_feature = np.fromiter(map(len, rings), dtype=np.int64, count=len(rings))
+    verts = np.fromiter(chain.from_iterable(flat_rings), dtype=np.int64, count=int(lens.sum()))
+    start = np.cumsum(lens) - lens
+    nxt = np.arange(1, len(verts) + 1)
+    nxt[start + lens - 1] = start  # each ring closes on its first vertex
+    feat_of_edge = np.repeat(np.repeat(np.arange(len(rings)), per_feature), lens)
+    e = np.stack([keys[verts], keys[verts[nxt]]], axis=1).reshape(-1, 2)
+    return e, feat_of_edge
 
 
 def _side_of_tile(tile: dict):
