@@ -572,3 +572,29 @@ def test_a_tile_inside_one_feature_touched_by_none_of_its_segments_is_built(tmp_
     files = glob.glob(str(tmp_path / "t" / "2" / "*" / "*.pmcdt"))
     assert_same(stitched([open(f, "rb").read() for f in files]),
                 whole_features(pmcdt.encode(gdf, id_field="pid")))
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(2, 5))
+def test_merged_faces_are_the_faces_of_the_segments_left(seed, n):
+    """Taking segments out of a noded graph merges the faces beside them: the cut's shortcut
+    gives `face_sides` of the segments left, up to the faces' numbering."""
+    from pmcdt.tiles.cut import _merged_faces
+    from pmcdt.tiles.faces import face_sides
+
+    rng = np.random.default_rng(seed)
+    g = np.arange(n + 1)
+    pts = np.array([(x, y) for x in g for y in g], dtype=np.int64) * 2
+    idx = {tuple(p): k for k, p in enumerate((pts // 2).tolist())}
+    seg = [(idx[x, y], idx[x + 1, y]) for x in range(n) for y in range(n + 1)]
+    seg += [(idx[x, y], idx[x, y + 1]) for x in range(n + 1) for y in range(n)]
+    seg = np.array(seg, dtype=np.int64)
+    area2, side = face_sides(pts, seg)
+    keep = rng.random(len(seg)) < 0.6
+    got_area, got_side = _merged_faces(area2, side, keep)
+    want_area, want_side = face_sides(pts, seg[keep])
+    assert sorted(got_area.tolist()) == sorted(want_area.tolist())
+    # The same partition of the kept segments' sides into faces.
+    pairs = set(zip(got_side.ravel().tolist(), want_side.ravel().tolist()))
+    assert len(pairs) == len({a for a, _ in pairs}) == len({b for _, b in pairs})
+    assert all((a < 0) == (b < 0) for a, b in pairs)

@@ -331,8 +331,8 @@ def _tile_map(pm: PlanarMap, seg_xy: NDArray[np.int64], known: NDArray[np.int64]
     used = np.zeros(len(points), dtype=bool)
     used[kept.ravel()] = True
     remap = np.cumsum(used) - 1
+    area2, side = _merged_faces(area2, side, is_map)
     points, seg, sf = points[used], remap[kept], sf[is_map]
-    area2, side = _faces(points, seg, box)
     face_feature = np.full(len(area2), -1, dtype=np.int64)
     for col in (0, 1):
         has = side[:, col] >= 0
@@ -346,6 +346,41 @@ def _tile_map(pm: PlanarMap, seg_xy: NDArray[np.int64], known: NDArray[np.int64]
                      segment_face_ids=side.astype(np.int32),
                      face_feature=renum[face_feature].astype(np.int32),
                      face_area=area2 / 2.0, features=feats)
+
+
+def _merged_faces(area2: NDArray[np.int64], side: NDArray[np.int32], keep: NDArray[np.bool_]
+                  ) -> tuple[NDArray[np.int64], NDArray[np.int32]]:
+    """`face_sides` once the segments not in `keep` are gone: the faces on both sides of a
+    segment taken out become one (with the unbounded face, unbounded), areas added up; the
+    sides of the segments kept, renumbered.  (Taking an edge out of a planar graph merges
+    the faces beside it; no triangulation is needed again.)"""
+    n = len(area2)  # node n stands for the unbounded face
+    parent = np.arange(n + 1)
+
+    def root(v: int) -> int:
+        while parent[v] != v:
+            parent[v] = parent[parent[v]]
+            v = int(parent[v])
+        return v
+
+    gone = side[~keep]
+    for a, b in np.where(gone < 0, n, gone).tolist():
+        ra, rb = root(a), root(b)
+        if ra != rb:  # the larger root joins the smaller, and n (unbounded) is the largest
+            parent[min(ra, rb)] = max(ra, rb) if n in (ra, rb) else min(ra, rb)
+            parent[max(ra, rb)] = max(ra, rb) if n in (ra, rb) else min(ra, rb)
+    roots = np.array([root(v) for v in range(n + 1)])
+    bounded = roots[:n] != n
+    label = np.full(n + 1, -1, dtype=np.int64)
+    top = np.unique(roots[:n][bounded])
+    label[top] = np.arange(len(top))
+    face = label[roots]
+    merged = np.zeros(len(top), dtype=np.int64)
+    np.add.at(merged, face[:n][bounded], area2[bounded])
+    s = side[keep]
+    s = np.where(s >= 0, face[np.maximum(s, 0)], -1).astype(np.int32)
+    s[s[:, 0] == s[:, 1]] = -1  # now one face on both sides, as face_sides gives it
+    return merged, s
 
 
 def _faces(points: NDArray[np.int64], seg: NDArray[np.int64], box):
