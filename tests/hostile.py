@@ -121,7 +121,7 @@ def cases() -> dict[str, tuple[bytes, str]]:
         "zlib_bomb_attr_declared": (with_section(compact, "ATTR", S._varint(3 << 30)
                                                  + bomb(8 << 20)), "ATTR"),
         # Beyond the decoders' limit (the tests set it to LIMIT bytes).
-        "zlib_bomb_attr_v2_1": (pack(sections(compact) | {"ATTR": bomb(4 * LIMIT)}, (2, 1)),
+        "zlib_bomb_attr_v2_1": (pack(sections(paper) | {"ATTR": bomb(4 * LIMIT)}, (2, 1)),
                                 "ATTR"),
         "attr_declared_beyond_limit": (with_section(compact, "ATTR", attr_payload(
             b'{"features": [%s]}' % b",".join([b'{"id": 0}'] * f) + b" " * 2 * LIMIT)), "ATTR"),
@@ -199,7 +199,7 @@ def cases() -> dict[str, tuple[bytes, str]]:
 
 def accepted() -> dict[str, bytes]:
     """Streams at the edge of the rules, which both decoders must accept (and read alike)."""
-    compact = base("compact")
+    compact, paper = base("compact"), base("paper")  # paper: its NODE reads alike in every 2.x
     f = n_features(compact)
     return {
         "attr_integer_2_53": with_attr(compact, {
@@ -214,7 +214,7 @@ def accepted() -> dict[str, bytes]:
                         "b": [""] * f, "i": ["-18446744073709551615"] * f},
             "types": {"f": "float", "d": "date", "t": "datetime", "b": "bytes", "i": "int"}}),
         "version_2_1_without_attr_size": pack(
-            sections(compact) | {"ATTR": zlib.compress(json.dumps(
+            sections(paper) | {"ATTR": zlib.compress(json.dumps(
                 {"features": [{"id": i, "properties": {}} for i in range(f)]}).encode())},
             (2, 1)),
         "crs_wkt_with_newlines": raw_header(compact, crs=S._varint(14) + b'GEOGCS["x",\n]'),

@@ -394,10 +394,10 @@ def test_the_self_check_catches_a_stream_that_does_not_decode_to_the_map(monkeyp
     if lie == "nodes":
         real = S._core.encode_nodes
 
-        def moved(P, steiner):
+        def moved(P, steiner, *version):
             P = P.copy()
             P[len(P) // 2] += 1  # (span 200: a free grid point nearby is likely; any lie fails)
-            return real(P, steiner)
+            return real(P, steiner, *version)
         monkeypatch.setattr(S._core, "encode_nodes", moved)
     elif lie == "faces" and profile == "compact":
         real_regions = S._core.encode_regions

@@ -1,4 +1,4 @@
-// Decoder of the .pmcdt planar-map stream, version 2.x (2.0 to 2.2), written from
+// Decoder of the .pmcdt planar-map stream, version 2.x (2.0 to 2.4), written from
 // docs/format.md (normative).  An ES module for browsers and Node >= 20:
 //
 //   import {decode} from './pmcdt.js';
@@ -79,7 +79,7 @@ export function decodeSync(data, {maxNodes = MAX_NODES, maxInflated = MAX_INFLAT
     };
     const bytes = data instanceof ArrayBuffer ? new Uint8Array(data)
         : new Uint8Array(data.buffer, data.byteOffset, data.byteLength);
-    // Version 2.3, a progressive stream (docs/format.md section 10): its finest level held.
+    // A progressive stream (docs/format.md section 10, since 2.3): its finest level held.
     if (isProgressive(bytes)) return decodeProgressive(bytes, {maxNodes, maxInflated});
     const s = unpack(bytes);
     const minor = version(bytes)[1];
@@ -90,7 +90,7 @@ export function decodeSync(data, {maxNodes = MAX_NODES, maxInflated = MAX_INFLAT
 
     lap('container');
     // Nodes.
-    const nodes = profile === 'compact' ? decodeNodesCompact(s.NODE, n)
+    const nodes = profile === 'compact' ? decodeNodesCompact(s.NODE, n, minor)
         : decodeNodesPaper(inflate('NODE', s.NODE, {size: 8 * n, limit}), n, c.original);
     const {X, Y, steiner} = nodes;
     let nOriginal = 0;

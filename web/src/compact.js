@@ -23,31 +23,44 @@ function roundDiv(p, q) {
 }
 
 /** The models of one kind of delta (section 5.1): sign models by size class and sign, prefix
- * models by halved size class; `S` is the section's shared suffix table. */
+ * models (Elias-gamma) or class trees (classes) by halved size class; `S` is the section's
+ * shared suffix table (gamma) or its table of top bits (classes). */
 function deltaModels() {
     return {ZX: models(3 * MAG_CLASSES * SIGN_SLOTS), ZY: models(3 * MAG_CLASSES * SIGN_SLOTS),
-        PX: models(8 * PREFIX_SLOTS), PY: models(8 * PREFIX_SLOTS)};
+        PX: models(8 * PREFIX_SLOTS), PY: models(8 * PREFIX_SLOTS),
+        TX: models(8 * TREE_SLOTS), TY: models(8 * TREE_SLOTS)};
+}
+
+const TREE_SLOTS = 32; // a class tree: nodes 1 … 31
+
+/** A signed integer of NODE: Elias-gamma with the sign model at `z` and the prefix model at
+ * `p`, or by size class with the sign bit at `z + 1` and the tree at `t`. */
+function sint(rc, classes, Z, z, P, p, T, t, S) {
+    return classes ? rc.classSint(Z, z + 1, T, t, S) : rc.sintWith(Z, z, P, p, S, 0);
 }
 
 /** Decode a delta into `out.dx`, `out.dy` (an object reused across nodes: no allocation). */
-function decodeDelta(rc, m, S, px, py, out) {
-    const cx = magClass(px), dx = rc.sintWith(m.ZX, (3 * cx + sign3(px)) * SIGN_SLOTS,
-        m.PX, (cx >> 1) * PREFIX_SLOTS, S, 0);
-    const cy = magClass(dx), dy = rc.sintWith(m.ZY, (3 * cy + sign3(py)) * SIGN_SLOTS,
-        m.PY, (cy >> 1) * PREFIX_SLOTS, S, 0);
+function decodeDelta(rc, classes, m, S, px, py, out) {
+    const cx = magClass(px), dx = sint(rc, classes, m.ZX, (3 * cx + sign3(px)) * SIGN_SLOTS,
+        m.PX, (cx >> 1) * PREFIX_SLOTS, m.TX, (cx >> 1) * TREE_SLOTS, S);
+    const cy = magClass(dx), dy = sint(rc, classes, m.ZY, (3 * cy + sign3(py)) * SIGN_SLOTS,
+        m.PY, (cy >> 1) * PREFIX_SLOTS, m.TY, (cy >> 1) * TREE_SLOTS, S);
     out.dx = dx;
     out.dy = dy;
 }
 
 /** Section 5.1: original vertices as deltas from the last original; Steiner points on the
- * segment of the last two originals or as deltas from the previous node. */
-export function decodeNodesCompact(payload, n) {
+ * segment of the last two originals or as deltas from the previous node.  From version 2.4
+ * (`minor >= 4`) a mode decision first: integers by size class (0) or Elias-gamma (1). */
+export function decodeNodesCompact(payload, n, minor = 4) {
     const rc = new RangeDecoder(payload, 'NODE');
-    const S = models(SUFFIX_SLOTS), FX = models(PREFIX_SLOTS), FY = models(PREFIX_SLOTS);
+    const classes = minor >= 4 && rc.bit(models(1), 0) === 0;
+    const S = models(classes ? 32 : SUFFIX_SLOTS), FX = models(PREFIX_SLOTS), FY = models(PREFIX_SLOTS);
     const ST = models(3 * MAG_CLASSES), ON = models(3);
     const orig = deltaModels(), off = deltaModels();
     const ZA = models(MAG_CLASSES * SIGN_SLOTS), PA = models(MAG_CLASSES * PREFIX_SLOTS);
-    const ZC = models(SIGN_SLOTS), PC = models(PREFIX_SLOTS);
+    const TA = models(MAG_CLASSES * TREE_SLOTS);
+    const ZC = models(SIGN_SLOTS), PC = models(PREFIX_SLOTS), TC = models(TREE_SLOTS);
     const X = new Float64Array(n), Y = new Float64Array(n), steiner = new Uint8Array(n);
     let qx = 0, qy = 0, ax = 0, ay = 0, bx = 0, by = 0, originals = 0;
     let pdx = 0, pdy = 0, sdx = 0, sdy = 0, tprev = 0, since = 0;
@@ -56,12 +69,17 @@ export function decodeNodesCompact(payload, n) {
         const st = rc.bit(ST, (since < 2 ? since : 2) * MAG_CLASSES + Math.max(magClass(pdx), magClass(pdy)));
         let x, y;
         if (k === 0) {
-            x = rc.uintWith(FX, 0, S, 0);
-            y = rc.uintWith(FY, 0, S, 0);
+            if (classes) { // 30 direct bits per coordinate, in two groups of 15
+                x = rc.directBits(15) * 32768 + rc.directBits(15);
+                y = rc.directBits(15) * 32768 + rc.directBits(15);
+            } else {
+                x = rc.uintWith(FX, 0, S, 0);
+                y = rc.uintWith(FY, 0, S, 0);
+            }
             bx = x;
             by = y;
         } else if (!st) {
-            decodeDelta(rc, orig, S, pdx, pdy, delta);
+            decodeDelta(rc, classes, orig, S, pdx, pdy, delta);
             const dx = delta.dx, dy = delta.dy;
             x = bx + dx;
             y = by + dy;
@@ -76,10 +94,10 @@ export function decodeNodesCompact(payload, n) {
                 const len = Math.abs(dm), step = dm >= 0 ? 1 : -1;
                 if (len === 0) throw new StreamError('NODE', `nodes: node ${k} refers to an empty segment`);
                 const c = magClass(len);
-                const t = rc.sintWith(ZA, c * SIGN_SLOTS, PA, c * PREFIX_SLOTS, S, 0) +
+                const t = sint(rc, classes, ZA, c * SIGN_SLOTS, PA, c * PREFIX_SLOTS, TA, c * TREE_SLOTS, S) +
                     Math.floor((tprev + len) / 2);
+                const across = sint(rc, classes, ZC, 0, PC, 0, TC, 0, S);
                 if (!(t >= 0 && t <= len)) throw new StreamError('NODE', `nodes: node ${k} lies off its segment`);
-                const across = rc.sintWith(ZC, 0, PC, 0, S, 0);
                 const am = major === 0 ? ax : ay, an = major === 0 ? ay : ax;
                 const pm = am + step * t;
                 const pn = an + Number(roundDiv(BigInt(t) * BigInt(dn), BigInt(len))) + across;
@@ -87,7 +105,7 @@ export function decodeNodesCompact(payload, n) {
                 y = major === 0 ? pn : pm;
                 tprev = t;
             } else {
-                decodeDelta(rc, off, S, sdx, sdy, delta);
+                decodeDelta(rc, classes, off, S, sdx, sdy, delta);
                 const dx = delta.dx, dy = delta.dy;
                 x = qx + dx;
                 y = qy + dy;

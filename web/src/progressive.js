@@ -130,14 +130,15 @@ function varint(v) {
     return Uint8Array.from(out);
 }
 
-/** Level 0 through the single-level decoder: its sections, the ATTR given or placeholders. */
-function decodeBase(base, attr, features, limits) {
+/** Level 0 through the single-level decoder: its sections, the ATTR given or placeholders, in
+ * a single-level container of the version whose NODE coding the stream's (2.`minor`) has. */
+function decodeBase(base, attr, features, limits, minor) {
     if (attr === null) {
         const rows = Array.from({length: features}, (_, k) => ({id: k, properties: {}}));
         const text = new TextEncoder().encode(JSON.stringify({features: rows}));
         attr = concat([varint(text.length), zlibStored(text)]);
     }
-    const head = concat([MAGIC, Uint8Array.of(2, 0, 2, 0), ...BASE_TAGS.map((t) => section(t, base[t])),
+    const head = concat([MAGIC, Uint8Array.of(2, 0, minor >= 4 ? 4 : 2, 0), ...BASE_TAGS.map((t) => section(t, base[t])),
         section('ATTR', attr)]);
     const crc = new Uint8Array(4);
     new DataView(crc.buffer).setUint32(0, crc32(head), true);
@@ -549,7 +550,7 @@ export function openProgressive(data, {level, prefix = false, maxNodes = MAX_NOD
     // The placeholder table needs the feature count before the header is parsed by decodeSync.
     const features = prefix ? featureCount(base.HEAD) : 0;
     const limits = maxInflated === undefined ? {maxNodes} : {maxNodes, maxInflated};
-    const d = decodeBase(base, attr, features, limits);
+    const d = decodeBase(base, attr, features, limits, bytes[10] | (bytes[11] << 8));
     let crc = 0;
     for (const t of BASE_TAGS) crc = crc32(base[t], crc);
     crc = crc32(found[5].payload, crc);

@@ -128,6 +128,60 @@ export class RangeDecoder {
         return w - 1;
     }
 
+    /** `n <= 16` direct bits (section 5.0): the range split into 2^n equal parts, one taken;
+     * a part beyond them (only in a corrupt payload) is rejected. */
+    direct(n) {
+        const r = Math.floor(this.range / (1 << n)); // range >>> n, for n up to 16
+        const v = Math.floor(this.code / r);
+        if (v >= 1 << n) throw new StreamError(this.section, 'corrupt direct bits');
+        this.code -= v * r;
+        this.range = r;
+        if (r < TOP) this.renormalize();
+        return v;
+    }
+
+    /** `n <= 30` direct bits: the high `n - 16` first when there are more than 16. */
+    directBits(n) {
+        if (n <= 16) return n > 0 ? this.direct(n) : 0;
+        const hi = this.direct(n - 16);
+        return hi * 65536 + this.direct(16);
+    }
+
+    /** Signed integer by size class (section 5.1, version 2.4): the class by the 5-level tree at
+     * slots `to + 1 … to + 31` of `tm`, the sign with slot `zo` of `zm`, the bit below the leading
+     * one with slot `c` of `top`, the rest direct bits.  The tree's decisions with the coder's
+     * state in locals. */
+    classSint(zm, zo, tm, to, top) {
+        const data = this.data, end = data.length;
+        let range = this.range, code = this.code, pos = this.pos, node = 1;
+        for (let level = 0; level < 5; level++) {
+            const i = to + node, v = tm[i], p = v & 0xffff, count = v >>> 16;
+            const bound = (range >>> PROB_BITS) * p;
+            const bit = +(code >= bound);
+            range = bound + bit * (range - 2 * bound);
+            code -= bit * bound;
+            const up = count < 63 ? ((PROB_ONE - p) * 2 + 0.5) * INV[count] | 0 : (PROB_ONE - p) >>> 6;
+            const down = count < 63 ? (2 * p + 0.5) * INV[count] | 0 : p >>> 6;
+            tm[i] = p + up - bit * (up + down) + (count < 63 ? count + 1 : 63) * PROB_ONE;
+            while (range < TOP) {
+                range = range * 256;
+                code = code * 256 + (pos < end ? data[pos] : 0); // past the end: zeros
+                pos++;
+            }
+            node = 2 * node + bit;
+        }
+        this.range = range;
+        this.code = code;
+        this.pos = pos;
+        const c = node - 32;
+        if (c === 0) return 0;
+        if (c > 30) throw new StreamError(this.section, 'corrupt integer class 31');
+        const neg = this.bit(zm, zo);
+        let a = 1;
+        if (c >= 2) a = (2 + this.bit(top, c)) * 2 ** (c - 2) + this.directBits(c - 2);
+        return neg ? -a : a;
+    }
+
     /** Unsigned integer with the integer model starting at slot `o` of `m`. */
     uint(m, o) {
         return this.uintWith(m, o, m, o + PREFIX_SLOTS);

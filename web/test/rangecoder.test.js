@@ -112,6 +112,15 @@ test('payloads of the compiled core decode to their values', {skip: fx.skip}, ()
     assert.deepEqual(Array.from(nodes.X), p.nodes.xy.map((q) => q[0]));
     assert.deepEqual(Array.from(nodes.Y), p.nodes.xy.map((q) => q[1]));
     assert.deepEqual(Array.from(nodes.steiner), p.nodes.steiner);
+    for (const [name, minor] of [['nodes_v2_2', 2], ['nodes_v2_2', 3], ['nodes', 4], ['nodes_grid', 4]]) {
+        const want = p[name].xy ?? p.nodes.xy, got = decodeNodesCompact(hexBytes(p[name].hex), want.length, minor);
+        assert.deepEqual(Array.from(got.X), want.map((q) => q[0]), name);
+        assert.deepEqual(Array.from(got.Y), want.map((q) => q[1]), name);
+    }
+    assert.equal(hexBytes(p.nodes.hex)[1] >> 7, 0); // 2.4's mode: by size class
+    assert.equal(hexBytes(p.nodes_grid.hex)[1] >> 7, 1); // Elias-gamma, for the repeated steps
+    assert.throws(() => decodeNodesCompact(hexBytes(p.nodes_class_31.hex), 2, 4),
+        (e) => e instanceof StreamError && e.section === 'NODE' && /class 31/.test(e.message));
     const edges = Int32Array.from(p.edges.edges.flat());
     const bits = decodeEdgeBitsCompact(hexBytes(p.edges.hex), edges, Uint8Array.from(p.edges.steiner), 200,
         Uint8Array.from(p.edges.known));
@@ -126,4 +135,12 @@ test('payloads of the compiled core decode to their values', {skip: fx.skip}, ()
     // One region too many reads past the end of the payload.
     assert.throws(() => decodeFacesCompact(hexBytes(p.faces.hex), p.faces.features.length + 50),
         /section FACE/);
+});
+
+test('direct bits beyond the parts of the range are rejected', () => {
+    // code = range = 2^32 - 1 (no encoder leaves code >= range): one direct bit reads part 2.
+    const dec = new RangeDecoder(Uint8Array.of(0, 255, 255, 255, 255), 'NODE');
+    assert.throws(() => dec.direct(1), (e) => e instanceof StreamError && /corrupt direct bits/.test(e.message));
+    const ok = new RangeDecoder(Uint8Array.of(0, 128, 0, 0, 0), 'NODE');
+    assert.equal(ok.directBits(20), 0x80000);
 });

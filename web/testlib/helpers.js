@@ -41,7 +41,7 @@ export function split(bytes) {
 }
 
 /** A container with correct framing and checksums around the given payloads. */
-export function pack(sections, major = 2, minor = 2) {
+export function pack(sections, major = 2, minor = 4) {
     const parts = [MAGIC, new Uint8Array(new Uint16Array([major, minor]).buffer)];
     const total = () => {
         const n = parts.reduce((a, p) => a + p.length, 0);

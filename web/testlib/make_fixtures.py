@@ -20,6 +20,7 @@ from pmcdt.pipeline import encode as encode_map
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tests"))
 from test_codec import make_map  # noqa: E402
+from test_format_versions import class_31_payload  # noqa: E402
 
 
 def hybrid_frame():
@@ -81,6 +82,10 @@ def main(out: Path) -> None:
             "edgeIsMap": d.edge_is_map.astype(int).tolist(), "features": list(d.features),
             "nOriginal": d.n_original, "steiner": d.is_steiner.astype(int).tolist()}))
 
+    # A rectilinear walk of 500-unit steps: 2.4 codes its nodes in mode 1 (Elias-gamma).
+    grid = np.cumsum(np.random.default_rng(4).choice([-1000, -500, 0, 500, 1000], (600, 2)), 0)
+    grid = np.ascontiguousarray(grid - grid.min(axis=0), np.int64)
+    grid_steiner = np.zeros(len(grid), np.uint8)
     rng = np.random.default_rng(0)
     xy = np.cumsum(rng.integers(-3000, 3000, (500, 2)), axis=0)
     xy -= xy.min(axis=0)
@@ -116,6 +121,12 @@ def main(out: Path) -> None:
     payloads = {
         "nodes": {"hex": _core.encode_nodes(np.ascontiguousarray(xy, np.int64), steiner).hex(),
                   "xy": xy.tolist(), "steiner": steiner.tolist()},
+        # The same nodes in the Elias-gamma coding of versions up to 2.3, and in 2.4's mode 1.
+        "nodes_v2_2": {"hex": _core.encode_nodes(np.ascontiguousarray(xy, np.int64), steiner,
+                                                 2).hex()},
+        "nodes_grid": {"hex": _core.encode_nodes(grid, grid_steiner).hex(),
+                       "xy": grid.tolist(), "steiner": grid_steiner.tolist()},
+        "nodes_class_31": {"hex": class_31_payload().hex()},
         "edges": {"hex": _core.encode_edge_bits(edges, bits, st200, known).hex(),
                   "edges": edges.tolist(), "bits": bits.tolist(), "steiner": st200.tolist(),
                   "known": known.tolist()},

@@ -43,24 +43,24 @@ void check_edges(const In2<i32>& edges, std::size_t n, const char* what) {
 }  // namespace
 
 void bind_entropy(nb::module_& m) {
-    m.def("encode_nodes", [](In2<std::int64_t> xy, In1<u8> steiner) {
+    m.def("encode_nodes", [](In2<std::int64_t> xy, In1<u8> steiner, int minor) {
         need(xy.shape(1) == 2 && steiner.shape(0) == xy.shape(0), "encode_nodes: shape mismatch");
         std::vector<u8> out;
         {
             nb::gil_scoped_release r;
-            out = encode_nodes(xy.data(), steiner.data(), xy.shape(0));
+            out = encode_nodes(xy.data(), steiner.data(), xy.shape(0), minor);
         }
         return as_bytes(out);
-    });
-    m.def("decode_nodes", [](nb::bytes data, std::size_t n) {
+    }, nb::arg("xy"), nb::arg("steiner"), nb::arg("minor") = kNodeModeMinor);
+    m.def("decode_nodes", [](nb::bytes data, std::size_t n, int minor) {
         std::vector<std::int64_t> xy(2 * n);
         std::vector<u8> steiner(n);
         {
             nb::gil_scoped_release r;
-            decode_nodes(bytes_data(data), data.size(), n, xy.data(), steiner.data());
+            decode_nodes(bytes_data(data), data.size(), n, minor, xy.data(), steiner.data());
         }
         return nb::make_tuple(to_numpy(std::move(xy), 2), to_numpy(std::move(steiner)));
-    });
+    }, nb::arg("data"), nb::arg("n"), nb::arg("minor") = kNodeModeMinor);
     m.def("encode_edge_bits", [](In2<i32> edges, In1<u8> bits, In1<u8> steiner, In1<u8> known) {
         need(edges.shape(1) == 2 && bits.shape(0) == edges.shape(0) &&
                  known.shape(0) == edges.shape(0), "encode_edge_bits: shape mismatch");

@@ -40,31 +40,60 @@ constexpr int kSignContexts = 16 * 3, kSizeContexts = 8;
 inline int dx_sign_context(std::int64_t pdx) { return mag_class(pdx) * 3 + sign3(pdx); }
 inline int dy_sign_context(std::int64_t dx, std::int64_t pdy) { return mag_class(dx) * 3 + sign3(pdy); }
 
-struct DeltaModels {
-    SignModel zx[kSignContexts], zy[kSignContexts];
-    PrefixModel px[kSizeContexts], py[kSizeContexts];
+// How the integers of NODE are binarised: Elias-gamma (version 2.3 and before, and 2.4's
+// mode 1) or by size class (2.4's mode 0, rangecoder.hpp).  The models of both are held;
+// a coder uses one kind.
+struct IntModels {
+    bool classes = false;
+    SuffixModel suffix;          // Elias-gamma: shared by every integer of the section
+    BitModel top[32];            // classes: the bit below the leading one, by class
+};
+
+// One kind of signed integer: zero/sign flags by one context, the size by another.
+template <int SignContexts, int SizeContexts>
+struct SIntModels {
+    SignModel sign[SignContexts];
+    PrefixModel prefix[SizeContexts];
+    ClassTree tree[SizeContexts];
 
     template <class Coder>
-    void encode(Coder& rc, SuffixModel& sm, std::int64_t dx, std::int64_t dy, std::int64_t pdx,
-                std::int64_t pdy) {
-        encode_sint(rc, zx[dx_sign_context(pdx)], px[mag_class(pdx) >> 1], sm, dx);
-        encode_sint(rc, zy[dy_sign_context(dx, pdy)], py[mag_class(dx) >> 1], sm, dy);
+    void encode(Coder& rc, IntModels& im, int zc, int pc, std::int64_t v) {
+        if (im.classes)
+            encode_class_sint(rc, sign[zc].sign, tree[pc], im.top, v);
+        else
+            encode_sint(rc, sign[zc], prefix[pc], im.suffix, v);
     }
-    void decode(RangeDecoder& rc, SuffixModel& sm, std::int64_t pdx, std::int64_t pdy,
+    std::int64_t decode(RangeDecoder& rc, IntModels& im, int zc, int pc) {
+        return im.classes ? decode_class_sint(rc, sign[zc].sign, tree[pc], im.top)
+                          : decode_sint(rc, sign[zc], prefix[pc], im.suffix);
+    }
+};
+
+struct DeltaModels {
+    SIntModels<kSignContexts, kSizeContexts> x, y;
+
+    template <class Coder>
+    void encode(Coder& rc, IntModels& im, std::int64_t dx, std::int64_t dy, std::int64_t pdx,
+                std::int64_t pdy) {
+        x.encode(rc, im, dx_sign_context(pdx), mag_class(pdx) >> 1, dx);
+        y.encode(rc, im, dy_sign_context(dx, pdy), mag_class(dx) >> 1, dy);
+    }
+    void decode(RangeDecoder& rc, IntModels& im, std::int64_t pdx, std::int64_t pdy,
                 std::int64_t& dx, std::int64_t& dy) {
-        dx = decode_sint(rc, zx[dx_sign_context(pdx)], px[mag_class(pdx) >> 1], sm);
-        dy = decode_sint(rc, zy[dy_sign_context(dx, pdy)], py[mag_class(dx) >> 1], sm);
+        dx = x.decode(rc, im, dx_sign_context(pdx), mag_class(pdx) >> 1);
+        dy = y.decode(rc, im, dy_sign_context(dx, pdy), mag_class(dx) >> 1);
     }
 };
 
 struct NodeModels {
-    SuffixModel suffix;          // shared by every integer below
+    IntModels ints;
+    BitModel mode;               // 2.4: 0 = classes, 1 = Elias-gamma
     PrefixModel first_x, first_y;
     BitModel steiner[3 * 16];    // context: steiner_context()
     BitModel on_segment[3];      // context: Steiner points since the last original (capped)
     DeltaModels original, off_segment;
-    SignModel along_sign[16], across_sign;  // Steiner points on the segment
-    PrefixModel along_size[16], across_size;
+    SIntModels<16, 16> along;    // Steiner points on the segment, by the segment's size class
+    SIntModels<1, 1> across;
 };
 
 struct NodeState {
@@ -129,13 +158,39 @@ inline void after_node(NodeState& s, std::int64_t x, std::int64_t y, int st) {
     s.t_prev = 0;
 }
 
+// The first node: Elias-gamma unsigned integers, or 30 direct bits per coordinate (two groups
+// of 15) when coding by classes.
+template <class Coder>
+void encode_first(Coder& rc, NodeModels& m, std::int64_t x, std::int64_t y) {
+    if (m.ints.classes) {
+        encode_direct_bits(rc, std::uint64_t(x) >> 15, 15);
+        encode_direct_bits(rc, std::uint64_t(x) & 0x7FFF, 15);
+        encode_direct_bits(rc, std::uint64_t(y) >> 15, 15);
+        encode_direct_bits(rc, std::uint64_t(y) & 0x7FFF, 15);
+    } else {
+        encode_uint(rc, m.first_x, m.ints.suffix, std::uint64_t(x));
+        encode_uint(rc, m.first_y, m.ints.suffix, std::uint64_t(y));
+    }
+}
+void decode_first(RangeDecoder& rc, NodeModels& m, std::int64_t& x, std::int64_t& y) {
+    if (m.ints.classes) {
+        x = std::int64_t(decode_direct_bits(rc, 15) << 15);
+        x |= std::int64_t(decode_direct_bits(rc, 15));
+        y = std::int64_t(decode_direct_bits(rc, 15) << 15);
+        y |= std::int64_t(decode_direct_bits(rc, 15));
+    } else {
+        x = std::int64_t(decode_uint(rc, m.first_x, m.ints.suffix));
+        y = std::int64_t(decode_uint(rc, m.first_y, m.ints.suffix));
+    }
+}
+
 // A node read as a delta from (bx, by), coded in the context of the previous delta of its
 // kind (pdx, pdy), which it then becomes.
-inline void decode_delta(RangeDecoder& rc, DeltaModels& model, SuffixModel& suffix,
+inline void decode_delta(RangeDecoder& rc, DeltaModels& model, IntModels& ints,
                          std::int64_t bx, std::int64_t by, std::int64_t& pdx, std::int64_t& pdy,
                          std::int64_t& x, std::int64_t& y) {
     std::int64_t dx, dy;
-    model.decode(rc, suffix, pdx, pdy, dx, dy);
+    model.decode(rc, ints, pdx, pdy, dx, dy);
     x = bx + dx;
     y = by + dy;
     pdx = dx;
@@ -146,22 +201,26 @@ void check_payload_end(const RangeDecoder& rc, const char* what) {
     if (rc.overran()) throw std::invalid_argument(std::string(what) + ": payload ends early");
 }
 
-}  // namespace
-
-std::vector<u8> encode_nodes(const std::int64_t* xy, const u8* steiner, std::size_t n) {
+// The NODE payload in one integer coding; `mode_bit` writes 2.4's mode decision first.
+std::vector<u8> encode_nodes_as(const std::int64_t* xy, const u8* steiner, std::size_t n,
+                                bool classes, bool mode_bit) {
     RangeEncoder rc;
     auto m = std::make_unique<NodeModels>();
+    m->ints.classes = classes;
+    if (mode_bit) rc.encode(m->mode, classes ? 0 : 1);
     NodeState s;
     for (std::size_t i = 0; i < n; ++i) {
         const std::int64_t x = xy[2 * i], y = xy[2 * i + 1];
+        if (x < 0 || y < 0 || x >= (1 << 30) || y >= (1 << 30))
+            throw std::invalid_argument("nodes: node " + std::to_string(i) +
+                                        " lies outside the grid [0, 2^30)");
         const int st = steiner[i] ? 1 : 0;
         rc.encode(m->steiner[steiner_context(s)], st);
         if (i == 0) {
-            encode_uint(rc, m->first_x, m->suffix, std::uint64_t(x));
-            encode_uint(rc, m->first_y, m->suffix, std::uint64_t(y));
+            encode_first(rc, *m, x, y);
         } else if (!st) {
             const std::int64_t dx = x - s.bx, dy = y - s.by;
-            m->original.encode(rc, m->suffix, dx, dy, s.pdx, s.pdy);
+            m->original.encode(rc, m->ints, dx, dy, s.pdx, s.pdy);
             s.pdx = dx;
             s.pdy = dy;
         } else {
@@ -181,15 +240,14 @@ std::vector<u8> encode_nodes(const std::int64_t* xy, const u8* steiner, std::siz
                 rc.encode(m->on_segment[std::min(s.since, 2)], on);
                 if (on) {
                     const int c = mag_class(f.len);
-                    encode_sint(rc, m->along_sign[c], m->along_size[c], m->suffix,
-                                t - (s.t_prev + f.len) / 2);
-                    encode_sint(rc, m->across_sign, m->across_size, m->suffix, across);
+                    m->along.encode(rc, m->ints, c, c, t - (s.t_prev + f.len) / 2);
+                    m->across.encode(rc, m->ints, 0, 0, across);
                     s.t_prev = t;
                 }
             }
             if (!on) {
                 const std::int64_t dx = x - s.qx, dy = y - s.qy;
-                m->off_segment.encode(rc, m->suffix, dx, dy, s.sdx, s.sdy);
+                m->off_segment.encode(rc, m->ints, dx, dy, s.sdx, s.sdy);
                 s.sdx = dx;
                 s.sdy = dy;
             }
@@ -200,18 +258,32 @@ std::vector<u8> encode_nodes(const std::int64_t* xy, const u8* steiner, std::siz
     return rc.finish();
 }
 
-void decode_nodes(const u8* data, std::size_t size, std::size_t n, std::int64_t* xy, u8* steiner) {
+}  // namespace
+
+std::vector<u8> encode_nodes(const std::int64_t* xy, const u8* steiner, std::size_t n, int minor) {
+    if (minor < kNodeModeMinor) return encode_nodes_as(xy, steiner, n, false, false);
+    // Both codings: classes (a third of the decisions, so decoding is faster) unless
+    // Elias-gamma, which models every bit, is more than 1/128 smaller: on maps whose deltas
+    // repeat a few exact values (synthetic grids, fractals, coordinates rounded coarser than
+    // the grid).
+    std::vector<u8> classes = encode_nodes_as(xy, steiner, n, true, true);
+    std::vector<u8> gamma = encode_nodes_as(xy, steiner, n, false, true);
+    return gamma.size() + gamma.size() / 128 < classes.size() ? gamma : classes;
+}
+
+void decode_nodes(const u8* data, std::size_t size, std::size_t n, int minor, std::int64_t* xy,
+                  u8* steiner) {
     RangeDecoder rc(data, size);
     auto m = std::make_unique<NodeModels>();
+    if (minor >= kNodeModeMinor) m->ints.classes = rc.decode(m->mode) == 0;
     NodeState s;
     for (std::size_t i = 0; i < n; ++i) {
         const int st = rc.decode(m->steiner[steiner_context(s)]);
         std::int64_t x, y;
         if (i == 0) {
-            x = std::int64_t(decode_uint(rc, m->first_x, m->suffix));
-            y = std::int64_t(decode_uint(rc, m->first_y, m->suffix));
+            decode_first(rc, *m, x, y);
         } else if (!st) {
-            decode_delta(rc, m->original, m->suffix, s.bx, s.by, s.pdx, s.pdy, x, y);
+            decode_delta(rc, m->original, m->ints, s.bx, s.by, s.pdx, s.pdy, x, y);
         } else {
             bool on = false;
             if (s.originals >= 2) {
@@ -223,10 +295,8 @@ void decode_nodes(const u8* data, std::size_t size, std::size_t n, std::int64_t*
                                                     " refers to an empty segment");
                     const int c = mag_class(f.len);
                     const std::int64_t t =
-                        decode_sint(rc, m->along_sign[c], m->along_size[c], m->suffix) +
-                        (s.t_prev + f.len) / 2;
-                    const std::int64_t across =
-                        decode_sint(rc, m->across_sign, m->across_size, m->suffix);
+                        m->along.decode(rc, m->ints, c, c) + (s.t_prev + f.len) / 2;
+                    const std::int64_t across = m->across.decode(rc, m->ints, 0, 0);
                     if (t < 0 || t > f.len)
                         throw std::invalid_argument("nodes: node " + std::to_string(i) +
                                                     " lies off its segment");
@@ -234,7 +304,7 @@ void decode_nodes(const u8* data, std::size_t size, std::size_t n, std::int64_t*
                     s.t_prev = t;
                 }
             }
-            if (!on) decode_delta(rc, m->off_segment, m->suffix, s.qx, s.qy, s.sdx, s.sdy, x, y);
+            if (!on) decode_delta(rc, m->off_segment, m->ints, s.qx, s.qy, s.sdx, s.sdy, x, y);
         }
         if (x < 0 || y < 0 || x >= (1 << 30) || y >= (1 << 30))
             throw std::invalid_argument("nodes: node " + std::to_string(i) + " (" +

@@ -14,9 +14,13 @@ namespace pmcdt {
 using u8 = std::uint8_t;
 
 // Nodes in stream order: a flag per node (Steiner point or original vertex)
-// and the coordinates as deltas from the previous node.
-std::vector<u8> encode_nodes(const std::int64_t* xy, const u8* steiner, std::size_t n);
-void decode_nodes(const u8* data, std::size_t size, std::size_t n, std::int64_t* xy, u8* steiner);
+// and the coordinates as deltas from the previous node, for a stream of format
+// version 2.`minor`: from 2.4 (kNodeModeMinor) a mode decision first and the
+// integers by size class or, when smaller, Elias-gamma; before it Elias-gamma.
+constexpr int kNodeModeMinor = 4;
+std::vector<u8> encode_nodes(const std::int64_t* xy, const u8* steiner, std::size_t n, int minor);
+void decode_nodes(const u8* data, std::size_t size, std::size_t n, int minor, std::int64_t* xy,
+                  u8* steiner);
 
 // One bit per canonical edge (sorted by (from, to), from < to): is it a map edge?
 // `known` flags the constraint edges, whose bit is 1 and not coded.

@@ -60,6 +60,17 @@ class RangeEncoder {
         }
     }
 
+    // n <= 16 bits of v at equal probability in one step (LZMA's direct bits, all at once):
+    // the range is split into 2^n equal parts and part v is taken.
+    void encode_direct(std::uint32_t v, int n) {
+        range_ >>= n;
+        low_ += std::uint64_t(v) * range_;
+        while (range_ < kTop) {
+            range_ <<= 8;
+            shift_low();
+        }
+    }
+
     std::vector<std::uint8_t> finish() {
         for (int i = 0; i < 5; ++i) shift_low();
         return std::move(out_);
@@ -114,6 +125,20 @@ class RangeDecoder {
             code_ = (code_ << 8) | next_byte();
         }
         return bit;
+    }
+
+    // The n <= 16 bits encode_direct wrote; a part beyond 2^n (only a corrupt payload has one)
+    // is rejected.
+    std::uint32_t decode_direct(int n) {
+        range_ >>= n;
+        const std::uint32_t v = code_ / range_;
+        if (v >> n) throw std::invalid_argument("corrupt direct bits");
+        code_ -= v * range_;
+        while (range_ < kTop) {
+            range_ <<= 8;
+            code_ = (code_ << 8) | next_byte();
+        }
+        return v;
     }
 
     // Bytes read beyond the payload (an encoder never needs more than its flush).
@@ -196,6 +221,69 @@ inline std::int64_t decode_sint(RangeDecoder& rc, SignModel& s, PrefixModel& pm,
     const int neg = rc.decode(s.sign);
     const std::int64_t mag = std::int64_t(decode_uint(rc, pm, sm)) + 1;
     return neg ? -mag : mag;
+}
+
+// Signed integers by size class (the NODE coding of version 2.4): c = bitlength(|v|), 0 to 30,
+// by a 5-level binary tree of bit models (tree[1..31]: one decision per level, node 1 the root,
+// the bits of c from the most significant), then for c >= 1 the sign, for c >= 2 the bit below
+// the leading one with model top[c], and the c - 2 bits below it as direct bits (the high
+// c - 2 - 16 first when there are more than 16).  About 7 decisions where Elias-gamma takes
+// 2c + 1: the low bits of a coordinate delta are close to random, modelling them gained
+// nothing but time.
+struct ClassTree {
+    BitModel node[32];
+};
+constexpr int kClassLimit = 30;
+
+template <class Coder>
+inline void encode_direct_bits(Coder& rc, std::uint64_t v, int n) {
+    if (n > 16) {
+        rc.encode_direct(std::uint32_t(v >> 16), n - 16);
+        n = 16;
+    }
+    if (n > 0) rc.encode_direct(std::uint32_t(v & ((1u << n) - 1)), n);
+}
+inline std::uint64_t decode_direct_bits(RangeDecoder& rc, int n) {
+    std::uint64_t v = 0;
+    if (n > 16) {
+        v = std::uint64_t(rc.decode_direct(n - 16)) << 16;
+        n = 16;
+    }
+    return n > 0 ? v | rc.decode_direct(n) : v;
+}
+
+template <class Coder>
+inline void encode_class_sint(Coder& rc, BitModel& sign, ClassTree& t, BitModel* top,
+                              std::int64_t v) {
+    const std::uint64_t a = std::uint64_t(v < 0 ? -v : v);
+    const int c = a == 0 ? 0 : 64 - __builtin_clzll(a);
+    if (c > kClassLimit) throw std::invalid_argument("class-coded integer beyond 2^30");
+    for (int level = 4, node = 1; level >= 0; --level) {
+        const int b = (c >> level) & 1;
+        rc.encode(t.node[node], b);
+        node = 2 * node + b;
+    }
+    if (c == 0) return;
+    rc.encode(sign, v < 0);
+    if (c == 1) return;
+    rc.encode(top[c], int((a >> (c - 2)) & 1));
+    encode_direct_bits(rc, a & ((std::uint64_t(1) << (c - 2)) - 1), c - 2);
+}
+
+inline std::int64_t decode_class_sint(RangeDecoder& rc, BitModel& sign, ClassTree& t,
+                                      BitModel* top) {
+    int node = 1;
+    for (int level = 0; level < 5; ++level) node = 2 * node + rc.decode(t.node[node]);
+    const int c = node - 32;
+    if (c == 0) return 0;
+    if (c > kClassLimit) throw std::invalid_argument("corrupt integer class 31");
+    const int neg = rc.decode(sign);
+    std::int64_t a = 1;
+    if (c >= 2) {
+        a = (std::int64_t(2 + rc.decode(top[c])) << (c - 2)) |
+            std::int64_t(decode_direct_bits(rc, c - 2));
+    }
+    return neg ? -a : a;
 }
 
 }  // namespace pmcdt

@@ -6,7 +6,7 @@ import struct
 import zlib
 
 MAGIC = b"\x89PMC\r\n\x1a\n"
-VERSION = (2, 2)
+VERSION = (2, 4)
 MEDIA_TYPE = "application/vnd.pmcdt"
 
 #: Section tags in the order the stream must hold them; each appears exactly once.

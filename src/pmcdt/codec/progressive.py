@@ -39,7 +39,7 @@ from .stream import (
 )
 
 #: The version progressive streams carry (single-level streams stay 2.2).
-VERSION = (2, 3)
+VERSION = (2, 4)
 #: The geometry sections of the coarsest level, as in a single-level stream.
 BASE_TAGS = ("HEAD", "NODE", "EDGE", "CONS", "FACE")
 GRID_LIMIT = 1 << 30
@@ -86,7 +86,7 @@ def _section(tag: str, payload: bytes) -> bytes:
 
 
 def _pack(parts: list[tuple[str, bytes]]) -> bytes:
-    """Magic, version 2.3, the sections, then END with the CRC of everything before it."""
+    """Magic, the version, the sections, then END with the CRC of everything before it."""
     out = MAGIC + struct.pack("<HH", *VERSION) + b"".join(_section(t, p) for t, p in parts)
     return out + _section("END ", struct.pack("<I", zlib.crc32(out)))
 
@@ -387,11 +387,12 @@ def reader_room(read: Callable, k: int) -> bool:
 
 # ---------------------------------------------------------------------------- decoding
 
-def base_state(base: dict[str, bytes], header: dict, max_nodes: int, max_inflated: int
-               ) -> LevelState:
-    """The coarsest level from its geometry sections (a compact stream's HEAD to FACE)."""
+def base_state(base: dict[str, bytes], header: dict, max_nodes: int, max_inflated: int,
+               minor: int = VERSION[1]) -> LevelState:
+    """The coarsest level from its geometry sections (a compact stream's HEAD to FACE) of a
+    stream of version 2.`minor` (its NODE coding: section 5.1)."""
     require("HEAD", header["profile"] == "compact", "a progressive stream is compact")
-    g = decode_sections(base, VERSION[1], max_nodes, max_inflated)
+    g = decode_sections(base, minor, max_nodes, max_inflated)
     require("NODE", not g.steiner.any(), "a progressive stream has no Steiner points")
     segs = g.edges[g.bits.astype(bool)].astype(np.int64)
     seen = int(g.tri_face.max(initial=-1)) + 1
@@ -495,7 +496,8 @@ def open_progressive(data: bytes, prefix: bool = False, level: int | None = None
         raise ValueError(f"level {level} is not in this stream: it holds levels 0 to {held}"
                          f" of {len(parts['tolerances'])}")
     header = read_header(parts["base"]["HEAD"])
-    st = base_state(parts["base"], header, max_nodes, max_inflated)
+    minor = struct.unpack_from("<H", data, len(MAGIC) + 2)[0]  # NODE's coding (section 5.1)
+    st = base_state(parts["base"], header, max_nodes, max_inflated, minor)
     F = header["counts"]["features"]
     features: list[dict[str, Any]] = [{"id": k, "properties": {}} for k in range(F)]
     types: dict[str, str] = {}

@@ -202,7 +202,7 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         "ATTR": _varint(len(raw)) + deflate(raw),
     }
     if profile == "compact":
-        sections["NODE"] = _core.encode_nodes(P, steiner)
+        sections["NODE"] = _core.encode_nodes(P, steiner, container.VERSION[1])
         sections["EDGE"] = _core.encode_edge_bits(edges, bits_u8, steiner, known)
         sections["FACE"] = _core.encode_regions(np.ascontiguousarray(rfeat_new))
     else:
@@ -368,7 +368,7 @@ def decode_sections(s: dict[str, bytes], minor: int, max_nodes: int = MAX_NODES,
 
     if profile == "compact":
         try:
-            P, steiner = _core.decode_nodes(s["NODE"], n)
+            P, steiner = _core.decode_nodes(s["NODE"], n, minor)
         except ValueError as e:
             raise StreamError("NODE", str(e)) from None
     else:
