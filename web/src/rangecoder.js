@@ -16,6 +16,7 @@ const TOP = 1 << 24;
 // 1 / (2 count + 3): floor(x / d) = floor((x + 0.5) / d) for integers x < 2^18, d < 128, and
 // (x + 0.5) * (1 / d) lands at least 1/256 away from an integer, far beyond its rounding.
 const INV = Float64Array.from({length: 63}, (_, c) => 1 / (2 * c + 3));
+const POW2 = Float64Array.from({length: 31}, (_, k) => 2 ** k);
 
 /** Slots of one prefix model, one suffix table, one integer model, one sign model. */
 export const PREFIX_SLOTS = 33;
@@ -149,36 +150,50 @@ export class RangeDecoder {
 
     /** Signed integer by size class (section 5.1, version 2.4): the class by the 5-level tree at
      * slots `to + 1 … to + 31` of `tm`, the sign with slot `zo` of `zm`, the bit below the leading
-     * one with slot `c` of `top`, the rest direct bits.  The tree's decisions with the coder's
-     * state in locals. */
+     * one with slot `c` of `top`, the rest direct bits.  Up to seven decisions in one loop with
+     * the coder's state in locals (the hot path of NODE). */
     classSint(zm, zo, tm, to, top) {
         const data = this.data, end = data.length;
-        let range = this.range, code = this.code, pos = this.pos, node = 1;
-        for (let level = 0; level < 5; level++) {
-            const i = to + node, v = tm[i], p = v & 0xffff, count = v >>> 16;
+        let range = this.range, code = this.code, pos = this.pos;
+        let m = tm, i = to + 1, node = 1, c = 0, neg = 0, a = 1;
+        for (let step = 0; ; step++) {
+            const v = m[i], p = v & 0xffff, count = v >>> 16;
             const bound = (range >>> PROB_BITS) * p;
             const bit = +(code >= bound);
             range = bound + bit * (range - 2 * bound);
             code -= bit * bound;
             const up = count < 63 ? ((PROB_ONE - p) * 2 + 0.5) * INV[count] | 0 : (PROB_ONE - p) >>> 6;
             const down = count < 63 ? (2 * p + 0.5) * INV[count] | 0 : p >>> 6;
-            tm[i] = p + up - bit * (up + down) + (count < 63 ? count + 1 : 63) * PROB_ONE;
+            m[i] = p + up - bit * (up + down) + (count < 63 ? count + 1 : 63) * PROB_ONE;
             while (range < TOP) {
                 range = range * 256;
                 code = code * 256 + (pos < end ? data[pos] : 0); // past the end: zeros
                 pos++;
             }
-            node = 2 * node + bit;
+            if (step < 4) { // the class tree
+                node = 2 * node + bit;
+                i = to + node;
+            } else if (step === 4) {
+                c = 2 * node + bit - 32;
+                if (c === 0) break;
+                if (c > 30) throw new StreamError(this.section, 'corrupt integer class 31');
+                m = zm;
+                i = zo;
+            } else if (step === 5) {
+                neg = bit;
+                if (c === 1) break;
+                m = top;
+                i = c;
+            } else {
+                a = 2 + bit;
+                break;
+            }
         }
         this.range = range;
         this.code = code;
         this.pos = pos;
-        const c = node - 32;
         if (c === 0) return 0;
-        if (c > 30) throw new StreamError(this.section, 'corrupt integer class 31');
-        const neg = this.bit(zm, zo);
-        let a = 1;
-        if (c >= 2) a = (2 + this.bit(top, c)) * 2 ** (c - 2) + this.directBits(c - 2);
+        if (c >= 2) a = a * POW2[c - 2] + (c > 2 ? this.directBits(c - 2) : 0);
         return neg ? -a : a;
     }
 
