@@ -114,7 +114,7 @@ function locate(s, v, t) {
     const o3 = (e) => orient(X[T[e]], Y[T[e]], X[T[nextHe(e)]], Y[T[nextHe(e)]], x, y);
     let from = -1;
     for (let steps = 0; steps < 4 * (s.len / 3) + 64; steps++) {
-        s.seed = (s.seed * 1103515245 + 12345) & 0x7fffffff;
+        s.seed = (Math.imul(s.seed, 1103515245) + 12345) & 0x7fffffff;
         const r = s.seed % 3;
         let crossed = -1, on = -1, zeros = 0;
         for (let k = 0; k < 3; k++) {

@@ -270,8 +270,9 @@ function triangulate(X, Y, segs, mesh = null) {
 /**
  * The coarser level's triangulation with the refinement's nodes inserted (`insertNodes`): its
  * map edges stay constraints but those that get nodes back (`count[s] > 0`); a node inserted
- * on map edge s starts its walk at the edge's first node.  Null when the level has no triangle
- * (fewer than 3 nodes, or all on a line): the finer level is then triangulated from scratch.
+ * on map edge s starts its walk at the node before it on the edge.  Null when the level has no
+ * triangle (fewer than 3 nodes, or all on a line): the finer level is then triangulated from
+ * scratch.
  */
 function insertedMesh(st, X, Y, count) {
     const n = st.X.length, N = X.length;
@@ -289,7 +290,9 @@ function insertedMesh(st, X, Y, count) {
         }
     }
     const hint = new Int32Array(N - n).fill(-1);
-    for (let s = 0, q = 0; s < count.length; s++) for (let i = 0; i < count[s]; i++) hint[q++] = st.segs[2 * s];
+    for (let s = 0, q = 0; s < count.length; s++) {
+        for (let i = 0; i < count[s]; i++, q++) hint[q] = i === 0 ? st.segs[2 * s] : n + q - 1;
+    }
     let mesh;
     try {
         mesh = insertNodes(X, Y, st.triangles, st.halfedges, cons, Int32Array.from(freed), hint);
