@@ -49,6 +49,22 @@ print(json.dumps({"wall": wall, "import": t - t0, "cpu": r.ru_utime + r.ru_stime
                   "peak": r.ru_maxrss * 1024, "vertices": m.report.input_vertices,
                   "noding": m.report.noding, "timings": m.report.timings}))
 """
+#: What a read imports, each in a fresh process: wall seconds and peak RSS after it.
+IMPORTS = [("import pmcdt", "import pmcdt"),
+           ("pyogrio as pmcdt.read imports it (pmcdt.io.gdal.import_pyogrio)",
+            "from pmcdt.io.gdal import import_pyogrio; import_pyogrio()"),
+           ("plain import pyogrio (pandas, geopandas, pyproj, pyarrow with it)",
+            "import pmcdt, pyogrio")]
+IMPORT_CHILD = """
+import json, resource, sys, time
+t = time.perf_counter()
+exec(sys.argv[1])
+wall = time.perf_counter() - t
+heavy = [m for m in ("pandas", "geopandas", "pyproj", "pyarrow") if m in sys.modules]
+print(json.dumps({"wall": wall, "peak": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+                  * 1024, "heavy": heavy}))
+"""
+IMPORT_HEADER = ["what", "s (min of 3)", "peak MiB", "pandas, geopandas, pyproj, pyarrow loaded"]
 STAGES = ["read", "quantize", "node, polygonize, assign"]
 HEADER = ["map", "ring vertices", "noding", "wall s", "CPU s", *[f"{s} s" for s in STAGES],
           "peak MiB", "bytes / vertex", "load (1 min)"]
@@ -62,6 +78,21 @@ def measure(path: Path, layer: str | None) -> dict:
     out = json.loads(p.stdout.strip().splitlines()[-1])
     out["load"] = load_average()[0]
     return out
+
+
+def import_rows() -> list[list[str]]:
+    """One row per entry of `IMPORTS`: the least of three fresh processes."""
+    rows = []
+    for name, code in IMPORTS:
+        runs = []
+        for _ in range(3):
+            p = subprocess.run([sys.executable, "-c", IMPORT_CHILD, code], capture_output=True,
+                               text=True, timeout=600, check=True)
+            runs.append(json.loads(p.stdout.strip().splitlines()[-1]))
+        best = min(runs, key=lambda r: r["wall"])
+        rows.append([name, f"{best['wall']:.2f}", f"{best['peak'] / 2**20:,.0f}",
+                     ", ".join(best["heavy"]) or "none"])
+    return rows
 
 
 def row(name: str, r: dict) -> list[str]:
@@ -81,17 +112,20 @@ def main(argv: list[str] | None = None) -> int:
     maps += [(f"cadastre {n:,} parcels (GPKG)", cadastre_input(n)[0], None)
              for n in (int(s) for s in args.sizes.split(","))]
     rows, loads = [], [load_average()[0]]
+    imports = import_rows()
+    for r in imports:
+        print(" | ".join(r), flush=True)
     for name, path, layer in maps:
         r = measure(path, layer)
         rows.append(row(name, r))
         loads.append(r["load"])
         print(" | ".join(rows[-1]), flush=True)
         if not args.print:
-            write_section(rows, max(loads))
+            write_section(rows, max(loads), imports)
     return 0
 
 
-def write_section(rows: list[list[str]], peak_load: float) -> None:
+def write_section(rows: list[list[str]], peak_load: float, imports: list[list[str]]) -> None:
     body = f"""## The read and planar build alone (`bench/planar_build.py`)
 
 Measured {utc_now()} on {cpu_model()}, {total_memory()}, at revision {git_revision()};
@@ -104,6 +138,11 @@ that peak per ring vertex read.
 {shared_machine_note(peak_load)}
 
 {markdown_table(HEADER, rows, "lrlrrrrrrrr")}
+
+What a read imports (each line a fresh process, after the interpreter's start; `pmcdt.read`
+of a GDAL file imports pyogrio the second way):
+
+{markdown_table(IMPORT_HEADER, imports, "lrrl")}
 """
     write_doc_section("planar-build", body)
 

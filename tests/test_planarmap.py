@@ -71,7 +71,7 @@ def _expected_first_rule(q: np.ndarray) -> np.ndarray:
 def test_feature_polygons_equal_quantized_input_after_rule(name):
     m = load(name)
     got = m.feature_polygons()
-    want = _expected_first_rule(m.features.input_polygons)
+    want = _expected_first_rule(np.asarray(m.features.input_polygons))
     sym = shapely.area(shapely.symmetric_difference(got, want))
     clean = MAPS[name][3]
     if clean:
@@ -96,7 +96,7 @@ def test_feature_polygons_equal_quantized_input_after_rule(name):
 def test_big_maps_keep_their_area(name):
     m = load(name)
     got = shapely.area(m.feature_polygons())
-    inp = shapely.area(m.features.input_polygons)
+    inp = shapely.area(np.asarray(m.features.input_polygons))
     # Features only lose area to overlaps, so never gain more than snap rounding moves.
     assert (got <= inp + 2.0 * len(m.points)).all()
     assert np.isclose(got.sum() + m.report.overlap_area / m.grid.cell_area, inp.sum(),
@@ -115,7 +115,7 @@ def _input_adjacency(q: np.ndarray) -> set[tuple[int, int]]:
 @pytest.mark.parametrize("name", [n for n in MAPS if MAPS[n][3]] + ["nl-gemeenten", "states"])
 def test_adjacency_kept(name):
     m = load(name)
-    want = _input_adjacency(m.features.input_polygons)
+    want = _input_adjacency(np.asarray(m.features.input_polygons))
     sf = np.sort(m.segment_faces, axis=1)
     got = {(int(i), int(j)) for i, j in sf[sf[:, 0] >= 0]}
     assert want, name
@@ -158,7 +158,7 @@ def test_sloppy_sids2_reports_gaps_and_overlaps():
     m = load("sloppy-sids2")
     r = m.report
     assert 500 <= len(r.gaps) <= 700  # SOURCES.md: 589 gaps
-    total = shapely.area(m.features.input_polygons).sum() * m.grid.cell_area
+    total = shapely.area(np.asarray(m.features.input_polygons)).sum() * m.grid.cell_area
     assert 0.005 <= r.overlap_area / total <= 0.02  # about 1 % of the area
     assert r.slivers > 100 and r.suggested_snap is not None
     text = str(r)

@@ -71,13 +71,13 @@ def assert_same_as_reference(q, rule="first"):
 
 @pytest.mark.parametrize("name", list(MAPS))
 def test_compiled_build_equals_reference_on_every_map(name):
-    assert_same_as_reference(load(name).features.input_polygons)
+    assert_same_as_reference(np.asarray(load(name).features.input_polygons))
 
 
 def test_counties_snap_rounding_nodes_as_geos_does():
     """counties-10m is the one map of tests/data that needs snap rounding: the noded graph is
     GEOS's, segment for segment."""
-    q = load("counties").features.input_polygons
+    q = np.asarray(load("counties").features.input_polygons)
     pts, segs, method = node_polygons(q)
     xy, off, feat, hole = rings_of(q)
     h = _core.planar_arrangement(xy, off, feat, hole, len(q))
@@ -102,7 +102,7 @@ def _ragged_rings(q):
 
 @pytest.mark.parametrize("name", ["counties", "nested", "rings", "sids2"])
 def test_rings_from_wkb_are_shapelys_ragged_arrays(name):
-    q = load(name).features.input_polygons
+    q = np.asarray(load(name).features.input_polygons)
     got, want = rings_of(q), _ragged_rings(q)
     assert all(np.array_equal(g, w) for g, w in zip(got, want, strict=True))
     # Big-endian records read alike.
@@ -173,7 +173,7 @@ def test_compiled_repair_is_geos_make_valid_on_random_polygons(g):
 
 @pytest.mark.parametrize("rule", ["last", "largest", "smallest"])
 def test_compiled_build_equals_reference_under_every_rule(rule):
-    assert_same_as_reference(load("sloppy-sids2").features.input_polygons, rule)
+    assert_same_as_reference(np.asarray(load("sloppy-sids2").features.input_polygons), rule)
 
 
 @st.composite

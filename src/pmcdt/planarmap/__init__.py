@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 
 from ..io import Layer, read_layer, select_ids
 from .arrangement import RULES, arrange, shape_stats
-from .model import GRID_LIMIT, Features, Grid, PlanarMap
+from .model import GRID_LIMIT, Features, Grid, PackedPolygons, PlanarMap
 from .quantize import choose_grid, collapsed_rings, count_rings, grid_transform, round_polygons
 from .report import Collapsed, Dropped, Gap, Overlap, Repaired, Report
 from .snap import snap_polygons
@@ -366,7 +366,8 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
             rows, q, ids, seg_faces, face_feature, problem.kept_rows)
     columns = {k: v[rows] for k, v in lay.columns.items()}
     features = Features(ids=fid, columns=columns, id_field=id_field, id_source=report.id_source,
-                        rows=rows, input_polygons=q, source=lay.source, layer=lay.layer)
+                        rows=rows, input_polygons=PackedPolygons(q), source=lay.source,
+                        layer=lay.layer)
     pm = PlanarMap(grid=grid, points=arr.points, segments=arr.segments, segment_faces=seg_faces,
                    segment_face_ids=arr.segment_faces, face_feature=face_feature,
                    face_area=arr.face_area, features=features, report=report)

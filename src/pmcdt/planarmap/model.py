@@ -13,6 +13,62 @@ from ..geometry import GRID_LIMIT  # noqa: F401  (re-exported: 30 bits per axis)
 from .report import Report
 
 
+class PackedPolygons:
+    """Polygons kept as their WKB records in one buffer: 16 bytes a vertex and a few per ring,
+    where a shapely geometry costs a GEOS object per polygon and ring besides (the quantized
+    input of a big map would hold about three times the memory).  Read back on demand, as
+    they went in (type, ring order and orientation, coordinates).
+
+    Indexing with an int gives one shapely geometry, with anything else a `PackedPolygons` of
+    those rows; ``np.asarray`` (and so every shapely function) gives the object array.
+
+    Examples
+    --------
+    >>> import shapely, numpy as np
+    >>> p = PackedPolygons(np.array([shapely.box(0, 0, 1, 1), shapely.Polygon()]))
+    >>> len(p), p[0].area, p[1].is_empty, shapely.area(p).tolist()
+    (2, 1.0, True, [1.0, 0.0])
+    """
+
+    def __init__(self, geometries: NDArray[np.object_] | None = None):
+        geoms = np.asarray(geometries if geometries is not None else [], dtype=object)
+        wkb = shapely.to_wkb(geoms, output_dimension=3, byte_order=1, flavor="iso")
+        if len(wkb) and shapely.is_missing(wkb).any():
+            raise ValueError("PackedPolygons: a missing geometry (use an empty Polygon)")
+        self.offsets = np.zeros(len(wkb) + 1, dtype=np.int64)
+        np.cumsum(np.fromiter(map(len, wkb), dtype=np.int64, count=len(wkb)), out=self.offsets[1:])
+        self.buffer = np.frombuffer(b"".join(wkb), dtype=np.uint8) if len(wkb) else \
+            np.empty(0, dtype=np.uint8)
+
+    def __len__(self) -> int:
+        return len(self.offsets) - 1
+
+    def _records(self, rows: NDArray[np.int64]) -> NDArray[np.object_]:
+        out = np.empty(len(rows), dtype=object)
+        buf, off = self.buffer, self.offsets
+        out[:] = [buf[off[k]:off[k + 1]].tobytes() for k in rows.tolist()]
+        return out
+
+    def __getitem__(self, key):
+        if isinstance(key, (int, np.integer)):
+            return shapely.from_wkb(self._records(np.arange(len(self))[[key]]))[0]
+        rows = np.arange(len(self))[key]
+        lens = self.offsets[rows + 1] - self.offsets[rows]
+        sub = PackedPolygons()
+        sub.offsets = np.zeros(len(rows) + 1, dtype=np.int64)
+        np.cumsum(lens, out=sub.offsets[1:])
+        at = np.repeat(self.offsets[rows] - sub.offsets[:-1], lens) + np.arange(sub.offsets[-1])
+        sub.buffer = self.buffer[at]
+        return sub
+
+    def __array__(self, dtype=None, copy=None) -> NDArray[np.object_]:
+        geoms = shapely.from_wkb(self._records(np.arange(len(self))))
+        return geoms if dtype is None else geoms.astype(dtype)
+
+    def __iter__(self):
+        return iter(np.asarray(self))
+
+
 @dataclass
 class Features:
     """The features of the map: ids, attributes and their quantized input polygons.
@@ -31,9 +87,10 @@ class Features:
         How the ids were chosen (e.g. ``"column 'id'"``, ``"row index"``).
     rows : ndarray of int64
         The input row of each feature (dropped rows are absent).
-    input_polygons : ndarray of shapely geometries
+    input_polygons : PackedPolygons or ndarray of shapely geometries
         Each feature's input polygon quantized onto the grid (grid coordinates,
-        valid, snapped when ``snap > 0``), *before* the overlap rule.
+        valid, snapped when ``snap > 0``), *before* the overlap rule; `pmcdt.read`
+        keeps them packed (``np.asarray`` gives the geometries).
     source : str
         Where the features came from.
     layer : str or None
@@ -45,7 +102,7 @@ class Features:
     id_field: str | None
     id_source: str
     rows: NDArray[np.int64]
-    input_polygons: NDArray[np.object_]
+    input_polygons: PackedPolygons | NDArray[np.object_]
     source: str = ""
     layer: str | None = None
 
