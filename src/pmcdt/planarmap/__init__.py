@@ -120,15 +120,15 @@ def _first_problems(report: Report) -> str:
             if probs else "")
 
 
-def _with_empty_rows(rows, q, ids, seg_faces, face_feature, kept_rows):
+def _with_empty_rows(rows, packed, ids, seg_faces, face_feature, kept_rows):
     """Put the rows kept with an empty geometry back among the features, in source order."""
     all_rows = np.union1d(rows, np.asarray(kept_rows, dtype=np.int64))
     new_index = np.r_[np.searchsorted(all_rows, rows), -1]  # index -1 stays -1
-    polys = np.empty(len(all_rows), dtype=object)
-    polys[:] = [shapely.Polygon()] * len(all_rows)
-    polys[new_index[:-1]] = q
-    return (all_rows, polys, ids[all_rows], new_index[seg_faces].astype(np.int32),
-            new_index[face_feature].astype(np.int32))
+    records = np.empty(len(all_rows), dtype=object)
+    records[:] = [shapely.to_wkb(shapely.Polygon(), byte_order=1, flavor="iso")] * len(all_rows)
+    records[new_index[:-1]] = packed.records()
+    return (all_rows, PackedPolygons.from_records(records), ids[all_rows],
+            new_index[seg_faces].astype(np.int32), new_index[face_feature].astype(np.int32))
 
 
 def _gap_overlap_stats(q, rule, feature_area) -> tuple[int, float, float]:
@@ -302,7 +302,10 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
     stages.done("snap")
 
     # --- noding, faces, coverage, rule, dissolve: the compiled build
-    arr = arrange(q, rule, feature_area, snap=noding == "snap rounding", enclaves=True)
+    packed = PackedPolygons(q)  # the rings' source now, the features' input polygons later
+    arr = arrange(q, rule, feature_area, snap=noding == "snap rounding", enclaves=True,
+                  packed=packed)
+    del q  # the geometries: from here on, `packed` alone
     report.noded_vertices, report.noded_segments = arr.noded_vertices, arr.noded_segments
     report.noding = arr.method
     stages.done("node, polygonize, assign")
@@ -343,7 +346,7 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
         remap = np.r_[remap, -1]  # index -1 stays -1
         seg_faces = remap[seg_faces].astype(np.int32)
         face_feature = remap[face_feature].astype(np.int32)
-        rows, q, fid = rows[present], q[present], fid[present]
+        rows, packed, fid = rows[present], packed[present], fid[present]
 
     # --- gaps
     sl2, w2 = shape_stats(arr.face_area, arr.face_perimeter)
@@ -362,11 +365,11 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
         report.suggested_snap = float(math.ceil(np.percentile(widths, 90)))
 
     if problem.kept_rows:  # the rows kept with an empty geometry, in source order
-        rows, q, fid, seg_faces, face_feature = _with_empty_rows(
-            rows, q, ids, seg_faces, face_feature, problem.kept_rows)
+        rows, packed, fid, seg_faces, face_feature = _with_empty_rows(
+            rows, packed, ids, seg_faces, face_feature, problem.kept_rows)
     columns = {k: v[rows] for k, v in lay.columns.items()}
     features = Features(ids=fid, columns=columns, id_field=id_field, id_source=report.id_source,
-                        rows=rows, input_polygons=PackedPolygons(q), source=lay.source,
+                        rows=rows, input_polygons=packed, source=lay.source,
                         layer=lay.layer)
     pm = PlanarMap(grid=grid, points=arr.points, segments=arr.segments, segment_faces=seg_faces,
                    segment_face_ids=arr.segment_faces, face_feature=face_feature,

@@ -18,7 +18,7 @@ import shapely
 from numpy.typing import NDArray
 
 from .. import _core
-from .model import GRID_LIMIT
+from .model import GRID_LIMIT, PackedPolygons
 
 #: Overlap rules: who gets a region covered by several features.
 RULES = {
@@ -66,7 +66,7 @@ class Arrangement:
         return np.diff(self.cover_off)
 
 
-def rings_of(polys: NDArray[np.object_]):
+def rings_of(polys: NDArray[np.object_] | PackedPolygons):
     """Rings of polygons with integer grid vertices, as the compiled build takes them.
 
     Returns
@@ -75,22 +75,19 @@ def rings_of(polys: NDArray[np.object_]):
     ring_hole : (R,) uint8
     """
     # One WKB record per feature, walked in the core: no geometry object per part or ring.
-    wkb = shapely.to_wkb(polys, output_dimension=2, byte_order=1, flavor="iso")
-    if shapely.is_missing(wkb).any():
-        raise ValueError("expected polygons, got a missing geometry")
-    off = np.zeros(len(polys) + 1, dtype=np.int64)
-    np.cumsum(np.fromiter(map(len, wkb), dtype=np.int64, count=len(wkb)), out=off[1:])
-    buf = np.frombuffer(b"".join(wkb), dtype=np.uint8) if len(wkb) else np.empty(0, np.uint8)
-    del wkb
     try:
-        return _core.wkb_rings(buf, off, float(GRID_LIMIT))
+        packed = polys if isinstance(polys, PackedPolygons) else PackedPolygons(polys)
+    except ValueError:
+        raise ValueError("expected polygons, got a missing geometry") from None
+    try:
+        return _core.wkb_rings(packed.buffer, packed.offsets, float(GRID_LIMIT))
     except ValueError as e:
         raise ValueError(f"rings_of: {e}") from None
 
 
 def arrange(polys: NDArray[np.object_], rule: str,
             feature_area: NDArray[np.float64] | None = None, snap: bool = False,
-            enclaves: bool = False) -> Arrangement:
+            enclaves: bool = False, packed: PackedPolygons | None = None) -> Arrangement:
     """Build the planar map of valid polygons with integer grid vertices.
 
     Parameters
@@ -108,6 +105,8 @@ def arrange(polys: NDArray[np.object_], rule: str,
         A feature that the rule leaves with no area at all (entirely covered by
         others: an enclave drawn on top) wins the regions it covers instead
         (among several such features, by the rule).
+    packed : PackedPolygons, optional
+        ``polys`` packed already (2D): their records are the rings' source.
 
     Examples
     --------
@@ -120,7 +119,8 @@ def arrange(polys: NDArray[np.object_], rule: str,
         raise ValueError(f"unknown overlap_rule {rule!r}; choose one of {sorted(RULES)}")
     if feature_area is None:
         feature_area = shapely.area(polys)
-    h = _core.planar_arrangement(*rings_of(polys), len(polys), snap)
+    h = _core.planar_arrangement(*rings_of(polys if packed is None else packed), len(polys),
+                                 snap)
     fine = h.fine()
     cover_off, cover_feature = fine["cover_off"], fine["cover_feature"]
     # A face with more area than perimeter (in cells) has a point farther than one cell from

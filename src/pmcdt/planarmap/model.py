@@ -40,6 +40,21 @@ class PackedPolygons:
         self.buffer = np.frombuffer(b"".join(wkb), dtype=np.uint8) if len(wkb) else \
             np.empty(0, dtype=np.uint8)
 
+    @classmethod
+    def from_records(cls, records: NDArray[np.object_]) -> PackedPolygons:
+        """Packed from WKB records (bytes), as they are."""
+        out = cls()
+        out.offsets = np.zeros(len(records) + 1, dtype=np.int64)
+        np.cumsum(np.fromiter(map(len, records), dtype=np.int64, count=len(records)),
+                  out=out.offsets[1:])
+        if len(records):
+            out.buffer = np.frombuffer(b"".join(records), dtype=np.uint8)
+        return out
+
+    def records(self) -> NDArray[np.object_]:
+        """The WKB record (bytes) of each polygon."""
+        return self._records(np.arange(len(self)))
+
     def __len__(self) -> int:
         return len(self.offsets) - 1
 
