@@ -302,10 +302,11 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
     stages.done("snap")
 
     # --- noding, faces, coverage, rule, dissolve: the compiled build
-    packed = PackedPolygons(q)  # the rings' source now, the features' input polygons later
-    arr = arrange(q, rule, feature_area, snap=noding == "snap rounding", enclaves=True,
-                  packed=packed)
-    del q  # the geometries: from here on, `packed` alone
+    # Packed: the rings' source now, the features' input polygons later; the geometries go
+    # before the compiled build (its memory and theirs would add up at the peak).
+    packed = PackedPolygons(q)
+    del q
+    arr = arrange(packed, rule, feature_area, snap=noding == "snap rounding", enclaves=True)
     report.noded_vertices, report.noded_segments = arr.noded_vertices, arr.noded_segments
     report.noding = arr.method
     stages.done("node, polygonize, assign")

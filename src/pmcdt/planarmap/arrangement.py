@@ -85,15 +85,16 @@ def rings_of(polys: NDArray[np.object_] | PackedPolygons):
         raise ValueError(f"rings_of: {e}") from None
 
 
-def arrange(polys: NDArray[np.object_], rule: str,
+def arrange(polys: NDArray[np.object_] | PackedPolygons, rule: str,
             feature_area: NDArray[np.float64] | None = None, snap: bool = False,
-            enclaves: bool = False, packed: PackedPolygons | None = None) -> Arrangement:
+            enclaves: bool = False) -> Arrangement:
     """Build the planar map of valid polygons with integer grid vertices.
 
     Parameters
     ----------
-    polys : ndarray of shapely (Multi)Polygons
-        One per feature, in grid coordinates.
+    polys : ndarray of shapely (Multi)Polygons, or PackedPolygons (2D)
+        One per feature, in grid coordinates.  Packed, they are unpacked only should
+        thin snap-rounded faces need the polygons (`_settle_thin_faces`).
     rule : str
         One of `RULES`.
     feature_area : ndarray, optional
@@ -105,8 +106,6 @@ def arrange(polys: NDArray[np.object_], rule: str,
         A feature that the rule leaves with no area at all (entirely covered by
         others: an enclave drawn on top) wins the regions it covers instead
         (among several such features, by the rule).
-    packed : PackedPolygons, optional
-        ``polys`` packed already (2D): their records are the rings' source.
 
     Examples
     --------
@@ -119,8 +118,10 @@ def arrange(polys: NDArray[np.object_], rule: str,
         raise ValueError(f"unknown overlap_rule {rule!r}; choose one of {sorted(RULES)}")
     if feature_area is None:
         feature_area = shapely.area(polys)
-    h = _core.planar_arrangement(*rings_of(polys if packed is None else packed), len(polys),
-                                 snap)
+    rings = rings_of(polys)
+    boxes = _feature_boxes(*rings, len(polys)) if isinstance(polys, PackedPolygons) else None
+    h = _core.planar_arrangement(*rings, len(polys), snap)
+    del rings
     fine = h.fine()
     cover_off, cover_feature = fine["cover_off"], fine["cover_feature"]
     # A face with more area than perimeter (in cells) has a point farther than one cell from
@@ -128,7 +129,7 @@ def arrange(polys: NDArray[np.object_], rule: str,
     # next to a moved edge need settling.
     thin = fine["suspect"].astype(bool) & (fine["area2"] <= 2 * fine["perimeter"])
     if h.snapped and thin.any():
-        cover_off, cover_feature = _settle_thin_faces(h, polys, fine, thin)
+        cover_off, cover_feature = _settle_thin_faces(h, polys, fine, thin, boxes)
     n_fine = len(fine["area2"])
     face_idx = np.repeat(np.arange(n_fine), np.diff(cover_off))
     feat_idx = cover_feature.astype(np.int64)
@@ -170,7 +171,34 @@ def _enclaves_win(winner, face_idx, feat_idx, rule, feature_area, n_features):
 SAFE_DISTANCE = 1.0
 
 
-def _settle_thin_faces(h, polys, fine, thin):
+def _feature_boxes(xy, off, feature, _hole, n: int) -> NDArray[np.float64]:
+    """``(xmin, ymin, xmax, ymax)`` of each feature's rings (NaN for a feature without)."""
+    out = np.full((n, 4), np.nan)
+    keep = np.flatnonzero(np.diff(off) > 0)
+    if not len(keep):
+        return out
+    lo = np.minimum.reduceat(xy, off[keep], axis=0) if len(xy) else np.empty((0, 2))
+    hi = np.maximum.reduceat(xy, off[keep], axis=0) if len(xy) else np.empty((0, 2))
+    f = feature[keep]  # rings come feature by feature
+    first = np.flatnonzero(np.r_[True, f[1:] != f[:-1]])
+    out[f[first], :2] = np.minimum.reduceat(lo, first, axis=0)
+    out[f[first], 2:] = np.maximum.reduceat(hi, first, axis=0)
+    return out
+
+
+def _candidates(polys, boxes, faces) -> tuple[NDArray[np.object_], NDArray[np.int64]]:
+    """The polygons (unpacked) whose boxes meet a face's box, and their feature indices: any
+    that contains a point of a face or meets it is among them."""
+    if boxes is None:
+        return np.asarray(polys), np.arange(len(polys))
+    has = np.flatnonzero(~np.isnan(boxes[:, 0]))
+    tree = shapely.STRtree(shapely.box(*shapely.bounds(faces).T))
+    hit, _ = tree.query(shapely.box(*boxes[has].T), predicate="intersects")
+    cand = has[np.unique(hit)]
+    return np.asarray(polys[cand]), cand
+
+
+def _settle_thin_faces(h, polys, fine, thin, boxes=None):
     """Features covering the fine faces next to edges that snap rounding moved, decided
     against the polygons before rounding: by a point farther than one cell from the face's
     border (rounding moves borders by less), or else by the larger part of the face's area.
@@ -188,6 +216,7 @@ def _settle_thin_faces(h, polys, fine, thin):
     ids = rank[ids]  # index -1 (the outside) reads the last slot, -1
     keep = (ids >= 0).any(axis=1)
     faces = face_polygons(pts.astype(np.int64), edges[keep], ids[keep], len(sus))
+    polys, index = _candidates(polys, boxes, faces)  # index: their feature indices
     tree = shapely.STRtree(polys)
     rp = shapely.point_on_surface(faces)
     safe = shapely.distance(rp, shapely.boundary(faces)) > SAFE_DISTANCE
@@ -208,7 +237,7 @@ def _settle_thin_faces(h, polys, fine, thin):
     face = np.repeat(np.arange(n), np.diff(off))
     keep = ~thin[face]
     face = np.r_[face[keep], sus[fi]]
-    feat = np.r_[feat[keep], gi].astype(np.int32)
+    feat = np.r_[feat[keep], index[gi]].astype(np.int32)
     order = np.lexsort((feat, face))
     face, feat = face[order], feat[order]
     return np.r_[0, np.cumsum(np.bincount(face, minlength=n))].astype(np.int64), feat

@@ -67,14 +67,7 @@ class PackedPolygons:
     def __getitem__(self, key):
         if isinstance(key, (int, np.integer)):
             return shapely.from_wkb(self._records(np.arange(len(self))[[key]]))[0]
-        rows = np.arange(len(self))[key]
-        lens = self.offsets[rows + 1] - self.offsets[rows]
-        sub = PackedPolygons()
-        sub.offsets = np.zeros(len(rows) + 1, dtype=np.int64)
-        np.cumsum(lens, out=sub.offsets[1:])
-        at = np.repeat(self.offsets[rows] - sub.offsets[:-1], lens) + np.arange(sub.offsets[-1])
-        sub.buffer = self.buffer[at]
-        return sub
+        return PackedPolygons.from_records(self._records(np.arange(len(self))[key]))
 
     def __array__(self, dtype=None, copy=None) -> NDArray[np.object_]:
         geoms = shapely.from_wkb(self._records(np.arange(len(self))))
