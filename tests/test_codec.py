@@ -198,6 +198,21 @@ def test_region_coder_round_trips_first_appearance_sequences(raw):
     assert np.array_equal(_core.decode_regions(_core.encode_regions(arr), len(arr)), arr)
 
 
+@settings(max_examples=examples(20), deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(1, 3000))
+def test_region_coder_round_trips_reuse_from_far_back(seed, n):
+    """Features used again after thousands of others (move-to-front ranks up to the number of
+    features, where the ranks' tree is deepest) decode back exactly."""
+    rng = np.random.default_rng(seed)
+    seen, seq = 0, []
+    for _ in range(2 * n):
+        f = seen if (seen == 0 or rng.random() < 0.5) else int(rng.integers(-1, seen))
+        seen += f == seen
+        seq.append(f)
+    arr = np.array(seq, dtype=np.int64)
+    assert np.array_equal(_core.decode_regions(_core.encode_regions(arr), len(arr)), arr)
+
+
 def test_region_coder_rejects_out_of_order_features():
     with pytest.raises(ValueError, match="first-appearance"):
         _core.encode_regions(np.array([1, 0], dtype=np.int64))

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "rangecoder.hpp"
+#include "recent_use.hpp"
 #include "topology.hpp"
 
 namespace pmcdt {
@@ -466,7 +467,7 @@ std::vector<u8> encode_regions(const std::int64_t* feature, std::size_t n_region
     auto m = std::make_unique<RegionModels>();
     std::int64_t seen = 0;
     int prev = 0;
-    std::vector<std::int64_t> recent;  // features by last use, most recent last
+    RecentUse recent(n_regions, n_regions);  // features by last use
     for (std::size_t r = 0; r < n_regions; ++r) {
         const std::int64_t f = feature[r];
         if (f > seen || f < -1)
@@ -476,14 +477,10 @@ std::vector<u8> encode_regions(const std::int64_t* feature, std::size_t n_region
         rc.encode(m->is_new[prev], kind == 0);
         if (kind != 0) {
             rc.encode(m->is_none[prev], kind == 1);
-            if (kind == 2) {
-                const auto it = std::find(recent.rbegin(), recent.rend(), f);
-                encode_uint(rc, m->index, std::uint64_t(it - recent.rbegin()));
-                recent.erase(std::next(it).base());
-            }
+            if (kind == 2) encode_uint(rc, m->index, std::uint64_t(recent.take(f)));
         }
         if (kind == 0) ++seen;
-        if (kind != 1) recent.push_back(f);
+        if (kind != 1) recent.push(f);
         prev = kind;
     }
     return rc.finish();
@@ -495,7 +492,7 @@ std::vector<std::int64_t> decode_regions(const u8* data, std::size_t size, std::
     std::vector<std::int64_t> out(n_regions);
     std::int64_t seen = 0;
     int prev = 0;
-    std::vector<std::int64_t> recent;  // features by last use, most recent last
+    RecentUse recent(n_regions, n_regions);  // features by last use
     for (std::size_t r = 0; r < n_regions; ++r) {
         int kind = 0;
         if (!rc.decode(m->is_new[prev])) kind = rc.decode(m->is_none[prev]) ? 1 : 2;
@@ -507,11 +504,9 @@ std::vector<std::int64_t> decode_regions(const u8* data, std::size_t size, std::
                                             " refers to feature rank " + std::to_string(rank) +
                                             ", only " + std::to_string(recent.size()) +
                                             " features have appeared");
-            const auto it = recent.end() - 1 - std::ptrdiff_t(rank);
-            f = *it;
-            recent.erase(it);
+            f = recent.take_rank(std::size_t(rank));
         }
-        if (kind != 1) recent.push_back(f);
+        if (kind != 1) recent.push(f);
         out[r] = f;
         prev = kind;
     }

@@ -140,7 +140,7 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
     new[order] = np.arange(n)
     P = np.ascontiguousarray(pts[order])
     steiner = np.ascontiguousarray((order >= tm.n_original).astype(np.uint8))
-    tri = new[np.asarray(tm.triangles, dtype=np.int64)].astype(np.int32)
+    tri = np.take(new.astype(np.int32), np.asarray(tm.triangles).astype(np.intp, copy=False))
     cons_new = edge_keys(np.stack([new[cons >> 32], new[cons & 0xFFFFFFFF]], axis=1))
     cons_new.sort()
     mesh = DelaunayMesh(P)
@@ -161,6 +161,8 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         raise ValueError("the triangles are not the canonical (constrained) Delaunay "
                          "triangulation of the points; use pmcdt.delaunay, "
                          "pmcdt.constrained_delaunay or pmcdt.canonicalize")
+    canon_order = canon.order
+    del canon  # its triangles are mesh_tri
     # The same triangles (checked just above), so the mesh's edges are those of `tri`, and
     # its constraint flags the edges whose bits the stream leaves out.
     edges, known = mesh.edges()
@@ -172,6 +174,7 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         missing = mk[~keys_in(mk, ekeys)][0]
         raise ValueError(f"map edge ({order[missing >> 32]}, {order[missing & 0xFFFFFFFF]}) is "
                          "not an edge of the triangulation")
+    del ekeys, mk
     bits_u8 = np.ascontiguousarray(bits.astype(np.uint8))
     known = known.view(np.uint8)
     region, n_regions = _core.label_regions(np.ascontiguousarray(tri), edges, bits_u8, n)
@@ -219,8 +222,11 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         sections["FACE"] = deflate(_paper_seeds(P, tri, region, rfeat_new))
     data = container.pack(sections)
     if verify:
+        tri_face = rfeat_new[region[canon_order]]
+        # The self-check decodes a second copy of the map: what it does not need goes first.
+        del sections, tri, region, new, order, bits
         own = _Triangulation(P, mesh, cons_pairs, dt_edges, mesh_tri, edges, known)
-        _verify(data, own, rfeat_new[region][canon.order], raw, written == table)
+        _verify(data, own, tri_face, raw, written == table)
     return data
 
 
