@@ -222,10 +222,12 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         sections["FACE"] = deflate(_paper_seeds(P, tri, region, rfeat_new))
     data = container.pack(sections)
     if verify:
-        tri_face = rfeat_new[region[canon_order]]
+        region = region[canon_order]  # the rows of mesh_tri
+        tri_face = rfeat_new[region]
         # The self-check decodes a second copy of the map: what it does not need goes first.
-        del sections, tri, region, new, order, bits
-        own = _Triangulation(P, mesh, cons_pairs, dt_edges, mesh_tri, edges, known)
+        del sections, tri, new, order, bits
+        own = _Triangulation(P, mesh, cons_pairs, dt_edges, mesh_tri, edges, known,
+                             bits_u8, (region, n_regions))
         _verify(data, own, tri_face, raw, written == table)
     return data
 
@@ -278,6 +280,8 @@ class _Triangulation:
     tri: NDArray[np.int32]
     edges: NDArray[np.int32]
     known: NDArray[np.uint8]
+    bits: NDArray[np.uint8] | None = None  # the map edges' bits, and their regions of `tri`
+    regions: tuple[NDArray[np.int32], int] | None = None
 
 
 def _verify(data: bytes, own: _Triangulation, tri_face: NDArray, raw: bytes,
@@ -415,7 +419,11 @@ def decode_sections(s: dict[str, bytes], minor: int, max_nodes: int = MAX_NODES,
         require("CONS", bool(bits[known.astype(bool)].all()),
                 "an explicit constraint is not marked as a map edge")
 
-    region, n_regions = _core.label_regions(np.ascontiguousarray(tri), edges, bits, n)
+    if own is not None and tri is own.tri and own.regions is not None and np.array_equal(
+            bits, own.bits):
+        region, n_regions = own.regions  # a function of the triangles and the bits: the same
+    else:
+        region, n_regions = _core.label_regions(np.ascontiguousarray(tri), edges, bits, n)
     require("FACE", n_regions == c["regions"],
             f"{n_regions} regions, the header says {c['regions']}")
     if profile == "compact":
