@@ -304,16 +304,27 @@ def load_table(raw: bytes, text: str | None = None) -> Any:
 _RISKY = re.compile(rb"(?<![0-9.eE+\-])-?[0-9]{16,}(?![0-9.eE])|[eE][+\-]?[0-9]{3,}|[0-9]{200}")
 
 
+#: Bytes of an ATTR text scanned at once by `_maybe_risky` (its temporaries stay small).
+_SCAN_CHUNK = 1 << 22
+
+
 def _maybe_risky(bare: bytes) -> bool:
     """Whether `_RISKY` can match at all: a run of 16 digits, or 3 after an exponent's e (a
-    scan in numpy, 20x faster than the regex, which then runs only when this holds)."""
+    scan in numpy, 20x faster than the regex, which then runs only when this holds), by
+    chunks that overlap by more than any such match's start needs."""
     a = np.frombuffer(bare, dtype=np.uint8)
+    return any(_risky_chunk(a[max(i - 2, 0):i + _SCAN_CHUNK + 18], i >= 2)
+               for i in range(0, max(len(a), 1), _SCAN_CHUNK))
+
+
+def _risky_chunk(a: NDArray[np.uint8], lead: bool) -> bool:
+    """`_maybe_risky` of one chunk; with `lead`, its first two bytes only give context."""
     digit = np.r_[False, (a >= 48) & (a <= 57), False].view(np.int8)
-    edges = np.flatnonzero(np.diff(digit))
+    edges = np.flatnonzero(np.diff(digit)).astype(np.int32)
     start, length = edges[::2], edges[1::2] - edges[::2]
     if length.max(initial=0) >= 16:
         return True
-    s = start[length >= 3]
+    s = start[(length >= 3) & (start >= (2 if lead else 0))]
     before = np.where(s >= 1, a[np.maximum(s - 1, 0)], 0)
     signed = np.isin(before, (43, 45)) & (s >= 2)
     before = np.where(signed, a[np.maximum(s - 2, 0)], before)
@@ -323,7 +334,8 @@ def _maybe_risky(bare: bytes) -> bool:
 def _depth(bare: bytes) -> int:
     """How deep arrays and objects nest in a JSON text whose strings are blanked out."""
     bare = np.frombuffer(bare, dtype=np.uint8)
-    step = np.isin(bare, (91, 123)).astype(np.int32) - np.isin(bare, (93, 125))
+    at = np.flatnonzero(np.isin(bare, (91, 93, 123, 125)))  # few: the table's brackets
+    step = np.where((bare[at] == 91) | (bare[at] == 123), 1, -1)
     return int(np.cumsum(step).max(initial=0))
 
 
