@@ -193,7 +193,8 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
     rfeat_new = np.where(rfeat >= 0, renum[rfeat], -1)
     table = with_tile(_feature_table(tm.features, first, tm.column_types), tm.tile)
     raw = encode_table(table)
-    written = written_table(raw)
+    same_table = written_table(raw) == table  # two copies of the table: compared, then gone
+    del table
 
     header = {
         "profile": profile,
@@ -228,7 +229,7 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         del sections, tri, new, order, bits
         own = _Triangulation(P, mesh, cons_pairs, dt_edges, mesh_tri, edges, known,
                              bits_u8, (region, n_regions))
-        _verify(data, own, tri_face, raw, written == table)
+        _verify(data, own, tri_face, raw, same_table)
     return data
 
 
