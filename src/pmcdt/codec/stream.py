@@ -140,7 +140,7 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
     new[order] = np.arange(n)
     P = np.ascontiguousarray(pts[order])
     steiner = np.ascontiguousarray((order >= tm.n_original).astype(np.uint8))
-    tri = new[np.asarray(tm.triangles, dtype=np.int64)].astype(np.int32)
+    tri = np.take(new.astype(np.int32), np.asarray(tm.triangles).astype(np.intp, copy=False))
     cons_new = edge_keys(np.stack([new[cons >> 32], new[cons & 0xFFFFFFFF]], axis=1))
     cons_new.sort()
     mesh = DelaunayMesh(P)
@@ -161,6 +161,8 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         raise ValueError("the triangles are not the canonical (constrained) Delaunay "
                          "triangulation of the points; use pmcdt.delaunay, "
                          "pmcdt.constrained_delaunay or pmcdt.canonicalize")
+    canon_order = canon.order
+    del canon  # its triangles are mesh_tri
     # The same triangles (checked just above), so the mesh's edges are those of `tri`, and
     # its constraint flags the edges whose bits the stream leaves out.
     edges, known = mesh.edges()
@@ -172,6 +174,7 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         missing = mk[~keys_in(mk, ekeys)][0]
         raise ValueError(f"map edge ({order[missing >> 32]}, {order[missing & 0xFFFFFFFF]}) is "
                          "not an edge of the triangulation")
+    del ekeys, mk
     bits_u8 = np.ascontiguousarray(bits.astype(np.uint8))
     known = known.view(np.uint8)
     region, n_regions = _core.label_regions(np.ascontiguousarray(tri), edges, bits_u8, n)
@@ -190,7 +193,8 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
     rfeat_new = np.where(rfeat >= 0, renum[rfeat], -1)
     table = with_tile(_feature_table(tm.features, first, tm.column_types), tm.tile)
     raw = encode_table(table)
-    written = written_table(raw)
+    same_table = written_table(raw) == table  # two copies of the table: compared, then gone
+    del table
 
     header = {
         "profile": profile,
@@ -219,8 +223,13 @@ def encode(tm: TriangulatedMap, profile: str = "compact", verify: bool = True) -
         sections["FACE"] = deflate(_paper_seeds(P, tri, region, rfeat_new))
     data = container.pack(sections)
     if verify:
-        own = _Triangulation(P, mesh, cons_pairs, dt_edges, mesh_tri, edges, known)
-        _verify(data, own, rfeat_new[region][canon.order], raw, written == table)
+        region = region[canon_order]  # the rows of mesh_tri
+        tri_face = rfeat_new[region]
+        # The self-check decodes a second copy of the map: what it does not need goes first.
+        del sections, tri, new, order, bits
+        own = _Triangulation(P, mesh, cons_pairs, dt_edges, mesh_tri, edges, known,
+                             bits_u8, (region, n_regions))
+        _verify(data, own, tri_face, raw, same_table)
     return data
 
 
@@ -272,6 +281,8 @@ class _Triangulation:
     tri: NDArray[np.int32]
     edges: NDArray[np.int32]
     known: NDArray[np.uint8]
+    bits: NDArray[np.uint8] | None = None  # the map edges' bits, and their regions of `tri`
+    regions: tuple[NDArray[np.int32], int] | None = None
 
 
 def _verify(data: bytes, own: _Triangulation, tri_face: NDArray, raw: bytes,
@@ -409,7 +420,11 @@ def decode_sections(s: dict[str, bytes], minor: int, max_nodes: int = MAX_NODES,
         require("CONS", bool(bits[known.astype(bool)].all()),
                 "an explicit constraint is not marked as a map edge")
 
-    region, n_regions = _core.label_regions(np.ascontiguousarray(tri), edges, bits, n)
+    if own is not None and tri is own.tri and own.regions is not None and np.array_equal(
+            bits, own.bits):
+        region, n_regions = own.regions  # a function of the triangles and the bits: the same
+    else:
+        region, n_regions = _core.label_regions(np.ascontiguousarray(tri), edges, bits, n)
     require("FACE", n_regions == c["regions"],
             f"{n_regions} regions, the header says {c['regions']}")
     if profile == "compact":
