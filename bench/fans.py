@@ -80,7 +80,10 @@ def main() -> int:
         "- Fans: `tests/test_conforming.py` `seeded_fans` (seed "
         f"{args.seed}); points counted on the fans both conform; *named*: pmcdt reports the "
         "wedge too thin for the grid (CGAL's points are doubles, off the grid); *worst ratio*: "
-        "the largest pmcdt / CGAL among the fans where pmcdt needs more.",
+        "the largest pmcdt / CGAL among the fans where pmcdt needs more.  pmcdt keeps the "
+        "fewer points of two runs (shells around the apex, plain projection splits); where it "
+        "still needs more, the gaps near the apex are so thin that rounding a shell point to "
+        "the grid exceeds the r * theta^2 the Delaunay test leaves (docs/design.md, section 4).",
         "",
         table,
         "",

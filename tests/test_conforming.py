@@ -12,6 +12,7 @@ between a segment and its chain.
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -748,8 +749,11 @@ def test_thin_wedges_cost_about_what_cgal_needs_or_are_named(fan):
     off the grid) needed 842,000 on the same fans: fewer on 417, as many on 333, more on 15
     (by a half at most, 2.6 times once: hair-thin fans 10,000 cells long, where a rounded
     shell point decides); the grid was too coarse for 235, named at once (both segments, the
-    angle, the apex), never a run into max_steiner.  A fan that only the grid-line shells
-    conform can cost more (5.6 times CGAL once in bench/fans.py's 300), hence the bound."""
+    angle, the apex), never a run into max_steiner.  The shells' run and the plain projection
+    run are both tried and the fewer points kept, which leaves 2 of bench/fans.py's 300 above
+    CGAL; a fan that only the grid-line shells conform can cost more (5.6 times CGAL once
+    there: hair-thin gaps near the apex, where the rounding of a shell point exceeds the
+    r * theta**2 the Delaunay test leaves), hence the bound."""
     pts, seg = fan
     try:
         r = conform_and_check(pts, seg, reference="cgal")
@@ -782,8 +786,9 @@ def seeded_fans(n: int, seed: int):
 
 def test_fans_need_fewer_points_than_cgal_in_all():
     """Over a fixed sample of fans: far fewer points than CGAL's make_conforming_Delaunay_2
-    in all, more on at most one in twenty (each by a half at most, the documented rounding
-    allowance), and most fans conformed rather than named."""
+    in all, more on none (fans 43, 179 and 223 of the 300 in bench/fans.py needed up to 1.9
+    times CGAL with shells alone: the plain run is kept there), and most fans conformed
+    rather than named."""
     ours = theirs = more = named = 0
     fans = list(seeded_fans(60, 2026))
     for pts, seg in fans:
@@ -795,11 +800,9 @@ def test_fans_need_fewer_points_than_cgal_in_all():
             continue
         cgal = cgal_conforming_steiner(pts, seg)
         ours, theirs = ours + n, theirs + cgal
-        if n > cgal:
-            more += 1
-            assert n <= cgal + cgal // 2 + 8
+        more += n > cgal
     assert ours < theirs / 2
-    assert more <= len(fans) // 20
+    assert more == 0
     assert named < len(fans) // 3
 
 
@@ -835,3 +838,15 @@ def test_fan_of_200_wedges_down_to_a_hundredth_of_a_degree():
     assert len(r.constrained) > 0
     fine = conform_and_check(*fan(10**8), reference="cgal")
     assert fine.n_steiner <= cgal_conforming_steiner(*fan(10**8))
+
+
+@pytest.mark.parametrize("index, shells_alone", [(43, 160), (179, 40), (223, 72)])
+def test_fans_where_shells_cost_more_than_cgal_take_the_plain_run(index, shells_alone):
+    """Found by bench/fans.py: three of its 300 fans needed more points than CGAL's
+    make_conforming_Delaunay_2 with shells around the apex (rounded shell points break the
+    near-cocircular fan); splitting at projections alone needs at most as many as CGAL, and
+    the conformer keeps the run with fewer points."""
+    pts, seg = next(itertools.islice(seeded_fans(index + 1, 2026), index, None))
+    r = conform_and_check(pts, seg, reference="cgal")
+    assert r.n_steiner < shells_alone
+    assert r.n_steiner <= cgal_conforming_steiner(pts, seg)

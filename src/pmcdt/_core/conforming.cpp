@@ -84,6 +84,12 @@ class Refiner {
     ConformingResult run();
     // Does this run differ from one without line shells?
     bool lines_used() const { return policy_.lines_used(); }
+    // Steiner points inserted on segments split at shells around a small angle.
+    i64 wedge_points() const {
+        i64 n = 0;
+        for (i32 s = 0; s < S_; ++s) n += policy_.in_wedge(s) ? used_[s] : 0;
+        return n;
+    }
 
    private:
     const i32 N_, S_;
@@ -291,25 +297,58 @@ bool Refiner::reset_around(i32 s, i32 u, i32 v) {
 // shells), then with shells on grid lines across each fan (exact on the grid,
 // where circles are not: near the apex of a hair-thin fan that decides).  If
 // all fail, the first failure is reported.
-ConformingResult refine(const std::vector<Pt>& P, DynamicDelaunay& dt,
-                        const std::vector<i32>& seg, const Csr<i32>& incidence,
-                        const std::vector<char>& on_mesh, const ConformingOptions& opt) {
+ConformingResult refine_with_shells(const std::vector<Pt>& P, DynamicDelaunay& dt,
+                                    const std::vector<i32>& seg, const Csr<i32>& incidence,
+                                    const std::vector<char>& on_mesh,
+                                    const ConformingOptions& opt, i64& wedge_points) {
     std::vector<std::pair<bool, bool>> runs{{opt.project, false}};  // (project, lines)
     if (opt.project) runs.push_back({false, false});
     runs.push_back({false, true});
     std::exception_ptr first;
     for (const auto& [project, lines] : runs) {
         try {
-            if (!first) return Refiner(dt, seg, incidence, on_mesh, opt, project, lines).run();
+            if (!first) {
+                Refiner once(dt, seg, incidence, on_mesh, opt, project, lines);
+                ConformingResult r = once.run();
+                wedge_points = once.wedge_points();
+                return r;
+            }
             DynamicDelaunay fresh(P, delaunay_mesh(P));
             Refiner again(fresh, seg, incidence, on_mesh, opt, project, lines);
             if (lines && !again.lines_used()) break;  // the run before, again
-            return again.run();
+            ConformingResult r = again.run();
+            wedge_points = again.wedge_points();
+            return r;
         } catch (const Unconformable&) {
             if (!first) first = std::current_exception();
         }
     }
     std::rethrow_exception(first);
+}
+
+// Shells around the apex of a thin wedge need their points on common circles,
+// which rounding to the grid only approximates: on some fans plain projection
+// splits (no shells) need fewer points.  When shells took points, that run is
+// tried too, bounded by the points the shells inserted, and the result with
+// fewer Steiner points is kept (any Steiner set is valid; decoders read it).
+ConformingResult refine(const std::vector<Pt>& P, DynamicDelaunay& dt,
+                        const std::vector<i32>& seg, const Csr<i32>& incidence,
+                        const std::vector<char>& on_mesh, const ConformingOptions& opt) {
+    i64 wedge_points = 0;
+    ConformingResult best = refine_with_shells(P, dt, seg, incidence, on_mesh, opt, wedge_points);
+    const bool unbudgeted = opt.budget < 0 && opt.segment_budget.empty();
+    if (wedge_points == 0 || !unbudgeted || !opt.project) return best;
+    ConformingOptions plain = opt;
+    plain.small_angle = 0;
+    plain.max_steiner = best.inserted;
+    try {
+        DynamicDelaunay fresh(P, delaunay_mesh(P));
+        ConformingResult r = Refiner(fresh, seg, incidence, on_mesh, plain, true, false).run();
+        if (r.steiner_segment.size() < best.steiner_segment.size()) return r;
+    } catch (const std::runtime_error&) {
+        // More points than the shells, or a piece it cannot split: the shells' run stands.
+    }
+    return best;
 }
 
 }  // namespace
