@@ -68,16 +68,17 @@ class Stats:
         self.lat: list[float] = []
         self.errors = 0
         self.status: dict[int, int] = {}
+        self.retry_after: dict[int, int] = {}  # answers with a Retry-After header, by status
         self.bytes = 0
 
 
-async def _read_response(reader: asyncio.StreamReader) -> tuple[int, int, bool]:
-    """(status, body bytes, keep-alive) of one HTTP/1.1 response."""
+async def _read_response(reader: asyncio.StreamReader) -> tuple[int, int, bool, bool]:
+    """(status, body bytes, keep-alive, Retry-After present) of one HTTP/1.1 response."""
     line = await reader.readline()
     if not line:
         raise ConnectionError("connection closed")
     status = int(line.split()[1])
-    length, chunked, close = None, False, False
+    length, chunked, close, retry = None, False, False, False
     while True:
         h = await reader.readline()
         if h in (b"\r\n", b"\n", b""):
@@ -90,6 +91,8 @@ async def _read_response(reader: asyncio.StreamReader) -> tuple[int, int, bool]:
             chunked = True
         elif k == "connection" and v == "close":
             close = True
+        elif k == "retry-after":
+            retry = True
     n = 0
     if chunked:
         while True:
@@ -104,7 +107,7 @@ async def _read_response(reader: asyncio.StreamReader) -> tuple[int, int, bool]:
     elif status not in (204, 304):
         n = len(await reader.read())
         close = True
-    return status, n, not close
+    return status, n, not close, retry
 
 
 async def _worker(port: int, paths, stop_at: float, stats: Stats, timeout: float) -> None:
@@ -122,7 +125,7 @@ async def _worker(port: int, paths, stop_at: float, stats: Stats, timeout: float
         writer.write(f"GET {path} HTTP/1.1\r\nHost: {HOST}:{port}\r\n"
                      "Accept: application/geo+json, application/json, */*\r\n\r\n".encode())
         try:
-            status, n, keep = await asyncio.wait_for(_read_response(reader), timeout)
+            status, n, keep, retry = await asyncio.wait_for(_read_response(reader), timeout)
         except (OSError, ConnectionError, asyncio.IncompleteReadError, asyncio.TimeoutError,
                 ValueError, IndexError):
             stats.errors += 1
@@ -131,6 +134,8 @@ async def _worker(port: int, paths, stop_at: float, stats: Stats, timeout: float
             continue
         dt = time.perf_counter() - t0
         stats.status[status] = stats.status.get(status, 0) + 1
+        if retry:
+            stats.retry_after[status] = stats.retry_after.get(status, 0) + 1
         stats.bytes += n
         if status in (200, 204, 304):  # 204: no feature in the bbox, a valid answer
             stats.lat.append(dt)

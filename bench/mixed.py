@@ -5,7 +5,8 @@ server process (``--workers 0``), side by side in one run.
 
 ``--many``: instead, 64 connections whose every request is a fresh-bbox map with probability
 2 % or 30 % and a cheap request otherwise (the default server, 30 s each): the cheap requests'
-p50/p99, the 5xx answers, the resident memory of the server and its workers.
+p50/p99, the 5xx answers by status (503 with Retry-After apart from 500), the resident
+memory of the server and its workers.
 
 Usage::
 
@@ -129,10 +130,18 @@ def run_many(share: float, duration: float, connections: int, tmp: Path) -> list
     finally:
         proc.stop()
     lat = np.asarray(by["cheap"].lat)
-    five = sum(n for st in by.values() for code, n in st.status.items() if code >= 500)
+    status, retry = {}, {}
+    for st in by.values():
+        for code, n in st.status.items():
+            status[code] = status.get(code, 0) + n
+        for code, n in st.retry_after.items():
+            retry[code] = retry.get(code, 0) + n
+    five = sum(n for code, n in status.items() if code >= 500)
+    busy, failed = status.get(503, 0), status.get(500, 0)
     other = sum(st.errors for st in by.values()) - five
     return [f"{share:.0%}", f"{len(lat):,}", ms(np.percentile(lat, 50)),
-            ms(np.percentile(lat, 99)), f"{len(by['fresh'].lat) / duration:,.1f}", f"{five:,}",
+            ms(np.percentile(lat, 99)), f"{len(by['fresh'].lat) / duration:,.1f}",
+            f"{busy:,} ({retry.get(503, 0):,})", f"{failed:,}", f"{five - busy - failed:,}",
             f"{other:,}", f"{rss[0]:,.0f} / {rss[1]:,.0f}"]
 
 
@@ -143,14 +152,16 @@ def many(args) -> str:
         for share in (0.02, 0.30):
             rows.append(run_many(share, args.duration, args.connections, Path(tmp)))
     table = markdown_table(["fresh maps", "cheap requests", "p50 ms", "p99 ms", "encodes/s",
-                            "5xx", "other errors", "RSS MiB"], rows, "lrrrrrrr")
+                            "503 (Retry-After)", "500", "other 5xx", "other errors",
+                            "RSS MiB"], rows, "lrrrrrrrrr")
     return ("## Many connections: cheap requests among fresh maps\n\n"
             f"{args.connections} keep-alive connections to `pmcdt serve` (its default: one "
             f"encode process per CPU) on us-atlas counties-10m, {args.duration:g} s per row; "
             "each request is a fresh-bbox map (`/collections/counties/map`, a random 1-10 "
             "degree box: clipped, triangulated and encoded) with the probability of the first "
-            "column, else a cheap request (`/collections` and one feature in turn). *5xx*: "
-            "answers 500-599 (503: the encode queue was full, with Retry-After); *other "
+            "column, else a cheap request (`/collections` and one feature in turn). *503*: "
+            "the encode queue was full (in brackets: how many of them carried Retry-After); "
+            "*500*: server errors; *other 5xx*: 501-599 but 503; *other "
             "errors*: resets, timeouts (60 s), 4xx; *RSS*: the server and its worker "
             "processes summed (forked, so shared pages count in each), after the run / the "
             f"sum of their peaks. {cores()}, load average {load0[0]:.1f} before the run (the "
