@@ -18,11 +18,15 @@ $(VENV)/.installed: $(BIN)/python $(SOURCES)
 	$(BIN)/pip install --quiet .
 	touch $@
 
-$(VENV)/.installed-test: $(BIN)/python $(SOURCES)
-	$(BIN)/pip install --quiet ".[test]"
+$(VENV)/.installed-demo: $(BIN)/python $(SOURCES)
+	$(BIN)/pip install --quiet ".[demo]"
 	touch $@ $(VENV)/.installed
 
-demo: $(VENV)/.installed
+$(VENV)/.installed-test: $(BIN)/python $(SOURCES)
+	$(BIN)/pip install --quiet ".[test]"
+	touch $@ $(VENV)/.installed $(VENV)/.installed-demo
+
+demo: $(VENV)/.installed-demo
 	$(BIN)/pmcdt demo
 
 web/node_modules/.installed: web/package.json web/package-lock.json

@@ -17,6 +17,7 @@ from importlib import resources
 from pathlib import Path
 
 from .codec import StreamError, decode, section_sizes
+from .extras import MissingExtra, need
 
 EXIT_USER_ERROR = 2
 
@@ -112,8 +113,9 @@ def cmd_decode(args: argparse.Namespace) -> int:
     gdf = dm.to_geodataframe()
     _write(gdf, out)
     if args.tin:
-        import geopandas as gpd
         import shapely
+
+        gpd = need("geopandas", "geo", "pmcdt decode --tin")
 
         xy = dm.grid.to_crs_coords(dm.points)
         tris = shapely.polygons(xy[dm.triangles])
@@ -482,6 +484,10 @@ def main(argv: list[str] | None = None) -> int:
         warnings.showwarning = _plain_warnings(args.command, getattr(args, "quiet", False))
         try:
             return args.func(args)
+        except MissingExtra as e:
+            print(f"pmcdt {args.command} needs the {e.extra} extra: "
+                  f"pip install 'pmcdt[{e.extra}]'", file=sys.stderr)
+            return EXIT_USER_ERROR
         except (ValueError, OSError) as e:  # StreamError is a ValueError
             kind = "stream" if isinstance(e, StreamError) else "error"
             print(f"pmcdt {args.command}: {kind}: {' '.join(str(e).split())}", file=sys.stderr)

@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from .codec import MEDIA_TYPE, DecodedMap, decode
+from .extras import need
 
 
 class ClientError(Exception):
@@ -69,9 +70,9 @@ class Client:
     """
 
     def __init__(self, url: str, timeout: float = 60.0, cache_size: int = 32):
-        import httpx
-
         from . import __version__
+
+        httpx = need("httpx", "client", "pmcdt.Client")
 
         self.url = url.rstrip("/")
         self.cache_size = int(cache_size)
@@ -273,11 +274,12 @@ class Client:
         A feature cut by a tile line is whole and exact when all of its tiles are fetched;
         one reaching beyond the tiles of `bbox` brings in the neighbouring tiles it needs.
         """
-        import geopandas as gpd
         import numpy as np
         import shapely
 
         from .tiles.stitch import stitch_around
+
+        gpd = need("geopandas", "geo", "Client.tiled_features")
 
         held = [(t["z"], t["x"], t["y"]) for t in self.tileset(collection)["tiles"]]
         first = [(t["z"], t["x"], t["y"]) for t in self.tileset(collection, bbox)["tiles"]]

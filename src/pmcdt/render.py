@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from .codec import DecodedMap
+from .extras import need
 
 
 def render(dm: DecodedMap, path: str | Path, bbox: tuple[float, float, float, float] | None = None,
@@ -33,8 +34,7 @@ def render(dm: DecodedMap, path: str | Path, bbox: tuple[float, float, float, fl
     -------
     Path
     """
-    import matplotlib
-
+    matplotlib = need("matplotlib", "render", "pmcdt.render")
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.collections import LineCollection, PolyCollection

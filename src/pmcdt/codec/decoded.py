@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..extras import need
 from ..geometry import edge_keys, keys_in, normalize_triangles, triangle_edges
 from .attributes import FeatureRows, typed_column
 from .grid import Grid
@@ -173,8 +174,7 @@ class DecodedMap:
         named ``id`` and holds other values), then its properties, typed as the stream's
         `column_types` say.
         """
-        import geopandas as gpd
-
+        gpd = need("geopandas", "geo", "DecodedMap.to_geodataframe")
         # The feature id goes in column "id", unless a property of that name holds something
         # else: then in "feature_id" (or "feature_id_2", ...), never overwritten by it.
         feats = self.features

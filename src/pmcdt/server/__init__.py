@@ -4,7 +4,12 @@
 :func:`serve` runs it with uvicorn.
 """
 
-from .app import create_app, serve
-from .collections import Collection, load_collections
+from ..extras import need
+
+need("starlette", "server", "pmcdt.server")
+need("uvicorn", "server", "pmcdt.server")
+
+from .app import create_app, serve  # noqa: E402
+from .collections import Collection, load_collections  # noqa: E402
 
 __all__ = ["Collection", "create_app", "load_collections", "serve"]

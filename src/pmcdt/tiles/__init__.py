@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from ..extras import need
 from .build import build_tile
 from .cut import CutError, TileCut, cut_to_box
 from .partition import BATCH_SIZE, batches, finish_grid, partition, plan, reach, scan
@@ -74,6 +75,7 @@ class _Runner:
         self.client = self.cluster = None
         if scheduler == "inline":
             return
+        need("distributed", "dask", "pmcdt tiles on Dask (scheduler='inline' needs none)")
         from distributed import Client, LocalCluster
 
         if scheduler is None:

@@ -1,0 +1,91 @@
+"""The optional parts are extras: with their libraries missing, reading, encoding and decoding
+still work, and each optional part names the extra that installs it in one line."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+DATA = Path(__file__).resolve().parent / "data"
+
+#: The libraries of the extras server, client, render, geo and dask.
+OPTIONAL = ["starlette", "uvicorn", "httpx", "matplotlib", "geopandas", "dask", "distributed"]
+
+BLOCK = f"""
+import importlib.abc, sys
+class Refuse(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] in {OPTIONAL!r}:
+            raise ModuleNotFoundError(f"No module named {{name!r}}", name=name)
+sys.meta_path.insert(0, Refuse())
+"""
+
+
+def run_without_extras(code: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-c", BLOCK + textwrap.dedent(code)],
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_encode_and_decode_need_no_extra():
+    r = run_without_extras(f"""
+        import sys
+        import pmcdt
+        data = pmcdt.encode({str(DATA / "synthetic" / "nested.geojson")!r})
+        dm = pmcdt.decode(data)
+        assert len(dm.features) > 0 and len(dm.triangles) > 0
+        paper = pmcdt.decode(pmcdt.encode({str(DATA / "synthetic" / "nested.geojson")!r},
+                                          profile="paper", budget=None))
+        assert len(paper.features) == len(dm.features)
+        loaded = sorted(m for m in sys.modules if m.split(".")[0] in {OPTIONAL!r})
+        assert not loaded, loaded
+        print("ok", len(dm.features))
+    """)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.startswith("ok ")
+
+
+def test_each_optional_part_names_its_extra():
+    src = str(DATA / "synthetic" / "nested.geojson")
+    r = run_without_extras(f"""
+        import pmcdt
+        from pmcdt.extras import MissingExtra
+        dm = pmcdt.decode(pmcdt.encode({src!r}))
+        def extra_of(f):
+            try:
+                f()
+            except MissingExtra as e:
+                assert "pip install 'pmcdt[" + e.extra + "]'" in str(e), str(e)
+                return e.extra
+            raise AssertionError("no MissingExtra")
+        def server():
+            import pmcdt.server
+        def render():
+            from pmcdt.render import render
+            render(dm, "never-written.png")
+        got = [extra_of(server), extra_of(render), extra_of(dm.to_geodataframe),
+               extra_of(lambda: pmcdt.Client("http://127.0.0.1:1"))]
+        print(" ".join(got))
+    """)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["server", "render", "geo", "client"]
+
+
+def test_cli_names_the_extra_in_one_line(tmp_path):
+    stream = tmp_path / "m.pmcdt"
+    r = run_without_extras(f"""
+        import sys
+        from pmcdt.cli import main
+        src = {str(DATA / "synthetic" / "nested.geojson")!r}
+        assert main(["encode", src, "-o", {str(stream)!r}]) == 0
+        codes = [main(["serve", src]), main(["render", {str(stream)!r}, "-o", "x.png"]),
+                 main(["decode", {str(stream)!r}, "-o", {str(tmp_path / "m.gpkg")!r}])]
+        print(codes, file=sys.stdout)
+    """)
+    assert r.returncode == 0, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert lines == ["pmcdt serve needs the server extra: pip install 'pmcdt[server]'",
+                     "pmcdt render needs the render extra: pip install 'pmcdt[render]'",
+                     "pmcdt decode needs the geo extra: pip install 'pmcdt[geo]'"], lines
+    assert r.stdout.strip().splitlines()[-1] == "[2, 2, 2]"
