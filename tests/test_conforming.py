@@ -284,7 +284,7 @@ def test_long_segment_through_a_point_cloud():
 @pytest.mark.parametrize("segments, message", [
     ([[0, 5]], r"outside \[0, 4\) at segments 0"),
     ([[0, -1]], r"outside \[0, 4\)"),
-    ([[1, 1]], r"segment 0 has zero length"),
+    ([[1, 1]], r"segment 0 \(joining points 1 and 1\) has zero length"),
     ([[0, 1], [1, 0]], r"segments 0 and 1 are duplicates"),
     ([[0, 2], [1, 3]], r"segments 0 and 1 cross"),
 ])

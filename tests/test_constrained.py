@@ -577,7 +577,7 @@ def test_core_validates_on_its_own():
     from pmcdt import _core
     p = np.array(SQUARE, dtype=np.int32)
     for cons, message in [([(0, 1), (1, 0)], "constraints 0 and 1 are duplicates"),
-                          ([(0, 7)], r"constraint 0 \(joining points 0 and 7\): vertex index 7"),
+                          ([(0, 7)], r"constraint 0 \(joining points 0 and 7\): point index 7"),
                           ([(2, 2)], "constraint 0 .* has zero length")]:
         with pytest.raises(ValueError, match=message):
             _core.DelaunayMesh(p).constrain(np.array(cons, dtype=np.int32))

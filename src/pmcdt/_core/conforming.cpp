@@ -359,7 +359,7 @@ ConformingResult refine(const std::vector<Pt>& P, DynamicDelaunay& dt,
 ConformingResult conforming_mesh(const std::vector<Pt>& P, const std::vector<i32>& seg,
                                  const ConformingOptions& opt) {
     DynamicDelaunay dt(P, delaunay_mesh(P));  // names duplicate points
-    check_segment_indices(P, seg);
+    check_index_pairs(i32(P.size()), seg, "segment");
     const std::vector<char> on_mesh = delaunay_segments(dt.m, seg);
     const Csr<i32> incidence = segment_incidence(i32(P.size()), seg);
     const bool triangles = !dt.m.tri.empty();

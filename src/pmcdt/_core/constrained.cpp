@@ -442,27 +442,13 @@ void check_collinear(const std::vector<Pt>& P, const std::vector<i32>& C) {
     }
 }
 
-void check_indices(const std::vector<i32>& C, i32 n) {
-    if (C.size() % 2) throw std::invalid_argument("constraints: odd number of vertex indices");
-    const i32 S = i32(C.size() / 2);
-    for (i32 ci = 0; ci < S; ++ci) {
-        for (i32 k = 0; k < 2; ++k)
-            if (C[2 * ci + k] < 0 || C[2 * ci + k] >= n)
-                throw std::invalid_argument(cons_str(C, ci) + ": vertex index " +
-                                            std::to_string(C[2 * ci + k]) + " outside [0, " +
-                                            std::to_string(n) + ")");
-        if (C[2 * ci] == C[2 * ci + 1])
-            throw std::invalid_argument(cons_str(C, ci) + " has zero length");
-    }
-}
-
 // constrain_mesh once the constraints' indices are checked.
 void insert_constraints(Mesh& M, const std::vector<Pt>& P, const std::vector<i32>& C,
                         std::vector<char>* is_constraint_he, InsertionWork* work) {
     const i32 S = i32(C.size() / 2);
 
     // Canonical insertion order: by the coordinates of the lexicographically
-    // smaller end, then of the larger end.  Duplicates become adjacent.
+    // smaller end, then of the larger end.
     std::vector<i32> order(S);
     std::iota(order.begin(), order.end(), 0);
     auto lo = [&](i32 ci) {
@@ -477,12 +463,6 @@ void insert_constraints(Mesh& M, const std::vector<Pt>& P, const std::vector<i32
         if (!(bx == by)) return lex_less(bx, by);
         return x < y;
     });
-    for (i32 k = 1; k < S; ++k)
-        if (lo(order[k]) == lo(order[k - 1]) && hi(order[k]) == hi(order[k - 1]))
-            throw std::invalid_argument(
-                "constraints " + std::to_string(order[k - 1]) + " and " + std::to_string(order[k]) +
-                " are duplicates: both join points " + std::to_string(lo(order[k])) + " and " +
-                std::to_string(hi(order[k])));
 
     // Then a fixed pseudo-random permutation of that order (Fisher-Yates with a
     // SplitMix64 stream of a fixed seed: the same on every platform).  Inserted
@@ -519,7 +499,7 @@ void insert_constraints(Mesh& M, const std::vector<Pt>& P, const std::vector<i32
 
 Mesh constrained_mesh(const std::vector<Pt>& P, const std::vector<i32>& C,
                       std::vector<char>* is_constraint_he, InsertionWork* work) {
-    check_indices(C, i32(P.size()));  // before the triangulation names duplicate points
+    check_index_pairs(i32(P.size()), C, "constraint");  // before duplicate points are named
     Mesh M = delaunay_mesh(P);
     insert_constraints(M, P, C, is_constraint_he, work);
     return M;
@@ -527,7 +507,7 @@ Mesh constrained_mesh(const std::vector<Pt>& P, const std::vector<i32>& C,
 
 void constrain_mesh(Mesh& M, const std::vector<Pt>& P, const std::vector<i32>& C,
                     std::vector<char>* is_constraint_he, InsertionWork* work) {
-    check_indices(C, i32(P.size()));
+    check_index_pairs(i32(P.size()), C, "constraint");
     insert_constraints(M, P, C, is_constraint_he, work);
 }
 

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <stdexcept>
+#include <string>
 
 #include "bucket_grid.hpp"
 #include "csr.hpp"
@@ -11,32 +12,33 @@
 
 namespace pmcdt {
 
-// Indices in range, no zero-length and no duplicate segments.
-void check_segment_indices(const std::vector<Pt>& P, const std::vector<i32>& seg) {
-    const i32 n = i32(P.size()), S = i32(seg.size() / 2);
+void check_index_pairs(i32 n, const std::vector<i32>& pairs, const std::string& what) {
+    if (pairs.size() % 2) throw std::invalid_argument(what + "s: odd number of point indices");
+    const i32 S = i32(pairs.size() / 2);
+    auto named = [&](i32 s) {
+        return what + " " + std::to_string(s) + " (joining points " + std::to_string(pairs[2 * s]) +
+               " and " + std::to_string(pairs[2 * s + 1]) + ")";
+    };
     for (i32 s = 0; s < S; ++s)
         for (int k = 0; k < 2; ++k)
-            if (seg[2 * s + k] < 0 || seg[2 * s + k] >= n)
-                throw std::invalid_argument("segment " + std::to_string(s) + " has point index " +
-                                            std::to_string(seg[2 * s + k]) + " outside [0, " +
+            if (pairs[2 * s + k] < 0 || pairs[2 * s + k] >= n)
+                throw std::invalid_argument(named(s) + ": point index " +
+                                            std::to_string(pairs[2 * s + k]) + " outside [0, " +
                                             std::to_string(n) + ")");
     for (i32 s = 0; s < S; ++s)
-        if (seg[2 * s] == seg[2 * s + 1])
-            throw std::invalid_argument("segment " + std::to_string(s) +
-                                        " has zero length (both ends are point " +
-                                        std::to_string(seg[2 * s]) + ")");
-    {
-        std::vector<std::pair<u64, i32>> keys(S);
-        for (i32 s = 0; s < S; ++s) keys[s] = {edge_key(seg[2 * s], seg[2 * s + 1]), s};
-        std::sort(keys.begin(), keys.end());
-        for (i32 i = 1; i < S; ++i)
-            if (keys[i].first == keys[i - 1].first)
-                throw std::invalid_argument(
-                    "segments " + std::to_string(keys[i - 1].second) + " and " +
-                    std::to_string(keys[i].second) + " are duplicates (points " +
-                    std::to_string(seg[2 * keys[i].second]) + " and " +
-                    std::to_string(seg[2 * keys[i].second + 1]) + ")");
-    }
+        if (pairs[2 * s] == pairs[2 * s + 1])
+            throw std::invalid_argument(named(s) + " has zero length");
+    std::vector<std::pair<u64, i32>> keys(S);
+    for (i32 s = 0; s < S; ++s) keys[s] = {edge_key(pairs[2 * s], pairs[2 * s + 1]), s};
+    std::sort(keys.begin(), keys.end());
+    for (i32 i = 1; i < S; ++i)
+        if (keys[i].first == keys[i - 1].first) {
+            const i32 s = keys[i].second, a = std::min(pairs[2 * s], pairs[2 * s + 1]);
+            throw std::invalid_argument(
+                what + "s " + std::to_string(keys[i - 1].second) + " and " + std::to_string(s) +
+                " are duplicates: both join points " + std::to_string(a) + " and " +
+                std::to_string(pairs[2 * s] + pairs[2 * s + 1] - a));
+        }
 }
 
 void check_crossings(const std::vector<Pt>& P, const std::vector<i32>& seg,
@@ -118,7 +120,7 @@ void check_geometry(const std::vector<Pt>& P, const std::vector<i32>& seg,
 
 void validate_pslg(const std::vector<Pt>& P, const std::vector<i32>& seg,
                    const std::vector<char>* safe) {
-    check_segment_indices(P, seg);
+    check_index_pairs(i32(P.size()), seg, "segment");
     check_geometry(P, seg, safe);
 }
 

@@ -76,9 +76,10 @@ inline bool on_interior(Pt a, Pt b, Pt p) {
     return t > 0 && t < l2;
 }
 
-// Indices in range, no zero-length and no duplicate segments; throws
-// std::invalid_argument naming the segment(s).
-void check_segment_indices(const std::vector<Pt>& P, const std::vector<i32>& seg);
+// Index pairs (segments, constraints: `what` names them) in [0, n), none of zero
+// length, no two joining the same points; throws std::invalid_argument naming
+// the pair(s) at fault.  The one index check of segments and constraints.
+void check_index_pairs(i32 n, const std::vector<i32>& pairs, const std::string& what);
 
 // No two of the segments listed in `which` cross or overlap (other than at a
 // common endpoint: segments sharing one overlap when collinear and going the
