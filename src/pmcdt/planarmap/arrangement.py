@@ -53,7 +53,7 @@ class Arrangement:
     cover_feature: NDArray[np.int32]
     fine_winner: NDArray[np.int32]
     points: NDArray[np.int64]
-    segments: NDArray[np.int64]
+    segments: NDArray[np.int32]
     segment_features: NDArray[np.int32]
     segment_faces: NDArray[np.int32]
     face_feature: NDArray[np.int32]
@@ -143,7 +143,7 @@ def arrange(polys: NDArray[np.object_], rule: str,
         dissolved=int(r["dissolved"]), fine_area=fine["area2"] / 2.0,
         fine_perimeter=fine["perimeter"], cover_off=cover_off,
         cover_feature=cover_feature, fine_winner=winner,
-        points=r["points"].astype(np.int64), segments=r["segments"].astype(np.int64),
+        points=r["points"].astype(np.int64), segments=r["segments"].astype(np.int32),
         segment_features=r["segment_features"], segment_faces=r["segment_faces"],
         face_feature=r["face_feature"], face_area=r["face_area2"] / 2.0,
         face_perimeter=r["face_perimeter"])

@@ -71,7 +71,7 @@ class PlanarMap:
     points : ndarray, shape (N, 2), int64
         Grid coordinates of the vertices, distinct, sorted by (x, y), each in
         ``[0, 2**30)``.  Only vertices of map segments are kept.
-    segments : ndarray, shape (S, 2), int64
+    segments : ndarray, shape (S, 2), int32
         Map edges as point indices ``(a, b)`` with ``a < b``, sorted.  Noded:
         no two segments cross, overlap or touch except at a shared endpoint, no
         vertex lies inside a segment, no duplicates, no zero length.  Only
@@ -106,13 +106,17 @@ class PlanarMap:
 
     grid: Grid
     points: NDArray[np.int64]
-    segments: NDArray[np.int64]
+    segments: NDArray[np.int32]
     segment_faces: NDArray[np.int32]
     segment_face_ids: NDArray[np.int32]
     face_feature: NDArray[np.int32]
     face_area: NDArray[np.float64]
     features: Features
     report: Report = field(default_factory=Report)
+
+    def __post_init__(self) -> None:
+        # Point indices are int32 everywhere (docs/design.md, section 5), whoever built the map.
+        self.segments = np.asarray(self.segments, dtype=np.int32)
 
     # ------------------------------------------------------------------ views
     @property

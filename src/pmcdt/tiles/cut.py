@@ -329,7 +329,7 @@ def _tile_map(pm: PlanarMap, seg_xy: NDArray[np.int64], known: NDArray[np.int64]
     renum = np.full(pm.n_features + 1, -1, dtype=np.int64)
     renum[present] = np.arange(len(present))
     feats = _subset(pm.features, present)
-    return PlanarMap(grid=pm.grid, points=points.astype(np.int64), segments=seg.astype(np.int64),
+    return PlanarMap(grid=pm.grid, points=points.astype(np.int64), segments=seg,
                      segment_faces=renum[sf].astype(np.int32),
                      segment_face_ids=side.astype(np.int32),
                      face_feature=renum[face_feature].astype(np.int32),
