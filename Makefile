@@ -77,6 +77,7 @@ bench: $(VENV)/.installed-test web/node_modules/.installed chromium
 	$(BIN)/python bench/codec.py
 	$(BIN)/python bench/load.py
 	$(BIN)/python bench/browser.py
+	$(BIN)/python bench/node_coding.py
 	$(BIN)/python bench/levels.py
 
 clean:
