@@ -278,14 +278,16 @@ Target: decode / delaunator at most 1.5 on every default stream; missed on {miss
 {len(ratios)} in this run. Two stages alone show why: the exact canonical Delaunay
 triangulation costs {min(delaunay_r):.1f}-{max(delaunay_r):.1f}x delaunator's time on the same
 nodes (exact predicates behind the float filter, the canonical tie rule, every collinear hull
-point kept), and the range decoding of the nodes {min(nodes_r):.1f}-{max(nodes_r):.1f}x. The
-node coder makes one adaptive binary decision per bit, strictly one after the other: a unary
-length prefix per coordinate (one decision per bit of the delta's length, each nearly
-certain) and a suffix of nearly incompressible decisions. Where the nodes take many bits
-(nybb: about 33 bits per node), decoding them costs about as much as delaunator's whole
-triangulation, so no work on the other stages can reach 1.5 there without a change of the
-node coding (the length class by a bit-tree of models instead of a unary prefix, the low
-suffix bits as raw bits): a format change, left to a later format version. The other
+point kept), and the range decoding of the nodes {min(nodes_r):.1f}-{max(nodes_r):.1f}x. Since
+format 2.4 the node coder takes about 15 adaptive decisions per node (a 5-level tree for each
+coordinate delta's size class, its sign, one modelled bit below the leading one, the rest as
+direct bits in one step; the encoder keeps Elias-gamma where it is more than 1/128 smaller,
+on maps of repeated exact steps: columbus, mexicojoin and four synthetic ones) where 2.3's
+Elias-gamma coding took one per bit of every delta's length and suffix, 50 to 60 per node on
+nybb; `bench/node_coding.py` measures that stage alone
+against 2.3's coding of the same nodes. The decisions are still strictly sequential, and the
+canonical triangulation alone is about delaunator's time: 1.5 leaves half of delaunator's time
+for every other stage together. The other
 stages (constraints, the edge walk, edge bits, regions, attributes) are linear passes over
 flat typed arrays; the small maps lose most to fixed costs (the attribute table, JIT warm-up
 of code paths that a small stream reaches only a few times).

@@ -43,6 +43,7 @@ export class RangeDecoder {
         this.pos = 0;
         this.range = 0xffffffff;
         this.code = 0;
+        this.cls = 0; // the size class of the last integer `decisions` read by class
         for (let i = 0; i < 5; i++) this.code = ((this.code << 8) | this.nextByte()) >>> 0;
     }
 
@@ -86,12 +87,24 @@ export class RangeDecoder {
     }
 
     /** Unsigned integer with the prefix model at slot `po` of `pm` and the suffix table at
-     * slot `so` of `sm`: unary bit length k, then k bits below the leading one.  The same
-     * decisions as `bit`, with the coder's state in locals (the hot loop of every section). */
+     * slot `so` of `sm`: unary bit length k, then k bits below the leading one. */
     uintWith(pm, po, sm, so) {
+        return this.decisions(false, pm, po, sm, so, null, 0);
+    }
+
+    /**
+     * The adaptive decisions of one integer, with the coder's state in locals (the hot loop of
+     * every section): the same decisions as `bit`, the next model chosen by what they gave.
+     * Elias-gamma (`classes` false): the unary length k with the prefix models at `m[o + k]`,
+     * then the k bits below the leading one with `s[so + 32k + j]`; returns w - 1.  By size
+     * class (true): the 5-level tree at `m[o + node]`, then for a class c >= 1 the sign at
+     * `z[zo]` and for c >= 2 the bit below the leading one at `s[so + c]`; returns that much of
+     * the value (0, ±1, ±2 or ±3), its class in `this.cls`.
+     */
+    decisions(classes, m0, o, s, so, z, zo) {
         const data = this.data, end = data.length;
         let range = this.range, code = this.code, pos = this.pos;
-        let m = pm, i = po, k = 0, j = -1, w = 1; // j < 0: still in the prefix
+        let m = m0, i = o + (classes ? 1 : 0), k = 0, j = -1, w = 1, node = 1, neg = 0;
         for (;;) {
             // Branch-free: the bits of a suffix are close to random, a branch on them mispredicts.
             const v = m[i], p = v & 0xffff, count = v >>> 16;
@@ -107,14 +120,36 @@ export class RangeDecoder {
                 code = code * 256 + (pos < end ? data[pos] : 0); // past the end: zeros
                 pos++;
             }
-            if (j < 0) {
+            if (classes) {
+                if (node < 32) { // the class tree
+                    node = 2 * node + bit;
+                    if (node < 32) {
+                        i = o + node;
+                        continue;
+                    }
+                    k = node - 32;
+                    if (k === 0) { w = 0; break; }
+                    if (k > 30) throw new StreamError(this.section, 'corrupt integer class 31');
+                    m = z;
+                    i = zo;
+                } else if (j < 0) { // the sign
+                    neg = bit;
+                    if (k === 1) break;
+                    m = s;
+                    i = so + k;
+                    j = 0;
+                } else {
+                    w = 2 + bit;
+                    break;
+                }
+            } else if (j < 0) {
                 if (bit) {
                     if (++k > 32) throw new StreamError(this.section, 'corrupt integer prefix');
                     i++;
                     continue;
                 }
                 if (k === 0) break;
-                m = sm;
+                m = s;
                 i = so + 32 * k;
                 j = 0;
             } else {
@@ -126,7 +161,9 @@ export class RangeDecoder {
         this.range = range;
         this.code = code;
         this.pos = pos;
-        return w - 1;
+        if (!classes) return w - 1;
+        this.cls = k;
+        return neg ? -w : w;
     }
 
     /** `n <= 16` direct bits (section 5.0): the range split into 2^n equal parts, one taken;
@@ -150,51 +187,12 @@ export class RangeDecoder {
 
     /** Signed integer by size class (section 5.1, version 2.4): the class by the 5-level tree at
      * slots `to + 1 … to + 31` of `tm`, the sign with slot `zo` of `zm`, the bit below the leading
-     * one with slot `c` of `top`, the rest direct bits.  Up to seven decisions in one loop with
-     * the coder's state in locals (the hot path of NODE). */
+     * one with slot `c` of `top`, the rest direct bits. */
     classSint(zm, zo, tm, to, top) {
-        const data = this.data, end = data.length;
-        let range = this.range, code = this.code, pos = this.pos;
-        let m = tm, i = to + 1, node = 1, c = 0, neg = 0, a = 1;
-        for (let step = 0; ; step++) {
-            const v = m[i], p = v & 0xffff, count = v >>> 16;
-            const bound = (range >>> PROB_BITS) * p;
-            const bit = +(code >= bound);
-            range = bound + bit * (range - 2 * bound);
-            code -= bit * bound;
-            const up = count < 63 ? ((PROB_ONE - p) * 2 + 0.5) * INV[count] | 0 : (PROB_ONE - p) >>> 6;
-            const down = count < 63 ? (2 * p + 0.5) * INV[count] | 0 : p >>> 6;
-            m[i] = p + up - bit * (up + down) + (count < 63 ? count + 1 : 63) * PROB_ONE;
-            while (range < TOP) {
-                range = range * 256;
-                code = code * 256 + (pos < end ? data[pos] : 0); // past the end: zeros
-                pos++;
-            }
-            if (step < 4) { // the class tree
-                node = 2 * node + bit;
-                i = to + node;
-            } else if (step === 4) {
-                c = 2 * node + bit - 32;
-                if (c === 0) break;
-                if (c > 30) throw new StreamError(this.section, 'corrupt integer class 31');
-                m = zm;
-                i = zo;
-            } else if (step === 5) {
-                neg = bit;
-                if (c === 1) break;
-                m = top;
-                i = c;
-            } else {
-                a = 2 + bit;
-                break;
-            }
-        }
-        this.range = range;
-        this.code = code;
-        this.pos = pos;
-        if (c === 0) return 0;
-        if (c >= 2) a = a * POW2[c - 2] + (c > 2 ? this.directBits(c - 2) : 0);
-        return neg ? -a : a;
+        const v = this.decisions(true, tm, to, top, 0, zm, zo), c = this.cls;
+        if (c <= 2) return v;
+        const a = Math.abs(v) * POW2[c - 2] + this.directBits(c - 2);
+        return v < 0 ? -a : a;
     }
 
     /** Unsigned integer with the integer model starting at slot `o` of `m`. */
