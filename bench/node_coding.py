@@ -22,6 +22,7 @@ import json
 import subprocess
 import sys
 import tempfile
+import time
 import warnings
 from pathlib import Path
 
@@ -63,6 +64,24 @@ def node_payloads(data: bytes) -> tuple[bytes, bytes, int]:
     return s["NODE"], old, n
 
 
+def core_ms(fn, *args) -> float:
+    """Least of five timed calls (milliseconds)."""
+    best = float("inf")
+    for _ in range(5):
+        t = time.perf_counter()
+        fn(*args)
+        best = min(best, time.perf_counter() - t)
+    return 1e3 * best
+
+
+def core_times(data: bytes, new: bytes, old: bytes, n: int) -> list[float]:
+    """The compiled core's NODE encode (2.3, 2.4: both codings tried) and decode times."""
+    s = container.unpack(data)
+    P, st = _core.decode_nodes(s["NODE"], n, container.VERSION[1])
+    return [core_ms(_core.encode_nodes, P, st, 2), core_ms(_core.encode_nodes, P, st, 4),
+            core_ms(_core.decode_nodes, old, n, 2), core_ms(_core.decode_nodes, new, n, 4)]
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=15, help="timed decodes per payload (at least)")
@@ -79,7 +98,7 @@ def main() -> int:
                 name = f"{Path(path).stem}{variant}"
                 data = encode(embed(pm, triangulate(pm, budget=budget)), "compact")
                 new, old, n = node_payloads(data)
-                found.append((name, n, new, old, len(data)))
+                found.append((name, n, new, old, len(data), core_times(data, new, old, n)))
                 for minor, payload in ((container.VERSION[1], new), (2, old)):
                     s = container.unpack(data)
                     s["NODE"] = payload
@@ -92,7 +111,7 @@ def main() -> int:
             ["node", str(ROOT / "bench" / "node_coding.mjs"), str(args.runs), *files],
             check=True, capture_output=True, text=True).stdout)
     rows, totals = [], [0, 0]
-    for k, (name, n, new, old, size) in enumerate(found):
+    for k, (name, n, new, old, size, core) in enumerate(found):
         t_new, t_old = times[2 * k], times[2 * k + 1]
         totals[0] += len(new)
         totals[1] += len(old)
@@ -100,12 +119,14 @@ def main() -> int:
                      f"{100 * (len(new) / len(old) - 1):+.2f} %",
                      f"{100 * (len(new) - len(old)) / size:+.2f} %",
                      "gamma" if new[1] >> 7 else "classes", f"{t_old:.2f}", f"{t_new:.2f}",
-                     f"{t_old / max(t_new, 1e-6):.2f}", f"{1e6 * t_new / n:.0f}"])
+                     f"{t_old / max(t_new, 1e-6):.2f}", f"{1e6 * t_new / n:.0f}",
+                     *(f"{t:.2f}" for t in core)])
     load1 = load_average()
     table = markdown_table(
         ["map", "nodes", "NODE 2.3 bytes", "NODE 2.4 bytes", "NODE change", "stream change",
-         "2.4 mode", "2.3 decode ms", "2.4 decode ms", "speed-up", "2.4 ns per node"],
-        rows, "lrrrrrlrrrr")
+         "2.4 mode", "2.3 decode ms", "2.4 decode ms", "speed-up", "2.4 ns per node",
+         "core encode ms 2.3", "core encode ms 2.4", "core decode ms 2.3", "core decode ms 2.4"],
+        rows, "lrrrrrlrrrrrrrr")
     body = f"""## NODE coding: version 2.4 against 2.3
 
 `{command_line()}` — {utc_now()}, git {git_revision()}, {cpu_model()} ({cores()}), node
@@ -116,8 +137,10 @@ load average {load0[0]:.1f} at the start, {load1[0]:.1f} at the end.
 Each map's default stream (and its conformed one) with its NODE payload as 2.4 codes it
 against the same nodes coded as 2.3 did; everything else in the stream is the same. Decode
 times are node.js minima of `decodeNodesCompact` alone, warmed up, the two payloads of a map
-timed alternately in one process. All NODE payloads together: {totals[1]:,} bytes in 2.3,
-{totals[0]:,} in 2.4 ({100 * (totals[0] / totals[1] - 1):+.2f} %).
+timed alternately in one process; *core*: the compiled core's `encode_nodes` (2.4 codes both
+ways and keeps one) and `decode_nodes` (the Python decoder's), the least of five calls. All
+NODE payloads together: {totals[1]:,} bytes in 2.3, {totals[0]:,} in 2.4
+({100 * (totals[0] / totals[1] - 1):+.2f} %).
 
 {table}
 """
