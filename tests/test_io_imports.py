@@ -47,3 +47,11 @@ def test_geopandas_after_the_read_writes_through_pyogrio(tmp_path):
             f"g.to_file({str(out)!r}, engine='pyogrio')\n"
             f"print(len(pyogrio.read_dataframe({str(out)!r})))\n")
     assert _run(code) == "49"
+
+
+def test_with_other_threads_a_plain_import():
+    code = ("import sys, threading\nev = threading.Event()\n"
+            "t = threading.Thread(target=ev.wait)\nt.start()\n"
+            "from pmcdt.io.gdal import import_pyogrio\nimport_pyogrio()\nev.set()\nt.join()\n"
+            f"print(sorted(x for x in {PROBED!r} if x in sys.modules))\n")
+    assert _run(code) == repr(sorted(PROBED))

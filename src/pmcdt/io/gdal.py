@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import re
 import sys
+import threading
 import types
 from pathlib import Path
 
@@ -60,10 +61,13 @@ def import_pyogrio() -> types.ModuleType:
     pyogrio's ``_compat`` imports them only to record whether they are installed and their
     versions; while it loads, stand-ins that carry the installed versions take their place in
     ``sys.modules`` (None, an import error, for one not installed), so its flags are the ones a
-    plain import gives; the real modules load, as usual, when something imports them.
+    plain import gives; the real modules load, as usual, when something imports them.  Only
+    in a process of one thread (no other thread may meet a stand-in): else a plain import.
     """
-    if "pyogrio" in sys.modules:
+    if "pyogrio" in sys.modules or threading.active_count() > 1:
+        # (with other threads, one of them could import a stand-in: a plain import then)
         import pyogrio
+        import pyogrio.errors  # noqa: F401
         import pyogrio.raw  # noqa: F401
 
         return pyogrio
