@@ -17,6 +17,7 @@ const EPSILON = 2 ** -53;
 const CCW_BOUND = (3 + 16 * EPSILON) * EPSILON;
 const ICC_BOUND = (10 + 96 * EPSILON) * EPSILON;
 const EXACT_INT = 2 ** 53;
+const SMALL_DIFF = 2 ** 12;
 
 /**
  * Sign of orient(p, q, r) = (qx-px)(ry-py) - (qy-py)(rx-px): > 0 when p, q, r
@@ -62,30 +63,24 @@ export function inCirclePerturbed(ax, ay, bx, by, cx, cy, dx, dy) {
         + (Math.abs(ab) + Math.abs(ba)) * cl);
     if (det > bound) return true;
     if (-det > bound) return false;
-    return inCircleExact(ax, ay, bx, by, cx, cy, dx, dy);
+    // Differences below 2^12: every product and sum above is an integer below 2^52, so det is
+    // exact (cocircular grid points, a rectilinear map's every quad, need no exact stage).
+    const m = Math.max(Math.abs(adx), Math.abs(ady), Math.abs(bdx), Math.abs(bdy), Math.abs(cdx), Math.abs(cdy));
+    const s = m < SMALL_DIFF ? det : incircle(ax, ay, bx, by, cx, cy, dx, dy);
+    return s > 0 ? true : s < 0 ? false : cocircularInside(ax, ay, bx, by, cx, cy, dx, dy);
 }
 
-function inCircleExact(ax, ay, bx, by, cx, cy, dx, dy) {
-    const s = incircle(ax, ay, bx, by, cx, cy, dx, dy);
-    if (s > 0) return true;
-    if (s < 0) return false;
-    // Points 0..3 = a, b, c, d, ordered from the lexicographically largest down.
-    const X = [ax, bx, cx, dx], Y = [ay, by, cy, dy], idx = [0, 1, 2, 3];
-    for (let i = 1; i < 4; i++) {
-        for (let j = i; j > 0 && lexGreater(X[idx[j]], Y[idx[j]], X[idx[j - 1]], Y[idx[j - 1]]); j--) {
-            const t = idx[j];
-            idx[j] = idx[j - 1];
-            idx[j - 1] = t;
-        }
-    }
-    for (let k = 0; k < 4; k++) {
-        let o;
-        switch (idx[k]) {
-            case 3: return false; // d itself is lifted: outside
-            case 2: o = orient(ax, ay, bx, by, dx, dy); break;
-            case 1: o = orient(ax, ay, dx, dy, cx, cy); break;
-            default: o = orient(dx, dy, bx, by, cx, cy); break;
-        }
+// The symbolic perturbation of section 3 for four cocircular points: the points taken from the
+// lexicographically largest down (rank r: r of the others are larger), no allocation.
+function cocircularInside(ax, ay, bx, by, cx, cy, dx, dy) {
+    const ra = +lexGreater(bx, by, ax, ay) + +lexGreater(cx, cy, ax, ay) + +lexGreater(dx, dy, ax, ay);
+    const rb = +lexGreater(ax, ay, bx, by) + +lexGreater(cx, cy, bx, by) + +lexGreater(dx, dy, bx, by);
+    const rc = +lexGreater(ax, ay, cx, cy) + +lexGreater(bx, by, cx, cy) + +lexGreater(dx, dy, cx, cy);
+    const rd = 6 - ra - rb - rc; // the ranks of four distinct points are 0, 1, 2, 3
+    for (let r = 0; r < 4; r++) {
+        if (rd === r) return false; // d itself is lifted: outside
+        const o = rc === r ? orient(ax, ay, bx, by, dx, dy)
+            : rb === r ? orient(ax, ay, dx, dy, cx, cy) : orient(dx, dy, bx, by, cx, cy);
         if (o !== 0) return o > 0;
         // Zero cannot happen for four distinct cocircular points; the rule loops on.
     }
