@@ -235,10 +235,10 @@ def source_layers(path: Path) -> list[str | None]:
         with open(path, encoding="utf-8") as f:
             topo = json.load(f)
         return list(topo.get("objects") or {})
-    import pyogrio
+    from ..io.gdal import import_pyogrio
 
     try:
-        layers = pyogrio.list_layers(path)
+        layers = import_pyogrio().list_layers(path)
     except Exception as e:  # pyogrio raises its own DataSourceError
         raise ValueError(f"{path}: cannot be read as a vector dataset ({e})") from None
     names = []
