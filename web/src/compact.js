@@ -220,18 +220,18 @@ export function decodeFacesCompact(payload, nRegions) {
     const NEW = models(3), NONE = models(3), IDX = models(UINT_SLOTS);
     const out = new Int32Array(nRegions);
     let seen = 0, prev = 0;
-    const recent = []; // features by last use, most recent last
+    const recent = new RecentUse(nRegions); // features by last use
     for (let r = 0; r < nRegions; r++) {
         let kind = 0;
         if (!rc.bit(NEW, prev)) kind = rc.bit(NONE, prev) ? 1 : 2;
         let f = kind === 0 ? seen++ : -1;
         if (kind === 2) {
             const rank = rc.uint(IDX, 0);
-            if (rank >= recent.length) {
+            if (rank >= recent.size) {
                 throw new StreamError('FACE', `regions: region ${r} refers to feature rank ${rank}, ` +
-                    `only ${recent.length} features have appeared`);
+                    `only ${recent.size} features have appeared`);
             }
-            f = recent.splice(recent.length - 1 - rank, 1)[0];
+            f = recent.takeRank(rank);
         }
         if (kind !== 1) recent.push(f);
         out[r] = f;
@@ -241,3 +241,46 @@ export function decodeFacesCompact(payload, nRegions) {
     return out;
 }
 
+/**
+ * Features by last use, for the move-to-front ranks of section 5.3: a Fenwick tree over use
+ * times finds the feature of a rank in O(log n) (a list took O(rank): quadratic on big maps).
+ */
+export class RecentUse {
+    constructor(uses) {
+        this.tree = new Int32Array(uses + 1);
+        this.featureAt = new Int32Array(uses + 1);
+        this.now = 0;
+        this.size = 0;
+        this.top = 1;
+        while (this.top * 2 <= uses) this.top *= 2;
+    }
+
+    /** Feature f used now (it is not in the list). */
+    push(f) {
+        const s = ++this.now;
+        this.featureAt[s] = f;
+        this.add(s, 1);
+        this.size++;
+    }
+
+    /** The feature used `rank` features before the last (rank < size), taken out. */
+    takeRank(rank) {
+        const tree = this.tree;
+        let k = this.size - rank, s = 0; // the k-th slot still present, in time order
+        for (let step = this.top; step; step >>= 1) {
+            if (s + step < tree.length && tree[s + step] < k) {
+                s += step;
+                k -= tree[s];
+            }
+        }
+        s++;
+        this.add(s, -1);
+        this.size--;
+        return this.featureAt[s];
+    }
+
+    add(s, d) {
+        const tree = this.tree;
+        for (; s < tree.length; s += s & -s) tree[s] += d;
+    }
+}

@@ -78,13 +78,11 @@ def batches(source: Any, layer: str | None = None, batch_size: int = BATCH_SIZE
             return [Batch(int(starts[i]), int(starts[i + 1] - starts[i]), str(path),
                           row_group=i) for i in range(md.num_row_groups)]
         if not (path.is_file() and is_topojson(path)):
-            import pyogrio
-
-            from ..io.gdal import read_gdal
+            from ..io.gdal import import_pyogrio, read_gdal
 
             read_gdal(path, layer, count=1)  # the layer exists and is the only one, or an error
             try:
-                info = pyogrio.read_info(path, layer=layer)
+                info = import_pyogrio().read_info(path, layer=layer)
             except Exception as e:  # noqa: BLE001 - GDAL's errors name the file
                 raise ValueError(f"{path}: {e}") from None
             n = int(info["features"])
