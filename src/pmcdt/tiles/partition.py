@@ -81,8 +81,9 @@ def batches(source: Any, layer: str | None = None, batch_size: int = BATCH_SIZE
             from ..io.gdal import import_pyogrio, read_gdal
 
             read_gdal(path, layer, count=1)  # the layer exists and is the only one, or an error
+            pyogrio = import_pyogrio()
             try:
-                info = import_pyogrio().read_info(path, layer=layer)
+                info = pyogrio.read_info(path, layer=layer)
             except Exception as e:  # noqa: BLE001 - GDAL's errors name the file
                 raise ValueError(f"{path}: {e}") from None
             n = int(info["features"])
