@@ -10,8 +10,9 @@ from pathlib import Path
 
 DATA = Path(__file__).resolve().parent / "data"
 
-#: The libraries of the extras server, client, render, geo and dask.
-OPTIONAL = ["starlette", "uvicorn", "httpx", "matplotlib", "geopandas", "dask", "distributed"]
+#: The libraries of the extras server, client, render, geo and dask (pandas comes with geo).
+OPTIONAL = ["starlette", "uvicorn", "httpx", "matplotlib", "geopandas", "pandas", "dask",
+            "distributed"]
 
 BLOCK = f"""
 import importlib.abc, sys
@@ -79,13 +80,36 @@ def test_cli_names_the_extra_in_one_line(tmp_path):
         from pmcdt.cli import main
         src = {str(DATA / "synthetic" / "nested.geojson")!r}
         assert main(["encode", src, "-o", {str(stream)!r}]) == 0
-        codes = [main(["serve", src]), main(["render", {str(stream)!r}, "-o", "x.png"]),
-                 main(["decode", {str(stream)!r}, "-o", {str(tmp_path / "m.gpkg")!r}])]
+        codes = [main(["serve", src]), main(["render", {str(stream)!r}, "-o", "x.png"])]
         print(codes, file=sys.stdout)
     """)
     assert r.returncode == 0, r.stderr
     lines = r.stderr.strip().splitlines()
     assert lines == ["pmcdt serve needs the server extra: pip install 'pmcdt[server]'",
-                     "pmcdt render needs the render extra: pip install 'pmcdt[render]'",
-                     "pmcdt decode needs the geo extra: pip install 'pmcdt[geo]'"], lines
-    assert r.stdout.strip().splitlines()[-1] == "[2, 2, 2]"
+                     "pmcdt render needs the render extra: pip install 'pmcdt[render]'"], lines
+    assert r.stdout.strip().splitlines()[-1] == "[2, 2]"
+
+
+def test_decode_to_a_file_needs_no_extra(tmp_path):
+    """``pmcdt decode -o`` writes GIS files through GDAL alone: no geopandas, no pandas."""
+    stream = tmp_path / "m.pmcdt"
+    out, tin = tmp_path / "m.gpkg", tmp_path / "t.fgb"
+    r = run_without_extras(f"""
+        import sys
+        from pmcdt.cli import main
+        src = {str(DATA / "real" / "columbus" / "columbus.shp")!r}
+        assert main(["encode", src, "-o", {str(stream)!r}]) == 0
+        assert main(["decode", {str(stream)!r}, "-o", {str(out)!r}, "--tin", {str(tin)!r}]) == 0
+        loaded = sorted(m for m in sys.modules if m.split(".")[0] in {OPTIONAL!r})
+        assert not loaded, loaded
+    """)
+    assert r.returncode == 0, r.stderr
+    assert "wrote " + str(out) + ": 49 features" in r.stdout
+    import pyogrio
+
+    import pmcdt
+
+    dm = pmcdt.decode(stream.read_bytes())
+    info, tris = pyogrio.read_info(out), pyogrio.read_info(tin)
+    assert info["features"] == len(dm.features) and "POLYID" in info["fields"].tolist()
+    assert tris["features"] == len(dm.triangles) and tris["fields"].tolist() == ["face"]

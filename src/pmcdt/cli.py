@@ -17,7 +17,7 @@ from importlib import resources
 from pathlib import Path
 
 from .codec import StreamError, decode, section_sizes
-from .extras import MissingExtra, need
+from .extras import MissingExtra
 
 EXIT_USER_ERROR = 2
 
@@ -110,18 +110,15 @@ def cmd_decode(args: argparse.Namespace) -> int:
 
         dm.grid = replace(dm.grid, crs=args.crs)
     _check_crs(dm.grid.crs)
-    gdf = dm.to_geodataframe()
-    _write(gdf, out)
+    from .io.write import driver_for, write_map, write_triangles
+
+    driver_for(out)  # an unknown format is said before any work
     if args.tin:
-        import shapely
-
-        gpd = need("geopandas", "geo", "pmcdt decode --tin")
-
-        xy = dm.grid.to_crs_coords(dm.points)
-        tris = shapely.polygons(xy[dm.triangles])
-        _write(gpd.GeoDataFrame({"face": dm.triangle_face}, geometry=tris, crs=dm.grid.crs),
-               Path(args.tin))
-    print(f"wrote {out}: {len(gdf)} features")
+        driver_for(args.tin)
+    rows = write_map(dm, out)
+    if args.tin:
+        write_triangles(dm, args.tin)
+    print(f"wrote {out}: {rows} features")
     if dm.grid.crs is None:
         print("  the stream names no CRS (its source did not): the output has none either")
     return 0
@@ -138,24 +135,6 @@ def _check_crs(crs: str | None) -> None:
     except pyproj.exceptions.CRSError:
         raise ValueError(f"the stream's CRS {crs[:60]!r} is not one pyproj knows; name the "
                          "right one with --crs (EPSG:xxxx or WKT)") from None
-
-
-def _write(gdf, path: Path) -> None:
-    driver = _driver(path)
-    with warnings.catch_warnings():
-        # pyogrio warns when there is no CRS; cmd_decode says so once, in its own words.
-        warnings.filterwarnings("ignore", message="'crs' was not provided")
-        gdf.to_file(path, driver=driver)
-
-
-def _driver(path: Path) -> str:
-    drivers = {".gpkg": "GPKG", ".geojson": "GeoJSON", ".json": "GeoJSON",
-               ".shp": "ESRI Shapefile", ".fgb": "FlatGeobuf"}
-    try:
-        return drivers[path.suffix.lower()]
-    except KeyError:
-        raise ValueError(f"unknown output format {path.suffix!r}; use one of "
-                         f"{', '.join(drivers)}") from None
 
 
 def stream_info(data: bytes) -> dict:

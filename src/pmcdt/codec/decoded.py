@@ -167,42 +167,46 @@ class DecodedMap:
                           "properties": info.get("properties", {}), "geometry": geom})
         return {"type": "FeatureCollection", "features": feats}
 
+    def columns(self) -> tuple[str, dict[str, list[Any]]]:
+        """The feature table as JSON values per column: the id column's name, and every
+        column (the ids first, under that name, then the properties in order).
+
+        The id goes in column ``id``, unless a property of that name holds something else:
+        then in ``feature_id`` (or ``feature_id_2``, ...), never overwritten by it.
+        """
+        feats = self.features
+        if isinstance(feats, FeatureRows) and len(feats) > 0:
+            props = dict(feats.columns)
+            ids = feats.ids
+        else:
+            ids = [f.get("id") for f in feats]
+            names = list(dict.fromkeys(k for f in feats for k in f.get("properties", {})))
+            props = {n: [f.get("properties", {}).get(n) for f in feats] for n in names}
+        key = "id"
+        if "id" in props and props["id"] != ids:
+            key, n = "feature_id", 1
+            while key in props:
+                n += 1
+                key = f"feature_id_{n}"
+        return key, {key: ids, **{n: v for n, v in props.items() if n != key}}
+
+    def geometries(self) -> NDArray[np.object_]:
+        """One shapely geometry per feature in CRS coordinates: a Polygon, a MultiPolygon
+        for several parts, an empty MultiPolygon for a feature left without area."""
+        return _shapely_polygons(self.grid.to_crs_coords(self.points), self.feature_polygons())
+
     def to_geodataframe(self):
         """A geopandas GeoDataFrame (requires geopandas), with the CRS when known.
 
-        One row per feature: its id in column ``id`` (``feature_id`` when a property is
-        named ``id`` and holds other values), then its properties, typed as the stream's
-        `column_types` say.
+        One row per feature: its id in the column `columns` names, then its properties,
+        typed as the stream's `column_types` say.
         """
         gpd = need("geopandas", "geo", "DecodedMap.to_geodataframe")
-        # The feature id goes in column "id", unless a property of that name holds something
-        # else: then in "feature_id" (or "feature_id_2", ...), never overwritten by it.
-        feats = self.features
-        by_columns = isinstance(feats, FeatureRows) and len(feats) > 0
-        if by_columns:
-            names, ids = set(feats.columns), feats.ids
-            clash = "id" in names and feats.columns["id"] != ids
-        else:
-            names = {k for f in feats for k in f.get("properties", {})}
-            clash = "id" in names and any(f.get("properties", {}).get("id") != f.get("id")
-                                          for f in feats)
-        key = "id"
-        if clash:
-            key, n = "feature_id", 1
-            while key in names:
-                n += 1
-                key = f"feature_id_{n}"
-        geoms = _shapely_polygons(self.grid.to_crs_coords(self.points), self.feature_polygons())
-        if by_columns:  # the same frame as from the rows, made per column
-            data: Any = {key: ids, **feats.columns}
-        else:
-            data = [{key: info.get("id"), **info.get("properties", {})} for info in feats]
-        gdf = gpd.GeoDataFrame(data, geometry=geoms, crs=self.grid.crs)
+        key, data = self.columns()
+        gdf = gpd.GeoDataFrame(data, geometry=self.geometries(), crs=self.grid.crs)
         for name, kind in self.column_types.items():
             if name in gdf.columns and name not in (key, "geometry"):
-                values = (feats.columns[name] if by_columns else
-                          [f["properties"].get(name) for f in feats])
-                gdf[name] = typed_column(values, kind)
+                gdf[name] = typed_column(data[name], kind)
         return gdf
 
 
