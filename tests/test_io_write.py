@@ -182,3 +182,14 @@ def test_driver_for_knows_every_suffix():
     assert {driver_for(f"x{s.upper()}") for s in DRIVERS} == set(SUFFIX)
     with pytest.raises(ValueError, match="unknown output format '.csv'"):
         driver_for("x.csv")
+
+
+def test_an_unwritable_path_is_one_line_naming_it(tmp_path, capsys):
+    from pmcdt.cli import main
+
+    stream = tmp_path / "m.pmcdt"
+    stream.write_bytes(pmcdt.encode(MAPS["nested"]))
+    bad = tmp_path / "no" / "such" / "dir" / "m.gpkg"
+    assert main(["decode", str(stream), "-o", str(bad)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(bad) in err[0] and "GDAL cannot write it as GPKG" in err[0], err

@@ -111,13 +111,18 @@ def write_rows(path: str | Path, geoms: NDArray[np.object_], fields: dict[str, F
     names = list(fields)
     tz = {n: f[2] for n, f in fields.items() if f[2] is not None}
     Path(path).unlink(missing_ok=True)
+    errors = pyogrio.errors
     with warnings.catch_warnings():
         # pyogrio warns when there is no CRS; the caller says so once, in its own words.
         warnings.filterwarnings("ignore", message="'crs' was not provided")
-        pyogrio.raw.write(str(path), shapely.to_wkb(geoms), [fields[n][0] for n in names],
-                          names, field_mask=[fields[n][1] for n in names], driver=driver,
-                          geometry_type=gtype, crs=crs_string(crs),
-                          gdal_tz_offsets=tz or None, layer_options=options or None)
+        try:
+            pyogrio.raw.write(str(path), shapely.to_wkb(geoms), [fields[n][0] for n in names],
+                              names, field_mask=[fields[n][1] for n in names], driver=driver,
+                              geometry_type=gtype, crs=crs_string(crs),
+                              gdal_tz_offsets=tz or None, layer_options=options or None)
+        except (errors.DataSourceError, errors.DataLayerError, errors.FieldError,
+                errors.FeatureError, errors.GeometryError, errors.CRSError) as e:
+            raise ValueError(f"{path}: GDAL cannot write it as {driver} ({e})") from None
 
 
 def typed_field(values: list[Any], kind: str | None = None) -> Field:
