@@ -151,7 +151,10 @@ def kept_columns_come_back(got: dict, columns: dict, order: np.ndarray, driver: 
 
 @pytest.mark.parametrize("driver", list(SUFFIX))
 def test_a_feature_without_area_keeps_its_row(tmp_path, driver):
-    """A feature another covers entirely keeps its row and id, with an empty geometry."""
+    """A feature another covers entirely keeps its row and id, with an empty geometry.
+
+    Found on counties-10m (a county collapsed on the grid): the GeoDataFrame path stopped on
+    FlatGeobuf, whose spatial index refuses an empty geometry."""
     frame = gpd.GeoDataFrame({"n": [1, 2, 3]}, geometry=[
         shapely.box(0, 0, 10, 10), shapely.box(0, 0, 10, 10), shapely.box(20, 0, 30, 10)])
     with warnings.catch_warnings():
