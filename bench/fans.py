@@ -81,9 +81,12 @@ def main() -> int:
         f"{args.seed}); points counted on the fans both conform; *named*: pmcdt reports the "
         "wedge too thin for the grid (CGAL's points are doubles, off the grid); *worst ratio*: "
         "the largest pmcdt / CGAL among the fans where pmcdt needs more.  pmcdt keeps the "
-        "fewer points of two runs (shells around the apex, plain projection splits); where it "
-        "still needs more, the gaps near the apex are so thin that rounding a shell point to "
-        "the grid exceeds the r * theta^2 the Delaunay test leaves (docs/design.md, section 4).",
+        "fewest points of three runs (circle shells around the apex, plain projection splits, "
+        "shells on grid lines across the fan); where it still needs more (fans 146 and 245 "
+        "of seed 2026: `bench/fan_profile.py`), rays a few degrees off a grid axis hold grid "
+        "points on a given circle only every few tenths of a cell, more than the r * theta^2 "
+        "the Delaunay test leaves, and line shells must follow every ray's end "
+        "(docs/design.md, section 4).",
         "",
         table,
         "",

@@ -749,11 +749,11 @@ def test_thin_wedges_cost_about_what_cgal_needs_or_are_named(fan):
     off the grid) needed 842,000 on the same fans: fewer on 417, as many on 333, more on 15
     (by a half at most, 2.6 times once: hair-thin fans 10,000 cells long, where a rounded
     shell point decides); the grid was too coarse for 235, named at once (both segments, the
-    angle, the apex), never a run into max_steiner.  The shells' run and the plain projection
-    run are both tried and the fewer points kept, which leaves 2 of bench/fans.py's 300 above
-    CGAL; a fan that only the grid-line shells conform can cost more (5.6 times CGAL once
-    there: hair-thin gaps near the apex, where the rounding of a shell point exceeds the
-    r * theta**2 the Delaunay test leaves), hence the bound."""
+    angle, the apex), never a run into max_steiner.  The shells' run, the plain projection
+    run and the line shells' run are tried and the fewest points kept, which leaves 2 of
+    bench/fans.py's 300 above CGAL; a fan that only the grid-line shells conform can cost
+    more (5.6 times CGAL once there: hair-thin gaps near the apex, where the rounding of a
+    shell point exceeds the r * theta**2 the Delaunay test leaves), hence the bound."""
     pts, seg = fan
     try:
         r = conform_and_check(pts, seg, reference="cgal")
@@ -850,3 +850,20 @@ def test_fans_where_shells_cost_more_than_cgal_take_the_plain_run(index, shells_
     r = conform_and_check(pts, seg, reference="cgal")
     assert r.n_steiner < shells_alone
     assert r.n_steiner <= cgal_conforming_steiner(pts, seg)
+
+
+@pytest.mark.parametrize("index, kept", [(146, 1056), (245, 318)])
+def test_fans_146_and_245_stay_above_cgal_and_take_the_fewest_of_three_runs(index, kept):
+    """Found by bench/fans.py: the two of its 300 fans where pmcdt needs more points than CGAL's
+    make_conforming_Delaunay_2 (188 and 178, at doubles on exact circles around the apex).  Rays
+    of near-equal length (a spread of 20 cells in 20,000) in gaps of 0.24 to 0.73 degrees, within
+    20 degrees of a grid axis: near an axis the grid points within a cell of a ray lie on circles
+    only every few tenths of a cell, more than the r * theta**2 (0.2 to 0.8 cells at CGAL's
+    radii) the Delaunay test leaves, so circle shells cascade towards the apex; shells on grid
+    lines across the fan are exact but must follow every ray's end.  The conformer keeps the
+    fewest points of the circle shells, plain projection splits and line shells: on fan 245 the
+    line shells (318, the circle shells 382)."""
+    pts, seg = next(itertools.islice(seeded_fans(index + 1, 2026), index, None))
+    r = conform_and_check(pts, seg, reference="cgal")
+    assert r.n_steiner <= kept
+    assert r.n_steiner <= 8 * cgal_conforming_steiner(pts, seg)

@@ -300,13 +300,15 @@ bool Refiner::reset_around(i32 s, i32 u, i32 v) {
 ConformingResult refine_with_shells(const std::vector<Pt>& P, DynamicDelaunay& dt,
                                     const std::vector<i32>& seg, const Csr<i32>& incidence,
                                     const std::vector<char>& on_mesh,
-                                    const ConformingOptions& opt, i64& wedge_points) {
+                                    const ConformingOptions& opt, i64& wedge_points,
+                                    bool& lines_run) {
     std::vector<std::pair<bool, bool>> runs{{opt.project, false}};  // (project, lines)
     if (opt.project) runs.push_back({false, false});
     runs.push_back({false, true});
     std::exception_ptr first;
     for (const auto& [project, lines] : runs) {
         try {
+            lines_run = lines;
             if (!first) {
                 Refiner once(dt, seg, incidence, on_mesh, opt, project, lines);
                 ConformingResult r = once.run();
@@ -327,26 +329,37 @@ ConformingResult refine_with_shells(const std::vector<Pt>& P, DynamicDelaunay& d
 }
 
 // Shells around the apex of a thin wedge need their points on common circles,
-// which rounding to the grid only approximates: on some fans plain projection
-// splits (no shells) need fewer points.  When shells took points, that run is
-// tried too, bounded by the points the shells inserted, and the result with
-// fewer Steiner points is kept (any Steiner set is valid; decoders read it).
+// which rounding to the grid only approximates (near a grid axis a circle holds
+// grid points only every few tenths of a cell): on some fans plain projection
+// splits (no shells), or shells on grid lines across each fan (exact on the
+// grid), need fewer points.  When shells took points, those runs are tried too,
+// each bounded by the points of the best run so far, and the result with the
+// fewest Steiner points is kept (any Steiner set is valid; decoders read it).
 ConformingResult refine(const std::vector<Pt>& P, DynamicDelaunay& dt,
                         const std::vector<i32>& seg, const Csr<i32>& incidence,
                         const std::vector<char>& on_mesh, const ConformingOptions& opt) {
     i64 wedge_points = 0;
-    ConformingResult best = refine_with_shells(P, dt, seg, incidence, on_mesh, opt, wedge_points);
+    bool lines_run = false;
+    ConformingResult best =
+        refine_with_shells(P, dt, seg, incidence, on_mesh, opt, wedge_points, lines_run);
     const bool unbudgeted = opt.budget < 0 && opt.segment_budget.empty();
     if (wedge_points == 0 || !unbudgeted || !opt.project) return best;
     ConformingOptions plain = opt;
     plain.small_angle = 0;
-    plain.max_steiner = best.inserted;
-    try {
-        DynamicDelaunay fresh(P, delaunay_mesh(P));
-        ConformingResult r = Refiner(fresh, seg, incidence, on_mesh, plain, true, false).run();
-        if (r.steiner_segment.size() < best.steiner_segment.size()) return r;
-    } catch (const std::runtime_error&) {
-        // More points than the shells, or a piece it cannot split: the shells' run stands.
+    using Run = std::pair<const ConformingOptions*, bool>;  // (options, lines)
+    for (const auto& [o, lines] : {Run{&plain, false}, Run{&opt, true}}) {
+        if (lines && lines_run) continue;  // the shells' run had them already
+        ConformingOptions bounded = *o;
+        bounded.max_steiner = best.inserted;
+        try {
+            DynamicDelaunay fresh(P, delaunay_mesh(P));
+            Refiner again(fresh, seg, incidence, on_mesh, bounded, !lines, lines);
+            if (lines && !again.lines_used()) continue;  // the shells' run again
+            ConformingResult r = again.run();
+            if (r.steiner_segment.size() < best.steiner_segment.size()) best = std::move(r);
+        } catch (const std::runtime_error&) {
+            // More points than the best run, or a piece it cannot split: that run stands.
+        }
     }
     return best;
 }
