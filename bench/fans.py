@@ -81,12 +81,10 @@ def main() -> int:
         f"{args.seed}); points counted on the fans both conform; *named*: pmcdt reports the "
         "wedge too thin for the grid (CGAL's points are doubles, off the grid); *worst ratio*: "
         "the largest pmcdt / CGAL among the fans where pmcdt needs more.  pmcdt keeps the "
-        "fewest points of three runs (circle shells around the apex, plain projection splits, "
-        "shells on grid lines across the fan); where it still needs more (fans 146 and 245 "
-        "of seed 2026: `bench/fan_profile.py`), rays a few degrees off a grid axis hold grid "
-        "points on a given circle only every few tenths of a cell, more than the r * theta^2 "
-        "the Delaunay test leaves, and line shells must follow every ray's end "
-        "(docs/design.md, section 4).",
+        "fewest points of four runs (circle shells around the apex in the middle third of each "
+        "piece, plain projection splits, shells on grid lines across the fan, circle shells "
+        "in the outer part of each piece; docs/design.md, section 4); "
+        "`bench/fan_profile.py` shows where the points of single fans go.",
         "",
         table,
         "",

@@ -750,10 +750,9 @@ def test_thin_wedges_cost_about_what_cgal_needs_or_are_named(fan):
     (by a half at most, 2.6 times once: hair-thin fans 10,000 cells long, where a rounded
     shell point decides); the grid was too coarse for 235, named at once (both segments, the
     angle, the apex), never a run into max_steiner.  The shells' run, the plain projection
-    run and the line shells' run are tried and the fewest points kept, which leaves 2 of
-    bench/fans.py's 300 above CGAL; a fan that only the grid-line shells conform can cost
-    more (5.6 times CGAL once there: hair-thin gaps near the apex, where the rounding of a
-    shell point exceeds the r * theta**2 the Delaunay test leaves), hence the bound."""
+    run, the line shells' run and the outer shells' run are tried and the fewest points
+    kept: on 1,000 fans of bench/fans.py 238,179 points where CGAL needs 852,883, more on
+    one (1.21 times CGAL), hence the bound (rounded shell points decide on hair-thin fans)."""
     pts, seg = fan
     try:
         r = conform_and_check(pts, seg, reference="cgal")
@@ -761,7 +760,7 @@ def test_thin_wedges_cost_about_what_cgal_needs_or_are_named(fan):
         assert "cannot be conformed on the grid" in str(e), str(e)
         return
     cgal = cgal_conforming_steiner(pts, seg)
-    assert r.n_steiner <= 8 * cgal + 16
+    assert r.n_steiner <= 2 * cgal + 16
 
 
 def seeded_fans(n: int, seed: int):
@@ -852,18 +851,17 @@ def test_fans_where_shells_cost_more_than_cgal_take_the_plain_run(index, shells_
     assert r.n_steiner <= cgal_conforming_steiner(pts, seg)
 
 
-@pytest.mark.parametrize("index, kept", [(146, 1056), (245, 318)])
-def test_fans_146_and_245_stay_above_cgal_and_take_the_fewest_of_three_runs(index, kept):
-    """Found by bench/fans.py: the two of its 300 fans where pmcdt needs more points than CGAL's
-    make_conforming_Delaunay_2 (188 and 178, at doubles on exact circles around the apex).  Rays
-    of near-equal length (a spread of 20 cells in 20,000) in gaps of 0.24 to 0.73 degrees, within
-    20 degrees of a grid axis: near an axis the grid points within a cell of a ray lie on circles
-    only every few tenths of a cell, more than the r * theta**2 (0.2 to 0.8 cells at CGAL's
-    radii) the Delaunay test leaves, so circle shells cascade towards the apex; shells on grid
-    lines across the fan are exact but must follow every ray's end.  The conformer keeps the
-    fewest points of the circle shells, plain projection splits and line shells: on fan 245 the
-    line shells (318, the circle shells 382)."""
+@pytest.mark.parametrize("index", [146, 245])
+def test_fans_146_and_245_need_fewer_points_than_cgal_with_outer_shells(index):
+    """Found by bench/fans.py: the two of its 300 fans where pmcdt needed more points than CGAL's
+    make_conforming_Delaunay_2 (1,056 against 188 and 382 against 178).  Rays of near-equal
+    length (a spread of 20 cells in 20,000) in gaps of 0.24 to 0.73 degrees, within 20 degrees
+    of a grid axis: near an axis the grid points within a cell of a ray lie on a given circle
+    only every few tenths of a cell, more than the r * theta**2 the Delaunay test leaves at the
+    first shell (8,192: 0.15 to 0.7 cells), so the shells cascaded towards the apex; shells on
+    grid lines are exact but must follow every ray's end.  Shells in the outer part of each
+    piece (from 0.55 to 0.7 of it, where r * theta**2 is larger) need fewer points than CGAL;
+    the conformer keeps the fewest of its runs."""
     pts, seg = next(itertools.islice(seeded_fans(index + 1, 2026), index, None))
     r = conform_and_check(pts, seg, reference="cgal")
-    assert r.n_steiner <= kept
-    assert r.n_steiner <= 8 * cgal_conforming_steiner(pts, seg)
+    assert r.n_steiner < cgal_conforming_steiner(pts, seg)

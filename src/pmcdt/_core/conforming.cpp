@@ -78,6 +78,7 @@ class Refiner {
           policy_(dt.P, c_, project, lines), constrained_(S_, 0), used_(S_, 0), flipped_(S_, 0) {
         grid_items_ = std::size_t(N_) + S_;
         index_.build();
+        policy_.set_shell_window(opt_.shell_from, opt_.shell_to);
         if (opt_.small_angle > 0) policy_.mark_small_angles(inc_, opt_.small_angle, opt_.fan_angle);
     }
 
@@ -331,10 +332,12 @@ ConformingResult refine_with_shells(const std::vector<Pt>& P, DynamicDelaunay& d
 // Shells around the apex of a thin wedge need their points on common circles,
 // which rounding to the grid only approximates (near a grid axis a circle holds
 // grid points only every few tenths of a cell): on some fans plain projection
-// splits (no shells), or shells on grid lines across each fan (exact on the
-// grid), need fewer points.  When shells took points, those runs are tried too,
-// each bounded by the points of the best run so far, and the result with the
-// fewest Steiner points is kept (any Steiner set is valid; decoders read it).
+// splits (no shells), shells on grid lines across each fan (exact on the grid),
+// or shells in the outer part of each piece (where r theta^2, the room the
+// Delaunay test leaves, is larger) need fewer points.  When shells took points,
+// those runs are tried too, each bounded by the points of the best run so far,
+// and the result with the fewest Steiner points is kept (any Steiner set is
+// valid; decoders read it).
 ConformingResult refine(const std::vector<Pt>& P, DynamicDelaunay& dt,
                         const std::vector<i32>& seg, const Csr<i32>& incidence,
                         const std::vector<char>& on_mesh, const ConformingOptions& opt) {
@@ -344,10 +347,11 @@ ConformingResult refine(const std::vector<Pt>& P, DynamicDelaunay& dt,
         refine_with_shells(P, dt, seg, incidence, on_mesh, opt, wedge_points, lines_run);
     const bool unbudgeted = opt.budget < 0 && opt.segment_budget.empty();
     if (wedge_points == 0 || !unbudgeted || !opt.project) return best;
-    ConformingOptions plain = opt;
+    ConformingOptions plain = opt, outer = opt;
     plain.small_angle = 0;
+    outer.shell_from = 0.55, outer.shell_to = 0.7;
     using Run = std::pair<const ConformingOptions*, bool>;  // (options, lines)
-    for (const auto& [o, lines] : {Run{&plain, false}, Run{&opt, true}}) {
+    for (const auto& [o, lines] : {Run{&plain, false}, Run{&opt, true}, Run{&outer, false}}) {
         if (lines && lines_run) continue;  // the shells' run had them already
         ConformingOptions bounded = *o;
         bounded.max_steiner = best.inserted;

@@ -20,6 +20,8 @@ struct ConformingOptions {
                                     // are split at shells / midpoints only
     double fan_angle = 0.17453292519943295;  // 10 degrees: as are segments in a fan of three or more
                                     // at one vertex with consecutive gaps below this
+    double shell_from = 1.0 / 3;    // the shells around a thin wedge's apex split a piece at the
+    double shell_to = 2.0 / 3;      // coarsest dyadic radius between these fractions of it
     std::int64_t budget = -1;       // Steiner points allowed per segment; beyond, the segment
                                     // stays an explicit constraint.  -1: conform every segment
     std::vector<std::int64_t> segment_budget;  // if not empty: the budget of each segment

@@ -162,12 +162,13 @@ void SplitPolicy::targets(const Mesh& m, i32 s, i32 u, i32 v, std::vector<double
     const bool uo = u < c_.N, vo = v < c_.N;
     if (in_wedge(s)) {
         // Concentric shells around the apex of the small angle: the split lies at the
-        // coarsest dyadic radius in the middle third of the piece, so the splits of the
-        // segments in one thin wedge fall on common circles whatever their lengths.
+        // coarsest dyadic radius in the shell window of the piece (its middle third unless
+        // set), so the splits of the segments in one thin wedge fall on common circles
+        // whatever their lengths.
         const bool from_a = from_first(s, tu, tv);
         const double ext = gauge(s, from_a, P_[from_a ? c_.second(s) : c_.first(s)]);
         const double ru = (from_a ? tu : 1 - tv) * ext, rv = (from_a ? tv : 1 - tu) * ext;
-        const double r = dyadic_between(ru + (rv - ru) / 3, ru + 2 * (rv - ru) / 3);
+        const double r = dyadic_between(ru + (rv - ru) * shell_from_, ru + (rv - ru) * shell_to_);
         if (r > ru && r < rv) out.push_back(from_a ? r / ext : 1 - r / ext);
     } else if (uo != vo && piece >= 3.0) {
         // Concentric shells: the power of two in (piece / 3, 2 piece / 3]

@@ -51,6 +51,11 @@ class SplitPolicy {
     bool in_wedge(i32 s) const { return plain_[s] && apex_[s]; }
     // Are some shells lines (with `lines`, after mark_small_angles)?
     bool lines_used() const { return lines_used_; }
+    // Where in a piece (fractions from the apex side) the wedge's shells lie.
+    void set_shell_window(double from, double to) {
+        shell_from_ = from;
+        shell_to_ = to;
+    }
 
     // Shells around an apex cost about one point per halving of the segment; a
     // segment in a thin wedge that needs far more is one the grid cannot conform.
@@ -69,6 +74,7 @@ class SplitPolicy {
     const Chains& c_;
     const bool project_, lines_;
     bool lines_used_ = false;
+    double shell_from_ = 1.0 / 3, shell_to_ = 2.0 / 3;
     std::vector<char> plain_;      // per segment: split without projection
     std::vector<char> apex_;       // per segment: bit 0 (1): its first (second) end is the
                                    // apex of a small angle
