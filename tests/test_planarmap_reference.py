@@ -21,7 +21,7 @@ from pmcdt.io import read_layer
 from pmcdt.planarmap import build_from_polygons
 from pmcdt.planarmap.arrangement import arrange, face_polygons, rings_of, shape_stats
 from pmcdt.planarmap.quantize import choose_grid, to_grid
-from pmcdt.planarmap.repair import geos_repair, repair_on_grid
+from pmcdt.planarmap.repair import geos_repair, repair_on_grid, repair_with_rings, winds_any_area
 
 
 def _rounded(a: float) -> float:
@@ -139,15 +139,20 @@ def assert_repair_as_geos(g):
     assert abs(got.area - want.area) <= shapely.area(zone)
 
 
-@pytest.mark.parametrize("name", list(MAPS))
-def test_compiled_repair_is_geos_make_valid_on_every_map(name):
+def invalid_on_grid(name):
+    """The polygons of a test map that are invalid once rounded onto its grid."""
     path, layer, _on_error, _clean = MAPS[name]
     lay = read_layer(DATA / path, layer)
     g = lay.geometries[np.isin(shapely.get_type_id(lay.geometries), (3, 6))]
     grid = choose_grid(shapely.get_coordinates(g), lay.topo_grid)
     rounded = shapely.transform(to_grid(g, grid, lay.topo_grid is not None), np.rint)
-    for k in np.flatnonzero(~shapely.is_valid(rounded)):
-        assert_repair_as_geos(rounded[k])
+    return rounded[~shapely.is_valid(rounded)]
+
+
+@pytest.mark.parametrize("name", list(MAPS))
+def test_compiled_repair_is_geos_make_valid_on_every_map(name):
+    for g in invalid_on_grid(name):
+        assert_repair_as_geos(g)
 
 
 @st.composite
@@ -169,6 +174,32 @@ def invalid_polygons(draw):
 @given(invalid_polygons())
 def test_compiled_repair_is_geos_make_valid_on_random_polygons(g):
     assert_repair_as_geos(g)
+
+
+def assert_ring_verdicts_are_each_rings_own(g):
+    """The rings the one repair run finds keeping area (exact noding), and those
+    `winds_any_area` finds so, are those a repair of each ring alone keeps non-empty."""
+    _got, lives = repair_with_rings(g)
+    rings = shapely.get_rings(shapely.get_parts(g))
+    alone = [not repair_on_grid(shapely.polygons(r)).is_empty for r in rings]
+    assert [winds_any_area(shapely.polygons(r)) for r in rings] == alone
+    if lives is not None:
+        assert lives.tolist() == alone
+    return lives is not None
+
+
+@settings(max_examples=examples(200), deadline=None)
+@given(invalid_polygons())
+def test_ring_verdicts_of_one_repair_run_are_each_rings_own_on_random_polygons(g):
+    assert_ring_verdicts_are_each_rings_own(g)
+
+
+def test_ring_verdicts_of_one_repair_run_are_each_rings_own_on_every_map():
+    known = 0
+    for name in MAPS:
+        for g in invalid_on_grid(name):
+            known += assert_ring_verdicts_are_each_rings_own(g)
+    assert known  # exact noding decided some
 
 
 @pytest.mark.parametrize("rule", ["last", "largest", "smallest"])

@@ -242,7 +242,7 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
         return f"{m[1].lower()} at ({x:.10g}, {y:.10g})"
 
     def note_repairs(fixes, after, stage):
-        for k, st, why, before in fixes:
+        for k, st, why, before, _lives in fixes:
             report.repaired.append(Repaired(
                 feature=ids[rows[k]], stage=stage or st, reason=in_crs(why),
                 area_before=float(shapely.area(before)) * grid.cell_area,
@@ -254,11 +254,12 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
     note_repairs(fixes, q, "")
     stages.done("quantize")
 
-    def collapse_check(q, before, what, every=False):
+    def collapse_check(q, before, what, every=False, lives=None):
         """Features gone on the grid, and the rings others lost; ``before``: the polygons
         before rounding of the candidates (all, or those repaired).  ``every``: look for lost
         rings in every candidate (a repair may trace as many rings as it lost), not only in
-        those with fewer rings."""
+        those with fewer rings.  ``lives``: per candidate, which of its rings keep area, when
+        its repair knew."""
         keep = ~shapely.is_empty(q)
         idx = np.asarray(list(before), dtype=np.int64)
         prior = np.empty(len(idx), dtype=object)
@@ -269,7 +270,7 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
                                            f"(cell {grid.scale[0]:.6g})")
         lost = keep[idx] if every else (count_rings(q[idx]) < count_rings(prior)) & keep[idx]
         for k, g in zip(idx[lost].tolist(), prior[lost]):
-            n, area = collapsed_rings(g)
+            n, area = collapsed_rings(g, (lives or {}).get(k))
             if n:
                 report.collapsed.append(Collapsed(feature=ids[rows[k]], rings=n,
                                                   area=area * grid.cell_area))
@@ -277,7 +278,8 @@ def _build(lay, id_field, precision, bits, snap, rule, problem, stages, crs,
 
     # A polygon still valid once rounded kept every ring and its area: only the repaired
     # ones can have lost any.
-    keep = collapse_check(q, {k: g for k, _st, _why, g in fixes}, "", every=True)
+    keep = collapse_check(q, {k: g for k, _st, _why, g, _l in fixes}, "", every=True,
+                          lives={k: rl for k, _st, _why, _g, rl in fixes})
     rows, q = rows[keep], q[keep]
     del geoms, fixes
     if not len(rows):

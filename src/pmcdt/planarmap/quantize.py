@@ -10,7 +10,7 @@ from numpy.typing import NDArray
 
 from ..io.layer import TopoGrid
 from .model import GRID_LIMIT, Grid
-from .repair import repair_on_grid
+from .repair import repair_with_rings, winds_any_area
 
 #: Cells kept free around the data on each side (room for the conforming step).
 MARGIN = 1 << 20
@@ -242,10 +242,11 @@ def round_polygons(geoms: NDArray[np.object_], repaired: list | None = None,
     area) disappears; a feature all of whose rings collapse becomes empty.
     ``to_grid`` (optional) maps coordinates into grid units first, in the same
     pass (no copy of the map in grid units is kept).
-    `repaired`, if given, receives ``(index, stage, reason, before)`` per repaired
+    `repaired`, if given, receives ``(index, stage, reason, before, lives)`` per repaired
     polygon: stage "input" when it was invalid before rounding, else "grid";
-    ``before`` is the polygon in grid units before rounding.  Only these polygons
-    can have lost rings or area.
+    ``before`` is the polygon in grid units before rounding; ``lives`` per ring of it whether
+    it keeps any area on the grid, or None when unknown (`repair.repair_with_rings`).
+    Only these polygons can have lost rings or area.
     ``in_place``: the 2D coordinates of ``geoms`` (as ``shapely.get_coordinates`` gives
     them, float64), from a caller that owns the geometries: they are rounded in place, without
     a second copy of the map, and ``in_place`` itself becomes grid units; the polygons before
@@ -270,10 +271,14 @@ def round_polygons(geoms: NDArray[np.object_], repaired: list | None = None,
         valid_before = shapely.is_valid(before)
         reason_of = np.where(valid_before, shapely.is_valid_reason(out[bad]),
                              shapely.is_valid_reason(before))
-        for k, ok, why, g in zip(bad.tolist(), valid_before.tolist(), reason_of.tolist(), before):
-            repaired.append((k, "grid" if ok else "input", why, g))
+    lives = []
     for k in bad:
-        out[k] = repair_on_grid(out[k])
+        out[k], ring_lives = repair_with_rings(out[k])
+        lives.append(ring_lives)
+    if repaired is not None and len(bad):
+        for k, ok, why, g, rl in zip(bad.tolist(), valid_before.tolist(), reason_of.tolist(),
+                                     before, lives):
+            repaired.append((k, "grid" if ok else "input", why, g, rl))
     return out
 
 
@@ -284,10 +289,16 @@ def count_rings(geoms: NDArray[np.object_]) -> NDArray[np.int64]:
     return np.bincount(idx, weights=per_part, minlength=len(geoms)).astype(np.int64)
 
 
-def collapsed_rings(grid_geom) -> tuple[int, float]:
-    """Rings of one geometry that vanish on the grid, and their area (grid cells)."""
+def collapsed_rings(grid_geom, lives=None) -> tuple[int, float]:
+    """Rings of one geometry that vanish on the grid, and their area (grid cells).
+    ``lives``: per ring whether it keeps area, when its repair knew (else each ring is
+    rounded and repaired alone)."""
     rings = shapely.get_rings(shapely.get_parts(grid_geom))
     polys = shapely.polygons(rings)
-    r = round_polygons(polys)
-    gone = shapely.is_empty(r) | (shapely.area(r) <= 0)
+    if lives is not None and len(lives) == len(polys):
+        gone = ~np.asarray(lives, dtype=bool)
+    else:  # each ring alone: rounded, it keeps area when valid, else if it winds around any
+        r = shapely.transform(polys, np.rint)
+        gone = ~shapely.is_valid(r)
+        gone[gone] = [not winds_any_area(g) for g in r[gone]]
     return int(gone.sum()), float(shapely.area(polys[gone]).sum())

@@ -34,26 +34,23 @@ def geos_repair(g):
 def repair_on_grid(g):
     """A valid (Multi)Polygon with integer vertices from an invalid polygonal geometry with
     integer vertices (an empty Polygon when nothing of it has area)."""
+    return repair_with_rings(g)[0]
+
+
+def repair_with_rings(g):
+    """`repair_on_grid`, and per ring of ``g`` (in ``shapely.get_rings`` order) whether it
+    winds around any area once rounded, as a run of that ring alone would find: known only
+    when the noding was exact (snap rounding moves a ring by its neighbours' hot pixels),
+    else None."""
     xy, off, _feature, hole = rings_of(np.array([g], dtype=object))
     n_rings = len(off) - 1
     if n_rings == 0:
-        return shapely.Polygon()
+        return shapely.Polygon(), None
     part = np.cumsum(hole == 0) - 1  # the part of each ring (a shell starts one)
-    twice = np.repeat(np.arange(n_rings), 2)
-    # Features 2r and 2r + 1: ring r as a shell, and reversed as a hole (the build turns a
-    # shell counter-clockwise and a hole clockwise by their signed areas: the two copies run
-    # opposite ways, even when the area is zero); a positive winding of either around a face
-    # is a non-zero winding of the ring.
-    xy2 = np.concatenate([xy[off[r]:off[r + 1]][::-1 if c else 1]
-                          for r, c in zip(twice, np.tile([0, 1], n_rings))])
-    off2 = np.r_[0, np.cumsum(np.diff(off)[twice])].astype(np.int64)
     try:
-        h = _core.planar_arrangement(np.ascontiguousarray(xy2, dtype=np.int32), off2,
-                                     np.arange(2 * n_rings, dtype=np.int32),
-                                     np.tile(np.array([0, 1], dtype=np.uint8), n_rings),
-                                     2 * n_rings, False)
+        h = _winding_build(xy, off, hole)
     except RuntimeError:  # noding that does not settle (never seen): GEOS's repair
-        return geos_repair(g)
+        return geos_repair(g), None
     fine = h.fine()
     n_fine = len(fine["area2"])
     face = np.repeat(np.arange(n_fine), np.diff(fine["cover_off"]))
@@ -66,6 +63,7 @@ def repair_on_grid(g):
     touching = _touching_shell(xy, off, shell_of, is_hole)
     has_area = np.zeros(n_rings, dtype=bool)
     has_area[ring] = True
+    lives = None if h.snapped else has_area
     sub = is_hole & touching
     add = is_hole & ~touching & has_area[shell_of]
     key = face.astype(np.int64) * n_rings + part[ring]  # (fine face, part)
@@ -76,10 +74,39 @@ def repair_on_grid(g):
     r = h.dissolve(winner)
     mine = r["face_feature"] == 0
     if not mine.any():
-        return shapely.Polygon()
+        return shapely.Polygon(), lives
     faces = face_polygons(r["points"].astype(np.int64), r["segments"].astype(np.int64),
                           r["segment_faces"], len(mine))[mine]
-    return faces[0] if len(faces) == 1 else shapely.MultiPolygon(list(faces))
+    return (faces[0] if len(faces) == 1 else shapely.MultiPolygon(list(faces))), lives
+
+
+def winds_any_area(ring):
+    """Whether a one-ring polygon with integer vertices winds around any area (its repair is
+    not empty), from the compiled build without dissolving."""
+    xy, off, _feature, hole = rings_of(np.array([ring], dtype=object))
+    if len(off) == 1:
+        return False
+    try:
+        return bool(len(_winding_build(xy, off, hole).fine()["cover_feature"]))
+    except RuntimeError:
+        r = geos_repair(ring)
+        return not (r.is_empty or r.area <= 0)
+
+
+def _winding_build(xy, off, hole):
+    """The compiled build of every ring entered twice, features 2r and 2r + 1: ring r as a
+    shell, and reversed as a hole (the build turns a shell counter-clockwise and a hole
+    clockwise by their signed areas: the two copies run opposite ways, even when the area is
+    zero); a positive winding of either around a face is a non-zero winding of the ring."""
+    n_rings = len(off) - 1
+    twice = np.repeat(np.arange(n_rings), 2)
+    xy2 = np.concatenate([xy[off[r]:off[r + 1]][::-1 if c else 1]
+                          for r, c in zip(twice, np.tile([0, 1], n_rings))])
+    off2 = np.r_[0, np.cumsum(np.diff(off)[twice])].astype(np.int64)
+    return _core.planar_arrangement(np.ascontiguousarray(xy2, dtype=np.int32), off2,
+                                    np.arange(2 * n_rings, dtype=np.int32),
+                                    np.tile(np.array([0, 1], dtype=np.uint8), n_rings),
+                                    2 * n_rings, False)
 
 
 def _winds(ring_xy, pts):
