@@ -269,8 +269,10 @@ def round_polygons(geoms: NDArray[np.object_], repaired: list | None = None,
         else:
             before = geoms[bad] if to_grid is None else shapely.transform(geoms[bad], to_grid)
         valid_before = shapely.is_valid(before)
-        reason_of = np.where(valid_before, shapely.is_valid_reason(out[bad]),
-                             shapely.is_valid_reason(before))
+        # GEOS's reason for the stage that broke it (each asked only of the polygons it names).
+        reason_of = np.empty(len(bad), dtype=object)
+        reason_of[valid_before] = shapely.is_valid_reason(out[bad[valid_before]])
+        reason_of[~valid_before] = shapely.is_valid_reason(before[~valid_before])
     lives = []
     for k in bad:
         out[k], ring_lives = repair_with_rings(out[k])
