@@ -23,24 +23,14 @@ from _common import ROOT
 from scipy.spatial import cKDTree
 
 sys.path.insert(0, str(ROOT / "tests"))
-from test_conforming import seeded_fans  # noqa: E402
+from test_conforming import cgal_conforming, seeded_fans  # noqa: E402
 
 import pmcdt  # noqa: E402
 
 
 def cgal_vertices(points, segments) -> np.ndarray:
     """Every vertex of CGAL's make_conforming_Delaunay_2 (inputs first), as doubles."""
-    from CGAL.CGAL_Kernel import Point_2
-    from CGAL.CGAL_Mesh_2 import (
-        Mesh_2_Constrained_Delaunay_triangulation_2,
-        make_conforming_Delaunay_2,
-    )
-
-    cdt = Mesh_2_Constrained_Delaunay_triangulation_2()
-    handles = [cdt.insert(Point_2(float(x), float(y))) for x, y in np.asarray(points).tolist()]
-    for a, b in np.asarray(segments).tolist():
-        cdt.insert_constraint(handles[a], handles[b])
-    make_conforming_Delaunay_2(cdt)
+    cdt = cgal_conforming(points, segments)
     return np.array([[v.point().x(), v.point().y()] for v in cdt.finite_vertices()])
 
 

@@ -706,6 +706,11 @@ def test_budget_zero_is_the_constrained_triangulation_of_the_non_delaunay_segmen
 
 def cgal_conforming_steiner(points, segments) -> int:
     """Steiner points CGAL's ``make_conforming_Delaunay_2`` adds (at doubles, not on a grid)."""
+    return cgal_conforming(points, segments).number_of_vertices() - len(points)
+
+
+def cgal_conforming(points, segments):
+    """CGAL's conforming Delaunay triangulation of the PSLG (``make_conforming_Delaunay_2``)."""
     from CGAL.CGAL_Kernel import Point_2
     from CGAL.CGAL_Mesh_2 import (
         Mesh_2_Constrained_Delaunay_triangulation_2,
@@ -717,7 +722,7 @@ def cgal_conforming_steiner(points, segments) -> int:
     for a, b in np.asarray(segments).tolist():
         cdt.insert_constraint(handles[a], handles[b])
     make_conforming_Delaunay_2(cdt)
-    return cdt.number_of_vertices() - len(points)
+    return cdt
 
 
 @st.composite
