@@ -191,33 +191,33 @@ function splitTriangle(s, v, e0) {
 // v on the edge u -> w of (u, w, p), twin w -> u of (w, u, q) or the hull: four triangles
 // (v, w, p), (u, v, p) and (v, u, q), (w, v, q), or the first two.
 function splitEdge(s, v, e) {
-    const {T, O, C} = s;
-    if (C[e]) throw new Error(`node ${v} lies on a constraint (a map edge passes through it)`);
-    const o = O[e], n1 = nextHe(e), n2 = prevHe(e);
-    const u = T[e], p = T[n2];
-    const t1 = newTriangle(s, u, v, p);  // u -> v, v -> p, p -> u
-    link(O, t1 + 2, O[n2]);
-    C[t1 + 2] = C[n2];
-    T[e] = v;                            // (v, w, p): e is v -> w, n2 is p -> v
-    C[n2] = 0;
-    link(O, t1 + 1, n2);
-    push(s, n1);
-    push(s, t1 + 2);
+    if (s.C[e]) throw new Error(`node ${v} lies on a constraint (a map edge passes through it)`);
+    const o = s.O[e];
+    const t1 = splitSide(s, v, e);
     if (o < 0) {
-        O[e] = -1;
+        s.O[e] = -1;
         return;
     }
-    const m1 = nextHe(o), m2 = prevHe(o), w = T[o], q = T[m2];
-    const t2 = newTriangle(s, w, v, q);  // w -> v, v -> q, q -> w
-    link(O, t2 + 2, O[m2]);
-    C[t2 + 2] = C[m2];
-    T[o] = v;                            // (v, u, q): o is v -> u, m2 is q -> v
-    C[m2] = 0;
-    link(O, t2 + 1, m2);
-    link(O, e, t2);                      // v -> w | w -> v
-    link(O, o, t1);                      // v -> u | u -> v
-    push(s, m1);
-    push(s, t2 + 2);
+    const t2 = splitSide(s, v, o);
+    link(s.O, e, t2);                    // v -> w | w -> v
+    link(s.O, o, t1);                    // v -> u | u -> v
+}
+
+// One side of splitEdge: the triangle (u, w, p) of e = u -> w becomes (v, w, p) in place and
+// (u, v, p) new, which it returns (its v -> u slot, t, left for the caller to pair).
+function splitSide(s, v, e) {
+    const {T, O, C} = s;
+    const n1 = nextHe(e), n2 = prevHe(e);
+    const u = T[e], p = T[n2];
+    const t = newTriangle(s, u, v, p);   // u -> v, v -> p, p -> u
+    link(O, t + 2, O[n2]);
+    C[t + 2] = C[n2];
+    T[e] = v;                            // (v, w, p): e is v -> w, n2 is p -> v
+    C[n2] = 0;
+    link(O, t + 1, n2);
+    push(s, n1);
+    push(s, t + 2);
+    return t;
 }
 
 // v outside the hull, beyond hull half-edge e: a triangle on every hull edge v sees.
